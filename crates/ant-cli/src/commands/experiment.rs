@@ -183,6 +183,11 @@ fn write_markdown(md: &Path, out: &Path) -> anyhow::Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::write(md, output::markdown(&entries, base))
+    let command = format!(
+        "antcov experiment all --out {} --markdown {}",
+        out.display(),
+        md.display()
+    );
+    std::fs::write(md, output::markdown(&entries, base, &command))
         .with_context(|| format!("cannot write {}", md.display()))
 }

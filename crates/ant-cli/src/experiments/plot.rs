@@ -74,7 +74,10 @@ type DrawResult = Result<(), Box<dyn std::error::Error>>;
 /// `(x, mean, low, high)` of the points that have a mean. On a log axis a mean must be
 /// positive, and a CI reaching down to zero or below (few trials) is cut at a tenth of
 /// the mean: plotters' log axis cannot place ticks below zero (it loops forever).
+/// On a linear axis, a series whose means are all non-negative (times, shares) has its
+/// band cut at zero: a t interval of two trials can reach below it, the quantity cannot.
 fn finite_points(s: &Series, log_y: bool) -> impl Iterator<Item = (f64, f64, f64, f64)> + '_ {
+    let non_negative = s.points.iter().all(|p| p.mean.is_nan() || p.mean >= 0.0);
     s.points
         .iter()
         .filter(move |p| p.n > 0 && p.mean.is_finite() && (!log_y || p.mean > 0.0))
@@ -83,6 +86,8 @@ fn finite_points(s: &Series, log_y: bool) -> impl Iterator<Item = (f64, f64, f64
                 p.mean
             } else if log_y && p.ci95[0] < 0.1 * p.mean {
                 0.1 * p.mean
+            } else if non_negative && p.ci95[0] < 0.0 {
+                0.0
             } else {
                 p.ci95[0]
             };
