@@ -9,15 +9,18 @@
 //!
 //! Body frame: x forward, y left, origin at the centre of the footprint.
 //!
-//! What is *not* here, to keep one source for each number: where the six rangers sit and
-//! how a command becomes track speeds belong to the controller (`ant_core::controller`:
-//! its `SensorLayout` and `DriveParams`, which a real robot's software would hold too);
-//! the simulator casts its rays from the controller's layout. The pen and the trail
+//! One source for each number: the track gauge and top speed here are also what the
+//! controller's drive mapping works with ([`RobotParams::chassis`]). Where the six rangers
+//! sit belongs to the controller (`ant_core::controller`'s `SensorLayout`, which a real
+//! robot's software would hold too); the simulator casts its rays from that layout, and a
+//! world that resizes the body but keeps the default layout gets it moved onto the new
+//! body. The pen and the trail
 //! proximeters are placed by the trail model's parameters (`trail::PenParams`,
 //! `trail::ProximeterParams`), which are validated against this body. What is here is the physical robot: its body,
 //! how fast its tracks can go, and how its rangers measure.
 
 use ant_core::CoreError;
+use ant_core::controller::drive::Chassis;
 use serde::{Deserialize, Serialize};
 
 /// Default body length along the heading, metres. The journal version of the paper gives
@@ -34,12 +37,12 @@ pub const DEFAULT_CORNER_RADIUS: f64 = 0.04;
 pub const DEFAULT_MASS: f64 = 3.0;
 /// Default top speed of each track, m/s. The paper gives no speed. The controller cruises
 /// at about 0.2 m/s (crossing the 2.5 m arena in about 12 s, typical of small tracked
-/// bases of the time) and its drive mapping allows a track up to 0.3 m/s while turning;
-/// the motors allow the same, so by default the physics never clips a command. To be
+/// bases of the time), which leaves a track 0.1 m/s to turn with at full speed; the
+/// controller's drive mapping scales commands to this same limit. To be
 /// calibrated, with the controller's speeds, against the paper's 320 s first cover time.
 pub const DEFAULT_MAX_TRACK_SPEED: f64 = 0.3;
 /// Default distance between the two tracks' centre lines, metres: the 0.30 m body less
-/// one track width (about 5 cm); the controller's drive mapping assumes the same. With the
+/// one track width (about 5 cm); the controller's drive mapping uses the same number. With the
 /// top track speed this allows an in-place turn of 2 · 0.3 / 0.25 = 2.4 rad/s.
 pub const DEFAULT_TRACK_GAUGE: f64 = 0.25;
 /// Default track acceleration limit, m/s²: a track reaches top speed from rest in 0.2 s,
@@ -151,6 +154,15 @@ impl RobotParams {
     /// sweeps when turning in place.
     pub fn circumradius(&self) -> f64 {
         0.5 * self.length.hypot(self.width)
+    }
+
+    /// The chassis as the controller's drive mapping needs it: the same gauge and top
+    /// speed the physics uses, so the two cannot disagree.
+    pub fn chassis(&self) -> Chassis {
+        Chassis {
+            track_gauge: self.track_gauge,
+            max_track_speed: self.max_track_speed,
+        }
     }
 
     /// The fastest turn in place, rad/s: both tracks at top speed in opposite directions.

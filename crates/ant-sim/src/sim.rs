@@ -636,6 +636,7 @@ impl Simulation {
         let now = self.time();
         let ir = self.models.robot.ir;
         let drive: DriveParams = self.models.controller.drive;
+        let chassis = self.models.robot.chassis();
         for r in &mut self.robots {
             let bump = r.bump.take();
             let (left, right) = r.rig.read(&self.raster);
@@ -671,7 +672,7 @@ impl Simulation {
             };
             let cmd = sanitize(r.controller.tick(&readings));
             r.last = Some((readings, cmd));
-            let t = drive.track_speeds(&cmd);
+            let t = drive.track_speeds(&cmd, &chassis);
             r.target = (t.left, t.right);
             if let Some(change) = r.stuck.sample(Point::new(r.pose.x, r.pose.y), now) {
                 self.events.push(match change {

@@ -453,3 +453,28 @@ fn a_world_round_trips_through_toml() {
     let again = world::parse(&text, "again.toml").unwrap();
     assert_eq!(again.spec(), w.spec());
 }
+
+#[test]
+fn a_resized_robot_carries_the_default_rangers_on_its_own_body() {
+    let text = format!("{ARENA}\n[robot]\nlength = 0.5\nwidth = 0.36\n");
+    let w = world::parse(&text, "big.toml").unwrap();
+    let layout = &w.spec().controller.layout;
+    assert_eq!((layout.front.x, layout.front.y), (0.25, 0.0));
+    assert_eq!((layout.left.x, layout.left.y), (0.0, 0.18));
+    assert_eq!(layout.rear.x, -0.25);
+    // A layout the file gives is kept as given.
+    let given =
+        format!("{text}\n[controller.layout.front]\nx = 0.2\ny = 0.0\ndirection_degrees = 0.0\n");
+    let w = world::parse(&given, "big.toml").unwrap();
+    assert_eq!(w.spec().controller.layout.front.x, 0.2);
+    assert_eq!(w.spec().controller.layout.left.y, 0.15);
+}
+
+#[test]
+fn the_drive_mapping_no_longer_takes_its_own_track_numbers() {
+    // robot.track_gauge and robot.max_track_speed are the one source for both physics
+    // and the controller's drive mapping.
+    let text = format!("{ARENA}\n[controller.drive]\ntrack_width = 0.25\n");
+    let e = err(&text).to_string();
+    assert!(e.contains("track_width"), "{e}");
+}

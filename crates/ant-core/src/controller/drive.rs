@@ -13,31 +13,32 @@ use super::check;
 use crate::CoreError;
 use serde::{Deserialize, Serialize};
 
-/// Default distance between the two tracks' centre lines, metres: an assumption for a
-/// body about 0.30 m wide ([`BODY_WIDTH`](super::obstacle_avoidance::BODY_WIDTH)).
-pub const DEFAULT_TRACK_WIDTH: f64 = 0.25;
 /// Default turn rate per radian of heading, 1/s: a 34-degree heading turns at about
 /// 1.2 rad/s, i.e. most of the way within the next 5 Hz tick or two. To be calibrated.
 pub const DEFAULT_TURN_GAIN: f64 = 2.0;
 /// Default largest turn rate, rad/s (about 115 degrees/s). To be calibrated.
 pub const DEFAULT_MAX_TURN_RATE: f64 = 2.0;
-/// Default largest speed of either track, m/s: a little above the default top speed so
-/// that turning at full speed slows the robot only a little. To be calibrated.
-pub const DEFAULT_MAX_TRACK_SPEED: f64 = 0.3;
+
+/// What the drive mapping must know of the robot it drives: the physical chassis. The
+/// simulator builds it from its robot parameters (`robot.track_gauge`,
+/// `robot.max_track_speed` in a world file), a real robot from its own measurements, so
+/// that each number has one source.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Chassis {
+    /// Distance between the two tracks' centre lines, metres; `> 0`.
+    pub track_gauge: f64,
+    /// Top speed of either track, m/s; `> 0`.
+    pub max_track_speed: f64,
+}
 
 /// Parameters of the command-to-motors mapping.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DriveParams {
-    /// Distance between the tracks, metres ([`DEFAULT_TRACK_WIDTH`]); `> 0`.
-    pub track_width: f64,
     /// Turn rate per radian of heading, 1/s ([`DEFAULT_TURN_GAIN`]); `>= 0`.
     pub turn_gain: f64,
     /// Turn-rate limit, rad/s ([`DEFAULT_MAX_TURN_RATE`]); `>= 0`.
     pub max_turn_rate: f64,
-    /// Track-speed limit, m/s ([`DEFAULT_MAX_TRACK_SPEED`]); `> 0`. Both tracks are scaled
-    /// down together, which keeps the path's curvature.
-    pub max_track_speed: f64,
     /// Scale forward speed by `max(cos heading, 0)` (default `true`); if `false`, the
     /// robot drives at the commanded speed whatever its heading.
     pub cosine_slowdown: bool,
@@ -46,10 +47,8 @@ pub struct DriveParams {
 impl Default for DriveParams {
     fn default() -> Self {
         Self {
-            track_width: DEFAULT_TRACK_WIDTH,
             turn_gain: DEFAULT_TURN_GAIN,
             max_turn_rate: DEFAULT_MAX_TURN_RATE,
-            max_track_speed: DEFAULT_MAX_TRACK_SPEED,
             cosine_slowdown: true,
         }
     }
@@ -76,21 +75,17 @@ pub struct TrackSpeeds {
 impl DriveParams {
     /// Checks every field against its documented range.
     pub fn validate(&self) -> Result<(), CoreError> {
-        let w = self.track_width;
-        check("drive.track_width", w, w > 0.0, "> 0")?;
         let g = self.turn_gain;
         check("drive.turn_gain", g, g >= 0.0, ">= 0")?;
         let r = self.max_turn_rate;
-        check("drive.max_turn_rate", r, r >= 0.0, ">= 0")?;
-        let s = self.max_track_speed;
-        check("drive.max_track_speed", s, s > 0.0, "> 0")
+        check("drive.max_turn_rate", r, r >= 0.0, ">= 0")
     }
 
-    /// Track speeds for `command`: turn rate `turn_gain × heading` (limited to
-    /// `max_turn_rate`), forward speed `speed` (times `max(cos heading, 0)` with
+    /// Track speeds of `chassis` for `command`: turn rate `turn_gain × heading` (limited
+    /// to `max_turn_rate`), forward speed `speed` (times `max(cos heading, 0)` with
     /// `cosine_slowdown`, negated when `reverse`), then both tracks scaled down together
-    /// if either exceeds `max_track_speed`.
-    pub fn track_speeds(&self, command: &Command) -> TrackSpeeds {
+    /// if either exceeds the chassis' top speed, which keeps the path's curvature.
+    pub fn track_speeds(&self, command: &Command, chassis: &Chassis) -> TrackSpeeds {
         let turn_rate =
             (self.turn_gain * command.heading).clamp(-self.max_turn_rate, self.max_turn_rate);
         let forward = if command.reverse {
@@ -100,11 +95,11 @@ impl DriveParams {
         } else {
             command.speed
         };
-        let half = 0.5 * turn_rate * self.track_width;
+        let half = 0.5 * turn_rate * chassis.track_gauge;
         let (left, right) = (forward - half, forward + half);
         let fastest = left.abs().max(right.abs());
-        let k = if fastest > self.max_track_speed {
-            self.max_track_speed / fastest
+        let k = if fastest > chassis.max_track_speed {
+            chassis.max_track_speed / fastest
         } else {
             1.0
         };
@@ -115,11 +110,11 @@ impl DriveParams {
     }
 
     /// The body velocity the [`track_speeds`](Self::track_speeds) produce.
-    pub fn body_velocity(&self, command: &Command) -> BodyVelocity {
-        let t = self.track_speeds(command);
+    pub fn body_velocity(&self, command: &Command, chassis: &Chassis) -> BodyVelocity {
+        let t = self.track_speeds(command, chassis);
         BodyVelocity {
             forward: 0.5 * (t.left + t.right),
-            turn_rate: (t.right - t.left) / self.track_width,
+            turn_rate: (t.right - t.left) / chassis.track_gauge,
         }
     }
 }
@@ -128,6 +123,17 @@ impl DriveParams {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    /// Pebbles' chassis as the simulator's defaults describe it.
+    const PEBBLES: Chassis = Chassis {
+        track_gauge: 0.25,
+        max_track_speed: 0.3,
+    };
+    /// A chassis whose tracks never limit.
+    const UNLIMITED: Chassis = Chassis {
+        track_gauge: 0.25,
+        max_track_speed: 10.0,
+    };
 
     fn cmd(heading: f64, speed: f64, reverse: bool) -> Command {
         Command {
@@ -141,14 +147,14 @@ mod tests {
     fn straight_ahead_drives_both_tracks_equally() {
         let d = DriveParams::default();
         assert_eq!(
-            d.track_speeds(&cmd(0.0, 0.2, false)),
+            d.track_speeds(&cmd(0.0, 0.2, false), &PEBBLES),
             TrackSpeeds {
                 left: 0.2,
                 right: 0.2
             }
         );
         assert_eq!(
-            d.body_velocity(&cmd(0.0, 0.2, false)),
+            d.body_velocity(&cmd(0.0, 0.2, false), &PEBBLES),
             BodyVelocity {
                 forward: 0.2,
                 turn_rate: 0.0
@@ -160,27 +166,27 @@ mod tests {
     fn a_left_heading_turns_left_and_slows_by_the_cosine() {
         let d = DriveParams::default();
         let h = 0.3;
-        let b = d.body_velocity(&cmd(h, 0.1, false));
+        let b = d.body_velocity(&cmd(h, 0.1, false), &PEBBLES);
         assert!((b.turn_rate - 2.0 * h).abs() < 1e-12);
         assert!((b.forward - 0.1 * h.cos()).abs() < 1e-12);
-        let t = d.track_speeds(&cmd(h, 0.1, false));
+        let t = d.track_speeds(&cmd(h, 0.1, false), &PEBBLES);
         assert!(t.right > t.left);
     }
 
     #[test]
     fn a_heading_behind_turns_on_the_spot_at_the_limit() {
         let d = DriveParams::default();
-        let b = d.body_velocity(&cmd(PI, 0.2, false));
+        let b = d.body_velocity(&cmd(PI, 0.2, false), &PEBBLES);
         assert_eq!(b.forward, 0.0);
         assert!((b.turn_rate - DEFAULT_MAX_TURN_RATE).abs() < 1e-12);
-        let b = d.body_velocity(&cmd(-2.0, 0.2, false));
+        let b = d.body_velocity(&cmd(-2.0, 0.2, false), &PEBBLES);
         assert!((b.turn_rate + DEFAULT_MAX_TURN_RATE).abs() < 1e-12);
     }
 
     #[test]
     fn reverse_backs_off() {
         let d = DriveParams::default();
-        let b = d.body_velocity(&cmd(0.0, 0.1, true));
+        let b = d.body_velocity(&cmd(0.0, 0.1, true), &PEBBLES);
         assert_eq!(
             b,
             BodyVelocity {
@@ -190,24 +196,21 @@ mod tests {
         );
         let without = DriveParams {
             cosine_slowdown: false,
-            max_track_speed: 10.0,
             ..d
         };
-        assert!((without.body_velocity(&cmd(PI, 0.1, false)).forward - 0.1).abs() < 1e-15);
+        let b = without.body_velocity(&cmd(PI, 0.1, false), &UNLIMITED);
+        assert!((b.forward - 0.1).abs() < 1e-15);
     }
 
     #[test]
     fn track_limit_keeps_the_curvature() {
-        let d = DriveParams {
+        let d = DriveParams::default();
+        let slow = Chassis {
             max_track_speed: 0.2,
-            ..Default::default()
-        };
-        let free = DriveParams {
-            max_track_speed: 10.0,
-            ..d
+            ..PEBBLES
         };
         let c = cmd(0.5, 0.25, false);
-        let (t, u) = (d.track_speeds(&c), free.track_speeds(&c));
+        let (t, u) = (d.track_speeds(&c, &slow), d.track_speeds(&c, &UNLIMITED));
         assert!((t.left.abs().max(t.right.abs()) - 0.2).abs() < 1e-12);
         assert!((t.left / t.right - u.left / u.right).abs() < 1e-12);
     }
@@ -215,12 +218,12 @@ mod tests {
     #[test]
     fn rejects_bad_parameters() {
         let d = DriveParams {
-            track_width: 0.0,
+            max_turn_rate: -1.0,
             ..Default::default()
         };
         assert_eq!(
             d.validate().unwrap_err().to_string(),
-            "drive.track_width = 0 is out of range: expected > 0"
+            "drive.max_turn_rate = -1 is out of range: expected >= 0"
         );
         assert!(
             DriveParams {

@@ -22,6 +22,7 @@
 //! # One tick
 //! ```
 //! use ant_core::controller::{Controller, Pebbles, PebblesParams, Readings};
+//! use ant_core::controller::drive::Chassis;
 //! use ant_core::controller::obstacle_avoidance::Ir;
 //!
 //! let mut pebbles = Pebbles::new(PebblesParams::default())?;
@@ -31,7 +32,9 @@
 //! let command = pebbles.tick(&readings);
 //! assert!(command.heading < 0.0); // the wall wins: turn right
 //! assert!(command.speed > 0.0 && !command.reverse);
-//! let tracks = pebbles.params().drive.track_speeds(&command);
+//! // The chassis is the robot's own: the simulator takes it from its robot parameters.
+//! let chassis = Chassis { track_gauge: 0.25, max_track_speed: 0.3 };
+//! let tracks = pebbles.params().drive.track_speeds(&command, &chassis);
 //! assert!(tracks.left > tracks.right);
 //! # Ok::<(), ant_core::CoreError>(())
 //! ```

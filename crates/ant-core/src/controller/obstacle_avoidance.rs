@@ -129,18 +129,18 @@ pub struct SensorPlacement {
 }
 
 impl SensorPlacement {
-    /// A sensor where a ray from the body centre at `direction_degrees` leaves the
-    /// default [`BODY_LENGTH`] × [`BODY_WIDTH`] footprint, looking outwards along that ray.
-    pub fn on_footprint(direction_degrees: f64) -> Self {
+    /// A sensor where a ray from the body centre at `direction_degrees` leaves a
+    /// `length` × `width` footprint (x along the length), looking outwards along that ray.
+    pub fn on_footprint(direction_degrees: f64, length: f64, width: f64) -> Self {
         let (sin, cos) = direction_degrees.to_radians().sin_cos();
         // Distance along the ray to the nearer of the two rectangle sides it meets.
         let reach_x = if cos.abs() > 1e-12 {
-            0.5 * BODY_LENGTH / cos.abs()
+            0.5 * length / cos.abs()
         } else {
             f64::INFINITY
         };
         let reach_y = if sin.abs() > 1e-12 {
-            0.5 * BODY_WIDTH / sin.abs()
+            0.5 * width / sin.abs()
         } else {
             f64::INFINITY
         };
@@ -179,15 +179,23 @@ pub type SensorLayout = PerSensor<SensorPlacement>;
 /// to the right.
 impl Default for SensorLayout {
     fn default() -> Self {
-        let at = SensorPlacement::on_footprint;
-        Self {
-            front: at(0.0),
-            front_left: at(45.0),
-            front_right: at(-45.0),
-            left: at(90.0),
-            right: at(-90.0),
-            rear: at(180.0),
-        }
+        on_body(BODY_LENGTH, BODY_WIDTH)
+    }
+}
+
+/// The default layout's rule on another body: each ranger looks radially outwards at its
+/// nominal angle from where that ray leaves a `length` × `width` footprint. A simulator
+/// uses it when a world gives its robot another size but leaves the layout alone, so the
+/// rangers stay on the body.
+pub fn on_body(length: f64, width: f64) -> SensorLayout {
+    let at = |direction| SensorPlacement::on_footprint(direction, length, width);
+    SensorLayout {
+        front: at(0.0),
+        front_left: at(45.0),
+        front_right: at(-45.0),
+        left: at(90.0),
+        right: at(-90.0),
+        rear: at(180.0),
     }
 }
 

@@ -243,6 +243,7 @@ impl Controller for Pebbles {
 mod tests {
     use super::*;
     use crate::controller::Bump;
+    use crate::controller::drive::Chassis;
     use crate::controller::obstacle_avoidance::Ir;
     use proptest::prelude::*;
     use std::f64::consts::PI;
@@ -498,7 +499,8 @@ mod tests {
                 let c = p.tick(r);
                 prop_assert!(c.heading.is_finite() && c.heading > -PI && c.heading <= PI, "{c:?}");
                 prop_assert!(c.speed.is_finite() && (0.0..=max_speed).contains(&c.speed), "{c:?}");
-                let t = drive.track_speeds(&c);
+                let chassis = Chassis { track_gauge: 0.25, max_track_speed: 0.3 };
+                let t = drive.track_speeds(&c, &chassis);
                 prop_assert!(t.left.is_finite() && t.right.is_finite());
                 prop_assert!(p.trail().angle_degrees().abs() <= 90.0);
             }

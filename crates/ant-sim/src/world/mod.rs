@@ -27,6 +27,7 @@ mod validate;
 
 use std::path::Path;
 
+use ant_core::controller::obstacle_avoidance::{SensorLayout, on_body};
 use ant_core::rng::{self, Purpose};
 
 pub use bundle::{BUNDLED, bundled};
@@ -138,7 +139,12 @@ impl World {
         }
     }
 
-    fn build(spec: WorldSpec, map: &SourceMap<'_>) -> Result<Self, WorldError> {
+    fn build(mut spec: WorldSpec, map: &SourceMap<'_>) -> Result<Self, WorldError> {
+        // The default ranger layout sits on the default 0.41 × 0.30 m body; a world that
+        // resizes the robot but keeps that layout gets it moved onto its own body.
+        if spec.controller.layout == SensorLayout::default() {
+            spec.controller.layout = on_body(spec.robot.length, spec.robot.width);
+        }
         let terrain = validate::terrain(map, &spec)?;
         validate::embedded(map, &spec, &terrain)?;
         let body = Body::of(&spec.robot);
