@@ -230,6 +230,24 @@ impl OrientedRect {
         (0..4).any(|i| Segment::new(c[i], c[(i + 1) % 4]).intersects(s))
     }
 
+    /// Distance from the (solid) rectangle to the segment, metres; 0 when they touch. A
+    /// rounded footprint of corner radius `r` is this rectangle shrunk by `r` and grown by
+    /// a disk of radius `r`, so it reaches a wall exactly when this distance is `< r`.
+    pub fn distance_to_segment(&self, s: &Segment) -> f64 {
+        if self.intersects_segment(s) {
+            return 0.0;
+        }
+        // Disjoint convex shapes: the closest pair involves a vertex of one of them.
+        let c = self.corners();
+        let edges = (0..4).map(|i| Segment::new(c[i], c[(i + 1) % 4]));
+        let from_edges = edges
+            .map(|e| e.distance_to(s.a).min(e.distance_to(s.b)))
+            .fold(f64::INFINITY, f64::min);
+        c.iter()
+            .map(|&p| s.distance_to(p))
+            .fold(from_edges, f64::min)
+    }
+
     /// Whether two (solid) rectangles overlap, by the separating-axis test on their four
     /// edge normals; touching counts as overlap.
     pub fn intersects(&self, other: &OrientedRect) -> bool {
@@ -278,6 +296,22 @@ mod tests {
             .unwrap();
         assert_eq!((bb.width(), bb.height()), (3.0, 4.0));
     }
+    #[test]
+    fn rectangle_to_segment_distance() {
+        let r = OrientedRect::new(Pose::new(0.0, 0.0, 0.0), 0.2, 0.1);
+        let seg =
+            |a: (f64, f64), b: (f64, f64)| Segment::new(Point::new(a.0, a.1), Point::new(b.0, b.1));
+        // Beside a long side, beyond a corner (the corner is nearest), crossing, inside.
+        assert!((r.distance_to_segment(&seg((-1.0, 0.4), (1.0, 0.4))) - 0.3).abs() < 1e-12);
+        let d = r.distance_to_segment(&seg((0.5, 0.5), (0.5, 2.0)));
+        assert!((d - 0.3f64.hypot(0.4)).abs() < 1e-12);
+        assert_eq!(r.distance_to_segment(&seg((0.0, -1.0), (0.0, 1.0))), 0.0);
+        assert_eq!(r.distance_to_segment(&seg((0.0, 0.0), (0.05, 0.0))), 0.0);
+        // A segment tip pointing at an edge: the tip is nearest.
+        let d = r.distance_to_segment(&seg((0.25, 0.0), (1.0, 0.0)));
+        assert!((d - 0.05).abs() < 1e-12);
+    }
+
     #[test]
     fn polygons_and_intersections() {
         let square = [
