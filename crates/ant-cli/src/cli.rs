@@ -107,6 +107,11 @@ pub struct SimArgs {
     /// Controller: pebbles (obstacle + trail avoidance) or no-trails (the paper's baseline).
     #[arg(long, value_enum)]
     pub controller: Option<ControllerArg>,
+    /// Whether robots sense each other's trails (shared) or only their own (private);
+    /// the physics counterpart of `antcov grid --markings`. Default: the world file's
+    /// run.trails.
+    #[arg(long, value_enum)]
+    pub trails: Option<MarkingsArg>,
     /// Stop each trial after this many coverages (default: the world file's run.coverages).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000).map(|v| v as usize))]
     pub coverages: Option<usize>,

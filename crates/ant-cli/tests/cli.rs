@@ -241,6 +241,7 @@ fn sim_json_has_the_documented_shape_and_is_deterministic() {
         assert!(one.get(key).is_some(), "missing {key}: {one}");
     }
     assert_eq!(one["controller"], "pebbles");
+    assert_eq!(one["trails"], "shared");
     assert_eq!(one["sim_seconds"], 120.0);
     let f = &one["covered_fraction"];
     assert_eq!(f["times"].as_array().unwrap().len(), 7, "{f}");
@@ -257,6 +258,26 @@ fn sim_json_has_the_documented_shape_and_is_deterministic() {
     assert!(mean[6] > 0.1, "{mean:?}");
     let two = json(&[&args[..], &["--threads", "2"]].concat());
     assert_eq!(without_timing(one), without_timing(two));
+}
+
+#[test]
+fn sim_runs_a_team_with_private_trails() {
+    let v = json(&[
+        "sim",
+        "arena-3x4.5",
+        "--robots",
+        "2",
+        "--trails",
+        "private",
+        "--duration",
+        "30",
+        "--json",
+    ]);
+    assert_eq!(v["trails"], "private");
+    assert_eq!(v["robots"], 2);
+    let out = antcov(&["sim", "arena-2x2.5", "--trails", "mine"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--trails"), "{}", stderr(&out));
 }
 
 #[test]

@@ -293,11 +293,14 @@ fn erase(
     }
     let group = sim.erased.open(time);
     for s in &sheets {
-        sim.raster_mut().erase_rect(&WorldRect {
+        let rect = WorldRect {
             center: [s.x as f32, s.y as f32],
             size: [width as f32, height as f32],
             angle: s.heading as f32,
-        });
+        };
+        for raster in sim.rasters_mut() {
+            raster.erase_rect(&rect);
+        }
         sim.mark_erased(s, 0.5 * width, 0.5 * height, group);
     }
     // A robot standing on an erased patch sweeps it at the next step.

@@ -42,7 +42,7 @@ use crate::robot::{RobotParams, Tracks};
 use crate::stuck::{StuckChange, StuckDetector};
 use crate::trail::{Bounds, RobotPose, TrailError, TrailParams, TrailRaster, TrailRig};
 use crate::world::World;
-use crate::world::schema::{ControllerKind, FaultSpec};
+use crate::world::schema::{ControllerKind, FaultSpec, TrailSharing};
 use ant_core::CoreError;
 use ant_core::controller::drive::DriveParams;
 use ant_core::controller::{
@@ -255,6 +255,8 @@ struct RobotState {
     body: BodyId,
     controller: Box<dyn Controller + Send>,
     rig: TrailRig,
+    /// Index of the raster it draws on and senses in `Simulation::rasters`.
+    raster: usize,
     tracks: Tracks,
     /// The current command as track speeds, m/s.
     target: (f64, f64),
@@ -281,7 +283,9 @@ pub struct Simulation {
     /// layout, shared by every robot.
     rays: [(Point, f64); 6],
     physics: Physics,
-    raster: TrailRaster,
+    /// The trail rasters: one shared by every robot, or with private trails one per robot
+    /// ever added, indexed by its id (a removed robot's trails stay).
+    rasters: Vec<TrailRaster>,
     coverage: Coverage,
     robots: Vec<RobotState>,
     next_id: u32,
@@ -318,6 +322,20 @@ fn robot_stream(seed: u64, robot: u32, purpose: Purpose) -> Rng {
     rng::stream(rng::trial_seed(seed, u64::from(robot)), purpose)
 }
 
+/// An empty trail raster over `world`'s terrain.
+fn new_raster(world: &World, trail: &TrailParams) -> Result<TrailRaster, TrailError> {
+    let b = world.terrain().bounds();
+    // Margin so that a pen or sensor just outside a wall segment still lands on cells.
+    let m = 0.5;
+    TrailRaster::from_params(
+        Bounds::new(
+            [(b.min.x - m) as f32, (b.min.y - m) as f32],
+            [(b.max.x + m) as f32, (b.max.y + m) as f32],
+        ),
+        trail,
+    )
+}
+
 fn robot_pose(p: Pose) -> RobotPose {
     RobotPose::new(p.x as f32, p.y as f32, p.heading as f32)
 }
@@ -347,16 +365,7 @@ impl Simulation {
         }
         let walls = world.terrain().walls();
         let physics = Physics::new(walls, dt);
-        let b = world.terrain().bounds();
-        // Margin so that a pen or sensor just outside a wall segment still lands on cells.
-        let m = 0.5;
-        let raster = TrailRaster::from_params(
-            Bounds::new(
-                [(b.min.x - m) as f32, (b.min.y - m) as f32],
-                [(b.max.x + m) as f32, (b.max.y + m) as f32],
-            ),
-            &models.trail,
-        )?;
+        let first = new_raster(world, &models.trail)?;
         let coverage = world.patches().coverage()?;
         let layout = models.controller.layout.to_array();
         let rays = layout.map(|s| (Point::new(s.x, s.y), s.direction_degrees.to_radians()));
@@ -365,7 +374,7 @@ impl Simulation {
             seed,
             rays,
             physics,
-            raster,
+            rasters: vec![first],
             coverage,
             robots: Vec::new(),
             next_id: 0,
@@ -383,7 +392,7 @@ impl Simulation {
             models,
         };
         for pose in world.start_poses(seed)? {
-            sim.spawn(pose);
+            sim.spawn(pose)?;
         }
         // The start poses count as swept at time 0.
         for i in 0..sim.robots.len() {
@@ -401,8 +410,19 @@ impl Simulation {
     }
 
     /// Adds a robot at `pose` (validated parameters, so the controller cannot fail).
-    fn spawn(&mut self, pose: Pose) -> RobotId {
+    fn spawn(&mut self, pose: Pose) -> Result<RobotId, SimError> {
         let id = RobotId(self.next_id);
+        let raster = match self.world.spec().run.trails {
+            TrailSharing::Shared => 0,
+            TrailSharing::Private => {
+                // Robot 0 draws on the raster made with the run; each later one gets its own.
+                if id.0 > 0 {
+                    self.rasters
+                        .push(new_raster(&self.world, &self.models.trail)?);
+                }
+                id.0 as usize
+            }
+        };
         self.next_id += 1;
         let body = self.physics.add_robot(&self.models.robot, pose);
         let mut rig = TrailRig::new(
@@ -419,6 +439,7 @@ impl Simulation {
             body,
             controller,
             rig,
+            raster,
             tracks: Tracks::default(),
             target: (0.0, 0.0),
             pose,
@@ -434,7 +455,7 @@ impl Simulation {
             ),
             last: None,
         });
-        id
+        Ok(id)
     }
 
     /// Simulated time, seconds.
@@ -503,9 +524,18 @@ impl Simulation {
         &self.coverage
     }
 
-    /// The shared trail raster.
+    /// The shared trail raster; with private trails (`run.trails = "private"`), robot 0's.
     pub fn trail(&self) -> &TrailRaster {
-        &self.raster
+        &self.rasters[0]
+    }
+
+    /// The raster robot `id` draws on and senses: the shared one, or its own with
+    /// private trails; `None` for an id never used.
+    pub fn trail_of(&self, id: RobotId) -> Option<&TrailRaster> {
+        match self.world.spec().run.trails {
+            TrailSharing::Shared => (id.0 < self.next_id).then(|| &self.rasters[0]),
+            TrailSharing::Private => self.rasters.get(id.0 as usize),
+        }
     }
 
     /// Everything that happened so far, in order.
@@ -557,7 +587,9 @@ impl Simulation {
         self.physics.step();
         self.steps += 1;
         let now = self.time();
-        self.raster.set_time(now);
+        for raster in &mut self.rasters {
+            raster.set_time(now);
+        }
         let full = std::mem::take(&mut self.full_sweep);
         let sweep_distance2 = (SWEEP_DISTANCE * self.world.patches().patch_size()).powi(2);
         for i in 0..self.robots.len() {
@@ -565,7 +597,8 @@ impl Simulation {
             if let Some(p) = self.physics.pose(r.body) {
                 r.pose = p;
             }
-            r.rig.step(&mut self.raster, robot_pose(r.pose), dt as f32);
+            r.rig
+                .step(&mut self.rasters[r.raster], robot_pose(r.pose), dt as f32);
             if r.bump.is_none() {
                 r.bump = self.physics.contact(r.body);
             }
@@ -639,7 +672,7 @@ impl Simulation {
         let chassis = self.models.robot.chassis();
         for r in &mut self.robots {
             let bump = r.bump.take();
-            let (left, right) = r.rig.read(&self.raster);
+            let (left, right) = r.rig.read(&self.rasters[r.raster]);
             if r.failed {
                 continue;
             }
@@ -726,7 +759,7 @@ impl Simulation {
             }
             None => self.random_free_pose()?,
         };
-        let id = self.spawn(pose);
+        let id = self.spawn(pose)?;
         let i = self.robots.len() - 1;
         self.sweep(i, true);
         self.events.push(Event::RobotAdded {
@@ -741,7 +774,7 @@ impl Simulation {
     pub fn remove_robot(&mut self, id: RobotId) -> Result<(), SimError> {
         let i = self.index_of(id)?;
         let mut r = self.robots.remove(i);
-        r.rig.flush(&mut self.raster);
+        r.rig.flush(&mut self.rasters[r.raster]);
         self.physics.remove_robot(r.body);
         self.events.push(Event::RobotRemoved {
             time: self.time(),
@@ -856,7 +889,7 @@ impl Simulation {
         r.tracks = Tracks::default();
         r.bump = None;
         // The stroke up to where it was lifted is drawn; nothing sweeps the jump.
-        r.rig.flush(&mut self.raster);
+        r.rig.flush(&mut self.rasters[r.raster]);
         r.rig.reset_path();
         r.stuck.reset();
         self.sweep(i, true);
@@ -894,8 +927,9 @@ impl Simulation {
             });
     }
 
-    pub(crate) fn raster_mut(&mut self) -> &mut TrailRaster {
-        &mut self.raster
+    /// Every trail raster: faults that act on the floor (erasing) act on all of them.
+    pub(crate) fn rasters_mut(&mut self) -> &mut [TrailRaster] {
+        &mut self.rasters
     }
 }
 

@@ -4,7 +4,7 @@
 use ant_sim::geometry::{OrientedRect, Pose};
 use ant_sim::sim::{Event, RobotId, Simulation, Stop};
 use ant_sim::world::World;
-use ant_sim::world::schema::ControllerKind;
+use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use proptest::prelude::*;
 
 /// A bundled world with a 0.1 s step (the tests run unoptimised), `n` robots if given,
@@ -162,4 +162,47 @@ fn ten_robots_share_the_factory_floor() {
             .iter()
             .any(|e| matches!(e, Event::FaultSkipped { .. }))
     );
+}
+
+/// With private trails each robot draws on and senses a raster of its own; shared, they
+/// all use one. Two robots in the 3 x 4.5 m arena for 120 s.
+#[test]
+fn private_trails_are_each_robots_own() {
+    let mut w = world("arena-3x4.5", Some(2), ControllerKind::Pebbles);
+    let run = |w: &World| {
+        let mut sim = Simulation::new(w, 7).unwrap();
+        sim.run_until(
+            Stop {
+                max_time: 120.0,
+                coverages: None,
+            },
+            &mut (),
+        );
+        sim
+    };
+    let shared = run(&w);
+    let (a, b) = (RobotId(0), RobotId(1));
+    assert!(std::ptr::eq(
+        shared.trail_of(a).unwrap(),
+        shared.trail_of(b).unwrap()
+    ));
+    assert!(shared.trail_of(RobotId(2)).is_none());
+    let together = shared.trail().total_ink();
+
+    let mut spec = w.spec().clone();
+    spec.run.trails = TrailSharing::Private;
+    w = World::from_spec(spec, "private").unwrap();
+    let private = run(&w);
+    let (ta, tb) = (private.trail_of(a).unwrap(), private.trail_of(b).unwrap());
+    assert!(!std::ptr::eq(ta, tb));
+    assert!(std::ptr::eq(private.trail(), ta));
+    let (ia, ib) = (ta.total_ink(), tb.total_ink());
+    assert!(ia > 0.0 && ib > 0.0, "{ia} {ib}");
+    // Each raster holds one robot's trail: about half of what two robots draw together.
+    let each = (ia + ib) / 2.0;
+    assert!(
+        each > 0.3 * together && each < 0.7 * together,
+        "{ia} {ib} vs {together}"
+    );
+    assert!(private.trail_of(RobotId(2)).is_none());
 }

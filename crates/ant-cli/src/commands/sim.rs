@@ -6,12 +6,12 @@ use std::time::Instant;
 
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
 use ant_sim::sim::{Event, Recorder, Simulation, Stop, StopReason};
-use ant_sim::world::schema::ControllerKind;
+use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use ant_sim::world::{self, World};
 use anyhow::Context;
 use serde::Serialize;
 
-use crate::cli::{ControllerArg, SimArgs};
+use crate::cli::{ControllerArg, MarkingsArg, SimArgs};
 use crate::error::Usage;
 use crate::progress;
 
@@ -52,6 +52,8 @@ struct StuckEvent {
 struct Report {
     world: String,
     controller: &'static str,
+    /// `shared` or `private`.
+    trails: &'static str,
     robots: usize,
     seed: u64,
     trials: u64,
@@ -163,6 +165,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let report = Report {
         world: world.origin().to_string(),
         controller: controller_name(world.spec().run.controller),
+        trails: match world.spec().run.trails {
+            TrailSharing::Shared => "shared",
+            TrailSharing::Private => "private",
+        },
         robots: world.robot_count(),
         seed,
         trials: plan.trials,
@@ -219,15 +225,23 @@ fn configure(args: &SimArgs) -> anyhow::Result<World> {
             .with_robot_count(n)
             .map_err(|e| Usage(format!("--robots {n}: {e}")))?;
     }
+    if args.controller.is_none() && args.trails.is_none() {
+        return Ok(world);
+    }
+    let mut spec = world.spec().clone();
     if let Some(c) = args.controller {
-        let mut spec = world.spec().clone();
         spec.run.controller = match c {
             ControllerArg::Pebbles => ControllerKind::Pebbles,
             ControllerArg::NoTrails => ControllerKind::NoTrails,
         };
-        world = World::from_spec(spec, world.origin())?;
     }
-    Ok(world)
+    if let Some(t) = args.trails {
+        spec.run.trails = match t {
+            MarkingsArg::Shared => TrailSharing::Shared,
+            MarkingsArg::Private => TrailSharing::Private,
+        };
+    }
+    Ok(World::from_spec(spec, world.origin())?)
 }
 
 fn fraction_series(results: &[TrialResult], every: f64) -> FractionSeries {
@@ -260,8 +274,8 @@ fn fraction_series(results: &[TrialResult], every: f64) -> FractionSeries {
 fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     writeln!(
         out,
-        "{} with {} robot(s), {} controller, {} trial(s), seed {}, up to {} s simulated",
-        r.world, r.robots, r.controller, r.trials, r.seed, r.duration
+        "{} with {} robot(s), {} controller, {} trails, {} trial(s), seed {}, up to {} s simulated",
+        r.world, r.robots, r.controller, r.trails, r.trials, r.seed, r.duration
     )?;
     writeln!(out, "coverage counts {}", r.coverage_rule)?;
     writeln!(out, "cover time in simulated seconds:")?;

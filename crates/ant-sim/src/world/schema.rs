@@ -326,6 +326,19 @@ pub enum ControllerKind {
     NoTrails,
 }
 
+/// Whose trails a robot senses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrailSharing {
+    /// One trail raster that every robot draws on and senses (the paper's team).
+    #[default]
+    Shared,
+    /// Each robot draws on and senses a raster of its own: the journal's comparison of
+    /// a team that does not share its markings. Memory grows with the robots (one raster
+    /// each, e.g. 8 MB for 10 × 10 m at 5 mm).
+    Private,
+}
+
 /// Run control.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -345,6 +358,10 @@ pub struct RunSpec {
     /// Which controller.
     #[serde(default)]
     pub controller: ControllerKind,
+    /// Whether robots share their trails (`shared`, the default) or each senses only its
+    /// own (`private`).
+    #[serde(default)]
+    pub trails: TrailSharing,
     /// Stuck rule: net displacement below this, metres ...
     #[serde(default = "default_stuck_distance")]
     pub stuck_distance: f64,
@@ -361,6 +378,7 @@ impl Default for RunSpec {
             duration: DEFAULT_DURATION,
             coverages: None,
             controller: ControllerKind::Pebbles,
+            trails: TrailSharing::Shared,
             stuck_distance: DEFAULT_STUCK_DISTANCE,
             stuck_window: DEFAULT_STUCK_WINDOW,
         }
