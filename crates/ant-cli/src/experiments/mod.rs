@@ -25,6 +25,7 @@ pub mod plot;
 pub mod regular;
 pub mod saturation;
 pub mod team;
+pub mod team_floor;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -112,7 +113,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "team",
         source: "journal version, grid study",
         claim: "14 robots on a 25 x 25 grid cover 2.95x faster when they share markings than when each keeps its own",
-        checks: "first cover time private / shared with a bootstrap CI; shared faster (grid only: physics teams with private trails are not modelled)",
+        checks: "first cover time private / shared with a bootstrap CI, on the grid and for ten simulated Pebbles on the factory floor; shared faster",
         run: team::run,
     },
     Spec {

@@ -4,8 +4,8 @@
 //! "the trails also coordinate the ant robots implicitly and allow them to cover terrain
 //! faster than without any communication").
 //!
-//! The grid part runs now; the physics team on the factory floor joins when the physics
-//! simulator can run teams (see [`super::EXPERIMENTS`]).
+//! The physics part, ten simulated Pebbles on the factory floor with shared or private
+//! trails, is [`super::team_floor`].
 
 use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_sim::{GridConfig, Markings, Start};
@@ -61,6 +61,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     let [shared, private] = &runs[..] else {
         unreachable!("two parts")
     };
+    let floor = super::team_floor::run(ctx, PAPER_SPEEDUP)?;
 
     let mut rng = bootstrap::rng(ctx.seed, 2);
     let first_ratio =
@@ -71,7 +72,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         &mut rng,
         "x",
     );
-    let rows = vec![
+    let mut rows = vec![
         Row {
             quantity: "speed-up: first cover time private / shared".into(),
             paper: format!("{PAPER_SPEEDUP}x"),
@@ -99,7 +100,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     ];
     let above_one = |r: &&Estimate| r.ci95[0] > 1.0;
     let detail = |r: &&Estimate| format!("private / shared = {}", fmt_ci(r));
-    let checks = vec![
+    let mut checks = vec![
         Check::on(
             "shared markings cover faster than private ones",
             first_ratio.as_ref(),
@@ -128,9 +129,6 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         ),
         "Private markings: each robot reads and writes only its own counts, so the robots \
          know nothing of each other; they still share the coverage count."
-            .to_string(),
-        "The physics part of this experiment (a team of simulated Pebbles on the factory \
-         floor) is not run yet: it needs the physics simulator's multi-robot runs."
             .to_string(),
     ];
     let (s1, s2) = (
@@ -165,7 +163,11 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             )
         });
     }
-    let missing: Vec<String> = runs.iter().filter_map(GridPart::missing).collect();
+    let mut missing: Vec<String> = runs.iter().filter_map(GridPart::missing).collect();
+    rows.extend(floor.rows);
+    checks.extend(floor.checks);
+    notes.extend(floor.notes);
+    missing.extend(floor.missing);
     let caption = format!(
         "Team cover time of {ROBOTS} robots (modified node counting, k = {k}) on an open \
          {SIDE} x {SIDE} grid, each of the first {coverages} coverages, mean over {trials} \
@@ -208,7 +210,10 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
                 coverages,
                 "the first is the headline; four more show whether the advantage lasts",
             ),
-        ],
+        ]
+        .into_iter()
+        .chain(floor.parameters)
+        .collect(),
         rows,
         checks,
         series: runs.iter().map(GridPart::series).collect(),

@@ -1,0 +1,163 @@
+//! The physics half of `team`: ten simulated Pebbles on the factory floor, sharing their
+//! trails (the paper's team) or each sensing only its own (`run.trails = "private"`),
+//! timed to the team's first coverage. The journal's 2.95x comes from its grid study;
+//! this part asks whether shared trails help a physical team as much.
+
+use ant_sim::world::World;
+use ant_sim::world::schema::TrailSharing;
+
+use super::Context;
+use super::bootstrap;
+use super::output::{Check, Estimate, Parameter, Row, fmt_ci, fmt_num};
+use super::physics_part::{PhysicsPart, PhysicsSetup};
+
+/// The floor: the bundled factory with its ten robots and cleaning.
+pub const WORLD: &str = "factory-25x25";
+
+/// `--quick`: three robots in the 3 x 4.5 m arena, small enough for a debug build.
+pub const QUICK_WORLD: &str = "arena-3x4.5";
+
+/// Robots in the `--quick` team.
+pub const QUICK_ROBOTS: u32 = 3;
+
+/// Trials per trail mode: a first coverage of the ten-robot floor takes about 35 s of
+/// CPU at the physics speed measured when this was written, so 8 + 8 fit the ten-minute
+/// budget on two cores with the grid part.
+pub const TRIALS: u64 = 8;
+
+/// Trials per trail mode in `--quick`.
+pub const QUICK_TRIALS: u64 = 3;
+
+/// Cap per trial, simulated seconds: 30 hours, several times the slowest first coverage
+/// seen (about 8.4 hours).
+pub const MAX_TIME: f64 = 30.0 * 3600.0;
+
+/// What the floor part adds to the `team` report.
+pub struct FloorTeam {
+    /// Paper-vs-measured rows.
+    pub rows: Vec<Row>,
+    /// Direction checks.
+    pub checks: Vec<Check>,
+    /// Parameters of this part.
+    pub parameters: Vec<Parameter>,
+    /// Notes for the reader.
+    pub notes: Vec<String>,
+    /// What an interrupted run left out.
+    pub missing: Vec<String>,
+}
+
+/// `world` with its trails set to `sharing`.
+fn with_trails(world: &World, sharing: TrailSharing) -> anyhow::Result<World> {
+    let mut spec = world.spec().clone();
+    spec.run.trails = sharing;
+    Ok(World::from_spec(spec, world.origin())?)
+}
+
+/// Runs both trail modes on the floor (or the `--quick` arena).
+pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
+    let (name, world) = if ctx.quick {
+        let w = World::bundled(QUICK_WORLD)?.with_robot_count(QUICK_ROBOTS)?;
+        (QUICK_WORLD, w)
+    } else {
+        (WORLD, World::bundled(WORLD)?)
+    };
+    let robots = world.robot_count();
+    let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
+    let mut parts = Vec::new();
+    for (label, sharing) in [
+        ("floor, shared trails", TrailSharing::Shared),
+        ("floor, private trails", TrailSharing::Private),
+    ] {
+        let setup = PhysicsSetup {
+            world: with_trails(&world, sharing)?,
+            coverages: 1,
+            max_time: MAX_TIME,
+            sample: None,
+            stop_when: None,
+        };
+        parts.push(PhysicsPart::run(ctx, label, &setup, trials)?);
+    }
+    let [shared, private] = &parts[..] else {
+        unreachable!("two parts")
+    };
+    let minutes = |p: &PhysicsPart| -> Vec<f64> { p.column(1).iter().map(|s| s / 60.0).collect() };
+    let mut rng = bootstrap::rng(ctx.seed, 3);
+    let ratio = bootstrap::ratio_of_means(&minutes(private), &minutes(shared), &mut rng, "x");
+    let rows = vec![
+        Row {
+            quantity: format!("floor: first cover time, {robots} robots, shared trails"),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&minutes(shared), "min"),
+        },
+        Row {
+            quantity: format!("floor: first cover time, {robots} robots, private trails"),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&minutes(private), "min"),
+        },
+        Row {
+            quantity: "floor: speed-up private / shared".into(),
+            paper: format!("{paper_speedup}x (grid study)"),
+            paper_value: Some(paper_speedup),
+            measured: ratio.clone(),
+        },
+        Row {
+            quantity: "floor: trials not completing coverage 1".into(),
+            paper: "none".into(),
+            paper_value: None,
+            measured: bootstrap::proportion(
+                shared.not_completed(1) + private.not_completed(1),
+                shared.trials.len() + private.trials.len(),
+            ),
+        },
+    ];
+    let checks = vec![Check::on(
+        "floor: shared trails cover faster than private ones",
+        ratio.as_ref(),
+        |r: &&Estimate| r.ci95[0] > 1.0,
+        |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
+    )];
+    let mut notes = vec![format!(
+        "Floor part: {robots} simulated Pebbles on {name} (its start poses, cleaning as the \
+         world file sets it), timed to the team's first coverage, {trials} trials per trail \
+         mode with the same seeds. Private trails give each robot its own raster: it draws \
+         on and senses only that one, so the robots know of each other only by bumping and \
+         by their IR rangers."
+    )];
+    if let Some(r) = &ratio {
+        notes.push(if r.ci95[0] > 1.0 {
+            format!(
+                "On the floor, private trails take {}x as long as shared ones.",
+                fmt_num(r.value)
+            )
+        } else {
+            format!(
+                "On the floor, shared trails are not measurably faster than private ones \
+                 (private / shared = {}): the grid study's advantage does not carry over to \
+                 our model of the floor. Reported, not tuned.",
+                fmt_ci(r)
+            )
+        });
+    }
+    Ok(FloorTeam {
+        rows,
+        checks,
+        parameters: vec![
+            Parameter::new("floor world", name, "the paper's factory floor (VIII)"),
+            Parameter::new("floor robots", robots, "the world file's team"),
+            Parameter::new(
+                "floor trials",
+                trials,
+                "per trail mode; a ten-robot first coverage costs ~35 s of CPU",
+            ),
+            Parameter::new(
+                "floor max_time",
+                format!("{MAX_TIME} s"),
+                "cap per trial, several times the slowest first coverage seen",
+            ),
+        ],
+        notes,
+        missing: parts.iter().filter_map(PhysicsPart::missing).collect(),
+    })
+}
