@@ -38,12 +38,16 @@ pub const DEFAULT_SPEED_GAIN: f64 = 4.0;
 /// Default top speed, m/s. To be calibrated.
 pub const DEFAULT_MAX_SPEED: f64 = 0.25;
 /// Default half-width of the band next to ±π in which the turn direction is held, rad
-/// (20°). Not in the paper: a combined vector pointing straight back flips between
-/// about +179° and −179° from tick to tick, the drive turns left, then right, and with
-/// its cosine slowdown never moves forward — the robot dithered in a corner for good
-/// (2 × 2.5 m arena, seed 3). 20° is wide enough to cover that flip-flop and narrow
-/// enough that any vector less than 160° off the nose is followed as it is.
-pub const DEFAULT_TURN_HOLD_BAND: f64 = 20.0 * std::f64::consts::PI / 180.0;
+/// (90°: every heading behind the robot). Not in the paper. A combined vector behind the
+/// robot makes it turn on the spot (the drive's cosine slowdown stops it), and in a corner
+/// the small sideways part of that vector changes sign as the robot turns: with no hold it
+/// flipped between about +179° and −179° and the robot dithered for good (2 × 2.5 m arena,
+/// seed 3); with a 20° band it still swung between +130° and −157° for good, the walls
+/// and its own fresh trail taking turns (arena, seed 1, trial 131 of 200: stuck from
+/// 300 s, coverage 1 never completed in 12 000 s). Holding the direction while the target
+/// stays behind — turn one way until the robot can move forward again — ends both: see
+/// worlds/README.md for the measured stuck rates.
+pub const DEFAULT_TURN_HOLD_BAND: f64 = std::f64::consts::FRAC_PI_2;
 
 /// The weighted average `(wo·obstacle + wt·trail) / (wo + wt)`; the zero vector if both
 /// weights are zero (which validation refuses).
@@ -76,15 +80,16 @@ pub fn command(combined: Vec2, speed_gain: f64, max_speed: f64) -> Command {
     }
 }
 
-/// `heading` with the turn direction held near ±π (hysteresis): if `heading` is within
-/// `band` of ±π and points the other way round from `previous` (the heading of the
-/// previous tick; 0 for none), it is mirrored to the same side as `previous`, so that a
-/// direction straight behind is reached by turning one way consistently. The result is
-/// in (−π, π] like `heading`; outside the band, `heading` is returned unchanged.
+/// `heading` with the turn direction held near ±π (hysteresis): if `heading` and
+/// `previous` (the heading of the previous tick; 0 for none) are both within `band` of ±π
+/// and point opposite ways round, `heading` is mirrored to the side of `previous`, so that
+/// a robot turning on the spot towards a direction behind it keeps turning the same way
+/// until that direction comes out of the band. The result is in (−π, π] like `heading`;
+/// otherwise `heading` is returned unchanged.
 pub fn hold_turn(heading: f64, previous: f64, band: f64) -> f64 {
     use std::f64::consts::PI;
-    let behind = heading.abs() > PI - band;
-    if behind && heading * previous < 0.0 {
+    let behind = |h: f64| h.abs() > PI - band;
+    if behind(heading) && behind(previous) && heading * previous < 0.0 {
         if previous > 0.0 {
             heading.abs()
         } else {
@@ -127,8 +132,8 @@ mod tests {
 
     #[test]
     fn headings_outside_the_band_are_followed() {
-        let band = DEFAULT_TURN_HOLD_BAND;
-        // 150° left after a right turn: outside the band, so it turns left.
+        let band = 20f64.to_radians();
+        // 150° left after a right turn: outside a 20° band, so it turns left.
         assert_eq!(
             hold_turn(150f64.to_radians(), -3.0, band),
             150f64.to_radians()
@@ -136,10 +141,33 @@ mod tests {
         assert_eq!(hold_turn(-0.3, 0.5, band), -0.3);
         // Inside the band but on the same side as before: unchanged.
         assert_eq!(hold_turn(3.0, 2.9, band), 3.0);
-        // No previous turn: unchanged; a zero band switches the hold off.
+        // No previous turn, or a previous one in front: unchanged; a zero band switches
+        // the hold off.
         assert_eq!(hold_turn(-3.1, 0.0, band), -3.1);
+        assert_eq!(hold_turn(-3.1, 0.3, DEFAULT_TURN_HOLD_BAND), -3.1);
         assert_eq!(hold_turn(-3.1, 3.1, 0.0), -3.1);
-        assert!((DEFAULT_TURN_HOLD_BAND.to_degrees() - 20.0).abs() < 1e-12);
+        assert_eq!(DEFAULT_TURN_HOLD_BAND, std::f64::consts::FRAC_PI_2);
+    }
+
+    /// The corner trap of the 2 × 2.5 m arena (seed 1, trial 131): turning left on the
+    /// spot from 130°, the vector swung to −157° and back to +140° every six ticks. With
+    /// the default band the robot keeps turning left while the target is behind it, and
+    /// follows it again once it comes in front.
+    #[test]
+    fn a_turn_on_the_spot_keeps_its_direction_while_the_target_is_behind() {
+        let band = DEFAULT_TURN_HOLD_BAND;
+        let mut previous = 0.0;
+        let mut out = Vec::new();
+        for raw in [
+            140.0, 144.0, -157.0, -180.0, -174.0, 144.0, -120.0, -60.0, 20.0f64,
+        ] {
+            previous = hold_turn(raw.to_radians(), previous, band);
+            out.push(previous.to_degrees().round());
+        }
+        assert_eq!(
+            out,
+            [140.0, 144.0, 157.0, 180.0, 174.0, 144.0, 120.0, -60.0, 20.0]
+        );
     }
 
     #[test]

@@ -41,7 +41,7 @@ pub struct PebblesParams {
     pub max_speed: f64,
     /// Half-width of the band next to ±π in which the heading keeps the previous tick's
     /// turn direction, rad ([`DEFAULT_TURN_HOLD_BAND`], see
-    /// [`combination::hold_turn`]); `0 <= turn_hold_band < π/2`; 0 switches it off.
+    /// [`combination::hold_turn`]); `0 <= turn_hold_band <= π/2`; 0 switches it off.
     pub turn_hold_band: f64,
     /// Bump recovery.
     pub bump: BumpParams,
@@ -102,8 +102,8 @@ impl PebblesParams {
         check(
             "turn_hold_band",
             band,
-            (0.0..std::f64::consts::FRAC_PI_2).contains(&band),
-            "0 <= turn_hold_band < pi/2",
+            (0.0..=std::f64::consts::FRAC_PI_2).contains(&band),
+            "0 <= turn_hold_band <= pi/2",
         )?;
         self.bump.validate()?;
         self.drive.validate()
