@@ -175,20 +175,20 @@ impl Cleaner {
                 [c0[0] - c[0], c0[1] - c[1]]
             });
             let swept = Shape::swept_rect(c, now.u, now.v, a, b, s);
+            let reduce = |v: u16| ((u32::from(v) * keep) >> 16) as u16;
             if keep == 0 || before.is_none() {
-                raster.update_in(&swept, |v| *v = ((u32::from(*v) * keep) >> 16) as u16);
+                raster.reduce_in(&swept, |_, _, v| reduce(v));
                 continue;
             }
             // Partial removal reduces only cells the area has newly moved onto (not in
             // the start rectangle, centre c + s), so a cell is reduced once per pass.
             let start = Shape::rect([c[0] + s[0], c[1] + s[1]], now.u, now.v, a, b);
             let g = *raster.grid();
-            swept.for_each_span(&g, |r, c0, c1| {
-                let y = g.row_centre(r);
-                for (k, cell) in raster.row_mut(r)[c0..=c1].iter_mut().enumerate() {
-                    if !start.contains([g.col_centre(c0 + k), y]) {
-                        *cell = ((u32::from(*cell) * keep) >> 16) as u16;
-                    }
+            raster.reduce_in(&swept, |r, c, v| {
+                if start.contains([g.col_centre(c), g.row_centre(r)]) {
+                    v
+                } else {
+                    reduce(v)
                 }
             });
         }

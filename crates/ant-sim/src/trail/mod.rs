@@ -13,6 +13,8 @@
 //! - [`cleaning`]: [`Cleaner`], trail removal under areas of the body.
 //! - [`pose`]: [`RobotPose`] and the robot frame.
 //! - [`rig`]: [`TrailRig`], one robot's pen, sensors and cleaner stepped together.
+//! - `occupancy` (internal): which small blocks of the raster hold ink, so sensors and
+//!   cleaning areas over white floor read nothing.
 //!
 //! Coordinates are world metres in `f32` (rapier2d's precision: 2 µm at 25 m), time is
 //! `f64` seconds. Per step, in this order: `raster.set_time(t)` once, then for each robot
@@ -37,6 +39,7 @@
 
 pub mod cleaning;
 pub mod error;
+mod occupancy;
 pub mod pen;
 pub mod pose;
 pub mod proximeter;

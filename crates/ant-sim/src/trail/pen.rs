@@ -296,13 +296,13 @@ fn stroke(raster: &mut TrailRaster, a: P2, b: P2, len: f32, width: f32, amount: 
     // is inked by exactly one of them, whatever the rounding).
     let g = *raster.grid();
     let shape = Shape::rect(mid, d, [-d[1], d[0]], len / 2.0 + g.cell, width / 2.0);
-    shape.for_each_span(&g, |r, c0, c1| {
+    raster.update_in(&shape, |r, c, v| {
         let y = g.row_centre(r) - a[1];
-        for (k, v) in raster.row_mut(r)[c0..=c1].iter_mut().enumerate() {
-            let along = (g.col_centre(c0 + k) - a[0]) * d[0] + y * d[1];
-            if (0.0..len).contains(&along) {
-                *v = v.saturating_add(add).min(cap);
-            }
+        let along = (g.col_centre(c) - a[0]) * d[0] + y * d[1];
+        if (0.0..len).contains(&along) {
+            v.saturating_add(add).min(cap)
+        } else {
+            v
         }
     });
 }

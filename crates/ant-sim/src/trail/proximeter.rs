@@ -12,6 +12,8 @@
 //! previous sample (the hexagon a rectangle sweeps when it translates; the footprint keeps
 //! the current heading, and the eight share one sweep direction, errors below 0.3 mm at
 //! 60 Hz), and a 2 mm line crossed between two physics steps is not missed (tested).
+//! Each array first tests one box holding its four swept footprints against the raster's
+//! occupancy map: over white floor there is nothing to hold, and nothing is read.
 //! [`ProximeterBank::read`] thresholds the held values, counts the sensing proximeters per
 //! side, and resets them.
 //!
@@ -165,6 +167,9 @@ pub struct ProximeterBank {
     centres: [[f32; 2]; 2 * PROXIMETERS_PER_ARRAY],
     /// Mean of the centres: its shift sets the sweep direction shared by all eight.
     middle: [f32; 2],
+    /// Per array, the box `(centre, half size)` in the robot frame that holds its
+    /// footprints' centres, for one bounding test per array and sample.
+    arrays: [([f32; 2], [f32; 2]); 2],
     half: [f32; 2],
     threshold: f32,
     held: [f32; 2 * PROXIMETERS_PER_ARRAY],
@@ -181,9 +186,22 @@ impl ProximeterBank {
         let middle = centres
             .iter()
             .fold([0.0, 0.0], |m, c| [m[0] + c[0] / n, m[1] + c[1] / n]);
+        let bounds = |cs: &[[f32; 2]; PROXIMETERS_PER_ARRAY]| {
+            let lo = cs
+                .iter()
+                .fold([f32::MAX; 2], |m, c| [m[0].min(c[0]), m[1].min(c[1])]);
+            let hi = cs
+                .iter()
+                .fold([f32::MIN; 2], |m, c| [m[0].max(c[0]), m[1].max(c[1])]);
+            (
+                [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0],
+                [(hi[0] - lo[0]) / 2.0, (hi[1] - lo[1]) / 2.0],
+            )
+        };
         ProximeterBank {
             centres,
             middle,
+            arrays: [bounds(&params.left_m), bounds(&params.right_m)],
             half: params.footprint_m.map(|s| s / 2.0),
             threshold: params.threshold,
             held: [0.0; 2 * PROXIMETERS_PER_ARRAY],
@@ -204,6 +222,7 @@ impl ProximeterBank {
     /// [`Self::sample`] with the pose's frame already computed (finite pose).
     pub(crate) fn sample_framed(&mut self, raster: &TrailRaster, pose: RobotPose, now: Frame) {
         let before = self.last.filter(|(p, _)| pose.follows(p)).map(|(_, f)| f);
+        self.last = Some((pose, now));
         let [a, b] = self.half;
         let shift = |local: [f32; 2], c: [f32; 2]| {
             before.map_or([0.0, 0.0], |f| {
@@ -211,19 +230,30 @@ impl ProximeterBank {
                 [c0[0] - c[0], c0[1] - c[1]]
             })
         };
-        let axes = SweepAxes::new(
-            now.u,
-            now.v,
-            a,
-            b,
-            shift(self.middle, now.to_world(self.middle)),
-        );
-        for (held, &local) in self.held.iter_mut().zip(&self.centres) {
-            let c = now.to_world(local);
-            let swept = axes.shape(c, shift(local, c));
-            *held = held.max(raster.to_darkness(raster.max_in(&swept)));
+        let mut axes = None;
+        for (side, &(centre, spread)) in self.arrays.iter().enumerate() {
+            // Over white floor the darkest cell is 0 and the held values stay as they are.
+            let [x_lo, y_lo, x_hi, y_hi] = swept_box(now, before, centre, spread, [a, b]);
+            if !raster.may_hold_ink_in_box(x_lo, y_lo, x_hi, y_hi) {
+                continue;
+            }
+
+            let axes: &SweepAxes = axes.get_or_insert_with(|| {
+                SweepAxes::new(
+                    now.u,
+                    now.v,
+                    a,
+                    b,
+                    shift(self.middle, now.to_world(self.middle)),
+                )
+            });
+            let k = side * PROXIMETERS_PER_ARRAY..(side + 1) * PROXIMETERS_PER_ARRAY;
+            for (held, &local) in self.held[k.clone()].iter_mut().zip(&self.centres[k]) {
+                let c = now.to_world(local);
+                let swept = axes.shape(c, shift(local, c));
+                *held = held.max(raster.to_darkness(raster.max_in(&swept)));
+            }
         }
-        self.last = Some((pose, now));
     }
 
     /// The read command: thresholds the held values, resets them to zero and returns how
@@ -247,6 +277,43 @@ impl ProximeterBank {
     pub fn reset_path(&mut self) {
         self.last = None;
     }
+}
+
+/// A world box `[x_lo, y_lo, x_hi, y_hi]` holding what footprints of half size `foot`
+/// whose centres lie in the robot-frame box `centre ± spread` sweep from the pose
+/// `before` (if any) to `now`, as [`SweepAxes`] shapes scan it.
+///
+/// It is built in the robot frame at `now` (axes `u`, `v`): a swept footprint lies in the
+/// `u`-`v` rectangle holding its two ends (the shapes' `u` and `v` slabs), both ends have
+/// the current heading, and the before-end's centre lies in the box `centre ± spread`
+/// carried by the step's motion.
+fn swept_box(
+    now: Frame,
+    before: Option<Frame>,
+    centre: [f32; 2],
+    spread: [f32; 2],
+    foot: [f32; 2],
+) -> [f32; 4] {
+    let dot = |p: [f32; 2], q: [f32; 2]| p[0] * q[0] + p[1] * q[1];
+    // Centre ranges [lo, hi] along u and v.
+    let (mut ul, mut uh) = (centre[0] - spread[0], centre[0] + spread[0]);
+    let (mut vl, mut vh) = (centre[1] - spread[1], centre[1] + spread[1]);
+    if let Some(f) = before {
+        let c = f.to_world(centre);
+        let d = [c[0] - now.origin[0], c[1] - now.origin[1]];
+        let (cu, cv) = (dot(d, now.u), dot(d, now.v));
+        let eu = spread[0] * dot(f.u, now.u).abs() + spread[1] * dot(f.v, now.u).abs();
+        let ev = spread[0] * dot(f.u, now.v).abs() + spread[1] * dot(f.v, now.v).abs();
+        ul = ul.min(cu - eu);
+        uh = uh.max(cu + eu);
+        vl = vl.min(cv - ev);
+        vh = vh.max(cv + ev);
+    }
+    let (hu, hv) = ((uh - ul) / 2.0 + foot[0], (vh - vl) / 2.0 + foot[1]);
+    let o = now.to_world([(ul + uh) / 2.0, (vl + vh) / 2.0]);
+    let ex = hu * now.u[0].abs() + hv * now.v[0].abs();
+    let ey = hu * now.u[1].abs() + hv * now.v[1].abs();
+    [o[0] - ex, o[1] - ey, o[0] + ex, o[1] + ey]
 }
 
 #[cfg(test)]

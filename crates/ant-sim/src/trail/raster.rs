@@ -28,8 +28,14 @@
 //! once per half-life (`t - t0 = h`) every stored value is halved and `g` returns to 1.
 //! That is one pass over the raster per half-life, at times fixed by `h` alone, so results
 //! do not depend on which cells were read or recorded in between.
+//!
+//! **Occupancy**: beside the cells the raster keeps one bit per 2 × 2 cells saying
+//! whether any of them holds ink (`occupancy`), exact at all times because every write
+//! goes through one row-span writer. Sensing and cleaning skip what lies over white
+//! blocks, which is most of a large terrain for a long time, without reading the cells.
 
 use super::error::{TrailError, check_range, wide};
+use super::occupancy::{BLOCK_CELLS, Occupancy};
 use super::scan::{Grid, Shape};
 
 /// Default cell size: 5 mm (see the module docs for the reason).
@@ -130,6 +136,8 @@ pub struct DownsampledView {
 pub struct TrailRaster {
     grid: Grid,
     cells: Vec<u16>,
+    /// Which blocks of cells hold ink; kept by [`Self::write_span`], the one writer.
+    occupancy: Occupancy,
     time_s: f64,
     half_life_s: Option<f64>,
     /// Start of the current half-life epoch (when every cell was last halved).
@@ -154,6 +162,7 @@ impl TrailRaster {
                 rows,
             },
             cells: vec![0; cols * rows],
+            occupancy: Occupancy::new(cols, rows),
             time_s: 0.0,
             half_life_s: None,
             epoch_s: 0.0,
@@ -259,6 +268,7 @@ impl TrailRaster {
             for v in &mut self.cells {
                 *v = v.checked_shr(k).unwrap_or(0);
             }
+            self.occupancy.rebuild(&self.cells, self.grid.cols);
             self.epoch_s += halvings * h;
         }
         self.gain = (-(t_s - self.epoch_s) / h).exp2() as f32;
@@ -310,23 +320,97 @@ impl TrailRaster {
         &self.grid
     }
 
-    /// Applies `f` to every stored value whose cell centre lies in `shape`.
+    /// The one writer of cells: sets each stored value `v` of cells `c0..=c1` (clipped
+    /// by the caller) of row `r` to `f(col, v)` and keeps the occupancy map exact.
     #[inline]
-    pub(crate) fn update_in(&mut self, shape: &Shape, mut f: impl FnMut(&mut u16)) {
-        let (cells, cols) = (&mut self.cells, self.grid.cols);
-        shape.for_each_span(&self.grid, |r, c0, c1| {
-            cells[r * cols + c0..=r * cols + c1]
-                .iter_mut()
-                .for_each(&mut f);
+    fn write_span(&mut self, r: usize, c0: usize, c1: usize, mut f: impl FnMut(usize, u16) -> u16) {
+        const B: usize = BLOCK_CELLS;
+        let (cols, rows) = (self.grid.cols, self.grid.rows);
+        let row = &mut self.cells[r * cols..(r + 1) * cols];
+        let mut cleared = false;
+        for (k, v) in row[c0..=c1].iter_mut().enumerate() {
+            let old = *v;
+            *v = f(c0 + k, old);
+            cleared |= old != 0 && *v == 0;
+        }
+        for b in c0 / B..=c1 / B {
+            let part =
+                &self.cells[r * cols..(r + 1) * cols][(b * B).max(c0)..=((b + 1) * B - 1).min(c1)];
+            if part.iter().any(|&v| v != 0) {
+                self.occupancy.set(r, b * B, true);
+            } else if cleared {
+                // This part is white now; the block is if its other cells are too.
+                let (r0, x0) = (r / B * B, b * B);
+                let (r1, x1) = ((r0 + B).min(rows), (x0 + B).min(cols));
+                let cells = &self.cells;
+                if (r0..r1).all(|q| cells[q * cols + x0..q * cols + x1].iter().all(|&v| v == 0)) {
+                    self.occupancy.set(r, b * B, false);
+                }
+            }
+        }
+    }
+
+    /// Sets every stored value `v` whose cell (`row`, `col`) has its centre in `shape`
+    /// to `f(row, col, v)`.
+    #[inline]
+    pub(crate) fn update_in(&mut self, shape: &Shape, mut f: impl FnMut(usize, usize, u16) -> u16) {
+        let g = self.grid;
+        shape.for_each_span(&g, |r, c0, c1| {
+            self.write_span(r, c0, c1, |c, v| f(r, c, v))
         });
+    }
+
+    /// [`Self::update_in`] for an `f` that keeps white cells white (`f(_, _, 0) == 0`:
+    /// erasing, cleaning), which skips the shape when no ink lies under it.
+    #[inline]
+    pub(crate) fn reduce_in(&mut self, shape: &Shape, mut f: impl FnMut(usize, usize, u16) -> u16) {
+        if !self.may_hold_ink(shape) {
+            return;
+        }
+        let g = self.grid;
+        shape.for_each_span(&g, |r, c0, c1| {
+            // A white span stays white; skipping it also leaves its cache lines alone.
+            if self.occupancy.any_in_span(r, c0, c1) {
+                self.write_span(r, c0, c1, |c, v| f(r, c, v));
+            }
+        });
+    }
+
+    /// Whether any cell near `shape` may hold ink: `false` means every cell whose centre
+    /// lies in it is white.
+    #[inline]
+    pub(crate) fn may_hold_ink(&self, shape: &Shape) -> bool {
+        let [x_lo, y_lo, x_hi, y_hi] = shape.bounding_box();
+        self.may_hold_ink_in_box(x_lo, y_lo, x_hi, y_hi)
+    }
+
+    /// Whether any cell whose centre lies in the world box `[x_lo, x_hi] × [y_lo, y_hi]`
+    /// may hold ink (`false`: all of them are white). The box is widened by half a
+    /// cell, far more than the rounding of the shapes' own cell bounds (a few µm), so a
+    /// shape inside the box never reaches a cell the test did not look at.
+    #[inline]
+    pub(crate) fn may_hold_ink_in_box(&self, x_lo: f32, y_lo: f32, x_hi: f32, y_hi: f32) -> bool {
+        let g = &self.grid;
+        // Centres of cell j lie at j + 1/2 in these units; -1 and +0 widen by 1/2.
+        let to_x = |x: f32| (x - g.x0) * g.inv_cell;
+        let to_y = |y: f32| (y - g.y0) * g.inv_cell;
+        self.occupancy
+            .any_in(to_x(x_lo) - 1.0, to_y(y_lo) - 1.0, to_x(x_hi), to_y(y_hi))
     }
 
     /// The darkest stored value among the cells whose centres lie in `shape`.
     #[inline]
     pub(crate) fn max_in(&self, shape: &Shape) -> u16 {
+        if !self.may_hold_ink(shape) {
+            return 0;
+        }
         let (cells, cols) = (&self.cells, self.grid.cols);
         let mut m = 0u16;
         shape.for_each_span(&self.grid, |r, c0, c1| {
+            // Rows of white blocks are not read: reading the raster is what costs.
+            if !self.occupancy.any_in_span(r, c0, c1) {
+                return;
+            }
             m = cells[r * cols + c0..=r * cols + c1]
                 .iter()
                 .copied()
@@ -335,17 +419,10 @@ impl TrailRaster {
         m
     }
 
-    /// Mutable access to the stored values of one row.
-    #[inline]
-    pub(crate) fn row_mut(&mut self, r: usize) -> &mut [u16] {
-        let cols = self.grid.cols;
-        &mut self.cells[r * cols..(r + 1) * cols]
-    }
-
     /// Clears every cell whose centre lies in `rect` (paper section VI-B-3: sheets of
     /// white paper laid over trails). Parts off the raster are ignored.
     pub fn erase_rect(&mut self, rect: &WorldRect) {
-        self.update_in(&rect.shape(), |v| *v = 0);
+        self.reduce_in(&rect.shape(), |_, _, _| 0);
     }
 
     /// Adds darkness `amount` (clamped at 1) to every cell whose centre lies in `rect`:
@@ -353,7 +430,7 @@ impl TrailRaster {
     /// a known place).
     pub fn darken_rect(&mut self, rect: &WorldRect, amount: f32) {
         let (add, cap) = self.to_stored(amount.clamp(0.0, 1.0));
-        self.update_in(&rect.shape(), |v| *v = v.saturating_add(add).min(cap));
+        self.update_in(&rect.shape(), |_, _, v| v.saturating_add(add).min(cap));
     }
 
     /// Sets every cell to darkness `d` (clamped to `[0, 1]`); `fill(1.0)` saturates the
@@ -361,6 +438,7 @@ impl TrailRaster {
     pub fn fill(&mut self, d: f32) {
         let (s, _) = self.to_stored(d.clamp(0.0, 1.0));
         self.cells.fill(s);
+        self.occupancy.rebuild(&self.cells, self.grid.cols);
     }
 
     /// Total ink on the terrain: the sum of darkness times cell area, m² of full black.
@@ -416,6 +494,7 @@ impl TrailRaster {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     fn raster(w: f32, h: f32, cell: f32) -> TrailRaster {
         TrailRaster::new(Bounds::new([0.0, 0.0], [w, h]), cell).unwrap()
@@ -543,6 +622,130 @@ mod tests {
         assert_eq!(r.total_ink(), 0.0);
         r.set_time(10.0);
         assert_eq!(r.time(), 1e6);
+    }
+
+    /// One write to a raster, for the occupancy property below.
+    #[derive(Debug, Clone)]
+    enum Op {
+        Darken(WorldRect, f32),
+        Erase(WorldRect),
+        Fill(f32),
+        /// A pen and a cleaner (full or partial removal) driven from a pose by a step.
+        Drive {
+            from: [f32; 3],
+            step: [f32; 3],
+            steps: usize,
+            removal: f32,
+        },
+        Time(f64),
+    }
+
+    fn rect() -> impl Strategy<Value = WorldRect> {
+        (
+            -0.1f32..0.7,
+            -0.1f32..0.6,
+            0.0f32..0.3,
+            0.0f32..0.2,
+            -3.2f32..3.2,
+        )
+            .prop_map(|(x, y, w, h, angle)| WorldRect {
+                center: [x, y],
+                size: [w, h],
+                angle,
+            })
+    }
+
+    fn op() -> impl Strategy<Value = Op> {
+        prop_oneof![
+            4 => (rect(), 0.0f32..1.0).prop_map(|(r, d)| Op::Darken(r, d)),
+            2 => rect().prop_map(Op::Erase),
+            1 => prop_oneof![Just(0.0f32), 0.0f32..1.0].prop_map(Op::Fill),
+            4 => (
+                (0.0f32..0.6, 0.0f32..0.5, -3.2f32..3.2),
+                (-0.02f32..0.02, -0.02f32..0.02, -0.1f32..0.1),
+                1usize..40,
+                prop_oneof![Just(1.0f32), 0.1f32..1.0],
+            )
+                .prop_map(|(f, s, steps, removal)| Op::Drive {
+                    from: [f.0, f.1, f.2],
+                    step: [s.0, s.1, s.2],
+                    steps,
+                    removal,
+                }),
+            2 => (1.0f64..600.0).prop_map(Op::Time),
+        ]
+    }
+
+    /// Whether the occupancy bit of every block is exactly "some cell is not white".
+    fn occupancy_is_exact(r: &TrailRaster) -> Result<(), TestCaseError> {
+        use crate::trail::occupancy::BLOCK_CELLS as B;
+        for row in 0..r.rows() {
+            for col in 0..r.cols() {
+                let (r0, c0) = (row / B * B, col / B * B);
+                let inked = (r0..(r0 + B).min(r.rows()))
+                    .any(|q| (c0..(c0 + B).min(r.cols())).any(|c| r.cells[q * r.cols() + c] != 0));
+                prop_assert_eq!(r.occupancy.get(row, col), inked, "cell {} {}", row, col);
+            }
+        }
+        Ok(())
+    }
+
+    /// The darkest cell under `shape`, scanning every span (no occupancy test).
+    fn max_by_scan(r: &TrailRaster, shape: &Shape) -> u16 {
+        let mut m = 0;
+        shape.for_each_span(&r.grid, |row, c0, c1| {
+            m = r.cells[row * r.cols() + c0..=row * r.cols() + c1]
+                .iter()
+                .fold(m, |a, &v| a.max(v));
+        });
+        m
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// After any sequence of writes — deposits, erasures, fills, a pen and cleaning
+        /// areas driving about, evaporation — the occupancy map agrees with a scan of
+        /// every cell, and sampling with it finds the same darkest cell as without it.
+        #[test]
+        fn occupancy_agrees_with_the_cells(ops in prop::collection::vec(op(), 1..12), probes in prop::collection::vec(rect(), 8)) {
+            use crate::trail::{Cleaner, CleaningParams, Pen, PenParams, RobotPose};
+            use ant_core::rng::{self, Purpose};
+            // 121 x 101 cells: partial blocks at the far edges.
+            let mut r = TrailRaster::new(Bounds::new([0.0, 0.0], [0.605, 0.505]), 0.005)
+                .unwrap()
+                .with_evaporation(Some(30.0))
+                .unwrap();
+            for op in &ops {
+                match op {
+                    Op::Darken(rect, d) => r.darken_rect(rect, *d),
+                    Op::Erase(rect) => r.erase_rect(rect),
+                    Op::Fill(d) => r.fill(*d),
+                    Op::Time(dt) => r.set_time(r.time() + dt),
+                    Op::Drive { from, step, steps, removal } => {
+                        let mut pen = Pen::new(&PenParams::default(), rng::stream(1, Purpose::Ink));
+                        let mut cleaner = Cleaner::new(&CleaningParams {
+                            enabled: true,
+                            removal: *removal,
+                            ..CleaningParams::default()
+                        });
+                        for i in 0..*steps {
+                            let k = i as f32;
+                            let pose = RobotPose::new(from[0] + k * step[0], from[1] + k * step[1], from[2] + k * step[2]);
+                            cleaner.step(&mut r, pose);
+                            pen.step(&mut r, pose, 1.0 / 60.0);
+                        }
+                    }
+                }
+                occupancy_is_exact(&r)?;
+            }
+            for p in probes.iter().map(WorldRect::shape) {
+                prop_assert_eq!(r.max_in(&p), max_by_scan(&r, &p));
+                if !r.may_hold_ink(&p) {
+                    prop_assert_eq!(max_by_scan(&r, &p), 0);
+                }
+            }
+        }
     }
 
     #[test]

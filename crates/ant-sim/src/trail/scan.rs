@@ -140,6 +140,8 @@ impl SweepAxes {
     pub fn shape(&self, c: P2, s: P2) -> Shape {
         let mut shape = Shape {
             cols: [ColumnSlab::NONE; 3],
+            x_lo: 0.0,
+            x_hi: 0.0,
             y_lo: c[1] - self.ey + fmin(s[1], 0.0),
             y_hi: c[1] + self.ey + fmax(s[1], 0.0),
             slabs: [([0.0; 2], 0.0, 0.0); 3],
@@ -151,6 +153,13 @@ impl SweepAxes {
             );
             let (lo, hi) = (d - ax.ext + fmin(ds, 0.0), d + ax.ext + fmax(ds, 0.0));
             shape.slabs[k] = (ax.n, lo, hi);
+            if k < 2 {
+                // The `u` and `v` slabs bound the shape by a rectangle (`p = (u·p) u +
+                // (v·p) v`): its extent along world `x` bounds every row's cells.
+                let (x0, x1) = (lo * ax.n[0], hi * ax.n[0]);
+                shape.x_lo += fmin(x0, x1);
+                shape.x_hi += fmax(x0, x1);
+            }
             if ax.inv == 0.0 {
                 // Horizontal slab: bounds the rows (n.y is ±1).
                 let (y0, y1) = (lo * ax.n[1], hi * ax.n[1]);
@@ -192,6 +201,10 @@ impl ColumnSlab {
 pub(crate) struct Shape {
     /// The slabs as bounds on `x` per row ([`ColumnSlab::NONE`] for horizontal ones).
     cols: [ColumnSlab; 3],
+    /// `x` range of the rectangle the `u` and `v` slabs bound (the third slab may cut
+    /// the shape short of it).
+    x_lo: f32,
+    x_hi: f32,
     /// `y` range: the bounding box, narrowed by horizontal slabs.
     y_lo: f32,
     y_hi: f32,
@@ -212,6 +225,12 @@ impl Shape {
     #[inline]
     pub fn rect(c: P2, u: P2, v: P2, a: f32, b: f32) -> Shape {
         Shape::swept_rect(c, u, v, a, b, [0.0, 0.0])
+    }
+
+    /// A box `[x_lo, y_lo, x_hi, y_hi]` (world) holding the whole shape.
+    #[inline]
+    pub fn bounding_box(&self) -> [f32; 4] {
+        [self.x_lo, self.y_lo, self.x_hi, self.y_hi]
     }
 
     /// Whether world point `p` lies in the shape (boundary included).
