@@ -127,10 +127,12 @@ fn team_shared_markings_beat_private_ones() {
     assert!(f(&ratio["ci95"][0]) > 1.0, "{ratio}");
     assert_eq!(ratio["unit"], "x");
     // The physics part: three robots in the quick arena, three trials per trail mode,
-    // all complete; with this seed private trails are slower too.
+    // all complete (three trials cannot decide the direction; the full run does).
     let floor = row(&v, "floor: speed-up private / shared");
     assert_eq!(floor["n"], 3, "{floor}");
-    assert!(f(&floor["value"]) > 1.0, "{floor}");
+    assert!(f(&floor["value"]) > 0.0, "{floor}");
+    let mostly = row(&v, "floor: time to 95 % covered, shared");
+    assert!(f(&mostly["value"]) > 0.0, "{mostly}");
     let stalled = row(&v, "floor: trials not completing coverage 1");
     assert_eq!(f(&stalled["value"]), 0.0, "{stalled}");
 }

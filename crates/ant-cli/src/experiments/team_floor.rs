@@ -9,7 +9,7 @@ use ant_sim::world::schema::TrailSharing;
 use super::Context;
 use super::bootstrap;
 use super::output::{Check, Estimate, Parameter, Row, fmt_ci, fmt_num};
-use super::physics_part::{PhysicsPart, PhysicsSetup};
+use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
 
 /// The floor: the bundled factory with its ten robots and cleaning.
 pub const WORLD: &str = "factory-25x25";
@@ -31,6 +31,19 @@ pub const QUICK_TRIALS: u64 = 3;
 /// Cap per trial, simulated seconds: 30 hours, several times the slowest first coverage
 /// seen (about 8.4 hours).
 pub const MAX_TIME: f64 = 30.0 * 3600.0;
+
+/// Covered fraction whose time is reported beside the full first coverage: the last
+/// few patches of the floor (in corners and beside machines) take most of a first
+/// coverage (one trial of the ten robots: 94 % by 2 h, 99.5 % by 4.5 h, complete at
+/// 14.5 h), so the time to 95 % compares how the two teams spread over the floor, and the
+/// full cover time how they find the last patches.
+pub const MOSTLY_COVERED: f64 = 0.95;
+
+/// Interval of the covered-fraction samples, seconds (the resolution of the 95 % time).
+pub const SAMPLE_EVERY: f64 = 30.0;
+
+/// Sample interval in `--quick`, where 95 % comes within minutes, seconds.
+pub const QUICK_SAMPLE_EVERY: f64 = 5.0;
 
 /// What the floor part adds to the `team` report.
 pub struct FloorTeam {
@@ -63,6 +76,11 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
     };
     let robots = world.robot_count();
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
+    let every = if ctx.quick {
+        QUICK_SAMPLE_EVERY
+    } else {
+        SAMPLE_EVERY
+    };
     let mut parts = Vec::new();
     for (label, sharing) in [
         ("floor, shared trails", TrailSharing::Shared),
@@ -72,7 +90,10 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             world: with_trails(&world, sharing)?,
             coverages: 1,
             max_time: MAX_TIME,
-            sample: None,
+            sample: Some(Sampling {
+                every,
+                until: MAX_TIME,
+            }),
             stop_when: None,
         };
         parts.push(PhysicsPart::run(ctx, label, &setup, trials)?);
@@ -81,8 +102,18 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
         unreachable!("two parts")
     };
     let minutes = |p: &PhysicsPart| -> Vec<f64> { p.column(1).iter().map(|s| s / 60.0).collect() };
+    // Minutes until the first coverage reached MOSTLY_COVERED, from the samples.
+    let mostly = |p: &PhysicsPart| -> Vec<f64> {
+        p.trials
+            .iter()
+            .filter_map(|t| t.fraction.iter().position(|&f| f >= MOSTLY_COVERED))
+            .map(|i| i as f64 * every / 60.0)
+            .collect()
+    };
     let mut rng = bootstrap::rng(ctx.seed, 3);
     let ratio = bootstrap::ratio_of_means(&minutes(private), &minutes(shared), &mut rng, "x");
+    let mostly_ratio = bootstrap::ratio_of_means(&mostly(private), &mostly(shared), &mut rng, "x");
+    let pct = MOSTLY_COVERED * 100.0;
     let rows = vec![
         Row {
             quantity: format!("floor: first cover time, {robots} robots, shared trails"),
@@ -101,6 +132,24 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             paper: format!("{paper_speedup}x (grid study)"),
             paper_value: Some(paper_speedup),
             measured: ratio.clone(),
+        },
+        Row {
+            quantity: format!("floor: time to {pct} % covered, shared trails"),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&mostly(shared), "min"),
+        },
+        Row {
+            quantity: format!("floor: time to {pct} % covered, private trails"),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&mostly(private), "min"),
+        },
+        Row {
+            quantity: format!("floor: time to {pct} % covered, private / shared"),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: mostly_ratio,
         },
         Row {
             quantity: "floor: trials not completing coverage 1".into(),
