@@ -353,9 +353,29 @@ fn saturation_grows_and_cleaning_stays_flat() {
     // Without cleaning the largest cover time of a trial exceeds its first.
     let growth = row(&sat, "largest cover time / first");
     assert!(f(&growth["value"]) > 1.0, "{growth}");
+    // On a terrain saturated from the start the robot is slower than on a fresh one: it
+    // does not complete a coverage in the time every fresh trial completes several, or
+    // takes longer than the first fresh coverage.
+    let done = row(&sat, "saturated from the start: trials completing");
+    let slower = row(&sat, "saturated from the start: cover time / first");
+    assert!(
+        f(&done["value"]) < 100.0 || slower["value"].as_f64().is_some_and(|r| r > 1.0),
+        "{done} {slower}"
+    );
+    assert!(
+        f(&row(&sat, "terrain that reads as trail at the end")["value"]) > 50.0,
+        "{}",
+        sat["rows"]
+    );
     calibrate_fits_k_to_the_physics_peak(&dir);
     let clean = quick("cleaning", &dir, &[]);
-    // With cleaning no growth is detectable: the slope's CI contains zero.
+    // With cleaning much less of the terrain reads as trail than without.
+    assert!(
+        check(&clean, "cleaning keeps the terrain from saturating"),
+        "{}",
+        clean["checks"]
+    );
+    // And no growth is detectable after the first coverage: the slope's CI contains zero.
     let slope = row(&clean, "change of cover time per coverage");
     assert!(
         f(&slope["ci95"][0]) < 0.0 && 0.0 < f(&slope["ci95"][1]),
@@ -368,6 +388,7 @@ fn factory_team_runs_without_getting_stuck() {
     let dir = scratch("factory");
     let v = quick("factory", &dir, &[]);
     assert!(check(&v, "no robot gets stuck"), "{}", v["checks"]);
+    assert!(check(&v, "no robot stays stuck"), "{}", v["checks"]);
     assert_eq!(f(&row(&v, "robots that got stuck")["value"]), 0.0);
 }
 
@@ -400,8 +421,15 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
     );
     if let Some(k) = fit["k"].as_f64() {
         assert!(k > 0.0);
+        assert!(fit["reason"].is_null(), "{fit}");
         if let (Some(lo), Some(hi)) = (fit["k_ci95"][0].as_f64(), fit["k_ci95"][1].as_f64()) {
             assert!(lo <= k && k <= hi, "{fit}");
+        }
+    } else {
+        // No fit: the report says why, and a physics run that did not peak gives no k.
+        assert!(!fit["reason"].as_str().unwrap_or("").is_empty(), "{fit}");
+        if fit["physics_peaked"] == Value::Bool(false) {
+            assert!(fit["k_ci95"].as_array().unwrap().iter().all(Value::is_null));
         }
     }
     // A missing report is a runtime error that says how to make one.

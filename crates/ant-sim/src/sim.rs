@@ -538,6 +538,17 @@ impl Simulation {
         }
     }
 
+    /// Sets every trail cell of every raster to `darkness` (clamped to `[0, 1]`) through
+    /// the raster's own writer ([`TrailRaster::fill`], which keeps its occupancy map):
+    /// `fill_trails(1.0)` saturates the terrain, as the paper did to measure the cover
+    /// time of a random walk (section VII). Call it before stepping to start from a
+    /// pre-filled terrain; a private raster made later for an added robot starts white.
+    pub fn fill_trails(&mut self, darkness: f32) {
+        for raster in &mut self.rasters {
+            raster.fill(darkness);
+        }
+    }
+
     /// Everything that happened so far, in order.
     pub fn events(&self) -> &[Event] {
         &self.events
@@ -1022,6 +1033,19 @@ mod tests {
             },
             &mut (),
         )
+    }
+
+    #[test]
+    fn filled_trails_read_as_trail_under_every_proximeter() {
+        let w = world("arena-2x2.5", Some(&[(1.0, 1.25, 0.0)]));
+        let mut sim = Simulation::with_models(&w, 1, quiet()).unwrap();
+        sim.fill_trails(1.0);
+        assert_eq!(sim.trail().saturated_fraction(), 1.0);
+        run(&mut sim, 0.4);
+        let (r, _) = sim.last_tick(RobotId(0)).unwrap();
+        assert_eq!((r.left_trail, r.right_trail), (4, 4));
+        sim.fill_trails(0.0);
+        assert_eq!(sim.trail().total_ink(), 0.0);
     }
 
     #[test]

@@ -7,6 +7,12 @@
 //! coverage where the curve reaches the settled level instead). g is measured on a grid of k values (many seeded
 //! trials each) until it passes the physics peak's upper CI end; the fitted k and its
 //! interval are g⁻¹ of the physics peak index and of its CI ends, by linear interpolation.
+//!
+//! A fit needs a physics run that peaks. When its trials did not (the largest cover time
+//! was the last completed one, or the unfinished coverage had already run longer, as when
+//! a coverage stalls), the peak index is only known to lie beyond the coverages the run
+//! completed: no k is fitted, and the report says why and gives the lower bound on k that
+//! the run does imply.
 
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicU64};
@@ -21,10 +27,13 @@ use crate::cli::CalibrateArgs;
 use crate::error::usage;
 use crate::experiments::grid_part::GridPart;
 use crate::experiments::output::{self, Estimate};
-use crate::experiments::{Context, node_counting};
+use crate::experiments::{Context, node_counting, saturation};
 
 /// The row of `saturation.json` that holds the physics peak index.
-const PEAK_ROW: &str = "coverage index of the largest cover time";
+const PEAK_ROW: &str = saturation::PEAK_ROW;
+
+/// The start of the row of `saturation.json` that counts stalled trials.
+const STALL_ROW: &str = "trials whose coverage in progress stalled";
 
 /// k values tried, in order; the search stops at the first whose peak passes the target.
 const K_GRID: [u32; 15] = [2, 4, 8, 12, 16, 24, 32, 48, 64, 96, 128, 170, 256, 384, 512];
@@ -39,10 +48,15 @@ struct Fit {
     physics_peaked: Option<bool>,
     /// `(k, peak index of the mean curve)` measured.
     curve: Vec<(u32, f64)>,
-    /// The fitted k and its 95 % interval (None where the curve does not reach).
+    /// The fitted k (None where the curve does not reach, or the physics did not peak).
     k: Option<f64>,
     /// Interval of the fitted k.
     k_ci95: [Option<f64>; 2],
+    /// When the physics did not peak: the k whose peak comes at the physics' largest cover
+    /// time on average (the true k, if any, is larger).
+    k_lower_bound: Option<f64>,
+    /// Why no k was fitted, if none was.
+    reason: Option<String>,
     /// Trials per k.
     trials: u64,
     /// Master seed.
@@ -108,9 +122,19 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         }
     }
     let inv = |y: f64| invert(&curve, y);
+    let peaked = physics_peaked == Some(true);
+    let reason = if peaked {
+        inv(target.value)
+            .is_none()
+            .then(|| "the physics peak index lies outside the measured k curve".to_string())
+    } else {
+        Some(no_peak_reason(&report, &target))
+    };
     let fit = Fit {
-        k: inv(target.value),
-        k_ci95: [inv(target.ci95[0]), inv(target.ci95[1])],
+        k: inv(target.value).filter(|_| peaked),
+        k_ci95: [inv(target.ci95[0]), inv(target.ci95[1])].map(|k| k.filter(|_| peaked)),
+        k_lower_bound: (!peaked).then(|| inv(target.value)).flatten(),
+        reason,
         target,
         physics_peaked,
         curve,
@@ -139,21 +163,56 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     for (k, p) in &fit.curve {
         writeln!(out, "{k:>6} {p:>12.0}")?;
     }
-    writeln!(
-        out,
-        "fitted k = {} [{}, {}] (paper: 170, chosen by hand)",
-        opt(fit.k),
-        opt(fit.k_ci95[0]),
-        opt(fit.k_ci95[1])
-    )?;
-    if fit.physics_peaked == Some(false) {
-        writeln!(
+    match (&fit.reason, fit.k) {
+        (None, Some(k)) => writeln!(
             out,
-            "note: the physics trials had not peaked by the end of their budget, so their \
-             peak index, and this k, are lower bounds"
-        )?;
+            "fitted k = {k:.0} [{}, {}] (paper: 170, chosen by hand)",
+            opt(fit.k_ci95[0]),
+            opt(fit.k_ci95[1])
+        )?,
+        (reason, _) => {
+            writeln!(
+                out,
+                "no k fitted: {}",
+                reason.as_deref().unwrap_or("no fit")
+            )?;
+            if let Some(lo) = fit.k_lower_bound {
+                writeln!(
+                    out,
+                    "the run implies only k > {lo:.0} (paper: 170, chosen by hand)"
+                )?;
+            }
+        }
     }
     Ok(())
+}
+
+/// Why a saturation report whose trials did not peak cannot fix k, from its rows.
+fn no_peak_reason(report: &output::Report, target: &Estimate) -> String {
+    let stalled = report
+        .rows
+        .iter()
+        .find(|r| r.quantity.starts_with(STALL_ROW))
+        .and_then(|r| r.measured.as_ref())
+        .filter(|e| e.value > 0.0)
+        .map(|e| {
+            format!(
+                "; {:.0} % of them stalled (a coverage gained no patch for the run's stall \
+                 time), so their cover time grows without bound instead of peaking and \
+                 settling",
+                e.value
+            )
+        })
+        .unwrap_or_default();
+    format!(
+        "the physics trials of {:?} did not peak: in each, the largest completed cover time \
+         (at coverage {} on average) was the last one, or the unfinished coverage had already \
+         run longer{stalled}. Modified node counting peaks and settles at the random-walk \
+         level, so only a physics peak can fix k; this run bounds the peak index, and k, \
+         from below",
+        report.title,
+        output::fmt_num(target.value)
+    )
 }
 
 /// A peak counts if the curve, smoothed over three coverages, stands this far above the

@@ -1,19 +1,17 @@
 //! `cleaning` (paper VIII, Fig. 10): the simulated Pebbles removes trails itself in two
 //! cleaning areas on its body, so the 10 x 10 m terrain never saturates and "the cover time
 //! remains a small constant even after a large number of coverages".
-
-use ant_sim::world::World;
+//!
+//! Beside the run with cleaning, a short run without it (the first coverages of
+//! `saturation`) shows what cleaning changes: how much of the terrain reads as trail, and
+//! how fast the cover time grows over the same coverages.
 
 use super::bootstrap;
-use super::output::{Check, Figure, Parameter, Report, Row, fmt_ci};
-use super::physics_part::{PhysicsPart, PhysicsSetup};
+use super::output::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci};
+use super::physics_part::{PhysicsPart, RunOptions};
+use super::saturation::STALL_TIME;
+use super::terrain::{self, percent};
 use super::{Context, find};
-
-/// The paper's terrain.
-pub const WORLD: &str = "terrain-10x10";
-
-/// The small world of `--quick`.
-pub const QUICK_WORLD: &str = "arena-2x2.5";
 
 /// Coverages per trial: enough for a slope (the paper's Fig. 10 shows "a large number").
 pub const COVERAGES: usize = 12;
@@ -21,80 +19,99 @@ pub const COVERAGES: usize = 12;
 /// Coverages per trial in `--quick`.
 pub const QUICK_COVERAGES: usize = 6;
 
-/// Trials: each takes tens of seconds of CPU for 12 coverages of 10 x 10 m.
-pub const TRIALS: u64 = 8;
+/// Coverages of the comparison run without cleaning: three, before the terrain saturates
+/// enough for coverages to stall (see `saturation`).
+pub const PLAIN_COVERAGES: usize = 3;
 
-/// Trials in `--quick`.
-pub const QUICK_TRIALS: u64 = 4;
+/// Trials per part: each takes about a minute of CPU for 12 coverages of 10 x 10 m.
+pub const TRIALS: u64 = 8;
 
 /// Simulated time cap per trial, seconds: 20 times the coverages' worth at our robot's
 /// first cover time of the terrain (about 15 000 s).
 pub const MAX_TIME: f64 = 3.6e6;
 
-/// Simulated time cap per trial in `--quick`, seconds.
-pub const QUICK_MAX_TIME: f64 = 4000.0;
-
-/// "Constant": the cover time changes by less than this share of its mean per coverage
-/// (upper end of the 95 % CI of the mean relative slope). Without cleaning the arena's
-/// cover time grows about 15 % per coverage (`regular`: coverage 3 is 1.3x coverage 1).
+/// "Constant": the cover time changes by less than this share of its mean per coverage,
+/// at both ends of the 95 % CI of the mean relative slope. Without cleaning the cover
+/// time grows several times faster (the comparison run measures it).
 pub const FLAT_SLOPE: f64 = 0.05;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     let spec = find("cleaning").expect("listed");
-    let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
-    let (world_name, max_time, coverages) = if ctx.quick {
-        (QUICK_WORLD, QUICK_MAX_TIME, QUICK_COVERAGES)
+    let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
+    let (max_time, coverages, plain_coverages) = if ctx.quick {
+        (terrain::QUICK_MAX_TIME, QUICK_COVERAGES, QUICK_COVERAGES)
     } else {
-        (WORLD, MAX_TIME, COVERAGES)
+        (MAX_TIME, COVERAGES, PLAIN_COVERAGES)
     };
-    let base = World::bundled(world_name)?;
-    let mut spec_w = base.spec().clone();
-    spec_w.trail.cleaning.enabled = true;
-    let setup = PhysicsSetup {
-        world: World::from_spec(spec_w, &format!("{world_name} with cleaning"))?,
-        coverages,
-        max_time,
-        sample: None,
-        stop_when: None,
+    let stall = RunOptions {
+        stall_time: Some(STALL_TIME),
+        ..RunOptions::default()
     };
-    let part = PhysicsPart::run(ctx, "simulated Pebbles with cleaning", &setup, trials)?;
+    let part = PhysicsPart::run_with(
+        ctx,
+        "simulated Pebbles with cleaning",
+        &terrain::setup(ctx, true, coverages, max_time)?,
+        stall,
+        trials,
+    )?;
+    let plain = PhysicsPart::run_with(
+        ctx,
+        "without cleaning",
+        &terrain::setup(ctx, false, plain_coverages, max_time)?,
+        stall,
+        trials,
+    )?;
     let n = part.trials.len();
-    // Per trial: least-squares slope of cover time on coverage index, over its mean.
-    let slopes: Vec<f64> = part
-        .trials
-        .iter()
-        .filter(|t| t.cover_times.len() >= 3)
-        .map(|t| relative_slope(&t.cover_times))
-        .collect();
-    let slope = bootstrap::mean(&slopes, "per coverage");
-    let last_over_first: Vec<f64> = part
+    // The first coverage starts on a clean terrain from the corner; the claim is about the
+    // coverages after it, once trails are laid and cleaned.
+    let later = slopes(&part, 1, coverages);
+    let overall = slopes(&part, 0, coverages);
+    let window = |p: &PhysicsPart| slopes(p, 0, plain_coverages);
+    let later_means: Vec<f64> = part
         .trials
         .iter()
         .filter(|t| t.cover_times.len() >= 2)
-        .map(|t| t.cover_times[t.cover_times.len() - 1] / t.cover_times[0])
+        .map(|t| mean(&t.cover_times[1..]))
         .collect();
+    let later_over_first = bootstrap::paired_ratio(
+        &later_means,
+        &part
+            .trials
+            .iter()
+            .filter(|t| t.cover_times.len() >= 2)
+            .map(|t| t.cover_times[0])
+            .collect::<Vec<_>>(),
+        &mut bootstrap::rng(ctx.seed, 1),
+        "x",
+    );
+    let cost = bootstrap::ratio_of_means(
+        &later_means,
+        &plain.column(1),
+        &mut bootstrap::rng(ctx.seed, 2),
+        "x",
+    );
+    let share = terrain::trail_share(&part);
+    let plain_share = terrain::trail_share(&plain);
     let mut r = Report::new(
         spec,
         format!(
             "Cleaning: cover time over {coverages} coverages of the {}",
-            if ctx.quick {
-                "2 x 2.5 m arena (quick)"
-            } else {
-                "10 x 10 m terrain"
-            }
+            terrain::described(ctx)
         ),
         ctx.settings(trials),
         Figure::bands(
             spec.name,
             format!(
                 "Cover time of each successive coverage with the robot-mounted cleaning areas, \
-                 mean over the {n} trials with a shaded 95 % CI band.{}",
-                slope
+                 mean over the {n} trials with a shaded 95 % CI band, beside the first \
+                 {plain_coverages} coverages without cleaning.{}",
+                later
                     .as_ref()
                     .map(|e| format!(
-                        " Mean change per coverage: {} % of the mean cover time.",
-                        fmt_ci(&scaled(e, 100.0))
+                        " With cleaning, change per coverage after the first: {} % of the mean \
+                         cover time.",
+                        fmt_ci(&percent(e))
                     ))
                     .unwrap_or_default()
             ),
@@ -103,7 +120,11 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         ),
     );
     r.parameters = vec![
-        Parameter::new("world", world_name, "paper VIII: the 10 x 10 m terrain"),
+        Parameter::new(
+            "world",
+            terrain::world_name(ctx),
+            "paper VIII: the 10 x 10 m terrain",
+        ),
         Parameter::new(
             "cleaning",
             "trail.cleaning defaults, enabled",
@@ -111,23 +132,41 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         ),
         Parameter::new("coverages", coverages, "enough coverages for a slope"),
         Parameter::new(
+            "plain_coverages",
+            plain_coverages,
+            "the comparison without cleaning, before its coverages stall",
+        ),
+        Parameter::new(
             "flat_slope",
             format!("{} % per coverage", FLAT_SLOPE * 100.0),
             "growth without cleaning is several times that",
         ),
+        Parameter::new(
+            "stall_time",
+            format!("{STALL_TIME} s"),
+            "no new patch for this long ends a trial (as in saturation)",
+        ),
     ];
     r.rows = vec![
         Row {
-            quantity: "change of cover time per coverage / mean cover time".into(),
+            quantity: format!(
+                "change of cover time per coverage / mean cover time, coverages 2-{coverages}"
+            ),
             paper: "0 (\"remains a small constant\")".into(),
             paper_value: Some(0.0),
-            measured: slope.as_ref().map(|e| scaled(e, 100.0)),
+            measured: later.as_ref().map(percent),
         },
         Row {
-            quantity: "last / first cover time".into(),
+            quantity: format!("the same over coverages 1-{coverages}"),
+            paper: "0".into(),
+            paper_value: Some(0.0),
+            measured: overall.as_ref().map(percent),
+        },
+        Row {
+            quantity: "mean cover time of coverages 2- / first cover time".into(),
             paper: "about 1".into(),
             paper_value: Some(1.0),
-            measured: bootstrap::mean(&last_over_first, "x"),
+            measured: later_over_first,
         },
         Row {
             quantity: "first cover time".into(),
@@ -136,43 +175,102 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             measured: bootstrap::mean(&part.column(1), "s"),
         },
         Row {
+            quantity: "cover time with cleaning (coverages 2-) / first cover time without".into(),
+            paper: "\"small\" (Fig. 10: near the first cover time)".into(),
+            paper_value: None,
+            measured: cost,
+        },
+        Row {
+            quantity: format!(
+                "change per coverage / mean, coverages 1-{plain_coverages}, with cleaning"
+            ),
+            paper: "0".into(),
+            paper_value: Some(0.0),
+            measured: window(&part).as_ref().map(percent),
+        },
+        Row {
+            quantity: format!(
+                "change per coverage / mean, coverages 1-{plain_coverages}, without cleaning"
+            ),
+            paper: "grows (Fig. 9)".into(),
+            paper_value: None,
+            measured: window(&plain).as_ref().map(percent),
+        },
+        terrain::trail_share_row(&part, "with cleaning", "stays low"),
+        terrain::trail_share_row(
+            &plain,
+            &format!("without cleaning, after {plain_coverages} coverages"),
+            "saturates over time",
+        ),
+        Row {
             quantity: format!("trials completing all {coverages} coverages"),
             paper: "all".into(),
             paper_value: Some(100.0),
             measured: bootstrap::proportion(n - part.not_completed(coverages), n),
         },
-        Row {
-            quantity: "trials in which the robot got stuck".into(),
-            paper: "none".into(),
-            paper_value: Some(0.0),
-            measured: bootstrap::proportion(part.trials_with_stuck(), n),
-        },
+        terrain::stuck_row(&part),
     ];
-    r.checks = vec![Check::on(
-        &format!(
-            "the cover time stays constant: it grows less than {} % per coverage",
-            FLAT_SLOPE * 100.0
+    r.checks = vec![
+        Check::on(
+            &format!(
+                "the cover time stays constant: after the first coverage it changes by less \
+                 than {} % per coverage",
+                FLAT_SLOPE * 100.0
+            ),
+            later.as_ref(),
+            |e| -FLAT_SLOPE < e.ci95[0] && e.ci95[1] < FLAT_SLOPE,
+            |e| format!("{} % per coverage", fmt_ci(&percent(e))),
         ),
-        slope.as_ref(),
-        |e| e.ci95[1] < FLAT_SLOPE,
-        |e| format!("{} % per coverage", fmt_ci(&scaled(e, 100.0))),
-    )];
-    r.series = vec![part.cover_time_series()];
+        Check::on(
+            "cleaning keeps the terrain from saturating: less of it reads as trail than \
+             without cleaning",
+            share.as_ref().zip(plain_share.as_ref()),
+            |(a, b)| a.ci95[1] < b.ci95[0],
+            |(a, b)| format!("{} % with cleaning vs {} % without", fmt_ci(a), fmt_ci(b)),
+        ),
+    ];
+    r.series = vec![part.cover_time_series(), plain.cover_time_series()];
     r.notes = vec![
-        "The slope is fitted per trial (least squares of cover time on coverage index, divided \
-         by that trial's mean cover time) and averaged over trials, so one trial's slow \
-         coverage does not weigh more than another's."
+        "Slopes are fitted per trial (least squares of cover time on coverage index, divided \
+         by that trial's mean cover time over the same coverages) and averaged over trials, \
+         so one trial's slow coverage does not weigh more than another's."
+            .to_string(),
+        "The check leaves out the first coverage: it starts on a clean terrain from the \
+         start corner, unlike every later one, which starts where the last ended on a \
+         terrain with trails (and cleaned patches) on it. Its ratio to the later coverages \
+         is reported above; the slope over all coverages is reported too."
+            .to_string(),
+        "The trail share is the share of coverable patches whose centre reads as trail \
+         (darkness at or above the proximeters' threshold) at the end of a trial."
             .to_string(),
     ];
-    r.set_missing(part.missing().into_iter().collect());
+    let mut missing: Vec<String> = part.missing().into_iter().collect();
+    missing.extend(plain.missing());
+    r.set_missing(missing);
     Ok(r)
+}
+
+/// Mean over trials of the relative slope of cover times `from..to` (0-based, end
+/// exclusive), for the trials with at least three of them.
+fn slopes(part: &PhysicsPart, from: usize, to: usize) -> Option<Estimate> {
+    let s: Vec<f64> = part
+        .trials
+        .iter()
+        .filter(|t| t.cover_times.len() >= to.min(from + 3))
+        .map(|t| relative_slope(&t.cover_times[from..to.min(t.cover_times.len())]))
+        .collect();
+    bootstrap::mean(&s, "per coverage")
+}
+
+fn mean(y: &[f64]) -> f64 {
+    y.iter().sum::<f64>() / y.len() as f64
 }
 
 /// Least-squares slope of `y` on its index, divided by the mean of `y`.
 fn relative_slope(y: &[f64]) -> f64 {
     let n = y.len() as f64;
     let mx = (n - 1.0) / 2.0;
-    let my = y.iter().sum::<f64>() / n;
+    let my = mean(y);
     let (mut sxy, mut sxx) = (0.0, 0.0);
     for (i, v) in y.iter().enumerate() {
         let dx = i as f64 - mx;
@@ -180,20 +278,6 @@ fn relative_slope(y: &[f64]) -> f64 {
         sxx += dx * dx;
     }
     sxy / sxx / my
-}
-
-/// `e` with value and interval multiplied by `k` (a share as a percentage).
-fn scaled(e: &super::output::Estimate, k: f64) -> super::output::Estimate {
-    super::output::Estimate {
-        value: e.value * k,
-        ci95: [e.ci95[0] * k, e.ci95[1] * k],
-        unit: if k == 100.0 {
-            "%".to_string()
-        } else {
-            e.unit.clone()
-        },
-        ..e.clone()
-    }
 }
 
 #[cfg(test)]

@@ -6,8 +6,9 @@
 use ant_sim::world::World;
 
 use super::bootstrap;
+use super::output::Estimate;
 use super::output::{Check, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci};
-use super::physics_part::{PhysicsPart, PhysicsSetup};
+use super::physics_part::{PhysicsPart, PhysicsSetup, TAIL_PLACE, TAIL_START};
 use super::{Context, find};
 
 /// The bundled factory floor (ten robots, cleaning on).
@@ -22,8 +23,20 @@ pub const PAPER_COVERAGES: f64 = 35.0;
 /// The journal's mean cover time, minutes.
 pub const PAPER_MEAN_MINUTES: f64 = 146.9;
 
-/// Trials: one 85-hour trial of ten robots takes about four minutes of CPU.
-pub const TRIALS: u64 = 2;
+/// Trials: one 85-hour trial of ten robots takes one to four minutes of CPU (the physics
+/// runs at 1 400-5 000x real time), so four fit the 10-minute budget on two cores.
+pub const TRIALS: u64 = 4;
+
+/// A robot flagged stuck for longer than this, seconds, is stuck for good — far beyond a
+/// corner it backs out of after a minute or two: 10 minutes.
+pub const STUCK_LONG: f64 = 600.0;
+
+/// How many of the 2.5 m squares that held most of the last 1 % of the floor the notes
+/// list.
+const TAIL_SQUARES: usize = 5;
+
+/// Edge of the squares the last patches are counted in, metres.
+const SQUARE: f64 = 2.5;
 
 /// `--quick`: one trial of one simulated hour (no coverage completes in that time; it
 /// checks that the team runs and nobody gets stuck).
@@ -64,6 +77,17 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         .iter()
         .map(|t| t.stuck_robots() as f64)
         .collect();
+    let episodes: Vec<(usize, f64)> = part.trials.iter().map(|t| t.stuck_episodes()).collect();
+    let stuck_long = episodes.iter().filter(|e| e.1 > STUCK_LONG).count();
+    // Per trial: mean time to 95 % of the floor, and the share of the cover time after it.
+    let (mut to_95, mut tail_share) = (Vec::new(), Vec::new());
+    for t in part.trials.iter().filter(|t| !t.cover_times.is_empty()) {
+        let k = t.cover_times.len();
+        let reach: f64 = t.tail_start[..k].iter().sum::<f64>() / k as f64;
+        let cover: f64 = t.cover_times.iter().sum::<f64>() / k as f64;
+        to_95.push(reach / 60.0);
+        tail_share.push(100.0 * (1.0 - reach / cover));
+    }
     let hours = duration / 3600.0;
     let minutes = {
         let s = part.cover_time_series();
@@ -127,6 +151,30 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             measured: bootstrap::mean(&means, "min"),
         },
         Row {
+            quantity: "first cover time".into(),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&part.column(1), "min").map(|e| minutes_of(&e)),
+        },
+        Row {
+            quantity: format!(
+                "time to cover {:.0} % of the floor, per coverage",
+                100.0 * TAIL_START
+            ),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&to_95, "min"),
+        },
+        Row {
+            quantity: format!(
+                "share of the cover time spent on the last {:.0} % of the floor",
+                100.0 * (1.0 - TAIL_START)
+            ),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&tail_share, "%"),
+        },
+        Row {
             quantity: "robots that got stuck, per trial".into(),
             paper: "none".into(),
             paper_value: Some(0.0),
@@ -138,6 +186,21 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             paper_value: Some(0.0),
             measured: bootstrap::proportion(part.trials_with_stuck(), n),
         },
+        Row {
+            quantity: format!("trials with a robot stuck for over {STUCK_LONG} s"),
+            paper: "none".into(),
+            paper_value: Some(0.0),
+            measured: bootstrap::proportion(stuck_long, n),
+        },
+        Row {
+            quantity: "longest time a robot stayed stuck, per trial".into(),
+            paper: "none stuck".into(),
+            paper_value: None,
+            measured: bootstrap::mean(
+                &episodes.iter().map(|e| e.1 / 60.0).collect::<Vec<_>>(),
+                "min",
+            ),
+        },
     ];
     r.checks = vec![
         Check::on(
@@ -145,6 +208,17 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             (n > 0).then(|| part.trials_with_stuck()),
             |&k| k == 0,
             |k| format!("{k} of {n} trials had a stuck robot"),
+        ),
+        Check::on(
+            &format!("no robot stays stuck: none for over {STUCK_LONG} s"),
+            (n > 0).then_some(stuck_long),
+            |&k| k == 0,
+            |k| {
+                format!(
+                    "{k} of {n} trials had a robot stuck for over {STUCK_LONG} s (longest {:.0} s)",
+                    episodes.iter().map(|e| e.1).fold(0.0, f64::max)
+                )
+            },
         ),
         if ctx.quick {
             Check {
@@ -164,12 +238,71 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     r.series = vec![minutes];
     r.notes = vec![
         "Stuck: a robot whose net displacement over the world's stuck window stays below the \
-         stuck distance (ant_sim::stuck); the count is of robots ever reported stuck."
+         stuck distance (ant_sim::stuck); the count is of robots ever reported stuck, and a \
+         robot stuck for good is one flagged for longer than STUCK_LONG without moving off."
             .to_string(),
-        "The journal's 146.9 min are TeamBots' clock, not real time; the floor plan is ours, \
-         so the numbers compare only roughly."
+        "The journal's 146.9 min are TeamBots' clock, which \"does not correspond to actual \
+         time\" (paper VII), and the floor plan is ours, so the minutes compare only roughly; \
+         the number of coverages in 85 h scales with them."
             .to_string(),
     ];
+    if let Some(tail) = tail_note(&part) {
+        r.notes.push(tail);
+    }
     r.set_missing(part.missing().into_iter().collect());
     Ok(r)
+}
+
+/// `e`, measured in seconds, in minutes.
+fn minutes_of(e: &Estimate) -> Estimate {
+    Estimate {
+        value: e.value / 60.0,
+        ci95: [e.ci95[0] / 60.0, e.ci95[1] / 60.0],
+        ..e.clone()
+    }
+}
+
+/// Where the last hundredth of the floor lay: the [`SQUARE`] m squares holding most of the
+/// patches still uncovered when a coverage reached [`TAIL_PLACE`], over all trials.
+fn tail_note(part: &PhysicsPart) -> Option<String> {
+    let mut counts: std::collections::BTreeMap<(i64, i64), usize> = Default::default();
+    let mut total = 0;
+    for p in part.trials.iter().flat_map(|t| &t.tail_patches) {
+        *counts
+            .entry(((p[0] / SQUARE) as i64, (p[1] / SQUARE) as i64))
+            .or_default() += 1;
+        total += 1;
+    }
+    if total == 0 {
+        return None;
+    }
+    let mut top: Vec<((i64, i64), usize)> = counts.into_iter().collect();
+    top.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let listed: Vec<String> = top
+        .iter()
+        .take(TAIL_SQUARES)
+        .map(|&((x, y), k)| {
+            format!(
+                "x {}-{} m, y {}-{} m: {:.0} %",
+                x as f64 * SQUARE,
+                (x + 1) as f64 * SQUARE,
+                y as f64 * SQUARE,
+                (y + 1) as f64 * SQUARE,
+                100.0 * k as f64 / total as f64
+            )
+        })
+        .collect();
+    let share: usize = top.iter().take(TAIL_SQUARES).map(|e| e.1).sum();
+    Some(format!(
+        "Where the cover time goes: the patches still uncovered when a coverage reached {:.0} % \
+         lay mostly in a few {SQUARE} m squares ({} of the {} squares with any hold {:.0} % of \
+         them): {}. For comparison, on this floor plan (worlds/factory-25x25.toml) the storage \
+         room behind a 0.9 m door is x 0-4, y 0-4 m, the offices behind 0.9 m doors span y \
+         20-25 m, and the corridor between the production lines is y 8.2-13 m, x 3-19 m.",
+        100.0 * TAIL_PLACE,
+        TAIL_SQUARES.min(top.len()),
+        top.len(),
+        100.0 * share as f64 / total as f64,
+        listed.join("; ")
+    ))
 }

@@ -4,8 +4,8 @@
 use ant_core::grid_sim::{GridConfig, GridSim};
 use ant_sim::monte_carlo::{self, CoverageSummary};
 
-use super::Context;
-use super::output::{Point, Series};
+use super::output::{Figure, Point, Report, Series};
+use super::{Context, Spec};
 use crate::error::Usage;
 use crate::progress;
 
@@ -103,4 +103,21 @@ impl GridPart {
             points: self.summaries().into_iter().map(Point::from).collect(),
         }
     }
+}
+
+/// The report of grid experiment `spec` whose parts are `runs` (`trials` each): their
+/// series, and what an interrupted run did not finish; rows, checks, parameters and notes
+/// to be filled in.
+pub fn report(
+    spec: &Spec,
+    title: String,
+    ctx: &Context,
+    trials: u64,
+    figure: Figure,
+    runs: &[GridPart],
+) -> Report {
+    let mut r = Report::new(spec, title, ctx.settings(trials), figure);
+    r.series = runs.iter().map(GridPart::series).collect();
+    r.set_missing(runs.iter().filter_map(GridPart::missing).collect());
+    r
 }

@@ -26,6 +26,7 @@ pub mod regular;
 pub mod saturation;
 pub mod team;
 pub mod team_floor;
+pub mod terrain;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -92,7 +93,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "saturation",
         source: "paper VII, Fig. 9",
         claim: "simulated Pebbles on 10 x 10 m: cover time grows to about 40x the first, peaks, settles at the random-walk level",
-        checks: "largest and last cover time over the first vs 40x; a peak before the end (the random-walk reference needs a pre-saturated terrain: not yet)",
+        checks: "largest and last cover time over the first vs 40x; a peak before the end; stalled coverages and where their patches lie; the random-walk reference on a terrain saturated from the start",
         run: saturation::run,
     },
     Spec {
@@ -106,7 +107,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "cleaning",
         source: "paper VIII, Fig. 10",
         claim: "with robot-mounted cleaning areas the cover time on 10 x 10 m stays small and constant over many coverages",
-        checks: "relative slope of cover time over coverages below 5 % per coverage",
+        checks: "relative slope of cover time over coverages 2- within 5 % per coverage; less of the terrain reads as trail than without cleaning",
         run: cleaning::run,
     },
     Spec {

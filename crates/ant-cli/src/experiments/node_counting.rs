@@ -9,10 +9,8 @@ use ant_core::grid_sim::GridConfig;
 use ant_core::rules::{DEFAULT_K, Rule};
 
 use super::bootstrap::{self, RESAMPLES};
-use super::grid_part::{GridPart, MAX_STEPS};
-use super::output::{
-    Check, Corner, Estimate, Figure, FigureStyle, Parameter, Report, Row, SCHEMA, fmt_ci, fmt_num,
-};
+use super::grid_part::{self, GridPart, MAX_STEPS};
+use super::output::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
 use super::{Context, find};
 
 /// Side of the square grid, cells (paper VII: "an obstacle-free grid of size 15 by 15
@@ -44,12 +42,12 @@ pub const SETTLE_TOLERANCE_SE: f64 = 3.0;
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     let spec = find("node-counting").expect("listed");
-    let (trials, coverages) = if ctx.quick {
-        (QUICK_TRIALS, QUICK_COVERAGES)
+    let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
+    let coverages = if ctx.quick {
+        QUICK_COVERAGES
     } else {
-        (TRIALS, COVERAGES)
+        COVERAGES
     };
-    let trials = ctx.trials.unwrap_or(trials);
     let grid = Grid::open(SIDE, SIDE, Connectivity::Four)?;
     let k = DEFAULT_K;
     let parts = [
@@ -169,7 +167,6 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         rw_level.as_ref(),
         settle_from,
     );
-    let missing: Vec<String> = runs.iter().filter_map(GridPart::missing).collect();
     let caption = format!(
         "Cover time of each successive coverage of an open {SIDE} x {SIDE} grid by one robot \
          starting in a corner (4-neighbour moves), mean over {trials} trials per rule with \
@@ -211,63 +208,50 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
              are counted as not completed."
         ));
     }
-    let complete = missing.is_empty();
-    Ok(Report {
-        schema: SCHEMA,
-        experiment: spec.name.to_string(),
-        title: format!(
-            "Modified node counting on a {SIDE} x {SIDE} grid over {coverages} coverages"
+    let mut figure = Figure::bands(spec.name, caption, "coverage index", "cover time (rounds)");
+    figure.log_y = true;
+    let mut r = grid_part::report(
+        spec,
+        format!("Modified node counting on a {SIDE} x {SIDE} grid over {coverages} coverages"),
+        ctx,
+        trials,
+        figure,
+        &runs,
+    );
+    r.parameters = vec![
+        Parameter::new("grid", format!("{SIDE} x {SIDE}, open"), "paper VII"),
+        Parameter::new("k", k, "paper VII: \"we use k = 170\""),
+        Parameter::new(
+            "connectivity",
+            4,
+            "the paper's grid moves to neighbouring cells; 4-neighbour is the usual reading",
         ),
-        source: spec.source.to_string(),
-        claim: spec.claim.to_string(),
-        settings: ctx.settings(trials),
-        parameters: vec![
-            Parameter::new("grid", format!("{SIDE} x {SIDE}, open"), "paper VII"),
-            Parameter::new("k", k, "paper VII: \"we use k = 170\""),
-            Parameter::new(
-                "connectivity",
-                4,
-                "the paper's grid moves to neighbouring cells; 4-neighbour is the usual reading",
-            ),
-            Parameter::new(
-                "start",
-                "corner cell (0, 0)",
-                "the physical runs start in a corner (paper VI-B2 \"the start corner\")",
-            ),
-            Parameter::new("coverages", coverages, "past the peak with room to settle"),
-            Parameter::new(
-                "settle_window",
-                SETTLE_WINDOW,
-                "the last coverages of each trial, averaged per trial",
-            ),
-            Parameter::new(
-                "settle_tolerance_se",
-                SETTLE_TOLERANCE_SE,
-                "a true random walk fails the check 0.3 % of the time",
-            ),
-            Parameter::new(
-                "max_steps",
-                MAX_STEPS,
-                "safety cap per trial, never reached",
-            ),
-        ],
-        rows,
-        checks,
-        series: runs.iter().map(GridPart::series).collect(),
-        figure: Figure {
-            file: format!("{}.png", spec.name),
-            caption,
-            x_label: "coverage index".to_string(),
-            y_label: "cover time (rounds)".to_string(),
-            log_y: true,
-            style: FigureStyle::Bands,
-            references: Vec::new(),
-            legend: Corner::UpperLeft,
-        },
-        complete,
-        missing,
-        notes,
-    })
+        Parameter::new(
+            "start",
+            "corner cell (0, 0)",
+            "the physical runs start in a corner (paper VI-B2 \"the start corner\")",
+        ),
+        Parameter::new("coverages", coverages, "past the peak with room to settle"),
+        Parameter::new(
+            "settle_window",
+            SETTLE_WINDOW,
+            "the last coverages of each trial, averaged per trial",
+        ),
+        Parameter::new(
+            "settle_tolerance_se",
+            SETTLE_TOLERANCE_SE,
+            "a true random walk fails the check 0.3 % of the time",
+        ),
+        Parameter::new(
+            "max_steps",
+            MAX_STEPS,
+            "safety cap per trial, never reached",
+        ),
+    ];
+    r.rows = rows;
+    r.checks = checks;
+    r.notes = notes;
+    Ok(r)
 }
 
 /// Where the mean cover-time curve of modified node counting peaks, with bootstrap CIs.

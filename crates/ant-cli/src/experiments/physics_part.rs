@@ -17,6 +17,15 @@ use super::output::{Point, Series};
 use crate::error::Usage;
 use crate::progress;
 
+/// Covered share at which a coverage's tail starts: [`PhysicsTrial::tail_start`] is the
+/// time a coverage took to get here. 95 %: the remaining patches are the hard-to-reach
+/// ones (the factory floor's rooms, the middle of a saturated terrain).
+pub const TAIL_START: f64 = 0.95;
+
+/// Covered share at which the remaining patches are located
+/// ([`PhysicsTrial::tail_patches`]): 99 %, the last hundredth that decides a cover time.
+pub const TAIL_PLACE: f64 = 0.99;
+
 /// What to run in each trial.
 pub struct PhysicsSetup {
     /// The world, with its faults, controller and models.
@@ -30,6 +39,18 @@ pub struct PhysicsSetup {
     pub sample: Option<Sampling>,
     /// Also stop once this holds for the events so far (checked every simulated second).
     pub stop_when: Option<fn(&[Event]) -> bool>,
+}
+
+/// How the long-run experiments (saturation, cleaning, factory) start and end a trial,
+/// beyond [`PhysicsSetup`]; the default changes nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOptions {
+    /// Fill every trail cell with this darkness before the first step (1: a terrain
+    /// saturated with trails, the paper's random-walk reference, section VII).
+    pub initial_darkness: Option<f32>,
+    /// Stop a trial once the coverage in progress has not gained a patch for this many
+    /// simulated seconds: it has stalled (checked every simulated second).
+    pub stall_time: Option<f64>,
 }
 
 /// When to sample the covered fraction.
@@ -53,6 +74,27 @@ pub struct PhysicsTrial {
     pub events: Vec<Event>,
     /// Covered fraction of the coverage in progress when the trial stopped.
     pub final_fraction: f64,
+    /// Simulated time at the end of the trial, seconds.
+    pub end_time: f64,
+    /// When the coverage in progress last gained a patch (or the last one completed),
+    /// seconds, to the simulated second.
+    pub last_progress: f64,
+    /// Whether [`RunOptions::stall_time`] ended the trial.
+    pub stalled: bool,
+    /// For each coverage that got to [`TAIL_START`], the time from its start until then,
+    /// seconds (to the simulated second).
+    pub tail_start: Vec<f64>,
+    /// Centres `[x, y]` of the patches still uncovered when a coverage got to
+    /// [`TAIL_PLACE`], over all coverages of the trial.
+    pub tail_patches: Vec<[f64; 2]>,
+    /// Centres of the patches the coverage in progress had not covered at the end.
+    pub uncovered: Vec<[f64; 2]>,
+    /// Share of the coverable patches whose centre reads as trail at the end (darkness at
+    /// or above the proximeters' threshold): how saturated the terrain is.
+    pub trail_share: f64,
+    /// The same share among [`Self::uncovered`] (0 if none): whether the patches left are
+    /// a local minimum of trail density.
+    pub uncovered_trail_share: f64,
 }
 
 impl PhysicsTrial {
@@ -69,6 +111,29 @@ impl PhysicsTrial {
         ids.sort_unstable();
         ids.dedup();
         ids.len()
+    }
+
+    /// Robots still stuck when the trial ended, and the longest time any robot stayed
+    /// flagged stuck (from its stuck event to its unstuck event or the end), seconds.
+    pub fn stuck_episodes(&self) -> (usize, f64) {
+        // (robot, flagged since) of the robots flagged now, in flag order.
+        let mut open: Vec<(u32, f64)> = Vec::new();
+        let mut longest: f64 = 0.0;
+        for e in &self.events {
+            match e {
+                Event::Stuck { robot, time } => open.push((robot.0, *time)),
+                Event::Unstuck { robot, time } => {
+                    if let Some(i) = open.iter().position(|&(r, _)| r == robot.0) {
+                        longest = longest.max(time - open.remove(i).1);
+                    }
+                }
+                _ => {}
+            }
+        }
+        for &(_, since) in &open {
+            longest = longest.max(self.end_time - since);
+        }
+        (open.len(), longest)
     }
 }
 
@@ -117,12 +182,23 @@ impl PhysicsPart {
         setup: &PhysicsSetup,
         trials: u64,
     ) -> anyhow::Result<Self> {
+        Self::run_with(ctx, label, setup, RunOptions::default(), trials)
+    }
+
+    /// [`Self::run`] with `options`.
+    pub fn run_with(
+        ctx: &Context,
+        label: &str,
+        setup: &PhysicsSetup,
+        options: RunOptions,
+        trials: u64,
+    ) -> anyhow::Result<Self> {
         let plan = ctx.plan(trials);
         // Bad parameters show before any thread starts.
         Simulation::new(&setup.world, plan.trial(0).seed).map_err(|e| Usage(e.to_string()))?;
         let bar = progress::bar(plan.trials, label);
         let outcomes = monte_carlo::run(&plan, Some(ctx.stop), &|| ctx.trial_done(&bar), |t| {
-            run_trial(ctx, setup, t.seed)
+            run_trial(ctx, setup, options, t.seed)
         })?;
         bar.finish_and_clear();
         let mut out = Vec::new();
@@ -186,6 +262,11 @@ impl PhysicsPart {
         self.trials.iter().filter(|t| t.stuck_robots() > 0).count()
     }
 
+    /// Trials that [`RunOptions::stall_time`] ended.
+    pub fn stalled(&self) -> usize {
+        self.trials.iter().filter(|t| t.stalled).count()
+    }
+
     /// Covered fraction (in %) of the first coverage vs time as a series.
     pub fn fraction_series(&self) -> Series {
         let every = self.sample.map_or(1.0, |s| s.every);
@@ -228,9 +309,13 @@ impl PhysicsPart {
 fn run_trial(
     ctx: &Context,
     setup: &PhysicsSetup,
+    options: RunOptions,
     seed: u64,
 ) -> anyhow::Result<Option<PhysicsTrial>> {
     let mut sim = Simulation::new(&setup.world, seed)?;
+    if let Some(d) = options.initial_darkness {
+        sim.fill_trails(d);
+    }
     let dt = sim.dt();
     let steps_per_second = (1.0 / dt).round().max(1.0) as u64;
     let max_steps = (setup.max_time / dt).round() as u64;
@@ -244,6 +329,11 @@ fn run_trial(
             .sample
             .map_or(0, |s| (s.until / s.every).floor() as usize),
     };
+    // Progress: (completed coverages, covered share) at the last simulated second.
+    let mut progress = (0, sim.coverage().covered_fraction());
+    let mut last_progress = 0.0;
+    let mut stalled = false;
+    let (mut tail_start, mut tail_patches, mut placed) = (Vec::new(), Vec::new(), 0);
     while sim.coverage().completed() < setup.coverages && sim.steps() < max_steps {
         sim.step_with(&mut rec);
         if sim.steps() % steps_per_second == 0 {
@@ -253,16 +343,85 @@ fn run_trial(
             if setup.stop_when.is_some_and(|done| done(sim.events())) {
                 break;
             }
+            let now = (
+                sim.coverage().completed(),
+                sim.coverage().covered_fraction(),
+            );
+            // A coverage that got past both marks within one second: its tail starts at
+            // its end, and its remaining patches are not placed.
+            while tail_start.len() < now.0 {
+                tail_start.push(sim.coverage().cover_times()[tail_start.len()]);
+            }
+            placed = placed.max(now.0);
+            if now.1 >= TAIL_START && tail_start.len() == now.0 {
+                tail_start.push(sim.time() - sim.coverage().current_start());
+            }
+            if now.1 >= TAIL_PLACE && placed == now.0 {
+                placed += 1;
+                tail_patches.extend(uncovered(&sim));
+            }
+            if now != progress {
+                progress = now;
+                last_progress = sim.time();
+            } else if options
+                .stall_time
+                .is_some_and(|t| sim.time() - last_progress >= t)
+            {
+                stalled = true;
+                break;
+            }
         }
     }
     // Samples past the end of a trial that finished early: the first coverage is done.
     while rec.samples.len() < rec.max_samples {
         rec.samples.push(first_coverage_fraction(&sim));
     }
+    let uncovered = uncovered(&sim);
     Ok(Some(PhysicsTrial {
         cover_times: sim.coverage().cover_times(),
         fraction: rec.samples,
         events: sim.events().to_vec(),
         final_fraction: sim.coverage().covered_fraction(),
+        end_time: sim.time(),
+        last_progress,
+        stalled,
+        tail_start,
+        tail_patches,
+        trail_share: trail_share(&sim, &coverable(&sim)),
+        uncovered_trail_share: trail_share(&sim, &uncovered),
+        uncovered,
     }))
+}
+
+/// Centres of the coverable patches the coverage in progress has not covered yet.
+fn uncovered(sim: &Simulation) -> Vec<[f64; 2]> {
+    let cov = sim.coverage();
+    centres(sim, |p| cov.coverable()[p] && !cov.visited_in_current(p))
+}
+
+/// Centres of every coverable patch.
+fn coverable(sim: &Simulation) -> Vec<[f64; 2]> {
+    centres(sim, |p| sim.coverage().coverable()[p])
+}
+
+/// Centres `[x, y]` of the patches `keep` selects.
+fn centres(sim: &Simulation, keep: impl Fn(usize) -> bool) -> Vec<[f64; 2]> {
+    let patches = sim.world().patches();
+    (0..patches.len())
+        .filter(|&p| keep(p))
+        .map(|p| {
+            let c = patches.centre(p);
+            [c.x, c.y]
+        })
+        .collect()
+}
+
+/// Share of the points `at` whose trail cell reads as trail (0 if there are none).
+fn trail_share(sim: &Simulation, at: &[[f64; 2]]) -> f64 {
+    let threshold = sim.models().trail.proximeters.threshold;
+    let dark = at
+        .iter()
+        .filter(|p| sim.trail().intensity(p[0] as f32, p[1] as f32) >= threshold)
+        .count();
+    dark as f64 / at.len().max(1) as f64
 }

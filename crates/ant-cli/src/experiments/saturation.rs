@@ -2,40 +2,45 @@
 //! 10 m terrain again and again without cleaning. The terrain saturates with trails, the
 //! cover time grows, peaks, and "the behavior of the simulated Pebbles degrades to a random
 //! walk, resulting in a cover time that is 40 times larger than the initial cover time".
+//! The paper "verified the cover time of a random walk by saturating the terrain with
+//! trails": the second part here starts on a terrain filled with ink
+//! ([`ant_sim::sim::Simulation::fill_trails`]).
 //!
-//! A physics coverage of 10 x 10 m takes hours of simulated time, and a saturated one
-//! tens of hours, so the full version runs a few long trials within a simulated-time
-//! budget and reports how far they got; `--quick` runs the same on the small arena.
-
-use ant_sim::world::World;
+//! A physics coverage of 10 x 10 m takes hours of simulated time, so the trials run within
+//! a simulated-time budget, and a trial whose coverage in progress has not gained a patch
+//! for [`STALL_TIME`] stops early: that coverage has stalled, and where its remaining
+//! patches lie says why. `--quick` runs the same on the small arena.
 
 use super::bootstrap;
-use super::output::{Check, Figure, Parameter, Reference, Report, Row, fmt_ci};
-use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::{Context, find};
-
-/// The paper's terrain.
-pub const WORLD: &str = "terrain-10x10";
-
-/// The small world of `--quick`.
-pub const QUICK_WORLD: &str = "arena-2x2.5";
+use super::output::{Check, Estimate, Figure, Parameter, Reference, Report, Row, fmt_ci};
+use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
+use super::{Context, find, terrain};
 
 /// The paper's settled cover time over the first (VII: "40 times larger").
 pub const PAPER_GROWTH: f64 = 40.0;
 
-/// Trials: each takes minutes of CPU (one per core on a 2-core machine).
-pub const TRIALS: u64 = 2;
+/// Trials of the run from a clean terrain: each takes up to a minute and a half of CPU.
+pub const TRIALS: u64 = 6;
 
-/// Trials in `--quick`.
-pub const QUICK_TRIALS: u64 = 4;
+/// Trials of the reference run on a terrain saturated from the start.
+pub const REFERENCE_TRIALS: u64 = 4;
 
-/// Simulated time per trial, seconds (about 35 days): about 200 first coverages' worth
-/// of time at our robot's ~15 000 s, enough for the rise and, if the model peaks like the
-/// paper's, the peak; about five minutes of CPU per trial.
-pub const MAX_TIME: f64 = 3.0e6;
+/// Simulated time cap per trial, seconds: about 50 first cover times (~15 000 s), past
+/// the paper's 40x level; trials that stall stop long before.
+pub const MAX_TIME: f64 = 8.0e5;
 
-/// Simulated time per trial in `--quick`, seconds.
-pub const QUICK_MAX_TIME: f64 = 4000.0;
+/// Simulated time cap of a reference trial, seconds: 40 first cover times, the time one
+/// coverage takes at the paper's random-walk level.
+pub const REFERENCE_MAX_TIME: f64 = 6.0e5;
+
+/// A coverage that has not gained a single patch for this long has stalled, seconds:
+/// about 17 first cover times. Covering the last patches of a terrain the robot moves all
+/// over takes nothing like it — the robot crosses the 10 m terrain in under a minute — so
+/// a coverage that gets nowhere for this long is one the robot's motion cannot finish.
+pub const STALL_TIME: f64 = 2.5e5;
+
+/// [`STALL_TIME`] in `--quick`, seconds (about 8 first cover times of the arena).
+pub const QUICK_STALL_TIME: f64 = 2000.0;
 
 /// Coverages per trial in `--quick` (the full version runs until its time budget).
 pub const QUICK_COVERAGES: usize = 8;
@@ -43,27 +48,71 @@ pub const QUICK_COVERAGES: usize = 8;
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     let spec = find("saturation").expect("listed");
-    let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
-    let (world_name, max_time, coverages) = if ctx.quick {
-        (QUICK_WORLD, QUICK_MAX_TIME, QUICK_COVERAGES)
+    let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
+    let ref_trials = ctx.trials_or(REFERENCE_TRIALS, terrain::QUICK_TRIALS);
+    let (max_time, ref_max_time, stall_time, coverages) = if ctx.quick {
+        let t = terrain::QUICK_MAX_TIME;
+        (t, t, QUICK_STALL_TIME, QUICK_COVERAGES)
     } else {
-        (WORLD, MAX_TIME, usize::MAX)
+        (MAX_TIME, REFERENCE_MAX_TIME, STALL_TIME, usize::MAX)
     };
-    let setup = PhysicsSetup {
-        world: World::bundled(world_name)?,
-        coverages,
-        max_time,
-        sample: None,
-        stop_when: None,
+    let stall = RunOptions {
+        stall_time: Some(stall_time),
+        ..RunOptions::default()
     };
-    let part = PhysicsPart::run(ctx, "simulated Pebbles, no cleaning", &setup, trials)?;
+    let part = PhysicsPart::run_with(
+        ctx,
+        "simulated Pebbles, no cleaning",
+        &terrain::setup(ctx, false, coverages, max_time)?,
+        stall,
+        trials,
+    )?;
+    let reference = PhysicsPart::run_with(
+        ctx,
+        "terrain saturated from the start",
+        &terrain::setup(ctx, false, 1, ref_max_time)?,
+        RunOptions {
+            initial_darkness: Some(1.0),
+            ..stall
+        },
+        ref_trials,
+    )?;
     let growth = Growth::of(&part);
     let n = part.trials.len();
+    let first = bootstrap::mean(&part.column(1), "s");
     let completed: Vec<f64> = part
         .trials
         .iter()
         .map(|t| t.cover_times.len() as f64)
         .collect();
+    let per = |p: &PhysicsPart, f: fn(&PhysicsTrial) -> f64, unit: &str| {
+        bootstrap::mean(&p.trials.iter().map(f).collect::<Vec<_>>(), unit)
+    };
+    let world = terrain::setup(ctx, false, 1, 1.0)?.world;
+    let place = Placement::of(world.patches());
+    let hole: Vec<f64> = part
+        .trials
+        .iter()
+        .filter(|t| !t.uncovered.is_empty())
+        .map(|t| place.mean_distance(&t.uncovered))
+        .collect();
+    let ref_completed = reference
+        .trials
+        .iter()
+        .filter(|t| !t.cover_times.is_empty())
+        .count();
+    let ref_cover = reference.column(1);
+    let ref_over_first = first
+        .as_ref()
+        .and_then(|_| {
+            bootstrap::ratio_of_means(
+                &ref_cover,
+                &part.column(1),
+                &mut bootstrap::rng(ctx.seed, 1),
+                "x",
+            )
+        })
+        .filter(|_| ref_completed == reference.trials.len());
     let mut rows = vec![
         Row {
             quantity: "largest cover time / first cover time (per trial)".into(),
@@ -81,38 +130,103 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             quantity: "first cover time".into(),
             paper: "not comparable (TeamBots' own clock)".into(),
             paper_value: None,
-            measured: bootstrap::mean(&part.column(1), "s"),
+            measured: first.clone(),
         },
         Row {
-            quantity: "coverage index of the largest cover time".into(),
+            quantity: PEAK_ROW.into(),
             paper: "a peak, then the random-walk level".into(),
             paper_value: None,
             measured: bootstrap::mean(&growth.peak_index, "coverage index"),
         },
         Row {
-            quantity: format!("coverages completed in {max_time} s"),
+            quantity: "coverages completed per trial".into(),
             paper: "\"a large number\"".into(),
             paper_value: None,
             measured: bootstrap::mean(&completed, "coverages"),
         },
         Row {
+            quantity: format!(
+                "trials whose coverage in progress stalled (no new patch for {stall_time} s)"
+            ),
+            paper: "none (every coverage completes)".into(),
+            paper_value: Some(0.0),
+            measured: bootstrap::proportion(part.stalled(), n),
+        },
+        Row {
             quantity: "covered share of the unfinished coverage at the end".into(),
             paper: "(every coverage completes)".into(),
+            paper_value: None,
+            measured: per(&part, |t| 100.0 * t.final_fraction, "%"),
+        },
+        Row {
+            quantity: "time since the unfinished coverage last gained a patch".into(),
+            paper: "-".into(),
+            paper_value: None,
+            measured: per(&part, |t| t.end_time - t.last_progress, "s"),
+        },
+        Row {
+            quantity: "mean distance of its uncovered patches from the centre".into(),
+            paper: "-".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&hole, "m"),
+        },
+        Row {
+            quantity: "mean distance of all coverable patches from the centre".into(),
+            paper: "-".into(),
+            paper_value: None,
+            measured: Some(Estimate {
+                value: place.all,
+                ci95: [place.all, place.all],
+                n: 1,
+                unit: "m".into(),
+                method: "exact, from the patch grid".into(),
+            }),
+        },
+        Row {
+            quantity: "terrain that reads as trail among its uncovered patches".into(),
+            paper: "a local minimum of trail density (the peak's cause)".into(),
             paper_value: None,
             measured: bootstrap::mean(
                 &part
                     .trials
                     .iter()
-                    .map(|t| 100.0 * t.final_fraction)
+                    .filter(|t| !t.uncovered.is_empty())
+                    .map(|t| 100.0 * t.uncovered_trail_share)
                     .collect::<Vec<_>>(),
                 "%",
             ),
         },
+        terrain::trail_share_row(&part, "no cleaning", "saturates over time"),
+        terrain::stuck_row(&part),
         Row {
-            quantity: "trials in which the robot got stuck".into(),
-            paper: "none".into(),
-            paper_value: Some(0.0),
-            measured: bootstrap::proportion(part.trials_with_stuck(), n),
+            quantity: format!(
+                "saturated from the start: trials completing a coverage in {ref_max_time} s"
+            ),
+            paper: "all (the random walk's cover time)".into(),
+            paper_value: Some(100.0),
+            measured: bootstrap::proportion(ref_completed, reference.trials.len()),
+        },
+        Row {
+            quantity: "saturated from the start: covered share at the end".into(),
+            paper: "100 % (a coverage completes)".into(),
+            paper_value: Some(100.0),
+            measured: per(
+                &reference,
+                |t| {
+                    if t.cover_times.is_empty() {
+                        100.0 * t.final_fraction
+                    } else {
+                        100.0
+                    }
+                },
+                "%",
+            ),
+        },
+        Row {
+            quantity: "saturated from the start: cover time / first cover time".into(),
+            paper: format!("~{PAPER_GROWTH}x"),
+            paper_value: Some(PAPER_GROWTH),
+            measured: ref_over_first.clone(),
         },
     ];
     if ctx.quick {
@@ -126,7 +240,8 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             |e| format!("{}x", fmt_ci(e)),
         ),
         Check::on(
-            "it peaks before the end: the largest cover time is not the last completed one",
+            "it peaks before the end: a completed coverage after the largest, and the \
+             unfinished one shorter so far",
             (!growth.peak_index.is_empty()).then_some(&growth),
             |g| g.peaked == g.peak_index.len(),
             |g| {
@@ -137,53 +252,62 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
                 )
             },
         ),
-        Check {
-            claim:
-                "it settles at the random-walk level (a run on terrain saturated from the start)"
-                    .into(),
-            passed: None,
-            detail: "not evaluated: the simulator cannot start from a saturated trail raster yet \
-                     (Simulation exposes no way to fill it)"
-                .into(),
-        },
+        Check::on(
+            "it settles at the random-walk level: on a terrain saturated from the start \
+             every trial completes a coverage",
+            (!reference.trials.is_empty()).then_some(&reference),
+            |r| ref_completed == r.trials.len(),
+            |r| {
+                format!(
+                    "{ref_completed} of {} trials completed a coverage in {ref_max_time} s; \
+                     {} stalled",
+                    r.trials.len(),
+                    r.stalled()
+                )
+            },
+        ),
     ];
     let mut figure = Figure::bands(
         spec.name,
         format!(
             "Cover time of each successive coverage of the {} without cleaning, mean over the \
-             {n} trials that reached each coverage (n shrinks where a trial ran out of its \
-             {max_time} s budget or got stuck), shaded 95 % CI, log scale; dashed: {PAPER_GROWTH}x \
-             the mean first cover time (the paper's settled level).",
-            if ctx.quick {
-                "2 x 2.5 m arena"
-            } else {
-                "10 x 10 m terrain"
+             {n} trials that reached each coverage (n shrinks where a trial stalled or ran \
+             out of its {max_time} s budget), shaded 95 % CI, log scale; dashed: \
+             {PAPER_GROWTH}x the mean first cover time (the paper's settled level){}.",
+            terrain::described(ctx),
+            match ref_cover.is_empty() {
+                true => String::new(),
+                false => "; dotted: the cover time on a terrain saturated from the start".into(),
             }
         ),
         "coverage index",
         "cover time (s)",
     );
     figure.log_y = true;
-    if let Some(first) = bootstrap::mean(&part.column(1), "s") {
+    if let Some(f) = &first {
         figure.references = vec![Reference::horizontal(
-            PAPER_GROWTH * first.value,
+            PAPER_GROWTH * f.value,
             "paper: 40x the first",
         )];
     }
+    if let Some(r) = bootstrap::mean(&ref_cover, "s") {
+        figure
+            .references
+            .push(Reference::horizontal(r.value, "saturated from the start"));
+    }
     let mut r = Report::new(
         spec,
-        if ctx.quick {
-            "Saturation without cleaning (quick: the 2 x 2.5 m arena)".to_string()
-        } else {
-            "Saturation without cleaning on the 10 x 10 m terrain".to_string()
-        },
+        format!(
+            "Saturation without cleaning on the {}",
+            terrain::described(ctx)
+        ),
         ctx.settings(trials),
         figure,
     );
     r.parameters = vec![
         Parameter::new(
             "world",
-            world_name,
+            terrain::world_name(ctx),
             "paper VII: an obstacle-free 10 x 10 m terrain",
         ),
         Parameter::new(
@@ -191,39 +315,128 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             format!("{max_time} s per trial"),
             "the simulated-time budget that fits the CPU budget",
         ),
+        Parameter::new(
+            "stall_time",
+            format!("{stall_time} s"),
+            "no new patch for this long ends a trial: the coverage has stalled",
+        ),
+        Parameter::new(
+            "reference",
+            format!(
+                "{ref_trials} trials on a terrain filled with darkness 1, up to {ref_max_time} s"
+            ),
+            "paper VII: \"we verified the cover time of a random walk by saturating the terrain with trails\"",
+        ),
     ];
     r.rows = rows;
     r.checks = checks;
     r.series = vec![part.cover_time_series()];
-    r.notes = vec![
+    r.notes = notes(&part, &reference, &place, stall_time);
+    let mut missing: Vec<String> = part.missing().into_iter().collect();
+    missing.extend(reference.missing());
+    r.set_missing(missing);
+    Ok(r)
+}
+
+/// The row of the physics peak index (`antcov calibrate` reads it).
+pub const PEAK_ROW: &str = "coverage index of the largest cover time";
+
+fn notes(
+    part: &PhysicsPart,
+    reference: &PhysicsPart,
+    place: &Placement,
+    stall_time: f64,
+) -> Vec<String> {
+    let mut notes = vec![
         "The paper's seconds are TeamBots' own clock (\"does not correspond to actual time\"), \
          so only ratios to the first cover time compare. Ratios are per trial (largest or last \
          completed cover time over that trial's first), then averaged over trials."
             .to_string(),
-        "A robot reported stuck stays where it is; its trial completes no further coverage \
-         and its later coverage indices count as not completed."
-            .to_string(),
-        "A coverage that is still unfinished when the budget runs out is not a cover time; \
-         the covered share it had reached says how close it came. Our reading (not measured \
-         here): once the terrain is dark everywhere every proximeter senses trail, trail \
-         avoidance points straight ahead, and the robot moves much like the no-trail \
-         baseline, which does not complete the arena either (see no-trails), whereas the \
-         paper's simulated Pebbles settled at a finite random-walk level."
+        "A coverage still unfinished at the end is not a cover time; the covered share it \
+         reached, how long it had gone without a new patch and where its remaining patches \
+         lie say why it did not finish."
             .to_string(),
     ];
-    r.set_missing(part.missing().into_iter().collect());
-    Ok(r)
+    let stalled = part.stalled() + reference.stalled();
+    if stalled > 0 {
+        let central = |p: &PhysicsPart| {
+            p.trials
+                .iter()
+                .filter(|t| t.stalled && place.mean_distance(&t.uncovered) < 0.5 * place.all)
+                .count()
+        };
+        let avg = |p: &PhysicsPart, f: &dyn Fn(&PhysicsTrial) -> f64| {
+            let v: Vec<f64> = p.trials.iter().filter(|t| t.stalled).map(f).collect();
+            v.iter().sum::<f64>() / v.len().max(1) as f64
+        };
+        let first = part.column(1);
+        notes.push(format!(
+            "Why coverages stall: {} of {} trials from a clean terrain and {} of {} saturated              from the start stalled, each after {stall_time} s without a single new patch              while the robot kept moving ({}). That is not a stuck robot, not an unreachable              patch (patches no body pose reaches are excluded from coverage, and those left in              the trials from a clean terrain had been covered in earlier coverages) and not a              short cap (a coverage of this terrain takes ~{:.0} s). In {} of the stalled              trials the patches left lie around the middle (mean distance from the centre              under half that of all patches, {:.2} m). In the stalled trials from a clean              terrain the patches left read as trail less often than the terrain as a whole              ({:.0} % vs {:.0} %): a local minimum of trail density, the paper's explanation              of its peak, except that our robot never gets into it. Where nearly every              proximeter senses trail, trail avoidance points straight ahead (17 deg per left              minus per right proximeter is 0), and the controller's only source of varied              headings is gone: the robot runs straight until obstacle avoidance turns it near              a wall, in wall-to-wall loops that miss the middle. The terrain saturated from              the start, with no trail structure at all, shows the same (its patches left lie              {:.2} m from the centre on average). That is the motion of the no-trail baseline              (see no-trails), not the random walk the paper's simulated Pebbles degraded to:              the paper's peak ends, these loops do not.",
+            part.stalled(),
+            part.trials.len(),
+            reference.stalled(),
+            reference.trials.len(),
+            if part.trials_with_stuck() + reference.trials_with_stuck() == 0 {
+                "no robot was reported stuck"
+            } else {
+                "see the stuck row for the trials with a stuck report"
+            },
+            first.iter().sum::<f64>() / first.len().max(1) as f64,
+            central(part) + central(reference),
+            place.all,
+            100.0 * avg(part, &|t| t.uncovered_trail_share),
+            100.0 * avg(part, &|t| t.trail_share),
+            avg(reference, &|t| place.mean_distance(&t.uncovered)),
+        ));
+    }
+    notes
+}
+
+/// Where patches lie relative to the middle of the coverable area.
+struct Placement {
+    centre: [f64; 2],
+    /// Mean distance of all coverable patches from the centre, metres.
+    all: f64,
+}
+
+impl Placement {
+    fn of(patches: &ant_sim::patches::PatchGrid) -> Self {
+        let pts: Vec<[f64; 2]> = (0..patches.len())
+            .filter(|&p| patches.coverable()[p])
+            .map(|p| {
+                let c = patches.centre(p);
+                [c.x, c.y]
+            })
+            .collect();
+        let n = pts.len().max(1) as f64;
+        let centre = [
+            pts.iter().map(|p| p[0]).sum::<f64>() / n,
+            pts.iter().map(|p| p[1]).sum::<f64>() / n,
+        ];
+        let mut p = Placement { centre, all: 0.0 };
+        p.all = p.mean_distance(&pts);
+        p
+    }
+
+    fn mean_distance(&self, pts: &[[f64; 2]]) -> f64 {
+        let [cx, cy] = self.centre;
+        pts.iter()
+            .map(|p| (p[0] - cx).hypot(p[1] - cy))
+            .sum::<f64>()
+            / pts.len().max(1) as f64
+    }
 }
 
 /// How each trial's cover time grew.
 struct Growth {
-    /// Largest over first cover time, per trial with at least one coverage.
+    /// Largest over first cover time, per trial with at least two coverages.
     max_over_first: Vec<f64>,
     /// Last completed over first cover time.
     last_over_first: Vec<f64>,
     /// 1-based index of the largest cover time.
     peak_index: Vec<f64>,
-    /// Trials whose largest cover time came before their last completed coverage.
+    /// Trials whose largest cover time came before their last completed coverage, with
+    /// the unfinished coverage (a lower bound of its cover time) shorter than it.
     peaked: usize,
 }
 
@@ -241,10 +454,11 @@ impl Growth {
                 .iter()
                 .enumerate()
                 .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+            let unfinished = t.end_time - c.iter().sum::<f64>();
             g.max_over_first.push(max / c[0]);
             g.last_over_first.push(c[c.len() - 1] / c[0]);
             g.peak_index.push((at + 1) as f64);
-            g.peaked += usize::from(at + 1 < c.len());
+            g.peaked += usize::from(at + 1 < c.len() && unfinished < max);
         }
         g
     }

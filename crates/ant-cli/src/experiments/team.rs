@@ -12,9 +12,9 @@ use ant_core::grid_sim::{GridConfig, Markings, Start};
 use ant_core::rules::{DEFAULT_K, Rule};
 
 use super::bootstrap;
-use super::grid_part::GridPart;
+use super::grid_part::{self, GridPart};
 use super::output::{
-    Check, Corner, Estimate, Figure, FigureStyle, Parameter, Report, Row, SCHEMA, fmt_ci, fmt_num,
+    Check, Estimate, Figure, FigureStyle, Parameter, Report, Row, fmt_ci, fmt_num,
 };
 use super::{Context, find};
 
@@ -163,11 +163,9 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             )
         });
     }
-    let mut missing: Vec<String> = runs.iter().filter_map(GridPart::missing).collect();
     rows.extend(floor.rows);
     checks.extend(floor.checks);
     notes.extend(floor.notes);
-    missing.extend(floor.missing);
     let caption = format!(
         "Team cover time of {ROBOTS} robots (modified node counting, k = {k}) on an open \
          {SIDE} x {SIDE} grid, each of the first {coverages} coverages, mean over {trials} \
@@ -180,55 +178,51 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             ))
             .unwrap_or_default()
     );
-    Ok(Report {
-        schema: SCHEMA,
-        experiment: spec.name.to_string(),
-        title: format!("{ROBOTS} robots on a {SIDE} x {SIDE} grid: shared vs private markings"),
-        source: spec.source.to_string(),
-        claim: spec.claim.to_string(),
-        settings: ctx.settings(trials),
-        parameters: vec![
-            Parameter::new(
-                "grid",
-                format!("{SIDE} x {SIDE}, open"),
-                "journal grid study",
-            ),
-            Parameter::new("robots", ROBOTS, "journal grid study"),
-            Parameter::new(
-                "rule",
-                format!("modified node counting, k = {k}"),
-                "the paper's model of Pebbles (VII); the journal's rule is not in our copy",
-            ),
-            Parameter::new("connectivity", 4, "the usual grid model; not given"),
-            Parameter::new(
-                "start",
-                "all robots on the corner cell (0, 0)",
-                "not given; the paper's runs start in a corner",
-            ),
-            Parameter::new(
-                "coverages",
-                coverages,
-                "the first is the headline; four more show whether the advantage lasts",
-            ),
-        ]
-        .into_iter()
-        .chain(floor.parameters)
-        .collect(),
-        rows,
-        checks,
-        series: runs.iter().map(GridPart::series).collect(),
-        figure: Figure {
-            file: format!("{}.png", spec.name),
-            caption,
-            x_label: "coverage index".to_string(),
-            y_label: "team cover time (rounds)".to_string(),
-            log_y: false,
-            style: FigureStyle::ErrorBars,
-            references: vec![],
-            legend: Corner::UpperLeft,
-        },
-        complete: missing.is_empty(),
-        missing,
-        notes,
-    })
+    let mut figure = Figure::bands(
+        spec.name,
+        caption,
+        "coverage index",
+        "team cover time (rounds)",
+    );
+    figure.style = FigureStyle::ErrorBars;
+    let mut r = grid_part::report(
+        spec,
+        format!("{ROBOTS} robots on a {SIDE} x {SIDE} grid: shared vs private markings"),
+        ctx,
+        trials,
+        figure,
+        &runs,
+    );
+    r.parameters = vec![
+        Parameter::new(
+            "grid",
+            format!("{SIDE} x {SIDE}, open"),
+            "journal grid study",
+        ),
+        Parameter::new("robots", ROBOTS, "journal grid study"),
+        Parameter::new(
+            "rule",
+            format!("modified node counting, k = {k}"),
+            "the paper's model of Pebbles (VII); the journal's rule is not in our copy",
+        ),
+        Parameter::new("connectivity", 4, "the usual grid model; not given"),
+        Parameter::new(
+            "start",
+            "all robots on the corner cell (0, 0)",
+            "not given; the paper's runs start in a corner",
+        ),
+        Parameter::new(
+            "coverages",
+            coverages,
+            "the first is the headline; four more show whether the advantage lasts",
+        ),
+    ];
+    r.parameters.extend(floor.parameters);
+    r.rows = rows;
+    r.checks = checks;
+    r.notes = notes;
+    let mut missing = std::mem::take(&mut r.missing);
+    missing.extend(floor.missing);
+    r.set_missing(missing);
+    Ok(r)
 }
