@@ -121,6 +121,14 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             measured: bootstrap::mean(&growth.max_over_first, "x"),
         },
         Row {
+            quantity: "largest cover time / first, the unfinished coverage's time so far \
+                       counted as a lower bound (per trial)"
+                .into(),
+            paper: format!("~{PAPER_GROWTH}x"),
+            paper_value: Some(PAPER_GROWTH),
+            measured: bootstrap::mean(&growth.bound_over_first, "x"),
+        },
+        Row {
             quantity: "last cover time / first cover time (per trial)".into(),
             paper: format!("~{PAPER_GROWTH}x"),
             paper_value: Some(PAPER_GROWTH),
@@ -234,8 +242,9 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     }
     let checks = vec![
         Check::on(
-            "the cover time grows as trails saturate: largest over first above 1",
-            bootstrap::mean(&growth.max_over_first, "x"),
+            "the cover time grows as trails saturate: largest over first above 1 (an \
+             unfinished coverage's time so far counts as a lower bound)",
+            bootstrap::mean(&growth.bound_over_first, "x"),
             |e| e.value > 1.0 && (e.n < 2 || e.ci95[0] > 1.0),
             |e| format!("{}x", fmt_ci(e)),
         ),
@@ -433,6 +442,9 @@ struct Growth {
     max_over_first: Vec<f64>,
     /// Last completed over first cover time.
     last_over_first: Vec<f64>,
+    /// The largest cover time over the first, counting the unfinished coverage's time so
+    /// far (a lower bound of its cover time) as one, per trial with a first coverage.
+    bound_over_first: Vec<f64>,
     /// 1-based index of the largest cover time.
     peak_index: Vec<f64>,
     /// Trials whose largest cover time came before their last completed coverage, with
@@ -445,9 +457,16 @@ impl Growth {
         let mut g = Growth {
             max_over_first: Vec::new(),
             last_over_first: Vec::new(),
+            bound_over_first: Vec::new(),
             peak_index: Vec::new(),
             peaked: 0,
         };
+        for t in part.trials.iter().filter(|t| !t.cover_times.is_empty()) {
+            let c = &t.cover_times;
+            let unfinished = t.end_time - c.iter().sum::<f64>();
+            let max = c.iter().copied().fold(unfinished, f64::max);
+            g.bound_over_first.push(max / c[0]);
+        }
         for t in part.trials.iter().filter(|t| t.cover_times.len() >= 2) {
             let c = &t.cover_times;
             let (at, max) = c
