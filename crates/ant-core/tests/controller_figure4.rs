@@ -17,14 +17,16 @@
 //!    "obstacle weight larger" holds, if at all, by at most 3.5 %.
 //! 2. With the default sensor layout and c = 1, readings front 0.59 m, front-left
 //!    0.58 m, left 0.29 m and rear 0.50 m (found by a search over whole centimetres)
-//!    give the obstacle vector to the printed precision; one right proximeter sensing
+//!    give the obstacle vector to the printed precision; the vector is linear in c / d,
+//!    so with the default c = 0.3 the same vector comes from 0.3 × those distances
+//!    (0.09–0.18 m, inside the simulated rangers' 0.2 m reach), which the tests use; one right proximeter sensing
 //!    for nine ticks (1.8 s; 10–15 cm at 6–8 cm/s) gives the trail vector; and
 //!    their equal-weight sum gives the combined vector to the printed precision.
 //!    These distances are one fit among many, not the figure's.
 
 use ant_core::controller::angle::to_paper_degrees;
 use ant_core::controller::combination::weighted_average;
-use ant_core::controller::obstacle_avoidance::Ir;
+use ant_core::controller::obstacle_avoidance::{DEFAULT_PROPORTIONALITY, Ir};
 use ant_core::controller::{Pebbles, PebblesParams, Readings, Vec2};
 
 fn figure4_readings() -> Readings {
@@ -32,10 +34,12 @@ fn figure4_readings() -> Readings {
         right_trail: 1,
         ..Default::default()
     };
-    r.ir[Ir::Front.index()] = Some(0.59);
-    r.ir[Ir::FrontLeft.index()] = Some(0.58);
-    r.ir[Ir::Left.index()] = Some(0.29);
-    r.ir[Ir::Rear.index()] = Some(0.50);
+    // The c = 1 fit, scaled to the default proportionality (module docs, finding 2).
+    let c = DEFAULT_PROPORTIONALITY;
+    r.ir[Ir::Front.index()] = Some(0.59 * c);
+    r.ir[Ir::FrontLeft.index()] = Some(0.58 * c);
+    r.ir[Ir::Left.index()] = Some(0.29 * c);
+    r.ir[Ir::Rear.index()] = Some(0.50 * c);
     r
 }
 

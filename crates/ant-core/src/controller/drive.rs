@@ -14,8 +14,14 @@ use crate::CoreError;
 use serde::{Deserialize, Serialize};
 
 /// Default turn rate per radian of heading, 1/s: a 34-degree heading turns at about
-/// 1.2 rad/s, i.e. most of the way within the next 5 Hz tick or two. To be calibrated.
-pub const DEFAULT_TURN_GAIN: f64 = 2.0;
+/// 0.45 rad/s, 5° per 5 Hz tick, so a turn stops within a few degrees of where the sensor
+/// that caused it stops seeing (a tracked base skids when it turns and is slow to turn).
+/// Calibrated in the 2 × 2.5 m arena with the obstacle `proportionality` (0.3) and the
+/// 0.2 m IR range (worlds/README.md): at 2.0 a turn at a wall overshot the wall's
+/// direction by up to 23° per tick and the no-trail robot bounced across the arena;
+/// at 1.0 the first cover time was 276 s and the no-trail coverage at 451 s 79 %; at
+/// 0.75, 339 s and 76 %; at 0.5, 590 s (trail turns too slow to steer by).
+pub const DEFAULT_TURN_GAIN: f64 = 0.75;
 /// Default largest turn rate, rad/s (about 115 degrees/s). To be calibrated.
 pub const DEFAULT_MAX_TURN_RATE: f64 = 2.0;
 
@@ -167,7 +173,7 @@ mod tests {
         let d = DriveParams::default();
         let h = 0.3;
         let b = d.body_velocity(&cmd(h, 0.1, false), &PEBBLES);
-        assert!((b.turn_rate - 2.0 * h).abs() < 1e-12);
+        assert!((b.turn_rate - DEFAULT_TURN_GAIN * h).abs() < 1e-12);
         assert!((b.forward - 0.1 * h.cos()).abs() < 1e-12);
         let t = d.track_speeds(&cmd(h, 0.1, false), &PEBBLES);
         assert!(t.right > t.left);
@@ -179,7 +185,7 @@ mod tests {
         let b = d.body_velocity(&cmd(PI, 0.2, false), &PEBBLES);
         assert_eq!(b.forward, 0.0);
         assert!((b.turn_rate - DEFAULT_MAX_TURN_RATE).abs() < 1e-12);
-        let b = d.body_velocity(&cmd(-2.0, 0.2, false), &PEBBLES);
+        let b = d.body_velocity(&cmd(-3.0, 0.2, false), &PEBBLES);
         assert!((b.turn_rate + DEFAULT_MAX_TURN_RATE).abs() < 1e-12);
     }
 

@@ -27,7 +27,7 @@
 //!
 //! let mut pebbles = Pebbles::new(PebblesParams::default())?;
 //! let mut readings = Readings::default();
-//! readings.ir[Ir::Left.index()] = Some(0.25); // a wall 25 cm to the left
+//! readings.ir[Ir::Left.index()] = Some(0.1); // a wall 10 cm to the left
 //! readings.right_trail = 1; // and an old trail under the right proximeters
 //! let command = pebbles.tick(&readings);
 //! assert!(command.heading < 0.0); // the wall wins: turn right

@@ -28,11 +28,19 @@ pub const BODY_LENGTH: f64 = 0.41;
 /// Body width along y, metres (about 30 cm; same source and status as [`BODY_LENGTH`]).
 pub const BODY_WIDTH: f64 = 0.30;
 
-/// Default `c` in `c × weight / distance`. The paper says only "inversely proportional";
-/// with distances in metres, c = 1 makes Figure 4's obstacle vector (0.1367) come from
-/// walls 0.3–0.6 m away, within an IR ranger's reach, and of the same order as the trail
-/// vector (0.1) — as the figure has them. To be calibrated.
-pub const DEFAULT_PROPORTIONALITY: f64 = 1.0;
+/// Default `c` in `c × weight / distance`. The paper says only "inversely proportional".
+/// 0.3, calibrated with the simulator's 0.2 m IR range and the drive's turn gain in the
+/// 2 × 2.5 m arena (worlds/README.md has the table): the vector is linear in `c / d`, so
+/// Figure 4's obstacle vector (0.1367) comes from walls 0.09–0.18 m away — inside the
+/// rangers' reach, as the figure's sensing rangers must be (with c = 1 they had to be
+/// 0.29–0.59 m, beyond a 0.2–0.3 m range). A ranger at the end of its range then turns
+/// the robot by 15–22° (side, front-side), not 35–56° as with c = 1: the robot turns
+/// away from a wall until its front sensors clear and runs on near it, where c = 1 threw
+/// it back across the arena. With c = 1 the no-trail robot covered 95 % of the arena at
+/// 451 s (paper: 50-60 %, "moved along the walls"); with 0.3, 76 %, its centre within
+/// 0.4 m of a wall half of the time; at 0.1-0.15 it bumped into walls every 25-50 s,
+/// which the paper calls rare.
+pub const DEFAULT_PROPORTIONALITY: f64 = 0.3;
 
 /// Default smallest distance used, metres: a reading at or below it (including 0 and
 /// negative readings from a faulty sensor) counts as this, so a vector is never infinite.
@@ -354,8 +362,13 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
+    /// The paper's weights with c = 1, so that a vector's length is `weight / distance`.
     fn paper() -> ObstacleAvoidance {
-        ObstacleAvoidance::new(&SensorLayout::default(), &ObstacleParams::default()).unwrap()
+        let p = ObstacleParams {
+            proportionality: 1.0,
+            ..Default::default()
+        };
+        ObstacleAvoidance::new(&SensorLayout::default(), &p).unwrap()
     }
 
     fn only(ir: Ir, d: f64) -> [Option<f64>; 6] {
@@ -396,6 +409,9 @@ mod tests {
         };
         let twice = ObstacleAvoidance::new(&SensorLayout::default(), &p).unwrap();
         assert_eq!(twice.vector(&only(Ir::Front, 0.2)), v * 2.0);
+        let default = ObstacleAvoidance::new(&SensorLayout::default(), &Default::default());
+        let d = default.unwrap().vector(&only(Ir::Front, 0.2));
+        assert!((d.x - v.x * DEFAULT_PROPORTIONALITY).abs() < 1e-15 && d.y == 0.0);
     }
 
     #[test]

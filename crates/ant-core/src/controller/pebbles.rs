@@ -265,13 +265,14 @@ mod tests {
 
     #[test]
     fn combines_with_the_weights() {
-        let params = PebblesParams {
+        let mut params = PebblesParams {
             obstacle_weight: 3.0,
             trail_weight: 1.0,
             speed_gain: 1.0,
             max_speed: 10.0,
             ..Default::default()
         };
+        params.obstacle.proportionality = 1.0;
         let mut p = Pebbles::new(params).unwrap();
         let mut r = Readings::default();
         r.ir[Ir::Front.index()] = Some(0.2); // (-0.5, 0) from the wall
