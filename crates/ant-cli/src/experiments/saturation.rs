@@ -12,7 +12,9 @@
 //! patches lie says why. `--quick` runs the same on the small arena.
 
 use super::bootstrap;
-use super::output::{Check, Estimate, Figure, Parameter, Reference, Report, Row, fmt_ci};
+use super::output::{
+    Check, Estimate, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
+};
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
 use super::{Context, find, terrain};
 
@@ -282,7 +284,9 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             "Cover time of each successive coverage of the {} without cleaning, mean over the \
              {n} trials that reached each coverage (n shrinks where a trial stalled or ran \
              out of its {max_time} s budget), shaded 95 % CI, log scale; dashed: \
-             {PAPER_GROWTH}x the mean first cover time (the paper's settled level){}.",
+             {PAPER_GROWTH}x the mean first cover time (the paper's settled level); the \
+             unfinished line: how long the coverage in progress had run when its trial \
+             ended, a lower bound of its cover time{}.",
             terrain::described(ctx),
             match ref_cover.is_empty() {
                 true => String::new(),
@@ -340,11 +344,41 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     r.rows = rows;
     r.checks = checks;
     r.series = vec![part.cover_time_series()];
+    r.series.extend(unfinished_series(&part));
     r.notes = notes(&part, &reference, &place, stall_time);
     let mut missing: Vec<String> = part.missing().into_iter().collect();
     missing.extend(reference.missing());
     r.set_missing(missing);
     Ok(r)
+}
+
+/// At the index of each trial's unfinished coverage, the time it had run when the trial
+/// ended (a lower bound of its cover time), mean and CI over the trials unfinished there.
+fn unfinished_series(part: &PhysicsPart) -> Option<Series> {
+    let mut at: std::collections::BTreeMap<usize, Vec<f64>> = Default::default();
+    for t in &part.trials {
+        let ran = t.end_time - t.cover_times.iter().sum::<f64>();
+        if ran > 0.0 && t.final_fraction < 1.0 {
+            at.entry(t.cover_times.len() + 1).or_default().push(ran);
+        }
+    }
+    let points: Vec<Point> = at
+        .into_iter()
+        .map(|(i, v)| {
+            let s = ant_core::stats::Summary::of(&v);
+            Point {
+                x: i as f64,
+                mean: s.mean,
+                ci95: s.ci95,
+                n: s.n,
+                not_completed: 0,
+            }
+        })
+        .collect();
+    (!points.is_empty()).then(|| Series {
+        name: "unfinished coverage, time so far".to_string(),
+        points,
+    })
 }
 
 /// The row of the physics peak index (`antcov calibrate` reads it).
