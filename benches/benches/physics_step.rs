@@ -1,14 +1,20 @@
 //! Physics: one rapier step with 1 and 10 robots in a 25 × 25 m hall of 50 walls, the
 //! six IR ray casts of one control tick, patch bookkeeping, and the full simulation (the
 //! bundled 10-robot factory floor and the 2 × 2.5 m arena) in simulated seconds per
-//! wall-clock second — the target is 5 000 (the paper's 85 hours in a minute).
+//! wall-clock second — the target is 5 000 (the paper's 85 hours in a minute). The
+//! factory also runs from 3 600 s on, when an hour of trails lies on the floor and the
+//! sensors and cleaning areas have ink to read.
+//!
+//! Set `ANTCOV_BENCH_CPU_TIME=1` to measure the benchmark thread's CPU time (simulated
+//! seconds per CPU-second) instead of wall-clock time, on a machine shared with other jobs.
 
 use ant_sim::geometry::{Point, Pose, Segment};
 use ant_sim::physics::Physics;
 use ant_sim::robot::RobotParams;
 use ant_sim::sim::{Simulation, Stop};
 use ant_sim::world::World;
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::measurement::Measurement;
+use criterion::{Criterion, Throughput};
 use std::hint::black_box;
 
 /// A 25 × 25 m box and 46 interior 1.5 m walls on a grid (50 segments in all).
@@ -44,7 +50,7 @@ fn world(robots: usize) -> (Physics, Vec<ant_sim::physics::BodyId>) {
     (p, ids)
 }
 
-fn physics_step(c: &mut Criterion) {
+fn physics_step<M: Measurement>(c: &mut Criterion<M>) {
     let mut group = c.benchmark_group("physics_step");
     for n in [1usize, 10] {
         group.throughput(Throughput::Elements(1));
@@ -75,15 +81,16 @@ fn physics_step(c: &mut Criterion) {
 
 /// One simulated second (`1 / dt` steps) per iteration: the reported elements per second
 /// are simulated seconds per wall-clock second.
-fn full_sim(c: &mut Criterion) {
+fn full_sim<M: Measurement>(c: &mut Criterion<M>) {
     let mut group = c.benchmark_group("sim");
     group.throughput(Throughput::Elements(1));
     // The bundled worlds at their own step (1/60 s), and the factory at 0.1 s: the step
     // decides the cost of everything done per step (rapier, contacts, trail bookkeeping).
-    for (name, dt) in [
-        ("factory-25x25", None),
-        ("factory-25x25", Some(0.1)),
-        ("arena-2x2.5", None),
+    for (name, dt, from) in [
+        ("factory-25x25", None, 60.0),
+        ("factory-25x25", None, 3600.0),
+        ("factory-25x25", Some(0.1), 60.0),
+        ("arena-2x2.5", None, 60.0),
     ] {
         let mut spec = World::bundled(name).expect("bundled world").spec().clone();
         if let Some(dt) = dt {
@@ -95,12 +102,12 @@ fn full_sim(c: &mut Criterion) {
         // Past the start, so the trails and patches are not blank.
         sim.run_until(
             Stop {
-                max_time: 60.0,
+                max_time: from,
                 coverages: None,
             },
             &mut (),
         );
-        let label = format!("{name}_dt{:.4}_sim_second", sim.dt());
+        let label = format!("{name}_dt{:.4}_from{from}s_sim_second", sim.dt());
         group.bench_function(label, |b| {
             b.iter(|| {
                 for _ in 0..steps {
@@ -115,7 +122,7 @@ fn full_sim(c: &mut Criterion) {
 
 /// Sweeping the coverage patches under one body: what each robot does when it has moved
 /// half a patch.
-fn patch_bookkeeping(c: &mut Criterion) {
+fn patch_bookkeeping<M: Measurement>(c: &mut Criterion<M>) {
     let world = World::bundled("factory-25x25").expect("bundled world");
     let patches = world.patches();
     let mut coverage = patches.coverage().expect("coverage");
@@ -132,5 +139,10 @@ fn patch_bookkeeping(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, physics_step, patch_bookkeeping, full_sim);
-criterion_main!(benches);
+fn all<M: Measurement>(c: &mut Criterion<M>) {
+    physics_step(c);
+    patch_bookkeeping(c);
+    full_sim(c);
+}
+
+antcov_benches::main_with_cpu_time_option!(all);
