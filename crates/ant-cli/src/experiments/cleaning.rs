@@ -7,7 +7,7 @@
 //! how fast the cover time grows over the same coverages.
 
 use super::bootstrap;
-use super::output::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci};
+use super::output::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
 use super::physics_part::{PhysicsPart, RunOptions};
 use super::saturation::STALL_TIME;
 use super::terrain::{self, percent};
@@ -178,7 +178,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             quantity: "cover time with cleaning (coverages 2-) / first cover time without".into(),
             paper: "\"small\" (Fig. 10: near the first cover time)".into(),
             paper_value: None,
-            measured: cost,
+            measured: cost.clone(),
         },
         Row {
             quantity: format!(
@@ -244,6 +244,22 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
          (darkness at or above the proximeters' threshold) at the end of a trial."
             .to_string(),
     ];
+    if let (Some(c), Some(a), Some(b)) = (&cost, &share, &plain_share)
+        && c.ci95[0] > 1.0
+    {
+        r.notes.push(format!(
+            "Constant, but not small: with cleaning the coverages after the first take {}x \
+             the first cover time without cleaning. The cleaning areas keep {} % of the \
+             terrain reading as trail, against {} % after {plain_coverages} coverages without \
+             them. Our reading (not measured further): they remove most of the record of where \
+             the robot has been, so later coverages revisit more. The paper's Fig. 10 \
+             shows a small constant; ours is constant at {}x the level without cleaning.",
+            fmt_ci(c),
+            fmt_num(a.value),
+            fmt_num(b.value),
+            fmt_num(c.value)
+        ));
+    }
     let mut missing: Vec<String> = part.missing().into_iter().collect();
     missing.extend(plain.missing());
     r.set_missing(missing);

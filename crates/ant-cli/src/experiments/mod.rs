@@ -121,7 +121,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "factory",
         source: "paper VIII, Fig. 11; journal",
         claim: "10 robots with cleaning on a 25 x 25 m factory floor for 85 h: covered 35 times, 146.9 min average, none stuck",
-        checks: "coverages in 85 h, mean cover time, robots stuck",
+        checks: "coverages in 85 h, mean cover time, time to 95 % and where the last 1 % lies, robots stuck (at all and for good)",
         run: factory::run,
     },
 ];
