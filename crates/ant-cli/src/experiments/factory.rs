@@ -237,10 +237,12 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     ];
     r.series = vec![minutes];
     r.notes = vec![
-        "Stuck: a robot whose net displacement over the world's stuck window stays below the \
-         stuck distance (ant_sim::stuck); the count is of robots ever reported stuck, and a \
-         robot stuck for good is one flagged for longer than STUCK_LONG without moving off."
-            .to_string(),
+        format!(
+            "Stuck: a robot whose net displacement over the world's stuck window stays below \
+             the stuck distance (ant_sim::stuck); the count is of robots ever reported stuck, \
+             and a robot stuck for good is one flagged for longer than {STUCK_LONG} s without \
+             moving off."
+        ),
         "The journal's 146.9 min are TeamBots' clock, which \"does not correspond to actual \
          time\" (paper VII), and the floor plan is ours, so the minutes compare only roughly; \
          the number of coverages in 85 h scales with them."
