@@ -149,7 +149,7 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             quantity: format!("floor: time to {pct} % covered, private / shared"),
             paper: "not given".into(),
             paper_value: None,
-            measured: mostly_ratio,
+            measured: mostly_ratio.clone(),
         },
         Row {
             quantity: "floor: trials not completing coverage 1".into(),
@@ -161,12 +161,20 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             ),
         },
     ];
-    let checks = vec![Check::on(
-        "floor: shared trails cover faster than private ones",
-        ratio.as_ref(),
-        |r: &&Estimate| r.ci95[0] > 1.0,
-        |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
-    )];
+    let checks = vec![
+        Check::on(
+            "floor: shared trails cover faster than private ones",
+            ratio.as_ref(),
+            |r: &&Estimate| r.ci95[0] > 1.0,
+            |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
+        ),
+        Check::on(
+            &format!("floor: shared trails reach {pct} % covered sooner than private ones"),
+            mostly_ratio.as_ref(),
+            |r: &&Estimate| r.ci95[0] > 1.0,
+            |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
+        ),
+    ];
     let mut notes = vec![format!(
         "Floor part: {robots} simulated Pebbles on {name} (its start poses, cleaning as the \
          world file sets it), timed to the team's first coverage, {trials} trials per trail \
@@ -177,17 +185,31 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
     if let Some(r) = &ratio {
         notes.push(if r.ci95[0] > 1.0 {
             format!(
-                "On the floor, private trails take {}x as long as shared ones.",
+                "On the floor, private trails take {}x as long as shared ones for the whole \
+                 first coverage.",
                 fmt_num(r.value)
             )
         } else {
             format!(
-                "On the floor, shared trails are not measurably faster than private ones \
-                 (private / shared = {}): the grid study's advantage does not carry over to \
-                 our model of the floor. Reported, not tuned.",
+                "On the floor, shared trails are not measurably faster than private ones for \
+                 the whole first coverage (private / shared = {}): its length is set by the \
+                 last few patches, which the teams find as slowly with or without each \
+                 other's trails. Reported, not tuned.",
                 fmt_ci(r)
             )
         });
+    }
+    if let Some(m) = &mostly_ratio {
+        notes.push(format!(
+            "To {pct} % covered, private / shared = {}: {}.",
+            fmt_ci(m),
+            if m.ci95[0] > 1.0 {
+                "sharing trails spreads the team over the floor faster, the grid study's \
+                 direction, smaller than its 2.95x"
+            } else {
+                "not measurably different either"
+            }
+        ));
     }
     Ok(FloorTeam {
         rows,
