@@ -414,7 +414,7 @@ fn notes(
         };
         let first = part.column(1);
         notes.push(format!(
-            "Why coverages stall: {} of {} trials from a clean terrain and {} of {} saturated              from the start stalled, each after {stall_time} s without a single new patch              while the robot kept moving ({}). That is not a stuck robot, not an unreachable              patch (patches no body pose reaches are excluded from coverage, and those left in              the trials from a clean terrain had been covered in earlier coverages) and not a              short cap (a coverage of this terrain takes ~{:.0} s). In {} of the stalled              trials the patches left lie around the middle (mean distance from the centre              under half that of all patches, {:.2} m). In the stalled trials from a clean              terrain the patches left read as trail less often than the terrain as a whole              ({:.0} % vs {:.0} %): a local minimum of trail density, the paper's explanation              of its peak, except that our robot never gets into it. Where nearly every              proximeter senses trail, trail avoidance points straight ahead (17 deg per left              minus per right proximeter is 0), and the controller's only source of varied              headings is gone: the robot runs straight until obstacle avoidance turns it near              a wall, in wall-to-wall loops that miss the middle. The terrain saturated from              the start, with no trail structure at all, shows the same (its patches left lie              {:.2} m from the centre on average). That is the motion of the no-trail baseline              (see no-trails), not the random walk the paper's simulated Pebbles degraded to:              the paper's peak ends, these loops do not.",
+            "Why coverages stall: {} of {} trials from a clean terrain and {} of {} saturated from the start stalled, each after {stall_time} s without a single new patch while the robot kept moving ({}). That is not a stuck robot, not an unreachable patch (patches no body pose reaches are excluded from coverage, and those left in the trials from a clean terrain had been covered in earlier coverages) and not a short cap (a coverage of this terrain takes ~{:.0} s). In {} of the stalled trials the patches left lie around the middle (mean distance from the centre under half that of all patches, {:.2} m). In the stalled trials from a clean terrain the patches left read as trail less often than the terrain as a whole ({:.0} % vs {:.0} %): a local minimum of trail density, the paper's explanation of its peak, except that our robot never gets into it. Where nearly every proximeter senses trail, trail avoidance points straight ahead (17 deg per left minus per right proximeter is 0), and the controller's only source of varied headings is gone: the robot runs straight until obstacle avoidance turns it near a wall, in wall-to-wall loops that miss the middle. The terrain saturated from the start, with no trail structure at all, shows the same (its patches left lie {:.2} m from the centre on average). That is the motion of the no-trail baseline (see no-trails), not the random walk the paper's simulated Pebbles degraded to: the paper's peak ends, these loops do not.",
             part.stalled(),
             part.trials.len(),
             reference.stalled(),
@@ -429,7 +429,15 @@ fn notes(
             place.all,
             100.0 * avg(part, &|t| t.uncovered_trail_share),
             100.0 * avg(part, &|t| t.trail_share),
-            avg(reference, &|t| place.mean_distance(&t.uncovered)),
+            {
+                let d: Vec<f64> = reference
+                    .trials
+                    .iter()
+                    .filter(|t| !t.uncovered.is_empty())
+                    .map(|t| place.mean_distance(&t.uncovered))
+                    .collect();
+                d.iter().sum::<f64>() / d.len().max(1) as f64
+            },
         ));
     }
     notes
