@@ -44,15 +44,8 @@ pub struct CalibrateArgs {
     /// Grid trials per k value.
     #[arg(long, default_value_t = 48, value_parser = clap::value_parser!(u64).range(2..))]
     pub trials: u64,
-    /// Master seed of the grid trials.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Worker threads (0 = one per core). Results do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
-    /// Print one JSON object on stdout instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub run: RunFlags,
 }
 
 /// `antcov experiment`.
@@ -168,6 +161,13 @@ pub struct TrialArgs {
     /// Number of independent trials (each from its own seed stream).
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
     pub trials: u64,
+    #[command(flatten)]
+    pub run: RunFlags,
+}
+
+/// Seed, threads and output format of a seeded run.
+#[derive(Debug, Args, Clone)]
+pub struct RunFlags {
     /// Master seed; trial i draws from streams derived from (seed, i).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

@@ -98,8 +98,8 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let done = AtomicU64::new(0);
     let ctx = Context {
         trials: Some(args.trials),
-        seed: args.seed,
-        threads: args.threads,
+        seed: args.run.seed,
+        threads: args.run.threads,
         quick: false,
         stop: &stop,
         stop_after: None,
@@ -139,10 +139,10 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         physics_peaked,
         curve,
         trials: args.trials,
-        seed: args.seed,
+        seed: args.run.seed,
     };
     let mut out = std::io::stdout().lock();
-    if args.json {
+    if args.run.json {
         serde_json::to_writer_pretty(&mut out, &fit)?;
         writeln!(out)?;
         return Ok(());

@@ -57,8 +57,8 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
     let config = config(&args)?;
     let plan = Plan {
         trials: args.trials.trials,
-        seed: args.trials.seed,
-        threads: args.trials.threads,
+        seed: args.trials.run.seed,
+        threads: args.trials.run.threads,
     };
     // Building one simulation up front reports bad parameters before any thread starts.
     let probe = GridSim::new(&config, plan.trial(0).seed)
@@ -120,7 +120,7 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
         },
     };
     let mut out = std::io::stdout().lock();
-    if args.trials.json {
+    if args.trials.run.json {
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
     } else {

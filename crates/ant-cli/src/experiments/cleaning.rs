@@ -11,7 +11,7 @@ use super::output::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt
 use super::physics_part::{PhysicsPart, RunOptions};
 use super::saturation::STALL_TIME;
 use super::terrain::{self, percent};
-use super::{Context, find};
+use super::{Context, spec};
 
 /// Coverages per trial: enough for a slope (the paper's Fig. 10 shows "a large number").
 pub const COVERAGES: usize = 12;
@@ -37,7 +37,7 @@ pub const FLAT_SLOPE: f64 = 0.05;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("cleaning").expect("listed");
+    let spec = spec("cleaning")?;
     let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
     let (max_time, coverages, plain_coverages) = if ctx.quick {
         (terrain::QUICK_MAX_TIME, QUICK_COVERAGES, QUICK_COVERAGES)

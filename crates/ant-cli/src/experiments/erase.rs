@@ -15,7 +15,7 @@ use super::output::{
     Check, Corner, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
 };
 use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::{Context, find};
+use super::{Context, spec};
 
 /// The paper's time from erasing to re-covering the three areas, seconds.
 pub const PAPER_RECOVERY: f64 = 103.0;
@@ -36,7 +36,7 @@ fn recovery(events: &[Event]) -> Option<f64> {
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("erase").expect("listed");
+    let spec = spec("erase")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let world = arena::world(|w| {
         w.faults.push(FaultSpec::Erase {

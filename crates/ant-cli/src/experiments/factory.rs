@@ -9,7 +9,7 @@ use super::bootstrap;
 use super::output::Estimate;
 use super::output::{Check, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci};
 use super::physics_part::{PhysicsPart, PhysicsSetup, TAIL_PLACE, TAIL_START};
-use super::{Context, find};
+use super::{Context, spec};
 
 /// The bundled factory floor (ten robots, cleaning on).
 pub const WORLD: &str = "factory-25x25";
@@ -47,7 +47,7 @@ pub const QUICK_DURATION: f64 = 3600.0;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("factory").expect("listed");
+    let spec = spec("factory")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let duration = if ctx.quick { QUICK_DURATION } else { DURATION };
     let world = World::bundled(WORLD)?;

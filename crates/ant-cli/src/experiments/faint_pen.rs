@@ -6,14 +6,14 @@ use ant_sim::world::schema::{FaultSpec, TriggerSpec};
 
 use super::arena::{Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
 use super::output::{Check, Parameter, Reference, Report, fmt_ci};
-use super::{Context, find};
+use super::{Context, spec};
 
 /// The paper's first cover time with the faint pen, seconds.
 pub const PAPER_FAINT: f64 = 573.0;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("faint-pen").expect("listed");
+    let spec = spec("faint-pen")?;
     let cmp = Comparison::run(
         ctx,
         "faint pen",

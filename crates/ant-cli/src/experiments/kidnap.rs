@@ -7,7 +7,7 @@ use ant_sim::world::schema::{FaultSpec, TriggerSpec};
 
 use super::arena::{Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
 use super::output::{Check, Parameter, Reference, Report, fmt_ci};
-use super::{Context, find};
+use super::{Context, spec};
 
 /// The paper's first cover time with two kidnaps, seconds.
 pub const PAPER_KIDNAP: f64 = 385.0;
@@ -23,7 +23,7 @@ pub const SMALL_SLOWDOWN: f64 = 1.5;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("kidnap").expect("listed");
+    let spec = spec("kidnap")?;
     let cmp = Comparison::run(
         ctx,
         "kidnapped twice",

@@ -136,6 +136,12 @@ pub fn find(name: &str) -> Option<&'static Spec> {
     EXPERIMENTS.iter().find(|s| s.name == name)
 }
 
+/// The table entry of a running experiment: an error, not a panic, if a module's name
+/// and the table ever disagree.
+pub fn spec(name: &str) -> anyhow::Result<&'static Spec> {
+    find(name).ok_or_else(|| anyhow::anyhow!("experiment {name} is missing from the table"))
+}
+
 /// The names of every experiment, comma-separated, for error messages.
 pub fn names() -> String {
     EXPERIMENTS

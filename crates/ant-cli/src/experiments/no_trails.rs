@@ -8,7 +8,7 @@ use ant_sim::world::schema::ControllerKind;
 use super::arena::{Comparison, PAPER_REGULAR, SAMPLING, WORLD};
 use super::bootstrap;
 use super::output::{Check, Parameter, Reference, Report, Row, fmt_ci};
-use super::{Context, find};
+use super::{Context, spec};
 
 /// When the paper measured the baseline's coverage, seconds.
 pub const PAPER_AT: f64 = 451.0;
@@ -21,7 +21,7 @@ pub const REASONABLE: f64 = 10.0 * PAPER_REGULAR;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("no-trails").expect("listed");
+    let spec = spec("no-trails")?;
     let cmp = Comparison::run(
         ctx,
         "no trails",

@@ -14,7 +14,7 @@ use super::output::{
     Check, Corner, Figure, FigureStyle, Parameter, Reference, Report, Row, SCHEMA, fmt_ci,
 };
 use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::{Context, find};
+use super::{Context, spec};
 
 /// The paper's cover times of coverages 1-3, seconds (VI-A).
 pub const PAPER_COVER_TIMES: [f64; 3] = [320.0, 329.0, 489.0];
@@ -34,7 +34,7 @@ pub const QUICK_TRIALS: u64 = 6;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("regular").expect("listed");
+    let spec = spec("regular")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let coverages = 3;
     // A robot that gets stuck runs to the cap; the quick version caps sooner.

@@ -16,7 +16,7 @@ use super::output::{
     Check, Estimate, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
 };
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
-use super::{Context, find, terrain};
+use super::{Context, spec, terrain};
 
 /// The paper's settled cover time over the first (VII: "40 times larger").
 pub const PAPER_GROWTH: f64 = 40.0;
@@ -49,7 +49,7 @@ pub const QUICK_COVERAGES: usize = 8;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("saturation").expect("listed");
+    let spec = spec("saturation")?;
     let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
     let ref_trials = ctx.trials_or(REFERENCE_TRIALS, terrain::QUICK_TRIALS);
     let (max_time, ref_max_time, stall_time, coverages) = if ctx.quick {

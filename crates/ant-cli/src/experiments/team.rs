@@ -16,7 +16,7 @@ use super::grid_part::{self, GridPart};
 use super::output::{
     Check, Estimate, Figure, FigureStyle, Parameter, Report, Row, fmt_ci, fmt_num,
 };
-use super::{Context, find};
+use super::{Context, spec};
 
 /// Side of the square grid, cells (journal: 25 x 25).
 pub const SIDE: usize = 25;
@@ -39,7 +39,7 @@ pub const QUICK_TRIALS: u64 = 40;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
-    let spec = find("team").expect("listed");
+    let spec = spec("team")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let coverages = COVERAGES;
     let k = DEFAULT_K;
