@@ -244,6 +244,8 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
          (darkness at or above the proximeters' threshold) at the end of a trial."
             .to_string(),
     ];
+    r.notes.extend(part.stuck_note());
+    r.notes.extend(plain.stuck_note());
     if let (Some(c), Some(a), Some(b)) = (&cost, &share, &plain_share)
         && c.ci95[0] > 1.0
     {

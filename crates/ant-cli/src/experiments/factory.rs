@@ -251,6 +251,9 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     if let Some(tail) = tail_note(&part) {
         r.notes.push(tail);
     }
+    if let Some(stuck) = part.stuck_note() {
+        r.notes.push(stuck);
+    }
     r.set_missing(part.missing().into_iter().collect());
     Ok(r)
 }

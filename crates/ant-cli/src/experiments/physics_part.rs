@@ -62,6 +62,17 @@ pub struct Sampling {
     pub until: f64,
 }
 
+/// A robot reported stuck: which, when and where, so a reader can find the trap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StuckPlace {
+    /// The robot's id.
+    pub robot: u32,
+    /// When the stuck window ended, seconds.
+    pub time: f64,
+    /// Its position then, metres.
+    pub at: [f64; 2],
+}
+
 /// What one trial measured.
 #[derive(Debug, Clone)]
 pub struct PhysicsTrial {
@@ -72,6 +83,8 @@ pub struct PhysicsTrial {
     pub fraction: Vec<f64>,
     /// Everything that happened (coverage completions, faults, stuck robots).
     pub events: Vec<Event>,
+    /// Where each robot was when it was reported stuck, in event order.
+    pub stuck_at: Vec<StuckPlace>,
     /// Covered fraction of the coverage in progress when the trial stopped.
     pub final_fraction: f64,
     /// Simulated time at the end of the trial, seconds.
@@ -116,24 +129,40 @@ impl PhysicsTrial {
     /// Robots still stuck when the trial ended, and the longest time any robot stayed
     /// flagged stuck (from its stuck event to its unstuck event or the end), seconds.
     pub fn stuck_episodes(&self) -> (usize, f64) {
-        // (robot, flagged since) of the robots flagged now, in flag order.
-        let mut open: Vec<(u32, f64)> = Vec::new();
-        let mut longest: f64 = 0.0;
+        let episodes = self.stuck_list();
+        let open = episodes.iter().filter(|e| e.2).count();
+        (open, episodes.iter().map(|e| e.1).fold(0.0, f64::max))
+    }
+
+    /// Every stuck episode in the order it began: where it began, how long the robot stayed
+    /// flagged (to its unstuck event or the end of the trial), seconds, and whether it was
+    /// still flagged at the end.
+    pub fn stuck_list(&self) -> Vec<(StuckPlace, f64, bool)> {
+        let mut places = self.stuck_at.iter();
+        // Indices into `out` of the episodes still open.
+        let (mut out, mut open): (Vec<(StuckPlace, f64, bool)>, Vec<usize>) = (vec![], vec![]);
         for e in &self.events {
-            match e {
-                Event::Stuck { robot, time } => open.push((robot.0, *time)),
+            match *e {
+                Event::Stuck { robot, time } => {
+                    let place = places.next().copied().unwrap_or(StuckPlace {
+                        robot: robot.0,
+                        time,
+                        at: [f64::NAN; 2],
+                    });
+                    open.push(out.len());
+                    out.push((place, self.end_time - time, true));
+                }
                 Event::Unstuck { robot, time } => {
-                    if let Some(i) = open.iter().position(|&(r, _)| r == robot.0) {
-                        longest = longest.max(time - open.remove(i).1);
+                    if let Some(i) = open.iter().position(|&k| out[k].0.robot == robot.0) {
+                        let k = open.remove(i);
+                        out[k].1 = time - out[k].0.time;
+                        out[k].2 = false;
                     }
                 }
                 _ => {}
             }
         }
-        for &(_, since) in &open {
-            longest = longest.max(self.end_time - since);
-        }
-        (open.len(), longest)
+        out
     }
 }
 
@@ -154,6 +183,7 @@ struct FractionRecorder {
     last_step: u64,
     samples: Vec<f64>,
     max_samples: usize,
+    stuck_at: Vec<StuckPlace>,
 }
 
 impl Recorder for FractionRecorder {
@@ -162,6 +192,18 @@ impl Recorder for FractionRecorder {
         {
             self.last_step = sim.steps();
             self.samples.push(first_coverage_fraction(sim));
+        }
+    }
+
+    fn on_event(&mut self, sim: &Simulation, event: &Event) {
+        if let &Event::Stuck { robot, time } = event
+            && let Some(p) = sim.pose(robot)
+        {
+            self.stuck_at.push(StuckPlace {
+                robot: robot.0,
+                time,
+                at: [p.x, p.y],
+            });
         }
     }
 }
@@ -299,6 +341,32 @@ impl PhysicsPart {
         }
     }
 
+    /// Where and when each robot got stuck (trial number, robot, place, time, how long),
+    /// so a reader can find the trap on the floor plan; `None` if no robot got stuck.
+    pub fn stuck_note(&self) -> Option<String> {
+        let listed: Vec<String> = self
+            .trials
+            .iter()
+            .enumerate()
+            .flat_map(|(i, t)| {
+                t.stuck_list().into_iter().map(move |(p, how_long, open)| {
+                    format!(
+                        "trial {}, robot {} at ({:.2}, {:.2}) m after {:.0} s, for {:.0} s{}",
+                        i + 1,
+                        p.robot,
+                        p.at[0],
+                        p.at[1],
+                        p.time,
+                        how_long,
+                        if open { " (still at the end)" } else { "" }
+                    )
+                })
+            })
+            .collect();
+        (!listed.is_empty())
+            .then(|| format!("Stuck episodes ({}): {}.", self.label, listed.join("; ")))
+    }
+
     /// What an interrupted run left out of this part, if anything.
     pub fn missing(&self) -> Option<String> {
         super::missing_trials(&self.label, self.planned, self.trials.len() as u64)
@@ -328,6 +396,7 @@ fn run_trial(
         max_samples: setup
             .sample
             .map_or(0, |s| (s.until / s.every).floor() as usize),
+        stuck_at: Vec::new(),
     };
     // Progress: (completed coverages, covered share) at the last simulated second.
     let mut progress = (0, sim.coverage().covered_fraction());
@@ -381,6 +450,7 @@ fn run_trial(
         cover_times: sim.coverage().cover_times(),
         fraction: rec.samples,
         events: sim.events().to_vec(),
+        stuck_at: rec.stuck_at,
         final_fraction: sim.coverage().covered_fraction(),
         end_time: sim.time(),
         last_progress,
@@ -424,4 +494,70 @@ fn trail_share(sim: &Simulation, at: &[[f64; 2]]) -> f64 {
         .filter(|p| sim.trail().intensity(p[0] as f32, p[1] as f32) >= threshold)
         .count();
     dark as f64 / at.len().max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ant_sim::sim::RobotId;
+
+    fn trial(events: Vec<Event>, stuck_at: Vec<StuckPlace>, end_time: f64) -> PhysicsTrial {
+        PhysicsTrial {
+            cover_times: vec![],
+            fraction: vec![],
+            events,
+            stuck_at,
+            final_fraction: 0.0,
+            end_time,
+            last_progress: 0.0,
+            stalled: false,
+            tail_start: vec![],
+            tail_patches: vec![],
+            uncovered: vec![],
+            trail_share: 0.0,
+            uncovered_trail_share: 0.0,
+        }
+    }
+
+    #[test]
+    fn stuck_episodes_pair_each_stuck_event_with_its_place_and_end() {
+        let place = |robot, time, x| StuckPlace {
+            robot,
+            time,
+            at: [x, 1.0],
+        };
+        let t = trial(
+            vec![
+                Event::Stuck {
+                    time: 100.0,
+                    robot: RobotId(3),
+                },
+                Event::Stuck {
+                    time: 150.0,
+                    robot: RobotId(1),
+                },
+                Event::Unstuck {
+                    time: 400.0,
+                    robot: RobotId(3),
+                },
+                Event::Stuck {
+                    time: 500.0,
+                    robot: RobotId(3),
+                },
+            ],
+            vec![
+                place(3, 100.0, 2.0),
+                place(1, 150.0, 5.0),
+                place(3, 500.0, 7.0),
+            ],
+            1000.0,
+        );
+        let list = t.stuck_list();
+        assert_eq!(list.len(), 3);
+        assert_eq!((list[0].0.at[0], list[0].1, list[0].2), (2.0, 300.0, false));
+        assert_eq!((list[1].0.robot, list[1].1, list[1].2), (1, 850.0, true));
+        assert_eq!((list[2].0.at[0], list[2].1, list[2].2), (7.0, 500.0, true));
+        assert_eq!(t.stuck_episodes(), (2, 850.0));
+        assert_eq!(t.stuck_robots(), 2);
+    }
 }

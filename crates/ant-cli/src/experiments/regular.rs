@@ -120,7 +120,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             .map(|e| format!(" Measured first cover time: {} s.", fmt_ci(e)))
             .unwrap_or_default()
     );
-    let notes = vec![
+    let mut notes = vec![
         "Coverage counts the patches swept by the robot's body (5 cm patches), except those \
          within the world's wall margin of a wall (the paper: \"except for patches close to \
          walls\"); see worlds/arena-2x2.5.toml."
@@ -130,6 +130,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
          their seed (IR noise, ink), not by the start pose, which is the world's corner."
             .to_string(),
     ];
+    notes.extend(part.stuck_note());
     Ok(Report {
         schema: SCHEMA,
         experiment: spec.name.to_string(),

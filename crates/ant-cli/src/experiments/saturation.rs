@@ -440,6 +440,8 @@ fn notes(
             },
         ));
     }
+    notes.extend(part.stuck_note());
+    notes.extend(reference.stuck_note());
     notes
 }
 
