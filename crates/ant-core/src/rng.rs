@@ -30,6 +30,8 @@ pub enum Purpose {
     Ink = 6,
     /// Anything a user's own code needs.
     User = 7,
+    /// Track slip: how far each track's ground speed strays from its belt speed.
+    TrackSlip = 8,
 }
 
 /// SplitMix64 finaliser: a bijective mixer with good avalanche, used to derive seeds.

@@ -21,6 +21,7 @@
 
 use ant_core::CoreError;
 use ant_core::controller::drive::Chassis;
+use ant_core::rng::{self, Rng};
 use serde::{Deserialize, Serialize};
 
 /// Default body length along the heading, metres. The journal version of the paper gives
@@ -48,6 +49,21 @@ pub const DEFAULT_TRACK_GAUGE: f64 = 0.25;
 /// Default track acceleration limit, m/s²: a track reaches top speed from rest in 0.2 s,
 /// one control period; it keeps the motion from jumping between control ticks.
 pub const DEFAULT_MAX_ACCEL: f64 = 1.0;
+/// Default track slip: the relative standard deviation of each track's ground speed about
+/// its belt speed ([`TrackSlip`]). Zero: the tracks roll without slip and a robot's heading
+/// changes only by its commands.
+pub const DEFAULT_TRACK_SLIP: f64 = 0.0;
+/// Seconds between two draws of a track's slip: one control period (paper IV: about five
+/// control ticks a second). What the heading feels is the product of the slip variance and
+/// this interval ([`RobotParams::heading_diffusion`]); any interval short against the
+/// controller's turns (seconds) behaves the same for the same product, so it is fixed here
+/// rather than being a second knob, and only [`RobotParams::track_slip`] is calibrated.
+pub const SLIP_INTERVAL: f64 = 0.2;
+/// Largest valid [`RobotParams::track_slip`]: a track whose ground speed varies by more than
+/// half its belt speed is skidding, not driving; beyond it the clamp of the slip factor to
+/// `0..=2` (a track cannot be pushed backwards by slip) would change the distribution.
+pub const MAX_TRACK_SLIP: f64 = 0.5;
+
 /// Default shortest distance an infrared ranger reports, metres; nearer obstacles read as
 /// this distance (triangulating IR rangers of the time were blind closer than ~5-10 cm).
 pub const DEFAULT_IR_MIN_RANGE: f64 = 0.05;
@@ -115,6 +131,10 @@ pub struct RobotParams {
     pub track_gauge: f64,
     /// Track acceleration limit, m/s² ([`DEFAULT_MAX_ACCEL`]).
     pub max_accel: f64,
+    /// Relative standard deviation of each track's ground speed about its belt speed,
+    /// redrawn every [`SLIP_INTERVAL`] ([`DEFAULT_TRACK_SLIP`]; valid `0..=0.5`): the
+    /// source of heading noise of a tracked robot ([`TrackSlip`]).
+    pub track_slip: f64,
     /// The infrared rangers.
     pub ir: IrParams,
 }
@@ -129,6 +149,7 @@ impl Default for RobotParams {
             max_track_speed: DEFAULT_MAX_TRACK_SPEED,
             track_gauge: DEFAULT_TRACK_GAUGE,
             max_accel: DEFAULT_MAX_ACCEL,
+            track_slip: DEFAULT_TRACK_SLIP,
             ir: IrParams::default(),
         }
     }
@@ -174,6 +195,15 @@ impl RobotParams {
         2.0 * self.max_track_speed / self.track_gauge
     }
 
+    /// How fast the heading of a robot driving straight at `speed` m/s spreads by track
+    /// slip: the variance of its heading grows by this many rad² per second. Over one
+    /// [`SLIP_INTERVAL`] τ the heading turns by `speed · (ε_r − ε_l) · τ / gauge`, with the
+    /// two slips ε independent of standard deviation σ, so the variance grows at
+    /// `2 (speed σ)² τ / gauge²`.
+    pub fn heading_diffusion(&self, speed: f64) -> f64 {
+        2.0 * (speed * self.track_slip).powi(2) * SLIP_INTERVAL / self.track_gauge.powi(2)
+    }
+
     /// Checks every field against its valid range; the error names the field as a world
     /// file spells it (`robot.ir.max_range`).
     pub fn validate(&self) -> Result<(), CoreError> {
@@ -208,6 +238,13 @@ impl RobotParams {
             0.01,
             100.0,
             "0.01..=100 m/s²",
+        )?;
+        check(
+            "robot.track_slip",
+            self.track_slip,
+            0.0,
+            MAX_TRACK_SLIP,
+            "0..=0.5 (relative standard deviation of a track's ground speed)",
         )?;
         let ir = &self.ir;
         check("robot.ir.min_range", ir.min_range, 0.0, 10.0, "0..=10 m")?;
@@ -256,6 +293,70 @@ impl Tracks {
             0.5 * (self.left + self.right),
             (self.right - self.left) / robot.track_gauge,
         )
+    }
+}
+
+/// One robot's track slip: each track's ground speed is its belt speed times `1 + ε`, with
+/// ε drawn from a normal distribution of standard deviation [`RobotParams::track_slip`]
+/// every [`SLIP_INTERVAL`] seconds and held in between.
+///
+/// Why slip and not a heading diffusion: a tracked robot steers by skidding its tracks, so
+/// its tracks never roll exactly at belt speed — how much they slip depends on the floor
+/// under them (the paper's robots ran on paper laid on a floor), and it changes as they
+/// roll on. Relative slip scales with speed as real slip does: a robot at rest does not
+/// turn, one turning in place turns by a varying amount, one driving straight wanders.
+/// A heading diffusion in rad/√s would rotate a robot at rest and leave its forward speed
+/// exact. The paper's Pebbles, with nothing else to vary its heading on a terrain
+/// saturated with trails, would otherwise run a deterministic orbit for ever, where the
+/// paper's simulated Pebbles "degrades to a random walk" (VII).
+///
+/// Its draws come from the robot's own stream (`Purpose::TrackSlip`), so they do not shift
+/// any other random draw; with zero slip nothing is drawn and the motion is exactly that of
+/// slip-free tracks.
+#[derive(Debug, Clone)]
+pub struct TrackSlip {
+    rng: Rng,
+    /// Ground-speed factors `1 + ε` of the left and right track.
+    left: f64,
+    right: f64,
+    /// Seconds since the last draw.
+    since: f64,
+}
+
+impl TrackSlip {
+    /// Slip-free tracks that draw their slip from `rng` once it is switched on.
+    pub fn new(rng: Rng) -> Self {
+        Self {
+            rng,
+            left: 1.0,
+            right: 1.0,
+            since: SLIP_INTERVAL,
+        }
+    }
+
+    /// Advances `dt` seconds, redrawing both tracks' slip when [`SLIP_INTERVAL`] has
+    /// passed (at once on the first call).
+    pub fn advance(&mut self, robot: &RobotParams, dt: f64) {
+        let sigma = robot.track_slip;
+        if sigma == 0.0 {
+            return;
+        }
+        self.since += dt;
+        // The tolerance keeps an interval that is a whole number of steps from slipping
+        // one step late by rounding.
+        if self.since >= SLIP_INTERVAL - 1e-9 {
+            self.since = 0.0;
+            self.left = (1.0 + sigma * rng::normal(&mut self.rng)).clamp(0.0, 2.0);
+            self.right = (1.0 + sigma * rng::normal(&mut self.rng)).clamp(0.0, 2.0);
+        }
+    }
+
+    /// The tracks' ground speeds for belt speeds `belts`.
+    pub fn ground(&self, belts: &Tracks) -> Tracks {
+        Tracks {
+            left: belts.left * self.left,
+            right: belts.right * self.right,
+        }
     }
 }
 
@@ -330,5 +431,119 @@ mod tests {
         assert!((t.left - 0.3).abs() < 1e-12 && (t.right - 0.15).abs() < 1e-12);
         let (v, w) = t.body_velocity(&p);
         assert!((v - 0.225).abs() < 1e-12 && (w + 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn track_slip_is_validated_with_its_range() {
+        for bad in [-0.01, 0.51, f64::INFINITY, f64::NAN] {
+            let p = RobotParams {
+                track_slip: bad,
+                ..RobotParams::default()
+            };
+            let e = p.validate().unwrap_err().to_string();
+            assert!(
+                e.contains("robot.track_slip") && e.contains("0..=0.5"),
+                "{e}"
+            );
+        }
+        let p = RobotParams {
+            track_slip: MAX_TRACK_SLIP,
+            ..RobotParams::default()
+        };
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn zero_slip_draws_nothing_and_changes_nothing() {
+        let p = RobotParams::default();
+        let mut slip = TrackSlip::new(rng::stream(1, rng::Purpose::TrackSlip));
+        let belts = Tracks {
+            left: 0.123_456_789,
+            right: -0.2,
+        };
+        for _ in 0..100 {
+            slip.advance(&p, 1.0 / 60.0);
+            assert_eq!(slip.ground(&belts), belts);
+        }
+        let mut fresh = rng::stream(1, rng::Purpose::TrackSlip);
+        assert_eq!(rng::bits(&mut slip.rng), rng::bits(&mut fresh));
+    }
+
+    /// Integrates the heading of `n` robots driving straight at `speed` for `steps` steps
+    /// of `dt`, each with its own slip stream; returns the variance of the final headings
+    /// at each of the `marks` step counts.
+    fn heading_variances(p: &RobotParams, n: u64, dt: f64, marks: &[usize]) -> Vec<f64> {
+        let speed = 0.2;
+        let belts = Tracks {
+            left: speed,
+            right: speed,
+        };
+        let mut sums = vec![(0.0, 0.0); marks.len()];
+        for robot in 0..n {
+            let mut slip = TrackSlip::new(rng::stream(
+                rng::trial_seed(99, robot),
+                rng::Purpose::TrackSlip,
+            ));
+            let mut heading = 0.0;
+            let mut next = 0;
+            for step in 1..=marks[marks.len() - 1] {
+                slip.advance(p, dt);
+                heading += slip.ground(&belts).body_velocity(p).1 * dt;
+                if step == marks[next] {
+                    sums[next].0 += heading;
+                    sums[next].1 += heading * heading;
+                    next += 1;
+                }
+            }
+        }
+        let n = n as f64;
+        sums.iter()
+            .map(|&(s, s2)| (s2 - s * s / n) / (n - 1.0))
+            .collect()
+    }
+
+    #[test]
+    fn heading_variance_grows_at_the_configured_rate() {
+        // 2000 robots for 60 s and 30 s at 60 Hz: the heading after T is a sum of
+        // T / SLIP_INTERVAL independent normal turns, so its sample variance has a
+        // relative standard error of sqrt(2 / (n - 1)) = 3.2 %; allow four of them.
+        let n = 2000;
+        let tolerance = 4.0 * (2.0 / (n as f64 - 1.0)).sqrt();
+        for slip in [0.05, 0.2] {
+            let p = RobotParams {
+                track_slip: slip,
+                ..RobotParams::default()
+            };
+            let d = p.heading_diffusion(0.2);
+            let vars = heading_variances(&p, n, 1.0 / 60.0, &[1800, 3600]);
+            for (var, t) in vars.iter().zip([30.0, 60.0]) {
+                let ratio = var / (d * t);
+                assert!(
+                    (ratio - 1.0).abs() < tolerance,
+                    "slip {slip}, {t} s: variance {var} vs {} (ratio {ratio})",
+                    d * t
+                );
+            }
+        }
+        // The documented example: 0.1 at 0.2 m/s is 0.0026 rad²/s.
+        let p = RobotParams {
+            track_slip: 0.1,
+            ..RobotParams::default()
+        };
+        assert!((p.heading_diffusion(0.2) - 0.00256).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slip_does_not_depend_on_the_step() {
+        // Redrawn per interval, not per step: dt = 0.1 s and 1/60 s give the same rate.
+        let p = RobotParams {
+            track_slip: 0.1,
+            ..RobotParams::default()
+        };
+        let n = 2000;
+        let tolerance = 4.0 * (2.0 / (n as f64 - 1.0)).sqrt();
+        let coarse = heading_variances(&p, n, 0.1, &[600])[0];
+        let ratio = coarse / (p.heading_diffusion(0.2) * 60.0);
+        assert!((ratio - 1.0).abs() < tolerance, "{ratio}");
     }
 }

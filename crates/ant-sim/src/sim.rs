@@ -10,7 +10,8 @@
 //!
 //! # One step
 //! Each physics step of `dt` seconds (the world's `run.dt`):
-//! 1. each robot's tracks follow the last command within the robot's limits;
+//! 1. each robot's tracks follow the last command within the robot's limits, and move
+//!    it at their ground speed, which slips about the belt speed (`robot.track_slip`);
 //! 2. rapier moves the bodies;
 //! 3. per robot, in id order: the trail rig cleans, draws the swept pen stroke and
 //!    max-holds its proximeters (paper IV: sampled far faster than read); a bump is
@@ -31,14 +32,14 @@
 //!
 //! # Determinism
 //! No wall clock, no hash iteration; robots are visited in id order; every random draw
-//! comes from a stream of the trial seed: per robot for sensor noise and ink
-//! (`Purpose::SensorNoise`, `Purpose::Ink`), one for fault placement (`Purpose::Faults`)
+//! comes from a stream of the trial seed: per robot for sensor noise, ink and track slip
+//! (`Purpose::SensorNoise`, `Purpose::Ink`, `Purpose::TrackSlip`), one for fault placement (`Purpose::Faults`)
 //! and one for placing robots added at run time (`Purpose::Start`).
 
 use crate::fault::{self, FaultSchedule};
 use crate::geometry::{Point, Pose};
 use crate::physics::{BodyId, Physics};
-use crate::robot::{RobotParams, Tracks};
+use crate::robot::{RobotParams, TrackSlip, Tracks};
 use crate::stuck::{StuckChange, StuckDetector};
 use crate::trail::{Bounds, RobotPose, TrailError, TrailParams, TrailRaster, TrailRig};
 use crate::world::World;
@@ -258,6 +259,7 @@ struct RobotState {
     /// Index of the raster it draws on and senses in `Simulation::rasters`.
     raster: usize,
     tracks: Tracks,
+    slip: TrackSlip,
     /// The current command as track speeds, m/s.
     target: (f64, f64),
     pose: Pose,
@@ -441,6 +443,7 @@ impl Simulation {
             rig,
             raster,
             tracks: Tracks::default(),
+            slip: TrackSlip::new(robot_stream(self.seed, id.0, Purpose::TrackSlip)),
             target: (0.0, 0.0),
             pose,
             swept_at: pose,
@@ -592,7 +595,8 @@ impl Simulation {
             let k = if r.failed { 0.0 } else { self.speed_factor };
             r.tracks
                 .follow(&self.models.robot, r.target.0 * k, r.target.1 * k, dt);
-            let (v, w) = r.tracks.body_velocity(&self.models.robot);
+            r.slip.advance(&self.models.robot, dt);
+            let (v, w) = r.slip.ground(&r.tracks).body_velocity(&self.models.robot);
             self.physics.set_drive(r.body, v, w);
         }
         self.physics.step();

@@ -252,6 +252,17 @@ fn zero_speed_in_embedded_tables() {
         17,
         &["robot.max_track_speed = 0 is out of range: expected 0.001..=5 m/s"],
     );
+    for bad in ["-0.1", "0.8"] {
+        let text = format!("{ARENA}\n[robot]\ntrack_slip = {bad}\n");
+        expect(
+            &text,
+            17,
+            &[
+                &format!("robot.track_slip = {bad} is out of range"),
+                "expected 0..=0.5",
+            ],
+        );
+    }
     let text = format!("{ARENA}\n[controller]\nmax_speed = 0.0\n");
     expect(
         &text,

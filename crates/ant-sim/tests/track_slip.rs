@@ -1,0 +1,89 @@
+//! Track slip in whole runs: in free space a robot told to drive straight wanders off its
+//! heading at the rate `RobotParams::heading_diffusion` states, and without slip it does
+//! not wander at all.
+
+use ant_core::controller::{Command, Controller, Readings};
+use ant_sim::geometry::Pose;
+use ant_sim::sim::{Models, RobotId, Simulation, Stop};
+use ant_sim::world::World;
+use ant_sim::world::schema::RobotStart;
+
+/// Straight ahead at `0.2` m/s, whatever it senses.
+struct Straight;
+
+impl Controller for Straight {
+    fn tick(&mut self, _: &Readings) -> Command {
+        Command {
+            heading: 0.0,
+            speed: SPEED,
+            reverse: false,
+        }
+    }
+    fn reset(&mut self) {}
+}
+
+const SPEED: f64 = 0.2;
+
+/// The 10 × 10 m terrain with one robot in its middle heading east, a 0.1 s step (the
+/// tests run unoptimised): in 20 s at 0.2 m/s it stays metres from every wall.
+fn open_world() -> World {
+    let mut spec = World::bundled("terrain-10x10").unwrap().spec().clone();
+    spec.run.dt = 0.1;
+    spec.robots = vec![RobotStart {
+        x: 3.0,
+        y: 5.0,
+        heading: 0.0,
+    }];
+    spec.random_robots = None;
+    World::from_spec(spec, "open").unwrap()
+}
+
+/// The robot's heading after `time` seconds of driving straight with `slip`.
+fn heading_after(world: &World, slip: f64, seed: u64, time: f64) -> Pose {
+    let mut models = Models::from_world(world);
+    models.robot.track_slip = slip;
+    models.robot.ir.noise_std = 0.0;
+    let mut sim = Simulation::with_models(world, seed, models).unwrap();
+    sim.set_controller(RobotId(0), Box::new(Straight)).unwrap();
+    sim.run_until(
+        Stop {
+            max_time: time,
+            coverages: None,
+        },
+        &mut (),
+    );
+    sim.pose(RobotId(0)).unwrap()
+}
+
+#[test]
+fn without_slip_the_robot_keeps_its_heading() {
+    let w = open_world();
+    let p = heading_after(&w, 0.0, 1, 10.0);
+    assert!(p.heading.abs() < 1e-4 && (p.y - 5.0).abs() < 1e-3, "{p:?}");
+}
+
+#[test]
+fn heading_variance_in_free_space_grows_at_the_configured_rate() {
+    let w = open_world();
+    let slip = 0.2;
+    let time = 20.0;
+    let n = 200;
+    let headings: Vec<f64> = (0..n)
+        .map(|seed| heading_after(&w, slip, seed, time).heading)
+        .collect();
+    let mean = headings.iter().sum::<f64>() / n as f64;
+    let var = headings.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / (n as f64 - 1.0);
+    let mut robot = Models::from_world(&w).robot;
+    robot.track_slip = slip;
+    // The tracks take 0.2 s to reach speed; the heading wanders only while they roll.
+    let want = robot.heading_diffusion(SPEED) * (time - 0.2);
+    // A normal sample variance has a relative standard error of sqrt(2 / (n - 1)) (10 %);
+    // allow three of them.
+    let tolerance = 3.0 * (2.0 / (n as f64 - 1.0)).sqrt();
+    assert!(
+        (var / want - 1.0).abs() < tolerance,
+        "variance {var} rad² vs {want} rad² (mean {mean})"
+    );
+    // Mean zero: slip has no bias to one side (standard error sqrt(var / n)).
+    assert!(mean.abs() < 3.0 * (var / n as f64).sqrt(), "{mean}");
+}
