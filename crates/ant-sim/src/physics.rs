@@ -83,6 +83,66 @@ fn footprint(hx: f64, hy: f64, r: f64) -> SharedShape {
     SharedShape::round_cuboid((hx - r) as f32, (hy - r) as f32, r as f32)
 }
 
+/// Jointed body pairs [`primed_pipeline`] steps: enough in one colour for rapier's SIMD
+/// joint path (it batches a colour of at least 16 × 8 / 2 joints), plus one more joint
+/// sharing a body for its scalar path.
+const PRIMING_PAIRS: usize = 64;
+
+/// A pipeline that has once solved a throwaway world of jointed bodies, so that its joint
+/// solver buffers own heap memory.
+///
+/// Why: every step, rapier's solver resets its four joint buffers to the number of joints
+/// (here always 0) with a zero-length `memset`. While a buffer has never held anything its
+/// pointer is `Vec`'s dangling one, on an unmapped page; glibc's AVX-512 `memset` does a
+/// masked store even for zero bytes, and a masked store to an unmapped page takes a
+/// microcode assist of some hundred cycles. The four cost about 5 % of a 10-robot factory
+/// step (perf: `__memset_avx512_unaligned_erms`, all of it on the `ret` after that store).
+/// Once the buffers have held joints they keep their capacity (`clear` does not free), and
+/// the zero-length resets are free.
+///
+/// The throwaway world has its own sets and is dropped; the pipeline keeps only those
+/// allocations: its joint-layout cache is keyed by the joint list and rebuilt for the
+/// real world's (empty) one, and nothing else it keeps between steps outlives a step.
+/// Results are bit-identical with and without priming (checked on the arena, factory,
+/// fault and private-trail runs).
+fn primed_pipeline(params: &IntegrationParameters) -> PhysicsPipeline {
+    let mut pipeline = PhysicsPipeline::new();
+    let mut bodies = RigidBodySet::new();
+    let mut colliders = ColliderSet::new();
+    let mut joints = ImpulseJointSet::new();
+    let mut body = |x: f32| {
+        bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(x, 0.0))
+                .can_sleep(false),
+        )
+    };
+    let pairs: Vec<_> = (0..PRIMING_PAIRS)
+        .map(|i| (body(i as f32), body(i as f32 + 0.5)))
+        .collect();
+    let extra = body(-1.0);
+    for &(a, b) in &pairs {
+        joints.insert(a, b, FixedJointBuilder::new(), true);
+    }
+    joints.insert(pairs[0].0, extra, FixedJointBuilder::new(), true);
+    pipeline.step(
+        Vector::ZERO,
+        params,
+        &mut IslandManager::new(),
+        &mut DefaultBroadPhase::default(),
+        &mut NarrowPhase::new(),
+        &mut bodies,
+        &mut colliders,
+        &mut joints,
+        &mut MultibodyJointSet::new(),
+        &mut SoftBodySet::new(),
+        &mut CCDSolver::new(),
+        &(),
+        &(),
+    );
+    pipeline
+}
+
 impl Physics {
     /// A world of fixed `walls` stepped `dt` seconds at a time.
     pub fn new(walls: &[Segment], dt: f64) -> Self {
@@ -99,7 +159,7 @@ impl Physics {
             colliders.insert(ColliderBuilder::segment(vector(w.a), vector(w.b)).friction(0.3));
         }
         Self {
-            pipeline: PhysicsPipeline::new(),
+            pipeline: primed_pipeline(&params),
             params,
             islands: IslandManager::new(),
             broad_phase: DefaultBroadPhase::default(),
