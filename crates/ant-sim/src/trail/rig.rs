@@ -34,8 +34,9 @@ pub struct TrailRig {
     reach: f32,
     /// Pose at which everything was last applied.
     applied: Option<RobotPose>,
-    /// The latest pose, not yet applied, and its frame.
-    pending: Option<(RobotPose, Frame)>,
+    /// The latest pose, not yet applied. Its frame (a sine and cosine) is worked out only
+    /// when the pose is applied or read, not at every physics step.
+    pending: Option<RobotPose>,
     /// Time since the pen was last applied, for its speed.
     pending_dt: f32,
 }
@@ -100,11 +101,10 @@ impl TrailRig {
             let moved = (dx * dx + dy * dy).sqrt() + self.reach * turn;
             moved >= FLUSH_DISTANCE_M || !pose.follows(&a)
         });
-        let frame = pose.frame(); // one sine and cosine for all three
         if due {
-            self.apply(raster, pose, frame);
+            self.apply(raster, pose, pose.frame()); // one sine and cosine for all three
         } else {
-            self.pending = Some((pose, frame));
+            self.pending = Some(pose);
         }
     }
 
@@ -121,18 +121,18 @@ impl TrailRig {
 
     /// Applies whatever is still pending (pen, cleaning, proximeters) at the latest pose.
     pub fn flush(&mut self, raster: &mut TrailRaster) {
-        if let Some((pose, frame)) = self.pending {
-            self.apply(raster, pose, frame);
+        if let Some(pose) = self.pending {
+            self.apply(raster, pose, pose.frame());
         }
     }
 
     /// The control tick's read: brings the proximeters up to the latest pose, then
     /// returns how many `(left, right)` proximeters sensed a trail and resets them.
     pub fn read(&mut self, raster: &TrailRaster) -> (u8, u8) {
-        if let Some((pose, frame)) = self.pending {
+        if let Some(pose) = self.pending {
             // Only the sensors: pen and cleaning catch up at the next application, from
             // where each of them was.
-            self.proximeters.sample_framed(raster, pose, frame);
+            self.proximeters.sample_framed(raster, pose, pose.frame());
         }
         self.proximeters.read()
     }
