@@ -50,9 +50,16 @@ pub const DEFAULT_TRACK_GAUGE: f64 = 0.25;
 /// one control period; it keeps the motion from jumping between control ticks.
 pub const DEFAULT_MAX_ACCEL: f64 = 1.0;
 /// Default track slip: the relative standard deviation of each track's ground speed about
-/// its belt speed ([`TrackSlip`]). Zero: the tracks roll without slip and a robot's heading
-/// changes only by its commands.
-pub const DEFAULT_TRACK_SLIP: f64 = 0.0;
+/// its belt speed ([`TrackSlip`]). The paper gives none. Calibrated (seed 1, table in
+/// worlds/README.md, "Track slip") as the smallest of the candidates 0.1, 0.15, 0.2 with
+/// which the saturation experiment's terrain saturated from the start is covered (a
+/// random walk, paper VII) and all 200 regular trials finish coverage 3: at 0.1 the
+/// saturated terrain was not covered in 600 000 s and 2 of 200 regular trials did not
+/// finish coverage 3, at 0.15 still 2 of 200. Driving straight at 0.2 m/s it spreads
+/// the heading by 0.010 rad²/s (6° after a second, a radian after 100 s, 20 m of travel).
+/// It costs the no-trail baseline its periodic wall orbit: 92 % covered at 451 s
+/// instead of 76 % without slip (paper 50-60 %).
+pub const DEFAULT_TRACK_SLIP: f64 = 0.2;
 /// Seconds between two draws of a track's slip: one control period (paper IV: about five
 /// control ticks a second). What the heading feels is the product of the slip variance and
 /// this interval ([`RobotParams::heading_diffusion`]); any interval short against the
@@ -371,6 +378,7 @@ mod tests {
         assert_eq!((p.length, p.width), (0.41, 0.30));
         assert!((p.max_turn_rate() - 2.4).abs() < 1e-12);
         assert_eq!(p.ir.max_range, 0.2);
+        assert_eq!(p.track_slip, 0.2);
     }
 
     #[test]
@@ -455,7 +463,10 @@ mod tests {
 
     #[test]
     fn zero_slip_draws_nothing_and_changes_nothing() {
-        let p = RobotParams::default();
+        let p = RobotParams {
+            track_slip: 0.0,
+            ..RobotParams::default()
+        };
         let mut slip = TrackSlip::new(rng::stream(1, rng::Purpose::TrackSlip));
         let belts = Tracks {
             left: 0.123_456_789,

@@ -1005,9 +1005,11 @@ mod tests {
         World::from_spec(spec, "test").unwrap()
     }
 
+    /// Models without noise: exact IR ranges and tracks that do not slip.
     fn quiet() -> Models {
         let mut m = Models::default();
         m.robot.ir.noise_std = 0.0;
+        m.robot.track_slip = 0.0;
         m
     }
 
