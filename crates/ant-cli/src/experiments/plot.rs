@@ -139,7 +139,14 @@ fn draw_png(report: &Report, path: &Path) -> DrawResult {
         // Every point is positive here; guard the empty plot all the same.
         let lo = if y0 > 0.0 && y0.is_finite() { y0 } else { 1.0 };
         let y = (lo / 1.3, y1 * 1.3);
-        render(&root, report, x0..x1, y, (y.0..y.1).log_scale())?;
+        let ticks = log_ticks(y.0, y.1);
+        render(
+            &root,
+            report,
+            x0..x1,
+            y,
+            (y.0..y.1).log_scale().with_key_points(ticks),
+        )?;
     } else {
         // Linear axes of non-negative quantities (times, percentages) start at zero.
         let lo = if y0 >= 0.0 { 0.0 } else { y0 };
@@ -148,6 +155,17 @@ fn draw_png(report: &Report, path: &Path) -> DrawResult {
     }
     root.present()?;
     Ok(())
+}
+
+/// Tick values 1, 2 and 5 times each power of ten inside `lo..=hi`: plotters' own log
+/// axis labels only powers of ten, which leaves a curve within one decade (the saturation
+/// run's 15 000-40 000 s) with a single label or none.
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let (first, last) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    (first..=last)
+        .flat_map(|k| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(k)))
+        .filter(|v| (lo..=hi).contains(v))
+        .collect()
 }
 
 fn render<Y>(
@@ -283,6 +301,15 @@ where
 mod tests {
     use super::super::output::{Figure, Point, Settings};
     use super::*;
+
+    #[test]
+    fn log_ticks_label_a_curve_inside_one_decade() {
+        assert_eq!(
+            log_ticks(11_000.0, 770_000.0),
+            vec![20_000.0, 50_000.0, 100_000.0, 200_000.0, 500_000.0]
+        );
+        assert_eq!(log_ticks(0.9, 1.1), vec![1.0]);
+    }
 
     /// Regression: a CI below zero on a log axis made plotters loop forever.
     #[test]
