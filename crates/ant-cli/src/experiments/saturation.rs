@@ -346,6 +346,13 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     r.series = vec![part.cover_time_series()];
     r.series.extend(unfinished_series(&part));
     r.notes = notes(&part, &reference, &place, stall_time);
+    if let Some(note) = level_note(
+        &growth,
+        ref_over_first.as_ref(),
+        world.spec().robot.track_slip,
+    ) {
+        r.notes.push(note);
+    }
     let mut missing: Vec<String> = part.missing().into_iter().collect();
     missing.extend(reference.missing());
     r.set_missing(missing);
@@ -443,6 +450,26 @@ fn notes(
     notes.extend(part.stuck_note());
     notes.extend(reference.stuck_note());
     notes
+}
+
+/// Why the growth stops short of the paper's 40x, when it does: the level a saturated
+/// terrain settles at is the random walk's, and how slow that walk is depends on how fast
+/// the robot's heading decorrelates — its track slip, which the paper does not give.
+fn level_note(growth: &Growth, reference: Option<&Estimate>, slip: f64) -> Option<String> {
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    if growth.max_over_first.is_empty() || mean(&growth.max_over_first) >= 0.5 * PAPER_GROWTH {
+        return None;
+    }
+    Some(format!(
+        "Peak and level, not 40x: the largest cover time is {:.1}x the first and the last          {:.1}x (means over trials){}. On a terrain that reads as trail everywhere the robot's          heading is varied only by its track slip (robot.track_slip, here {}), so the          random walk's cover time is set by it: in the calibration (worlds/README.md,          Calibration: track slip) one saturated coverage took 35x the first at slip 0.1 and          about 2x at 0.2. The default is the smallest tried that lets the saturated terrain          and every arena trial finish; the paper gives no slip (nor TeamBots' motion noise),          so the 40x is not fitted.",
+        mean(&growth.max_over_first),
+        mean(&growth.last_over_first),
+        reference.map_or(String::new(), |e| format!(
+            "; the terrain saturated from the start took {}x",
+            fmt_ci(e)
+        )),
+        slip
+    ))
 }
 
 /// Where patches lie relative to the middle of the coverable area.
