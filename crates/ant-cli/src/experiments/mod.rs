@@ -20,6 +20,7 @@ pub mod kidnap;
 pub mod no_trails;
 pub mod node_counting;
 pub mod output;
+pub mod peak;
 pub mod physics_part;
 pub mod plot;
 pub mod regular;

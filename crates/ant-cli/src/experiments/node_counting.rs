@@ -11,6 +11,7 @@ use ant_core::rules::{DEFAULT_K, Rule};
 use super::bootstrap::{self, RESAMPLES};
 use super::grid_part::{self, GridPart, MAX_STEPS};
 use super::output::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
+use super::peak::Peak;
 use super::{Context, spec};
 
 /// Side of the square grid, cells (paper VII: "an obstacle-free grid of size 15 by 15
@@ -80,7 +81,14 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         &rw_level_values,
         "rounds",
     );
-    let peak = Peak::of(mnc, &rw_level_values, ctx.seed);
+    // Only trials that completed every coverage, so every curve point is over the same trials.
+    let full: Vec<&[f64]> = mnc
+        .cover_times
+        .iter()
+        .filter(|t| t.len() == mnc.coverages)
+        .map(Vec::as_slice)
+        .collect();
+    let peak = Peak::of(&full, &rw_level_values, ctx.seed, "rounds");
     let settled_over_first = bootstrap::paired_ratio(
         &mnc.cover_times
             .iter()
@@ -252,97 +260,6 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     r.checks = checks;
     r.notes = notes;
     Ok(r)
-}
-
-/// Where the mean cover-time curve of modified node counting peaks, with bootstrap CIs.
-struct Peak {
-    /// Coverage index (1-based) of the maximum of the mean curve.
-    index: Estimate,
-    /// The maximum.
-    height: Estimate,
-    /// The maximum over the random-walk level.
-    ratio: Option<Estimate>,
-    /// The maximum over the mean first cover time.
-    over_first: Estimate,
-}
-
-impl Peak {
-    fn of(mnc: &GridPart, rw_level: &[f64], seed: u64) -> Option<Self> {
-        // Only trials that completed every coverage, so every curve point is over the same
-        // trials.
-        let full: Vec<&[f64]> = mnc
-            .cover_times
-            .iter()
-            .filter(|t| t.len() == mnc.coverages)
-            .map(Vec::as_slice)
-            .collect();
-        if full.is_empty() {
-            return None;
-        }
-        let c = mnc.coverages;
-        let mut curve = vec![0.0; c];
-        let mut argmax = |picks: &mut dyn Iterator<Item = usize>| {
-            curve.iter_mut().for_each(|v| *v = 0.0);
-            let mut n = 0;
-            for i in picks {
-                n += 1;
-                for (v, t) in curve.iter_mut().zip(full[i]) {
-                    *v += t;
-                }
-            }
-            let (at, max) = curve
-                .iter()
-                .enumerate()
-                .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
-            (at + 1, max / n as f64)
-        };
-        let (index, height) = argmax(&mut (0..full.len()));
-        let first_mean = full.iter().map(|t| t[0]).sum::<f64>() / full.len() as f64;
-        let rw_mean = rw_level.iter().sum::<f64>() / rw_level.len() as f64;
-        let mut rng = bootstrap::rng(seed, 1);
-        let mut picks = Vec::new();
-        let (mut indices, mut heights, mut ratios, mut over_first) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..RESAMPLES {
-            bootstrap::resample(&mut rng, full.len(), &mut picks);
-            // Peak and first coverage from the same resampled trials: the ratio is paired.
-            let first = picks.iter().map(|&j| full[j][0]).sum::<f64>() / picks.len() as f64;
-            let (i, h) = argmax(&mut picks.iter().copied());
-            indices.push(i as f64);
-            heights.push(h);
-            over_first.push(h / first);
-            if !rw_level.is_empty() {
-                bootstrap::resample(&mut rng, rw_level.len(), &mut picks);
-                let r = picks.iter().map(|&j| rw_level[j]).sum::<f64>() / rw_level.len() as f64;
-                ratios.push(h / r);
-            }
-        }
-        let method = format!(
-            "maximum of the mean curve, percentile bootstrap over trials ({RESAMPLES} resamples)"
-        );
-        let est = |value: f64, ci95, unit: &str| Estimate {
-            value,
-            ci95,
-            n: full.len(),
-            unit: unit.to_string(),
-            method: method.clone(),
-        };
-        Some(Self {
-            index: est(
-                index as f64,
-                bootstrap::percentile_ci(&mut indices),
-                "coverage index",
-            ),
-            height: est(height, bootstrap::percentile_ci(&mut heights), "rounds"),
-            over_first: est(
-                height / first_mean,
-                bootstrap::percentile_ci(&mut over_first),
-                "x",
-            ),
-            ratio: (!rw_level.is_empty())
-                .then(|| est(height / rw_mean, bootstrap::percentile_ci(&mut ratios), "x")),
-        })
-    }
 }
 
 fn checks(

@@ -15,6 +15,7 @@ use super::bootstrap;
 use super::output::{
     Check, Estimate, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
 };
+use super::peak::Peak;
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
 use super::{Context, spec, terrain};
 
@@ -115,6 +116,30 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             )
         })
         .filter(|_| ref_completed == reference.trials.len());
+    // The random-walk level is the saturated-from-start cover time only if every reference
+    // trial finished one; otherwise the peak has nothing to stand above.
+    let rw_level: &[f64] = if ref_completed == reference.trials.len() {
+        &ref_cover
+    } else {
+        &[]
+    };
+    let curve: Vec<&[f64]> = part
+        .cover_times()
+        .into_iter()
+        .filter(|t| !t.is_empty())
+        .collect();
+    let peak = Peak::of(&curve, rw_level, ctx.seed, "s");
+    // Per trial, the mean cover time of the later half of its completed coverages.
+    let late: Vec<f64> = curve
+        .iter()
+        .filter(|t| t.len() >= 4)
+        .map(|t| {
+            let half = &t[t.len() / 2..];
+            half.iter().sum::<f64>() / half.len() as f64
+        })
+        .collect();
+    let late_over_rw =
+        bootstrap::ratio_of_means(&late, rw_level, &mut bootstrap::rng(ctx.seed, 2), "x");
     let mut rows = vec![
         Row {
             quantity: "largest cover time / first cover time (per trial)".into(),
@@ -147,6 +172,29 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             paper: "a peak, then the random-walk level".into(),
             paper_value: None,
             measured: bootstrap::mean(&growth.peak_index, "coverage index"),
+        },
+        Row {
+            quantity: "coverage index of the mean curve's peak (over the coverages every trial \
+                       completed)"
+                .into(),
+            paper: "a peak, then the random-walk level".into(),
+            paper_value: None,
+            measured: peak.as_ref().map(|p| p.index.clone()),
+        },
+        Row {
+            quantity: "the mean curve's peak / cover time on a terrain saturated from the start"
+                .into(),
+            paper: "> 1 (peaks above the random walk)".into(),
+            paper_value: None,
+            measured: peak.as_ref().and_then(|p| p.ratio.clone()),
+        },
+        Row {
+            quantity: "mean cover time of the later half of the coverages / cover time on a \
+                       terrain saturated from the start"
+                .into(),
+            paper: "1 (settles at the random-walk level)".into(),
+            paper_value: Some(1.0),
+            measured: late_over_rw.clone(),
         },
         Row {
             quantity: "coverages completed per trial".into(),
@@ -262,6 +310,26 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
                     g.peak_index.len()
                 )
             },
+        ),
+        Check::on(
+            "the peak stands above the random-walk level: the mean curve's peak over the \
+             cover time on a terrain saturated from the start, CI above 1",
+            peak.as_ref().and_then(|p| p.ratio.as_ref()),
+            |e| e.ci95[0] > 1.0,
+            |e| {
+                format!(
+                    "{}x at coverage {}",
+                    fmt_ci(e),
+                    peak.as_ref().map_or(String::new(), |p| fmt_ci(&p.index))
+                )
+            },
+        ),
+        Check::on(
+            "the later coverages settle there: their mean cover time over the saturated \
+             terrain's, CI containing 1",
+            late_over_rw.as_ref(),
+            |e| e.ci95[0] <= 1.0 && e.ci95[1] >= 1.0,
+            |e| format!("{}x", fmt_ci(e)),
         ),
         Check::on(
             "it settles at the random-walk level: on a terrain saturated from the start \
