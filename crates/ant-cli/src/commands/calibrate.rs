@@ -27,7 +27,7 @@ use crate::cli::CalibrateArgs;
 use crate::error::usage;
 use crate::experiments::grid_part::GridPart;
 use crate::experiments::output::{self, Estimate};
-use crate::experiments::{Context, node_counting, saturation};
+use crate::experiments::{Context, node_counting, peak, saturation};
 
 /// The row of `saturation.json` that holds the physics peak index.
 const PEAK_ROW: &str = saturation::PEAK_ROW;
@@ -206,8 +206,8 @@ fn no_peak_reason(report: &output::Report, target: &Estimate) -> String {
         .unwrap_or_default();
     format!(
         "the physics trials of {:?} did not peak: in each, the largest completed cover time \
-         (at coverage {} on average) was the last one, or the unfinished coverage had already \
-         run longer{stalled}. Modified node counting peaks and settles at the random-walk \
+         was the last one, or the unfinished coverage had already run longer{stalled}, so \
+         the saturation index measured (coverage {}) is only a lower bound. Modified node counting peaks and settles at the random-walk \
          level, so only a physics peak can fix k; this run bounds the peak index, and k, \
          from below",
         report.title,
@@ -215,35 +215,10 @@ fn no_peak_reason(report: &output::Report, target: &Estimate) -> String {
     )
 }
 
-/// A peak counts if the curve, smoothed over three coverages, stands this far above the
-/// settled level (the median of the last ten coverages): below it, the "peak" of a curve
-/// that just rises to the random-walk level is noise (k ≤ 8 on 15 x 15 has none; with 48
-/// trials a smoothed point's noise is about 3 %).
-const PROMINENCE: f64 = 1.25;
-
-/// When the mean cover-time curve of `part` saturates: the coverage index (1-based) of its
-/// peak if the peak is prominent, else the first index that reaches 90 % of the settled
-/// level. Both say when the cells fill up, which is what k sets.
+/// When the mean cover-time curve of `part` saturates ([`peak::saturation_index`]).
 fn peak_index(part: &GridPart) -> f64 {
-    let raw: Vec<f64> = part.summaries().iter().map(|c| c.mean).collect();
-    let means: Vec<f64> = (0..raw.len())
-        .map(|i| {
-            let w = &raw[i.saturating_sub(1)..(i + 2).min(raw.len())];
-            w.iter().sum::<f64>() / w.len() as f64
-        })
-        .collect();
-    let mut late: Vec<f64> = means[means.len().saturating_sub(10)..].to_vec();
-    late.sort_by(f64::total_cmp);
-    let settled = late[late.len() / 2];
-    let (at, max) = means
-        .iter()
-        .enumerate()
-        .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
-    if max >= PROMINENCE * settled {
-        (at + 1) as f64
-    } else {
-        (raw.iter().position(|&v| v >= 0.9 * settled).unwrap_or(at) + 1) as f64
-    }
+    let means: Vec<f64> = part.summaries().iter().map(|c| c.mean).collect();
+    peak::saturation_index(&means) as f64
 }
 
 /// The k at which the measured `curve` (increasing in k, roughly increasing in peak)

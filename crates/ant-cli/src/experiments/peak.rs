@@ -94,3 +94,91 @@ impl Peak {
         })
     }
 }
+
+/// A peak counts if the curve, smoothed over three coverages, stands this far above the
+/// settled level (the median of the last ten coverages): below it, the "peak" of a curve
+/// that just rises to the random-walk level is noise (k ≤ 8 on 15 x 15 has none; with 48
+/// trials a smoothed point's noise is about 3 %).
+pub const PROMINENCE: f64 = 1.25;
+
+/// When a mean cover-time curve (`means[i]` for coverage `i + 1`) saturates: the coverage
+/// index (1-based) of its peak if the peak is prominent, else the first index that
+/// reaches 90 % of the settled level. Both say when the terrain fills up — for modified
+/// node counting, what k sets — and the second does not pick a noise maximum out of a
+/// curve that rises and stays flat. 0 for an empty curve.
+pub fn saturation_index(raw: &[f64]) -> usize {
+    if raw.is_empty() {
+        return 0;
+    }
+    let means: Vec<f64> = (0..raw.len())
+        .map(|i| {
+            let w = &raw[i.saturating_sub(1)..(i + 2).min(raw.len())];
+            w.iter().sum::<f64>() / w.len() as f64
+        })
+        .collect();
+    let mut late: Vec<f64> = means[means.len().saturating_sub(10)..].to_vec();
+    late.sort_by(f64::total_cmp);
+    let settled = late[late.len() / 2];
+    let (at, max) = means
+        .iter()
+        .enumerate()
+        .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+    if max >= PROMINENCE * settled {
+        at + 1
+    } else {
+        raw.iter().position(|&v| v >= 0.9 * settled).unwrap_or(at) + 1
+    }
+}
+
+/// [`saturation_index`] of the mean over trials of `cover_times` (over the coverages every
+/// trial completed), with a percentile bootstrap interval over trials.
+pub fn saturation_estimate(cover_times: &[&[f64]], seed: u64) -> Option<Estimate> {
+    let c = cover_times.iter().map(|t| t.len()).min().unwrap_or(0);
+    if c == 0 {
+        return None;
+    }
+    let mut curve = vec![0.0; c];
+    let mut index_of = |picks: &mut dyn Iterator<Item = usize>| {
+        curve.iter_mut().for_each(|v| *v = 0.0);
+        for i in picks {
+            for (v, t) in curve.iter_mut().zip(cover_times[i]) {
+                *v += t;
+            }
+        }
+        saturation_index(&curve) as f64
+    };
+    let value = index_of(&mut (0..cover_times.len()));
+    let mut rng = bootstrap::rng(seed, 3);
+    let (mut picks, mut indices) = (Vec::new(), Vec::new());
+    for _ in 0..RESAMPLES {
+        bootstrap::resample(&mut rng, cover_times.len(), &mut picks);
+        indices.push(index_of(&mut picks.iter().copied()));
+    }
+    Some(Estimate {
+        value,
+        ci95: bootstrap::percentile_ci(&mut indices),
+        n: cover_times.len(),
+        unit: "coverage index".to_string(),
+        method: format!(
+            "peak of the mean curve smoothed over 3 coverages if {PROMINENCE}x its settled \
+             level, else where it first reaches 90 % of that level; percentile bootstrap \
+             over trials ({RESAMPLES} resamples)"
+        ),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_prominent_peak_is_found_and_a_flat_rise_gives_its_onset() {
+        let peaked = [
+            1.0, 2.0, 8.0, 9.0, 8.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0,
+        ];
+        assert_eq!(saturation_index(&peaked), 4);
+        let flat = [1.0, 1.5, 2.5, 3.0, 3.1, 2.9, 3.0, 3.05, 2.95, 3.0, 3.0, 3.0];
+        assert_eq!(saturation_index(&flat), 4);
+        assert_eq!(saturation_index(&[]), 0);
+    }
+}

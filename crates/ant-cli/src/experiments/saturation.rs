@@ -129,6 +129,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         .filter(|t| !t.is_empty())
         .collect();
     let peak = Peak::of(&curve, rw_level, ctx.seed, "s");
+    let onset = super::peak::saturation_estimate(&curve, ctx.seed);
     // Per trial, the mean cover time of the later half of its completed coverages.
     let late: Vec<f64> = curve
         .iter()
@@ -168,10 +169,16 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
             measured: first.clone(),
         },
         Row {
-            quantity: PEAK_ROW.into(),
+            quantity: "coverage index of each trial's largest cover time".into(),
             paper: "a peak, then the random-walk level".into(),
             paper_value: None,
             measured: bootstrap::mean(&growth.peak_index, "coverage index"),
+        },
+        Row {
+            quantity: PEAK_ROW.into(),
+            paper: "the peak (modified node counting's comes there too)".into(),
+            paper_value: None,
+            measured: onset,
         },
         Row {
             quantity: "coverage index of the mean curve's peak (over the coverages every trial \
@@ -457,7 +464,8 @@ fn unfinished_series(part: &PhysicsPart) -> Option<Series> {
 }
 
 /// The row of the physics peak index (`antcov calibrate` reads it).
-pub const PEAK_ROW: &str = "coverage index of the largest cover time";
+pub const PEAK_ROW: &str = "coverage index where the mean curve saturates (its peak if \
+                              prominent, else where it reaches 90 % of its settled level)";
 
 fn notes(
     part: &PhysicsPart,
