@@ -537,7 +537,17 @@ fn level_note(growth: &Growth, reference: Option<&Estimate>, slip: f64) -> Optio
         return None;
     }
     Some(format!(
-        "Peak and level, not 40x: the largest cover time is {:.1}x the first and the last          {:.1}x (means over trials){}. On a terrain that reads as trail everywhere the robot's          heading is varied only by its track slip (robot.track_slip, here {}), so the          random walk's cover time is set by it: in the calibration (worlds/README.md,          Calibration: track slip) one saturated coverage took 35x the first at slip 0.1 and          about 2x at 0.2. The default is the smallest tried that lets the saturated terrain          and every arena trial finish; the paper gives no slip (nor TeamBots' motion noise),          so the 40x is not fitted.",
+        "Peak and level, not 40x: the largest cover time is {:.1}x the first and the last \
+         {:.1}x (means over trials){}. On a terrain that reads as trail everywhere the \
+         robot's heading is varied only by its track slip (robot.track_slip, here {}), so \
+         the random walk's cover time is set by it: in the calibration (worlds/README.md, \
+         Calibration: track slip) one saturated coverage took 35x the first at slip 0.1 and \
+         about 2x at 0.2. The default is the smallest tried that lets the saturated \
+         terrain and every arena trial finish; the paper gives no slip (nor TeamBots' \
+         motion noise), so the 40x is not fitted. Once the curve is flat, the largest of \
+         its points stands above the level by noise too (each point's 95 % CI spans about \
+         +-15 %), so the peak's coverage index is loose; when the terrain saturates is \
+         measured by where the mean curve first reaches its settled level.",
         mean(&growth.max_over_first),
         mean(&growth.last_over_first),
         reference.map_or(String::new(), |e| format!(
