@@ -237,6 +237,19 @@ where
                     .legend(move |(lx, ly)| {
                         PathElement::new(vec![(lx, ly), (lx + 24, ly)], color.stroke_width(3))
                     });
+                // A line through one point draws nothing (the saturation figure's
+                // unfinished coverage): mark it, with its CI as a bar.
+                if let [p] = pts.as_slice() {
+                    chart.draw_series(std::iter::once(Circle::new(
+                        (p.0, p.1),
+                        5,
+                        color.filled(),
+                    )))?;
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        vec![(p.0, p.2), (p.0, p.3)],
+                        color.stroke_width(2),
+                    )))?;
+                }
             }
             FigureStyle::ErrorBars => {
                 // Series side by side around each x so that their bars do not overlap.
