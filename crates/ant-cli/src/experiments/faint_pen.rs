@@ -71,5 +71,17 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
          describes. Regular and faint-pen runs use the same trial seeds."
             .to_string(),
     ];
+    let paper_ratio = PAPER_FAINT / PAPER_REGULAR;
+    if let Some(e) = slowdown.as_ref().filter(|e| e.ci95[1] < paper_ratio) {
+        r.notes.push(format!(
+            "Why {:.2}x and not the paper's {paper_ratio:.2}x: the faint ink level is set by a \
+             rule, not fitted to 573 s: one faint pass reads below the proximeters' threshold \
+             and two above it (trail.pen.faint_ink_level, worlds/README.md). The paper does \
+             not say how faint its pen was; a drier pen that needs about three passes before a \
+             trail is sensed gave the paper's time in our calibration (ink 0.2: 570 s, \
+             measured before track slip).",
+            e.value
+        ));
+    }
     Ok(r)
 }

@@ -128,5 +128,19 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
          bump handling, no trail avoidance; the pen still draws but nothing reads it."
             .to_string(),
     ];
+    if let Some(e) = base_est.as_ref().filter(|e| e.value > PAPER_COVERED[1]) {
+        r.notes.push(format!(
+            "Why {:.0} % and not 50-60 %: the paper's robot \"moved along the walls\"; ours \
+             leaves them. Without track slip (robot.track_slip = 0) the baseline ran a \
+             deterministic orbit near the walls and covered 76 % at 451 s; with the calibrated \
+             slip its heading drifts off that orbit and over the arena. In the calibration \
+             (worlds/README.md) the side rangers pushed a wall-running robot off at 10-20 \
+             degrees (with them off: 63 %), weaker obstacle vectors bumped every 5-25 s, and \
+             slip only while turning kept 78-79 % but brought back the stalls on a saturated \
+             terrain. No physically plausible setting we tried holds the robot to the walls; \
+             the number is reported, not tuned.",
+            e.value
+        ));
+    }
     Ok(r)
 }
