@@ -62,15 +62,47 @@ pub struct Sampling {
     pub until: f64,
 }
 
-/// A robot reported stuck: which, when and where, so a reader can find the trap.
+/// One robot's stuck episode: which robot, where and when it was reported stuck, and when
+/// it moved off again, so a reader can find the trap.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StuckPlace {
+pub struct StuckEpisode {
     /// The robot's id.
     pub robot: u32,
-    /// When the stuck window ended, seconds.
-    pub time: f64,
+    /// When it was reported stuck (its stuck window ended), seconds.
+    pub since: f64,
     /// Its position then, metres.
     pub at: [f64; 2],
+    /// When it was reported moving again; `None` if it was still stuck at the end.
+    pub until: Option<f64>,
+}
+
+/// The stuck episodes of a trial in the order they began, kept from its stuck and unstuck
+/// events as they happen.
+#[derive(Debug, Clone, Default)]
+pub struct StuckLog(pub Vec<StuckEpisode>);
+
+impl StuckLog {
+    /// Takes in `event`; `at` is the robot's position when the event happened.
+    pub fn on_event(&mut self, event: &Event, at: [f64; 2]) {
+        match *event {
+            Event::Stuck { robot, time } => self.0.push(StuckEpisode {
+                robot: robot.0,
+                since: time,
+                at,
+                until: None,
+            }),
+            Event::Unstuck { robot, time } => {
+                if let Some(e) = self
+                    .0
+                    .iter_mut()
+                    .find(|e| e.robot == robot.0 && e.until.is_none())
+                {
+                    e.until = Some(time);
+                }
+            }
+            _ => {}
+        }
+    }
 }
 
 /// What one trial measured.
@@ -83,8 +115,8 @@ pub struct PhysicsTrial {
     pub fraction: Vec<f64>,
     /// Everything that happened (coverage completions, faults, stuck robots).
     pub events: Vec<Event>,
-    /// Where each robot was when it was reported stuck, in event order.
-    pub stuck_at: Vec<StuckPlace>,
+    /// Every stuck episode, in the order it began.
+    pub stuck: StuckLog,
     /// Covered fraction of the coverage in progress when the trial stopped.
     pub final_fraction: f64,
     /// Simulated time at the end of the trial, seconds.
@@ -129,40 +161,19 @@ impl PhysicsTrial {
     /// Robots still stuck when the trial ended, and the longest time any robot stayed
     /// flagged stuck (from its stuck event to its unstuck event or the end), seconds.
     pub fn stuck_episodes(&self) -> (usize, f64) {
-        let episodes = self.stuck_list();
-        let open = episodes.iter().filter(|e| e.2).count();
-        (open, episodes.iter().map(|e| e.1).fold(0.0, f64::max))
+        let open = self.stuck.0.iter().filter(|e| e.until.is_none()).count();
+        let longest = self
+            .stuck
+            .0
+            .iter()
+            .map(|e| self.stuck_for(e))
+            .fold(0.0, f64::max);
+        (open, longest)
     }
 
-    /// Every stuck episode in the order it began: where it began, how long the robot stayed
-    /// flagged (to its unstuck event or the end of the trial), seconds, and whether it was
-    /// still flagged at the end.
-    pub fn stuck_list(&self) -> Vec<(StuckPlace, f64, bool)> {
-        let mut places = self.stuck_at.iter();
-        // Indices into `out` of the episodes still open.
-        let (mut out, mut open): (Vec<(StuckPlace, f64, bool)>, Vec<usize>) = (vec![], vec![]);
-        for e in &self.events {
-            match *e {
-                Event::Stuck { robot, time } => {
-                    let place = places.next().copied().unwrap_or(StuckPlace {
-                        robot: robot.0,
-                        time,
-                        at: [f64::NAN; 2],
-                    });
-                    open.push(out.len());
-                    out.push((place, self.end_time - time, true));
-                }
-                Event::Unstuck { robot, time } => {
-                    if let Some(i) = open.iter().position(|&k| out[k].0.robot == robot.0) {
-                        let k = open.remove(i);
-                        out[k].1 = time - out[k].0.time;
-                        out[k].2 = false;
-                    }
-                }
-                _ => {}
-            }
-        }
-        out
+    /// How long `episode` lasted, seconds (to the end of the trial if it never ended).
+    pub fn stuck_for(&self, episode: &StuckEpisode) -> f64 {
+        episode.until.unwrap_or(self.end_time) - episode.since
     }
 }
 
@@ -183,7 +194,7 @@ struct FractionRecorder {
     last_step: u64,
     samples: Vec<f64>,
     max_samples: usize,
-    stuck_at: Vec<StuckPlace>,
+    stuck: StuckLog,
 }
 
 impl Recorder for FractionRecorder {
@@ -196,14 +207,9 @@ impl Recorder for FractionRecorder {
     }
 
     fn on_event(&mut self, sim: &Simulation, event: &Event) {
-        if let &Event::Stuck { robot, time } = event
-            && let Some(p) = sim.pose(robot)
-        {
-            self.stuck_at.push(StuckPlace {
-                robot: robot.0,
-                time,
-                at: [p.x, p.y],
-            });
+        if let Event::Stuck { robot, .. } | Event::Unstuck { robot, .. } = *event {
+            let p = sim.pose(robot).unwrap_or_default();
+            self.stuck.on_event(event, [p.x, p.y]);
         }
     }
 }
@@ -349,16 +355,20 @@ impl PhysicsPart {
             .iter()
             .enumerate()
             .flat_map(|(i, t)| {
-                t.stuck_list().into_iter().map(move |(p, how_long, open)| {
+                t.stuck.0.iter().map(move |e| {
                     format!(
                         "trial {}, robot {} at ({:.2}, {:.2}) m after {:.0} s, for {:.0} s{}",
                         i + 1,
-                        p.robot,
-                        p.at[0],
-                        p.at[1],
-                        p.time,
-                        how_long,
-                        if open { " (still at the end)" } else { "" }
+                        e.robot,
+                        e.at[0],
+                        e.at[1],
+                        e.since,
+                        t.stuck_for(e),
+                        if e.until.is_none() {
+                            " (still at the end)"
+                        } else {
+                            ""
+                        }
                     )
                 })
             })
@@ -396,7 +406,7 @@ fn run_trial(
         max_samples: setup
             .sample
             .map_or(0, |s| (s.until / s.every).floor() as usize),
-        stuck_at: Vec::new(),
+        stuck: StuckLog::default(),
     };
     // Progress: (completed coverages, covered share) at the last simulated second.
     let mut progress = (0, sim.coverage().covered_fraction());
@@ -450,7 +460,7 @@ fn run_trial(
         cover_times: sim.coverage().cover_times(),
         fraction: rec.samples,
         events: sim.events().to_vec(),
-        stuck_at: rec.stuck_at,
+        stuck: rec.stuck,
         final_fraction: sim.coverage().covered_fraction(),
         end_time: sim.time(),
         last_progress,
@@ -501,12 +511,12 @@ mod tests {
     use super::*;
     use ant_sim::sim::RobotId;
 
-    fn trial(events: Vec<Event>, stuck_at: Vec<StuckPlace>, end_time: f64) -> PhysicsTrial {
+    fn trial(events: Vec<Event>, stuck: StuckLog, end_time: f64) -> PhysicsTrial {
         PhysicsTrial {
             cover_times: vec![],
             fraction: vec![],
             events,
-            stuck_at,
+            stuck,
             final_fraction: 0.0,
             end_time,
             last_progress: 0.0,
@@ -521,38 +531,35 @@ mod tests {
 
     #[test]
     fn stuck_episodes_pair_each_stuck_event_with_its_place_and_end() {
-        let place = |robot, time, x| StuckPlace {
-            robot,
-            time,
-            at: [x, 1.0],
-        };
-        let t = trial(
-            vec![
-                Event::Stuck {
-                    time: 100.0,
-                    robot: RobotId(3),
-                },
-                Event::Stuck {
-                    time: 150.0,
-                    robot: RobotId(1),
-                },
-                Event::Unstuck {
-                    time: 400.0,
-                    robot: RobotId(3),
-                },
-                Event::Stuck {
-                    time: 500.0,
-                    robot: RobotId(3),
-                },
-            ],
-            vec![
-                place(3, 100.0, 2.0),
-                place(1, 150.0, 5.0),
-                place(3, 500.0, 7.0),
-            ],
-            1000.0,
-        );
-        let list = t.stuck_list();
+        let events = vec![
+            Event::Stuck {
+                time: 100.0,
+                robot: RobotId(3),
+            },
+            Event::Stuck {
+                time: 150.0,
+                robot: RobotId(1),
+            },
+            Event::Unstuck {
+                time: 400.0,
+                robot: RobotId(3),
+            },
+            Event::Stuck {
+                time: 500.0,
+                robot: RobotId(3),
+            },
+        ];
+        let mut log = StuckLog::default();
+        for (e, x) in events.iter().zip([2.0, 5.0, 6.0, 7.0]) {
+            log.on_event(e, [x, 1.0]);
+        }
+        let t = trial(events, log, 1000.0);
+        let list: Vec<(StuckEpisode, f64, bool)> = t
+            .stuck
+            .0
+            .iter()
+            .map(|e| (*e, t.stuck_for(e), e.until.is_none()))
+            .collect();
         assert_eq!(list.len(), 3);
         assert_eq!((list[0].0.at[0], list[0].1, list[0].2), (2.0, 300.0, false));
         assert_eq!((list[1].0.robot, list[1].1, list[1].2), (1, 850.0, true));
