@@ -25,25 +25,12 @@ impl Peak {
     /// compare the peak with (empty: no ratio), `unit` the cover times' unit. `None`
     /// without a trial that completed a coverage.
     pub fn of(cover_times: &[&[f64]], rw_level: &[f64], seed: u64, unit: &str) -> Option<Self> {
-        let c = cover_times.iter().map(|t| t.len()).min().unwrap_or(0);
-        if c == 0 {
-            return None;
-        }
+        let c = common_length(cover_times)?;
         let full: Vec<&[f64]> = cover_times.iter().map(|t| &t[..c]).collect();
         let mut curve = vec![0.0; c];
         let mut argmax = |picks: &mut dyn Iterator<Item = usize>| {
-            curve.iter_mut().for_each(|v| *v = 0.0);
-            let mut n = 0;
-            for i in picks {
-                n += 1;
-                for (v, t) in curve.iter_mut().zip(full[i]) {
-                    *v += t;
-                }
-            }
-            let (at, max) = curve
-                .iter()
-                .enumerate()
-                .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+            let n = sum_curve(&mut curve, &full, picks);
+            let (at, max) = argmax(&curve);
             (at + 1, max / n as f64)
         };
         let (index, height) = argmax(&mut (0..full.len()));
@@ -95,6 +82,38 @@ impl Peak {
     }
 }
 
+/// How many coverages every trial of `cover_times` completed; `None` if some trial
+/// completed none.
+fn common_length(cover_times: &[&[f64]]) -> Option<usize> {
+    Some(cover_times.iter().map(|t| t.len()).min().unwrap_or(0)).filter(|&c| c > 0)
+}
+
+/// Sets `curve` to the sum over the trials `picks` of their first `curve.len()` cover
+/// times; returns how many trials were summed.
+fn sum_curve(
+    curve: &mut [f64],
+    cover_times: &[&[f64]],
+    picks: &mut dyn Iterator<Item = usize>,
+) -> usize {
+    curve.iter_mut().for_each(|v| *v = 0.0);
+    let mut n = 0;
+    for i in picks {
+        n += 1;
+        for (v, t) in curve.iter_mut().zip(cover_times[i]) {
+            *v += t;
+        }
+    }
+    n
+}
+
+/// Index and value of the largest of `values` (the first, on a tie).
+fn argmax(values: &[f64]) -> (usize, f64) {
+    values
+        .iter()
+        .enumerate()
+        .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b })
+}
+
 /// A peak counts if the curve, smoothed over three coverages, stands this far above the
 /// settled level (the median of the last ten coverages): below it, the "peak" of a curve
 /// that just rises to the random-walk level is noise (k ≤ 8 on 15 x 15 has none; with 48
@@ -119,10 +138,7 @@ pub fn saturation_index(raw: &[f64]) -> usize {
     let mut late: Vec<f64> = means[means.len().saturating_sub(10)..].to_vec();
     late.sort_by(f64::total_cmp);
     let settled = late[late.len() / 2];
-    let (at, max) = means
-        .iter()
-        .enumerate()
-        .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+    let (at, max) = argmax(&means);
     if max >= PROMINENCE * settled {
         at + 1
     } else {
@@ -133,18 +149,10 @@ pub fn saturation_index(raw: &[f64]) -> usize {
 /// [`saturation_index`] of the mean over trials of `cover_times` (over the coverages every
 /// trial completed), with a percentile bootstrap interval over trials.
 pub fn saturation_estimate(cover_times: &[&[f64]], seed: u64) -> Option<Estimate> {
-    let c = cover_times.iter().map(|t| t.len()).min().unwrap_or(0);
-    if c == 0 {
-        return None;
-    }
-    let mut curve = vec![0.0; c];
+    let mut curve = vec![0.0; common_length(cover_times)?];
     let mut index_of = |picks: &mut dyn Iterator<Item = usize>| {
-        curve.iter_mut().for_each(|v| *v = 0.0);
-        for i in picks {
-            for (v, t) in curve.iter_mut().zip(cover_times[i]) {
-                *v += t;
-            }
-        }
+        // The index is the same for the sum over trials as for their mean.
+        sum_curve(&mut curve, cover_times, picks);
         saturation_index(&curve) as f64
     };
     let value = index_of(&mut (0..cover_times.len()));
