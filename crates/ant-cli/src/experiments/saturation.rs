@@ -93,12 +93,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     };
     let world = terrain::setup(ctx, false, 1, 1.0)?.world;
     let place = Placement::of(world.patches());
-    let hole: Vec<f64> = part
-        .trials
-        .iter()
-        .filter(|t| !t.uncovered.is_empty())
-        .map(|t| place.mean_distance(&t.uncovered))
-        .collect();
+    let hole = place.hole_distances(&part);
     let ref_completed = reference
         .trials
         .iter()
@@ -513,12 +508,7 @@ fn notes(
             100.0 * avg(part, &|t| t.uncovered_trail_share),
             100.0 * avg(part, &|t| t.trail_share),
             {
-                let d: Vec<f64> = reference
-                    .trials
-                    .iter()
-                    .filter(|t| !t.uncovered.is_empty())
-                    .map(|t| place.mean_distance(&t.uncovered))
-                    .collect();
+                let d = place.hole_distances(reference);
                 d.iter().sum::<f64>() / d.len().max(1) as f64
             },
         ));
@@ -582,6 +572,16 @@ impl Placement {
         let mut p = Placement { centre, all: 0.0 };
         p.all = p.mean_distance(&pts);
         p
+    }
+
+    /// Per trial of `part` that ended with patches left, their mean distance from the
+    /// centre.
+    fn hole_distances(&self, part: &PhysicsPart) -> Vec<f64> {
+        part.trials
+            .iter()
+            .filter(|t| !t.uncovered.is_empty())
+            .map(|t| self.mean_distance(&t.uncovered))
+            .collect()
     }
 
     fn mean_distance(&self, pts: &[[f64; 2]]) -> f64 {
