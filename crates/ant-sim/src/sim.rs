@@ -33,8 +33,9 @@
 //! # Determinism
 //! No wall clock, no hash iteration; robots are visited in id order; every random draw
 //! comes from a stream of the trial seed: per robot for sensor noise, ink and track slip
-//! (`Purpose::SensorNoise`, `Purpose::Ink`, `Purpose::TrackSlip`), one for fault placement (`Purpose::Faults`)
-//! and one for placing robots added at run time (`Purpose::Start`).
+//! (`Purpose::SensorNoise`, `Purpose::Ink`, `Purpose::TrackSlip`), one for fault
+//! placement (`Purpose::Faults`) and one for placing robots added at run time
+//! (`Purpose::Start`).
 
 use crate::fault::{self, FaultSchedule};
 use crate::geometry::{Point, Pose};

@@ -207,9 +207,9 @@ fn no_peak_reason(report: &output::Report, target: &Estimate) -> String {
     format!(
         "the physics trials of {:?} did not peak: in each, the largest completed cover time \
          was the last one, or the unfinished coverage had already run longer{stalled}, so \
-         the saturation index measured (coverage {}) is only a lower bound. Modified node counting peaks and settles at the random-walk \
-         level, so only a physics peak can fix k; this run bounds the peak index, and k, \
-         from below",
+         the saturation index measured (coverage {}) is only a lower bound. Modified node \
+         counting peaks and settles at the random-walk level, so only a physics peak can \
+         fix k; this run bounds the peak index, and k, from below",
         report.title,
         output::fmt_num(target.value)
     )

@@ -58,10 +58,11 @@ pub struct PenParams {
     /// (0.8 · 0.3 · 0.7 ≈ 0.17) stays below the default sensing threshold of 0.25 and two
     /// passes exceed it, so the robot misses fresh faint trails but finds them once they
     /// add up, which is how the paper explains 573 s instead of 320 s. Chosen by that
-    /// rule, not fitted: in the 2 × 2.5 m arena (seed 1, 100 trials) the faint pen senses
-    /// trail in 9-13 % of the control ticks instead of 40 % and takes 1.28 [1.20,
-    /// 1.37]× the regular first cover time (paper 1.79×); 0.2 (three passes needed) gave
-    /// 570 s, 0.25 gave 452 s, against 339 s regular (worlds/README.md, Calibration).
+    /// rule, not fitted: in the 2 × 2.5 m arena (seed 1, 100 trials, before track slip)
+    /// the faint pen senses trail in 9-13 % of the control ticks instead of 40 % and takes
+    /// 1.28 [1.20, 1.37]× the regular first cover time (paper 1.79×; with the default slip
+    /// 1.19 [1.11, 1.28]×); 0.2 (three passes needed) gave 570 s, 0.25 gave 452 s, against
+    /// 339 s regular (worlds/README.md, Calibration).
     pub faint_ink_level: f32,
 }
 
