@@ -13,7 +13,9 @@
 //! the current heading, and the eight share one sweep direction, errors below 0.3 mm at
 //! 60 Hz), and a 2 mm line crossed between two physics steps is not missed (tested).
 //! Each array first tests one box holding its four swept footprints against the raster's
-//! occupancy map: over white floor there is nothing to hold, and nothing is read.
+//! occupancy map: over white floor there is nothing to hold, and nothing is read; and a
+//! sensor whose held value already reaches the threshold reads nothing more until the
+//! next read, which could not count it twice.
 //! [`ProximeterBank::read`] thresholds the held values, counts the sensing proximeters per
 //! side, and resets them.
 //!
@@ -231,7 +233,15 @@ impl ProximeterBank {
             })
         };
         let mut axes = None;
+        // The read only asks whether a held value reaches the threshold: once it does,
+        // nothing sampled later can change the read, and that sensor reads nothing more.
+        let threshold = self.threshold;
+        let enough = raster.stored_reaching(threshold);
         for (side, &(centre, spread)) in self.arrays.iter().enumerate() {
+            let k = side * PROXIMETERS_PER_ARRAY..(side + 1) * PROXIMETERS_PER_ARRAY;
+            if self.held[k.clone()].iter().all(|&h| h >= threshold) {
+                continue;
+            }
             // Over white floor the darkest cell is 0 and the held values stay as they are.
             let [x_lo, y_lo, x_hi, y_hi] = swept_box(now, before, centre, spread, [a, b]);
             if !raster.may_hold_ink_in_box(x_lo, y_lo, x_hi, y_hi) {
@@ -247,11 +257,13 @@ impl ProximeterBank {
                     shift(self.middle, now.to_world(self.middle)),
                 )
             });
-            let k = side * PROXIMETERS_PER_ARRAY..(side + 1) * PROXIMETERS_PER_ARRAY;
             for (held, &local) in self.held[k.clone()].iter_mut().zip(&self.centres[k]) {
+                if *held >= threshold {
+                    continue;
+                }
                 let c = now.to_world(local);
                 let swept = axes.shape(c, shift(local, c));
-                *held = held.max(raster.to_darkness(raster.max_in(&swept)));
+                *held = held.max(raster.to_darkness(raster.max_in_until(&swept, enough)));
             }
         }
     }
@@ -267,7 +279,9 @@ impl ProximeterBank {
         out
     }
 
-    /// The held darkness of each proximeter since the last read (left 0-3, right 4-7).
+    /// The held darkness of each proximeter since the last read (left 0-3, right 4-7):
+    /// the darkest floor it swept, except that a value at or above the threshold may stop
+    /// short of that maximum (the read only compares it with the threshold).
     pub fn held(&self) -> &[f32; 2 * PROXIMETERS_PER_ARRAY] {
         &self.held
     }

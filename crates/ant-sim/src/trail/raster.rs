@@ -399,24 +399,47 @@ impl TrailRaster {
     }
 
     /// The darkest stored value among the cells whose centres lie in `shape`.
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn max_in(&self, shape: &Shape) -> u16 {
+        self.max_in_until(shape, u16::MAX)
+    }
+
+    /// [`Self::max_in`], except that it may stop at the first row where the darkest value
+    /// so far reaches `enough` (and then answers that value): a caller that only asks
+    /// whether the darkest cell reaches `enough` reads no further rows.
+    #[inline]
+    pub(crate) fn max_in_until(&self, shape: &Shape, enough: u16) -> u16 {
         if !self.may_hold_ink(shape) {
             return 0;
         }
         let (cells, cols) = (&self.cells, self.grid.cols);
         let mut m = 0u16;
-        shape.for_each_span(&self.grid, |r, c0, c1| {
+        shape.for_each_span_while(&self.grid, |r, c0, c1| {
             // Rows of white blocks are not read: reading the raster is what costs.
-            if !self.occupancy.any_in_span(r, c0, c1) {
-                return;
+            if self.occupancy.any_in_span(r, c0, c1) {
+                m = cells[r * cols + c0..=r * cols + c1]
+                    .iter()
+                    .copied()
+                    .fold(m, u16::max);
             }
-            m = cells[r * cols + c0..=r * cols + c1]
-                .iter()
-                .copied()
-                .fold(m, u16::max);
+            m < enough
         });
         m
+    }
+
+    /// The smallest stored value whose darkness ([`Self::to_darkness`]) is at least `d`
+    /// now, or `u16::MAX` when none is.
+    pub(crate) fn stored_reaching(&self, d: f32) -> u16 {
+        let guess = (d * DARKNESS_SCALE * self.inv_gain).clamp(0.0, 65_535.0) as u16;
+        // The guess is within a unit or two of the answer; settle it with the exact test.
+        let mut s = guess.saturating_sub(2);
+        while s > 0 && self.to_darkness(s - 1) >= d {
+            s -= 1;
+        }
+        while s < u16::MAX && self.to_darkness(s) < d {
+            s += 1;
+        }
+        s
     }
 
     /// Clears every cell whose centre lies in `rect` (paper section VI-B-3: sheets of
@@ -740,12 +763,37 @@ mod tests {
                 occupancy_is_exact(&r)?;
             }
             for p in probes.iter().map(WorldRect::shape) {
-                prop_assert_eq!(r.max_in(&p), max_by_scan(&r, &p));
+                let max = max_by_scan(&r, &p);
+                prop_assert_eq!(r.max_in(&p), max);
+                // Stopping early answers the same whether the darkest cell reaches a level.
+                for enough in [1, 9_000, 20_000, 32_767] {
+                    let m = r.max_in_until(&p, enough);
+                    prop_assert!(m <= max && (m >= enough) == (max >= enough));
+                }
                 if !r.may_hold_ink(&p) {
                     prop_assert_eq!(max_by_scan(&r, &p), 0);
                 }
             }
         }
+    }
+
+    #[test]
+    fn stored_reaching_is_the_first_stored_value_at_the_darkness() {
+        let mut r = raster(1.0, 1.0, 0.01)
+            .with_evaporation(Some(100.0))
+            .unwrap();
+        for t in [0.0, 37.0, 99.9] {
+            r.set_time(t);
+            for d in [0.001f32, 0.25, 0.5, 0.999, 1.0] {
+                let s = r.stored_reaching(d);
+                assert!(
+                    r.to_darkness(s) >= d && r.to_darkness(s - 1) < d,
+                    "{t} {d} {s}"
+                );
+            }
+            assert_eq!(r.stored_reaching(0.0), 0);
+        }
+        assert_eq!(r.stored_reaching(3.0), u16::MAX);
     }
 
     #[test]

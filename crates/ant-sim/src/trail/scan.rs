@@ -246,6 +246,15 @@ impl Shape {
     /// at least one cell centre inside the shape, bottom row first.
     #[inline]
     pub fn for_each_span(&self, g: &Grid, mut f: impl FnMut(usize, usize, usize)) {
+        self.for_each_span_while(g, |r, c0, c1| {
+            f(r, c0, c1);
+            true
+        });
+    }
+
+    /// [`Self::for_each_span`] that stops after the first call of `f` returning `false`.
+    #[inline]
+    pub fn for_each_span_while(&self, g: &Grid, mut f: impl FnMut(usize, usize, usize) -> bool) {
         let Some((r0, r1)) = g.row_range(self.y_lo, self.y_hi) else {
             return;
         };
@@ -264,8 +273,8 @@ impl Shape {
             let hi = fmin(fmin(fmin(b0 + k0 * y, b1 + k1 * y), b2 + k2 * y), last);
             if lo <= hi {
                 let (c0, c1) = (ceil_i(lo), floor_i(hi));
-                if c0 <= c1 {
-                    f(r, c0 as usize, c1 as usize);
+                if c0 <= c1 && !f(r, c0 as usize, c1 as usize) {
+                    return;
                 }
             }
         }
