@@ -70,6 +70,18 @@ pub const SLIP_INTERVAL: f64 = 0.2;
 /// half its belt speed is skidding, not driving; beyond it the clamp of the slip factor to
 /// `0..=2` (a track cannot be pushed backwards by slip) would change the distribution.
 pub const MAX_TRACK_SLIP: f64 = 0.5;
+/// Default track bias: how much faster the right track rolls than the left for the same
+/// belt speed, relative to the belt speed ([`RobotParams::track_bias`]). The paper gives
+/// none, and zero keeps the runs as calibrated. It was probed as the cause of the paper's
+/// no-trail robot "moving along the walls" (table in worlds/README.md, "Track bias"): a
+/// bias towards the wall does hold the robot to it, but only at 20 % (-0.2: no-trail
+/// coverage at 451 s 83 % instead of 92 %), and there the regular arena's cover times stop
+/// rising over coverages (coverage 3 / coverage 1 = 1.03, paper 1.53). So it stays a
+/// parameter for studies of mismatched tracks, not a default.
+pub const DEFAULT_TRACK_BIAS: f64 = 0.0;
+/// Largest valid |[`RobotParams::track_bias`]|: a robot whose tracks differ by a fifth
+/// drives in a circle of five gauges' radius, more a fault than a tolerance.
+pub const MAX_TRACK_BIAS: f64 = 0.2;
 
 /// Default shortest distance an infrared ranger reports, metres; nearer obstacles read as
 /// this distance (triangulating IR rangers of the time were blind closer than ~5-10 cm).
@@ -142,6 +154,11 @@ pub struct RobotParams {
     /// redrawn every [`SLIP_INTERVAL`] ([`DEFAULT_TRACK_SLIP`]; valid `0..=0.5`): the
     /// source of heading noise of a tracked robot ([`TrackSlip`]).
     pub track_slip: f64,
+    /// How much faster the right track's ground speed is than the left's, relative to the
+    /// belt speed, the same on every robot ([`DEFAULT_TRACK_BIAS`]; valid
+    /// `-0.2..=0.2`): positive veers left. A robot driving straight at speed v turns at
+    /// `v · bias / gauge` rad/s, a circle of radius `gauge / bias`.
+    pub track_bias: f64,
     /// The infrared rangers.
     pub ir: IrParams,
 }
@@ -157,6 +174,7 @@ impl Default for RobotParams {
             track_gauge: DEFAULT_TRACK_GAUGE,
             max_accel: DEFAULT_MAX_ACCEL,
             track_slip: DEFAULT_TRACK_SLIP,
+            track_bias: DEFAULT_TRACK_BIAS,
             ir: IrParams::default(),
         }
     }
@@ -211,6 +229,12 @@ impl RobotParams {
         2.0 * (speed * self.track_slip).powi(2) * SLIP_INTERVAL / self.track_gauge.powi(2)
     }
 
+    /// How fast a robot driving straight at `speed` m/s turns by its track bias, rad/s
+    /// (counter-clockwise positive): the tracks differ by `speed · bias`.
+    pub fn bias_turn_rate(&self, speed: f64) -> f64 {
+        speed * self.track_bias / self.track_gauge
+    }
+
     /// Checks every field against its valid range; the error names the field as a world
     /// file spells it (`robot.ir.max_range`).
     pub fn validate(&self) -> Result<(), CoreError> {
@@ -252,6 +276,13 @@ impl RobotParams {
             0.0,
             MAX_TRACK_SLIP,
             "0..=0.5 (relative standard deviation of a track's ground speed)",
+        )?;
+        check(
+            "robot.track_bias",
+            self.track_bias,
+            -MAX_TRACK_BIAS,
+            MAX_TRACK_BIAS,
+            "-0.2..=0.2 (right track's ground speed over the left's, less one)",
         )?;
         let ir = &self.ir;
         check("robot.ir.min_range", ir.min_range, 0.0, 10.0, "0..=10 m")?;
@@ -328,6 +359,9 @@ pub struct TrackSlip {
     right: f64,
     /// Seconds since the last draw.
     since: f64,
+    /// Half the robot's [`RobotParams::track_bias`], taken from the parameters on each
+    /// [`Self::advance`].
+    half_bias: f64,
 }
 
 impl TrackSlip {
@@ -338,12 +372,14 @@ impl TrackSlip {
             left: 1.0,
             right: 1.0,
             since: SLIP_INTERVAL,
+            half_bias: 0.0,
         }
     }
 
     /// Advances `dt` seconds, redrawing both tracks' slip when [`SLIP_INTERVAL`] has
     /// passed (at once on the first call).
     pub fn advance(&mut self, robot: &RobotParams, dt: f64) {
+        self.half_bias = 0.5 * robot.track_bias;
         let sigma = robot.track_slip;
         if sigma == 0.0 {
             return;
@@ -361,8 +397,8 @@ impl TrackSlip {
     /// The tracks' ground speeds for belt speeds `belts`.
     pub fn ground(&self, belts: &Tracks) -> Tracks {
         Tracks {
-            left: belts.left * self.left,
-            right: belts.right * self.right,
+            left: belts.left * (self.left - self.half_bias),
+            right: belts.right * (self.right + self.half_bias),
         }
     }
 }
@@ -459,6 +495,50 @@ mod tests {
             ..RobotParams::default()
         };
         p.validate().unwrap();
+    }
+
+    #[test]
+    fn track_bias_is_validated_with_its_range() {
+        for bad in [-0.21, 0.21, f64::NEG_INFINITY, f64::NAN] {
+            let p = RobotParams {
+                track_bias: bad,
+                ..RobotParams::default()
+            };
+            let e = p.validate().unwrap_err().to_string();
+            assert!(
+                e.contains("robot.track_bias") && e.contains("-0.2..=0.2"),
+                "{e}"
+            );
+        }
+        for ok in [-MAX_TRACK_BIAS, 0.0, MAX_TRACK_BIAS] {
+            let p = RobotParams {
+                track_bias: ok,
+                ..RobotParams::default()
+            };
+            p.validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn bias_speeds_up_the_right_track_and_slows_the_left_by_half_each() {
+        let p = RobotParams {
+            track_slip: 0.0,
+            track_bias: 0.1,
+            ..RobotParams::default()
+        };
+        let mut slip = TrackSlip::new(rng::stream(1, rng::Purpose::TrackSlip));
+        slip.advance(&p, 1.0 / 60.0);
+        let g = slip.ground(&Tracks {
+            left: 0.2,
+            right: 0.2,
+        });
+        assert!(
+            (g.left - 0.19).abs() < 1e-12 && (g.right - 0.21).abs() < 1e-12,
+            "{g:?}"
+        );
+        let (v, w) = g.body_velocity(&p);
+        assert!((v - 0.2).abs() < 1e-12, "forward speed kept: {v}");
+        assert!((w - p.bias_turn_rate(0.2)).abs() < 1e-12, "{w}");
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Track slip in whole runs: in free space a robot told to drive straight wanders off its
 //! heading at the rate `RobotParams::heading_diffusion` states, and without slip it does
-//! not wander at all.
+//! not wander at all; with a track bias it drives the circle the bias sets.
 
 use ant_core::controller::{Command, Controller, Readings};
 use ant_sim::geometry::Pose;
@@ -40,8 +40,14 @@ fn open_world() -> World {
 
 /// The robot's heading after `time` seconds of driving straight with `slip`.
 fn heading_after(world: &World, slip: f64, seed: u64, time: f64) -> Pose {
+    biased_pose_after(world, slip, 0.0, seed, time)
+}
+
+/// The robot's pose after `time` seconds of driving straight with `slip` and `bias`.
+fn biased_pose_after(world: &World, slip: f64, bias: f64, seed: u64, time: f64) -> Pose {
     let mut models = Models::from_world(world);
     models.robot.track_slip = slip;
+    models.robot.track_bias = bias;
     models.robot.ir.noise_std = 0.0;
     let mut sim = Simulation::with_models(world, seed, models).unwrap();
     sim.set_controller(RobotId(0), Box::new(Straight)).unwrap();
@@ -86,4 +92,23 @@ fn heading_variance_in_free_space_grows_at_the_configured_rate() {
     );
     // Mean zero: slip has no bias to one side (standard error sqrt(var / n)).
     assert!(mean.abs() < 3.0 * (var / n as f64).sqrt(), "{mean}");
+}
+
+#[test]
+fn a_track_bias_drives_the_circle_it_states() {
+    let w = open_world();
+    for bias in [-0.05, 0.1] {
+        let mut robot = Models::from_world(&w).robot;
+        robot.track_bias = bias;
+        let p = biased_pose_after(&w, 0.0, bias, 1, 10.0);
+        // The bias is relative, so the curvature is the same while the tracks speed up:
+        // the radius follows from the chord from the start (3, 5) and the heading turned.
+        let chord = (p.x - 3.0).hypot(p.y - 5.0);
+        let radius = chord / (2.0 * (0.5 * p.heading.abs()).sin());
+        let want = SPEED / robot.bias_turn_rate(SPEED).abs();
+        assert!(
+            (radius / want - 1.0).abs() < 0.01 && p.heading.signum() == bias.signum(),
+            "bias {bias}: radius {radius} m, want {want} m ({p:?})"
+        );
+    }
 }

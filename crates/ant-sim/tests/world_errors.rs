@@ -263,6 +263,15 @@ fn zero_speed_in_embedded_tables() {
             ],
         );
     }
+    let text = format!("{ARENA}\n[robot]\ntrack_bias = 0.3\n");
+    expect(
+        &text,
+        17,
+        &[
+            "robot.track_bias = 0.3 is out of range",
+            "expected -0.2..=0.2",
+        ],
+    );
     let text = format!("{ARENA}\n[controller]\nmax_speed = 0.0\n");
     expect(
         &text,
