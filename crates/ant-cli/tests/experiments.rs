@@ -135,6 +135,15 @@ fn team_shared_markings_beat_private_ones() {
     assert!(f(&mostly["value"]) > 0.0, "{mostly}");
     let stalled = row(&v, "floor: trials not completing coverage 1");
     assert_eq!(f(&stalled["value"]), 0.0, "{stalled}");
+    // The same pair again with cleaning off.
+    let bare = row(&v, "floor without cleaning: speed-up private / shared");
+    assert_eq!(bare["n"], 3, "{bare}");
+    assert!(f(&bare["value"]) > 0.0, "{bare}");
+    let stalled = row(
+        &v,
+        "floor without cleaning: trials not completing coverage 1",
+    );
+    assert_eq!(f(&stalled["value"]), 0.0, "{stalled}");
 }
 
 #[test]

@@ -115,7 +115,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "team",
         source: "journal version, grid study",
         claim: "14 robots on a 25 x 25 grid cover 2.95x faster when they share markings than when each keeps its own",
-        checks: "first cover time private / shared with a bootstrap CI, on the grid and for ten simulated Pebbles on the factory floor; shared faster",
+        checks: "first cover time private / shared with a bootstrap CI, on the grid and for ten simulated Pebbles on the factory floor with and without cleaning; shared faster",
         run: team::run,
     },
     Spec {

@@ -5,7 +5,7 @@
 //! faster than without any communication").
 //!
 //! The physics part, ten simulated Pebbles on the factory floor with shared or private
-//! trails, is [`super::team_floor`].
+//! trails, with and without cleaning, is [`super::team_floor`].
 
 use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_sim::{GridConfig, Markings, Start};

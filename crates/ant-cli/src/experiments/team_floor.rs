@@ -1,7 +1,9 @@
 //! The physics half of `team`: ten simulated Pebbles on the factory floor, sharing their
 //! trails (the paper's team) or each sensing only its own (`run.trails = "private"`),
-//! timed to the team's first coverage. The journal's 2.95x comes from its grid study;
-//! this part asks whether shared trails help a physical team as much.
+//! timed to the team's first coverage, with the robots cleaning (the paper's factory,
+//! section VIII) and without. The journal's 2.95x comes from its grid study, whose
+//! markings are never removed; this part asks whether shared trails help a physical team
+//! as much, and whether cleaning, which wipes team-mates' trails too, takes that away.
 
 use ant_sim::world::World;
 use ant_sim::world::schema::TrailSharing;
@@ -11,7 +13,7 @@ use super::bootstrap;
 use super::output::{Check, Estimate, Parameter, Row, fmt_ci, fmt_num};
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
 
-/// The floor: the bundled factory with its ten robots and cleaning.
+/// The floor: the bundled factory with its ten robots (run with its cleaning and without).
 pub const WORLD: &str = "factory-25x25";
 
 /// `--quick`: three robots in the 3 x 4.5 m arena, small enough for a debug build.
@@ -59,14 +61,159 @@ pub struct FloorTeam {
     pub missing: Vec<String>,
 }
 
-/// `world` with its trails set to `sharing`.
-fn with_trails(world: &World, sharing: TrailSharing) -> anyhow::Result<World> {
+/// `world` with its trails set to `sharing` and its robots cleaning or not.
+fn variant(world: &World, sharing: TrailSharing, cleaning: bool) -> anyhow::Result<World> {
     let mut spec = world.spec().clone();
     spec.run.trails = sharing;
+    spec.trail.cleaning.enabled = cleaning;
     Ok(World::from_spec(spec, world.origin())?)
 }
 
-/// Runs both trail modes on the floor (or the `--quick` arena).
+/// One floor, run with shared and with private trails, and what the pair measured.
+struct Pair {
+    /// How the rows and checks name this floor ("floor", "floor without cleaning").
+    name: &'static str,
+    shared: PhysicsPart,
+    private: PhysicsPart,
+    /// Private / shared, full first coverage.
+    ratio: Option<Estimate>,
+    /// Private / shared, time to [`MOSTLY_COVERED`].
+    mostly_ratio: Option<Estimate>,
+}
+
+/// Minutes of each trial's first coverage.
+fn minutes(p: &PhysicsPart) -> Vec<f64> {
+    p.column(1).iter().map(|s| s / 60.0).collect()
+}
+
+/// Minutes until each trial's first coverage reached [`MOSTLY_COVERED`], from the samples
+/// taken every `every` seconds.
+fn mostly(p: &PhysicsPart, every: f64) -> Vec<f64> {
+    p.trials
+        .iter()
+        .filter_map(|t| t.fraction.iter().position(|&f| f >= MOSTLY_COVERED))
+        .map(|i| i as f64 * every / 60.0)
+        .collect()
+}
+
+impl Pair {
+    /// Runs `world` with both trail modes, `trials` each with the same seeds.
+    fn run(
+        ctx: &Context,
+        name: &'static str,
+        world: &World,
+        cleaning: bool,
+        trials: u64,
+        every: f64,
+        stream: u64,
+    ) -> anyhow::Result<Self> {
+        let mut parts = Vec::new();
+        for (mode, sharing) in [
+            ("shared trails", TrailSharing::Shared),
+            ("private trails", TrailSharing::Private),
+        ] {
+            let setup = PhysicsSetup {
+                world: variant(world, sharing, cleaning)?,
+                coverages: 1,
+                max_time: MAX_TIME,
+                sample: Some(Sampling {
+                    every,
+                    until: MAX_TIME,
+                }),
+                stop_when: None,
+            };
+            parts.push(PhysicsPart::run(
+                ctx,
+                &format!("{name}, {mode}"),
+                &setup,
+                trials,
+            )?);
+        }
+        let [shared, private]: [PhysicsPart; 2] = parts
+            .try_into()
+            .map_err(|_| anyhow::anyhow!("two trail modes"))?;
+        let mut rng = bootstrap::rng(ctx.seed, stream);
+        let ratio = bootstrap::ratio_of_means(&minutes(&private), &minutes(&shared), &mut rng, "x");
+        let mostly_ratio = bootstrap::ratio_of_means(
+            &mostly(&private, every),
+            &mostly(&shared, every),
+            &mut rng,
+            "x",
+        );
+        Ok(Self {
+            name,
+            shared,
+            private,
+            ratio,
+            mostly_ratio,
+        })
+    }
+
+    /// Paper-vs-measured rows; `paper_speedup` goes beside the headline ratio.
+    fn rows(&self, robots: usize, every: f64, paper_speedup: Option<f64>) -> Vec<Row> {
+        let name = self.name;
+        let pct = MOSTLY_COVERED * 100.0;
+        let not_given = |quantity: String, measured: Option<Estimate>| Row {
+            quantity,
+            paper: "not given".into(),
+            paper_value: None,
+            measured,
+        };
+        vec![
+            not_given(
+                format!("{name}: first cover time, {robots} robots, shared trails"),
+                bootstrap::mean(&minutes(&self.shared), "min"),
+            ),
+            not_given(
+                format!("{name}: first cover time, {robots} robots, private trails"),
+                bootstrap::mean(&minutes(&self.private), "min"),
+            ),
+            Row {
+                quantity: format!("{name}: speed-up private / shared"),
+                paper: paper_speedup.map_or("not given".into(), |p| format!("{p}x (grid study)")),
+                paper_value: paper_speedup,
+                measured: self.ratio.clone(),
+            },
+            not_given(
+                format!("{name}: time to {pct} % covered, shared trails"),
+                bootstrap::mean(&mostly(&self.shared, every), "min"),
+            ),
+            not_given(
+                format!("{name}: time to {pct} % covered, private trails"),
+                bootstrap::mean(&mostly(&self.private, every), "min"),
+            ),
+            not_given(
+                format!("{name}: time to {pct} % covered, private / shared"),
+                self.mostly_ratio.clone(),
+            ),
+            Row {
+                quantity: format!("{name}: trials not completing coverage 1"),
+                paper: "none".into(),
+                paper_value: None,
+                measured: bootstrap::proportion(
+                    self.shared.not_completed(1) + self.private.not_completed(1),
+                    self.shared.trials.len() + self.private.trials.len(),
+                ),
+            },
+        ]
+    }
+
+    /// "Shared trails cover faster": the whole first coverage.
+    fn faster_check(&self) -> Check {
+        Check::on(
+            &format!(
+                "{}: shared trails cover faster than private ones",
+                self.name
+            ),
+            self.ratio.as_ref(),
+            |r: &&Estimate| r.ci95[0] > 1.0,
+            |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
+        )
+    }
+}
+
+/// Runs both trail modes on the floor (or the `--quick` arena), as the world file has it
+/// (with cleaning, the paper's factory) and with cleaning switched off.
 pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
     let (name, world) = if ctx.quick {
         let w = World::bundled(QUICK_WORLD)?.with_robot_count(QUICK_ROBOTS)?;
@@ -81,136 +228,87 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
     } else {
         SAMPLE_EVERY
     };
-    let mut parts = Vec::new();
-    for (label, sharing) in [
-        ("floor, shared trails", TrailSharing::Shared),
-        ("floor, private trails", TrailSharing::Private),
-    ] {
-        let setup = PhysicsSetup {
-            world: with_trails(&world, sharing)?,
-            coverages: 1,
-            max_time: MAX_TIME,
-            sample: Some(Sampling {
-                every,
-                until: MAX_TIME,
-            }),
-            stop_when: None,
-        };
-        parts.push(PhysicsPart::run(ctx, label, &setup, trials)?);
-    }
-    let [shared, private] = &parts[..] else {
-        unreachable!("two parts")
-    };
-    let minutes = |p: &PhysicsPart| -> Vec<f64> { p.column(1).iter().map(|s| s / 60.0).collect() };
-    // Minutes until the first coverage reached MOSTLY_COVERED, from the samples.
-    let mostly = |p: &PhysicsPart| -> Vec<f64> {
-        p.trials
-            .iter()
-            .filter_map(|t| t.fraction.iter().position(|&f| f >= MOSTLY_COVERED))
-            .map(|i| i as f64 * every / 60.0)
-            .collect()
-    };
-    let mut rng = bootstrap::rng(ctx.seed, 3);
-    let ratio = bootstrap::ratio_of_means(&minutes(private), &minutes(shared), &mut rng, "x");
-    let mostly_ratio = bootstrap::ratio_of_means(&mostly(private), &mostly(shared), &mut rng, "x");
+    // The quick arena has no cleaning of its own; it gets the factory's, so both
+    // variants run there too.
+    let cleaning = Pair::run(ctx, "floor", &world, true, trials, every, 3)?;
+    let bare = Pair::run(
+        ctx,
+        "floor without cleaning",
+        &world,
+        false,
+        trials,
+        every,
+        4,
+    )?;
     let pct = MOSTLY_COVERED * 100.0;
-    let rows = vec![
-        Row {
-            quantity: format!("floor: first cover time, {robots} robots, shared trails"),
-            paper: "not given".into(),
-            paper_value: None,
-            measured: bootstrap::mean(&minutes(shared), "min"),
-        },
-        Row {
-            quantity: format!("floor: first cover time, {robots} robots, private trails"),
-            paper: "not given".into(),
-            paper_value: None,
-            measured: bootstrap::mean(&minutes(private), "min"),
-        },
-        Row {
-            quantity: "floor: speed-up private / shared".into(),
-            paper: format!("{paper_speedup}x (grid study)"),
-            paper_value: Some(paper_speedup),
-            measured: ratio.clone(),
-        },
-        Row {
-            quantity: format!("floor: time to {pct} % covered, shared trails"),
-            paper: "not given".into(),
-            paper_value: None,
-            measured: bootstrap::mean(&mostly(shared), "min"),
-        },
-        Row {
-            quantity: format!("floor: time to {pct} % covered, private trails"),
-            paper: "not given".into(),
-            paper_value: None,
-            measured: bootstrap::mean(&mostly(private), "min"),
-        },
-        Row {
-            quantity: format!("floor: time to {pct} % covered, private / shared"),
-            paper: "not given".into(),
-            paper_value: None,
-            measured: mostly_ratio.clone(),
-        },
-        Row {
-            quantity: "floor: trials not completing coverage 1".into(),
-            paper: "none".into(),
-            paper_value: None,
-            measured: bootstrap::proportion(
-                shared.not_completed(1) + private.not_completed(1),
-                shared.trials.len() + private.trials.len(),
-            ),
-        },
-    ];
+    let mut rows = cleaning.rows(robots, every, Some(paper_speedup));
+    rows.extend(bare.rows(robots, every, None));
     let checks = vec![
-        Check::on(
-            "floor: shared trails cover faster than private ones",
-            ratio.as_ref(),
-            |r: &&Estimate| r.ci95[0] > 1.0,
-            |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
-        ),
+        cleaning.faster_check(),
         Check::on(
             &format!("floor: shared trails reach {pct} % covered sooner than private ones"),
-            mostly_ratio.as_ref(),
+            cleaning.mostly_ratio.as_ref(),
             |r: &&Estimate| r.ci95[0] > 1.0,
             |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
         ),
+        bare.faster_check(),
     ];
     let mut notes = vec![format!(
-        "Floor part: {robots} simulated Pebbles on {name} (its start poses, cleaning as the \
-         world file sets it), timed to the team's first coverage, {trials} trials per trail \
-         mode with the same seeds. Private trails give each robot its own raster: it draws \
-         on and senses only that one, so the robots know of each other only by bumping and \
-         by their IR rangers."
+        "Floor part: {robots} simulated Pebbles on {name} (its start poses), timed to the \
+         team's first coverage, {trials} trials per trail mode with the same seeds, once \
+         with the robots cleaning (the paper's factory, VIII) and once without. Private \
+         trails give each robot its own raster: it draws on and senses only that one, so \
+         the robots know of each other only by bumping and by their IR rangers."
     )];
-    if let Some(r) = &ratio {
-        notes.push(if r.ci95[0] > 1.0 {
-            format!(
-                "On the floor, private trails take {}x as long as shared ones for the whole \
-                 first coverage.",
-                fmt_num(r.value)
-            )
-        } else {
-            format!(
+    if let (Some(c), Some(b)) = (&cleaning.ratio, &bare.ratio) {
+        let helps = |r: &Estimate| r.ci95[0] > 1.0;
+        notes.push(match (helps(c), helps(b)) {
+            (true, _) => format!(
+                "On the floor with cleaning, private trails take {}x as long as shared ones \
+                 for the whole first coverage ({} without cleaning).",
+                fmt_num(c.value),
+                fmt_ci(b)
+            ),
+            (false, true) => format!(
+                "Shared trails speed up the first coverage without cleaning (private / \
+                 shared = {}) but not with it ({}). The likely cause: a cleaning robot \
+                 wipes the trails under its cleaning areas, its team-mates' as much as its \
+                 own, so with shared trails each robot erases what the others laid wherever \
+                 it passes, and what is left tells it little about where the team has been; \
+                 with private trails it erases only its own. Reported, not tuned.",
+                fmt_ci(b),
+                fmt_ci(c)
+            ),
+            (false, false) => format!(
                 "On the floor, shared trails are not measurably faster than private ones for \
-                 the whole first coverage (private / shared = {}): its length is set by the \
-                 last few patches, which the teams find as slowly with or without each \
-                 other's trails. Reported, not tuned.",
-                fmt_ci(r)
-            )
+                 the whole first coverage, with cleaning ({}) or without ({}): its length is \
+                 set by the last few patches, which the teams find as slowly with or \
+                 without each other's trails. Reported, not tuned.",
+                fmt_ci(c),
+                fmt_ci(b)
+            ),
         });
     }
-    if let Some(m) = &mostly_ratio {
-        notes.push(format!(
-            "To {pct} % covered, private / shared = {}: {}.",
-            fmt_ci(m),
-            if m.ci95[0] > 1.0 {
-                "sharing trails spreads the team over the floor faster, the grid study's \
-                 direction, smaller than its 2.95x"
-            } else {
-                "not measurably different either"
-            }
-        ));
+    for pair in [&cleaning, &bare] {
+        if let Some(m) = &pair.mostly_ratio {
+            notes.push(format!(
+                "{}: to {pct} % covered, private / shared = {}: {}.",
+                pair.name,
+                fmt_ci(m),
+                if m.ci95[0] > 1.0 {
+                    "sharing trails spreads the team over the floor faster, the grid \
+                     study's direction, smaller than its 2.95x"
+                } else {
+                    "not measurably different"
+                }
+            ));
+        }
     }
+    let missing = [&cleaning, &bare]
+        .into_iter()
+        .flat_map(|p| [p.shared.missing(), p.private.missing()])
+        .flatten()
+        .collect();
     Ok(FloorTeam {
         rows,
         checks,
@@ -220,7 +318,13 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             Parameter::new(
                 "floor trials",
                 trials,
-                "per trail mode; a ten-robot first coverage costs ~35 s of CPU",
+                "per trail mode and cleaning setting; a ten-robot first coverage costs \
+                 ~35 s of CPU",
+            ),
+            Parameter::new(
+                "floor cleaning",
+                "on (default areas), then off",
+                "on: the paper's factory; off: trails stay, as the grid study's markings do",
             ),
             Parameter::new(
                 "floor max_time",
@@ -229,6 +333,6 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             ),
         ],
         notes,
-        missing: parts.iter().filter_map(PhysicsPart::missing).collect(),
+        missing,
     })
 }
