@@ -137,8 +137,11 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
              (worlds/README.md) the side rangers pushed a wall-running robot off at 10-20 \
              degrees (with them off: 63 %), weaker obstacle vectors bumped every 5-25 s, and \
              slip only while turning kept 78-79 % but brought back the stalls on a saturated \
-             terrain. No physically plausible setting we tried holds the robot to the walls; \
-             the number is reported, not tuned.",
+             terrain. A constant track mismatch towards the followed wall (robot.track_bias, \
+             probed in worlds/README.md) holds the robot to the walls only at 20 % (83 %), \
+             and then the regular cover times stop rising over coverages. No physically \
+             plausible setting we tried holds the robot to the walls; the number is \
+             reported, not tuned.",
             e.value
         ));
     }
