@@ -51,10 +51,13 @@ pub const DEFAULT_DURATION: f64 = 3600.0;
 /// Default master seed of a world's runs.
 pub const DEFAULT_SEED: u64 = 1;
 
-/// Default physics step, seconds: 60 Hz, rapier's customary step. A 0.25 m/s robot moves
-/// about 4 mm per step, well under the 5 mm trail raster and the 4 × 1 cm proximeters,
-/// and 12 steps fall in each 5 Hz control tick (paper section IV).
-pub const DEFAULT_DT: f64 = 1.0 / 60.0;
+/// Default physics step, seconds: 30 Hz. A 0.25 m/s robot moves about 8 mm per step;
+/// the pen, the proximeters' max-hold, the cleaning areas and the coverage patches all
+/// work on the area swept between two steps, so nothing is skipped, and 6 steps fall in
+/// each 5 Hz control tick (paper section IV). Measured against 60 Hz (worlds/README.md,
+/// `[run]`): the arena's cover times and the no-trail coverage agree within their CIs,
+/// and the factory runs 1.25 times as fast.
+pub const DEFAULT_DT: f64 = 1.0 / 30.0;
 
 /// Default stuck distance, metres: a robot whose net displacement stays below this over
 /// [`DEFAULT_STUCK_WINDOW`] counts as stuck (the paper reports none in 85 h, section VIII).
