@@ -22,10 +22,13 @@ pub const QUICK_WORLD: &str = "arena-3x4.5";
 /// Robots in the `--quick` team.
 pub const QUICK_ROBOTS: u32 = 3;
 
-/// Trials per trail mode: a first coverage of the ten-robot floor takes about 35 s of
-/// CPU at the physics speed measured when this was written, so 8 + 8 fit the ten-minute
-/// budget on two cores with the grid part.
-pub const TRIALS: u64 = 8;
+/// Trials per trail mode and cleaning setting: with 8 the ratio's 95 % CI spanned about
+/// ±17 % and the no-cleaning pair came out 1.33 [1.13, 1.52] at a 1/60 s step and
+/// 1.12 [0.95, 1.32] at 1/30 s, so the direction was not settled; 16 narrow it to about
+/// ±12 %. A ten-robot first coverage costs about 10 s of CPU at the 1/30 s step, so the
+/// 4 × 16 trials take about 5 minutes on two cores, within the ten-minute budget with the
+/// grid part.
+pub const TRIALS: u64 = 16;
 
 /// Trials per trail mode in `--quick`.
 pub const QUICK_TRIALS: u64 = 3;
@@ -319,7 +322,7 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
                 "floor trials",
                 trials,
                 "per trail mode and cleaning setting; a ten-robot first coverage costs \
-                 ~35 s of CPU",
+                 ~10 s of CPU",
             ),
             Parameter::new(
                 "floor cleaning",
