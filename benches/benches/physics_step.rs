@@ -84,8 +84,9 @@ fn physics_step<M: Measurement>(c: &mut Criterion<M>) {
 fn full_sim<M: Measurement>(c: &mut Criterion<M>) {
     let mut group = c.benchmark_group("sim");
     group.throughput(Throughput::Elements(1));
-    // The bundled worlds at their own step (1/60 s), and the factory at 0.1 s: the step
-    // decides the cost of everything done per step (rapier, contacts, trail bookkeeping).
+    // The bundled worlds at their own step (the default 1/30 s), and the factory at 0.1 s:
+    // the step decides the cost of everything done per step (rapier, contacts, control);
+    // the trail work goes with the area swept and barely changes.
     for (name, dt, from) in [
         ("factory-25x25", None, 60.0),
         ("factory-25x25", None, 3600.0),

@@ -11,7 +11,8 @@
 //! each sample takes the darkest cell under the footprint's whole **swept** area since the
 //! previous sample (the hexagon a rectangle sweeps when it translates; the footprint keeps
 //! the current heading, and the eight share one sweep direction, errors below 0.3 mm at
-//! 60 Hz), and a 2 mm line crossed between two physics steps is not missed (tested).
+//! 60 Hz, growing with the turn per step to about twice that at the default 30 Hz), and a
+//! 2 mm line crossed between two physics steps is not missed (tested).
 //! Each array first tests one box holding its four swept footprints against the raster's
 //! occupancy map: over white floor there is nothing to hold, and nothing is read; and a
 //! sensor whose held value already reaches the threshold reads nothing more until the
