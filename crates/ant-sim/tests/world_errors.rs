@@ -498,3 +498,44 @@ fn the_drive_mapping_no_longer_takes_its_own_track_numbers() {
     let e = err(&text).to_string();
     assert!(e.contains("track_width"), "{e}");
 }
+
+#[test]
+fn settings_change_a_bundled_world_and_bad_ones_name_the_setting() {
+    use ant_sim::world::{Setting, World};
+    let set = |s: &str| s.parse::<Setting>().unwrap();
+    let w = World::bundled_with(
+        "arena-2x2.5",
+        &[set("robot.track_slip=0.05"), set("run.trails=private")],
+    )
+    .unwrap();
+    assert_eq!(w.spec().robot.track_slip, 0.05);
+    assert_eq!(
+        w.spec().run.trails,
+        ant_sim::world::schema::TrailSharing::Private
+    );
+    // A resized body still gets the default ranger layout moved onto it, as in a file.
+    let long = World::bundled_with("arena-2x2.5", &[set("robot.length=0.5")]).unwrap();
+    let plain = World::bundled("arena-2x2.5").unwrap();
+    assert_ne!(
+        long.spec().controller.layout,
+        plain.spec().controller.layout
+    );
+    for (bad, says) in [
+        (
+            "robot.track_slip=0.9",
+            "robot.track_slip = 0.9 is out of range",
+        ),
+        ("robot.track_slp=0.1", "unknown field `track_slp`"),
+        ("robot.track_slip=true", "robot.track_slip"),
+        ("run.seed.x=1", "run.seed is not a table"),
+        ("robot.mass.x=1", "robot.mass: invalid type: map"),
+    ] {
+        let e = World::bundled_with("arena-2x2.5", &[set(bad)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(&format!("<bundled arena-2x2.5> with --set {bad}: ")) && e.contains(says),
+            "{bad}: {e}"
+        );
+    }
+}

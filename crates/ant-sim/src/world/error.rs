@@ -53,13 +53,29 @@ pub enum WorldError {
         /// What is wrong and the valid range.
         message: String,
     },
+    /// A `--set` setting ([`super::Setting`]) that does not fit the world: a misspelt key,
+    /// a value of the wrong type or out of range. The file itself was valid.
+    #[error("{file} with --set {settings}: {message}")]
+    Setting {
+        /// The file (or bundled world) the settings were applied to.
+        file: String,
+        /// The settings, as given.
+        settings: String,
+        /// The field path, when known.
+        path: Option<String>,
+        /// What is wrong (with the field path) and the valid range.
+        message: String,
+    },
 }
 
 impl WorldError {
     /// The file the error is about.
     pub fn file(&self) -> &str {
         match self {
-            Self::Read { file, .. } | Self::Parse { file, .. } | Self::Invalid { file, .. } => file,
+            Self::Read { file, .. }
+            | Self::Parse { file, .. }
+            | Self::Invalid { file, .. }
+            | Self::Setting { file, .. } => file,
         }
     }
 
@@ -67,7 +83,7 @@ impl WorldError {
     pub fn path(&self) -> Option<&str> {
         match self {
             Self::Read { .. } => None,
-            Self::Parse { path, .. } => path.as_deref(),
+            Self::Parse { path, .. } | Self::Setting { path, .. } => path.as_deref(),
             Self::Invalid { path, .. } => Some(path),
         }
     }
@@ -75,8 +91,34 @@ impl WorldError {
     /// The 1-based line the error is about, when known.
     pub fn line(&self) -> Option<usize> {
         match self {
-            Self::Read { .. } => None,
+            Self::Read { .. } | Self::Setting { .. } => None,
             Self::Parse { line, .. } | Self::Invalid { line, .. } => *line,
+        }
+    }
+}
+
+impl WorldError {
+    /// This error, found in the world that `settings` produced from `file`, as an error of
+    /// the settings: its line numbers would point into a file the user never saw.
+    pub(crate) fn under_settings(self, file: &str, settings: String) -> Self {
+        let (path, message) = match self {
+            Self::Read { source, .. } => (None, source.to_string()),
+            Self::Parse { path, message, .. } => (path, message),
+            Self::Invalid { path, message, .. } => (Some(path), message),
+            Self::Setting { path, message, .. } => (path, message),
+        };
+        let message = match path
+            .as_deref()
+            .filter(|p| !p.is_empty() && !message.starts_with(p))
+        {
+            Some(p) => format!("{p}: {message}"),
+            None => message,
+        };
+        Self::Setting {
+            file: file.to_owned(),
+            settings,
+            path,
+            message,
         }
     }
 }

@@ -22,6 +22,7 @@ mod bundle;
 mod check;
 mod error;
 pub mod schema;
+mod setting;
 pub(crate) mod terrain;
 mod validate;
 
@@ -34,6 +35,7 @@ pub use bundle::{BUNDLED, bundled};
 pub use check::{WorldSummary, check, summarize};
 pub use error::WorldError;
 pub use schema::WorldSpec;
+pub use setting::{Setting, describe as describe_settings};
 pub use terrain::{Terrain, WallSource};
 
 use crate::geometry::{OrientedRect, Point, Pose};
@@ -84,13 +86,18 @@ pub struct World {
 
 /// Reads and validates the world file at `path`.
 pub fn load(path: impl AsRef<Path>) -> Result<World, WorldError> {
+    load_with(path, &[])
+}
+
+/// [`load`] with `settings` applied ([`parse_with`]).
+pub fn load_with(path: impl AsRef<Path>, settings: &[Setting]) -> Result<World, WorldError> {
     let path = path.as_ref();
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| WorldError::Read {
         file: file.clone(),
         source,
     })?;
-    parse(&text, &file)
+    parse_with(&text, &file, settings)
 }
 
 /// Parses and validates a world file's text; `origin` names it in errors (a path, or
@@ -102,14 +109,43 @@ pub fn parse(text: &str, origin: &str) -> Result<World, WorldError> {
     World::build(spec, &map)
 }
 
+/// [`parse`], then with `settings` written into the text's tables (`robot.track_slip =
+/// 0.1`), checked like the file's own fields. The file is checked on its own first, so
+/// its errors keep their line numbers; what fails only with the settings is a
+/// [`WorldError::Setting`].
+pub fn parse_with(text: &str, origin: &str, settings: &[Setting]) -> Result<World, WorldError> {
+    let world = parse(text, origin)?;
+    if settings.is_empty() {
+        return Ok(world);
+    }
+    let described = describe_settings(settings);
+    let fail = |message: String| WorldError::Setting {
+        file: origin.to_owned(),
+        settings: described.clone(),
+        path: None,
+        message,
+    };
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| fail(e.to_string()))?;
+    for s in settings {
+        s.apply(&mut table).map_err(&fail)?;
+    }
+    let changed = toml::to_string(&table).map_err(|e| fail(e.to_string()))?;
+    parse(&changed, origin).map_err(|e| e.under_settings(origin, described.clone()))
+}
+
 /// A world by file path or, when no such file exists and the name has no `/`, by bundled
 /// name (`arena-2x2.5`, with or without `.toml`).
 pub fn resolve(name_or_path: &str) -> Result<World, WorldError> {
+    resolve_with(name_or_path, &[])
+}
+
+/// [`resolve`] with `settings` applied ([`parse_with`]).
+pub fn resolve_with(name_or_path: &str, settings: &[Setting]) -> Result<World, WorldError> {
     let path = Path::new(name_or_path);
     if path.exists() || name_or_path.contains('/') {
-        return load(path);
+        return load_with(path, settings);
     }
-    World::bundled(name_or_path.trim_end_matches(".toml"))
+    World::bundled_with(name_or_path.trim_end_matches(".toml"), settings)
 }
 
 impl World {
@@ -120,8 +156,13 @@ impl World {
 
     /// A bundled world by name (see [`BUNDLED`]).
     pub fn bundled(name: &str) -> Result<Self, WorldError> {
+        Self::bundled_with(name, &[])
+    }
+
+    /// [`Self::bundled`] with `settings` applied ([`parse_with`]).
+    pub fn bundled_with(name: &str, settings: &[Setting]) -> Result<Self, WorldError> {
         match bundled(name) {
-            Some(text) => parse(text, &format!("<bundled {name}>")),
+            Some(text) => parse_with(text, &format!("<bundled {name}>"), settings),
             None => Err(WorldError::Read {
                 file: name.to_owned(),
                 source: std::io::Error::new(
