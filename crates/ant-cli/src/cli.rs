@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use ant_sim::world::Setting;
 use clap::builder::TypedValueParser as _;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -84,6 +85,13 @@ pub struct ExperimentArgs {
     /// the figures there).
     #[arg(long, conflicts_with_all = ["name", "list"])]
     pub replot: bool,
+    /// Change a field of every world the experiment loads: `key=value`, the key as the
+    /// world file's tables spell it and the value as TOML (`--set robot.track_slip=0.1
+    /// --set robot.ir.max_range=0.25`); repeatable, checked like the file's own fields,
+    /// and recorded in NAME.json. The experiment's own changes (its variant, cleaning on or
+    /// off) still apply on top.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Setting>,
     /// Testing aid: behave as if Ctrl-C was pressed after this many finished trials.
     #[arg(long, hide = true)]
     pub interrupt_after_trials: Option<u64>,
@@ -114,6 +122,11 @@ pub struct SimArgs {
     /// Interval of the covered-fraction time series, simulated seconds.
     #[arg(long, default_value_t = 5.0)]
     pub sample_every: f64,
+    /// Change a field of the world file before running: `key=value`, the key as the
+    /// file's tables spell it and the value as TOML (`--set robot.track_slip=0.1 --set
+    /// run.trails=private`); repeatable. Checked like the file's own fields.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Setting>,
     #[command(flatten)]
     pub trials: SimTrialArgs,
 }

@@ -301,3 +301,32 @@ fn sim_refuses_bad_flags_and_worlds() {
         assert!(stderr(&out).contains(needle), "{args:?}: {}", stderr(&out));
     }
 }
+
+#[test]
+fn sim_set_changes_the_world_file_and_malformed_settings_are_usage_errors() {
+    let v = json(&[
+        "sim",
+        "arena-2x2.5",
+        "--set",
+        "run.duration=20",
+        "--set",
+        "run.controller=no-trails",
+        "--json",
+    ]);
+    assert_eq!(v["duration"], 20.0);
+    assert_eq!(v["controller"], "no-trails");
+    let out = antcov(&["sim", "arena-2x2.5", "--set", "robot.track_slip"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("expected key=value"),
+        "{}",
+        stderr(&out)
+    );
+    let out = antcov(&["sim", "arena-2x2.5", "--set", "robot.track_slip=slippery"]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("with --set robot.track_slip=\"slippery\": robot.track_slip"),
+        "{}",
+        stderr(&out)
+    );
+}

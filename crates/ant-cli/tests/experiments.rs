@@ -454,3 +454,46 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
         stderr(&team)
     );
 }
+
+#[test]
+fn set_changes_the_worlds_of_an_experiment_and_is_recorded() {
+    let (plain, set) = (scratch("set-plain"), scratch("set-changed"));
+    let a = quick("faint-pen", &plain, &[]);
+    let b = quick(
+        "faint-pen",
+        &set,
+        &[
+            "--set",
+            "robot.track_slip=0",
+            "--set",
+            "robot.ir.max_range=0.25",
+        ],
+    );
+    assert!(a["settings"].get("set").is_none(), "{}", a["settings"]);
+    assert_eq!(
+        b["settings"]["set"],
+        serde_json::json!(["robot.track_slip=0", "robot.ir.max_range=0.25"])
+    );
+    // Both parts of the comparison run in the changed arena, so both cover times move.
+    for quantity in ["first cover time, faint pen", "first cover time, regular"] {
+        let (x, y) = (row(&a, quantity), row(&b, quantity));
+        assert_ne!(x["value"], y["value"], "{quantity}: {x} vs {y}");
+    }
+    let bad = antcov(&[
+        "experiment",
+        "regular",
+        "--quick",
+        "--out",
+        set.to_str().unwrap(),
+        "--force",
+        "--set",
+        "robot.track_slip=0.9",
+    ]);
+    assert!(!bad.status.success());
+    let e = stderr(&bad);
+    assert!(
+        e.contains("with --set robot.track_slip=0.9: robot.track_slip = 0.9 is out of range")
+            && e.contains("0..=0.5"),
+        "{e}"
+    );
+}

@@ -104,6 +104,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         stop: &stop,
         stop_after: None,
         done: &done,
+        settings: &[],
     };
     let grid = Grid::open(node_counting::SIDE, node_counting::SIDE, Connectivity::Four)?;
     let mut curve = Vec::new();

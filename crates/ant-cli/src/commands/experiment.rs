@@ -52,6 +52,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         stop: &STOP,
         stop_after: args.interrupt_after_trials,
         done: &done,
+        settings: &args.set,
     };
     let mut stdout = std::io::stdout().lock();
     let mut not_run = Vec::new();

@@ -215,8 +215,8 @@ fn controller_name(kind: ControllerKind) -> &'static str {
 
 /// The world with the command line's overrides applied.
 fn configure(args: &SimArgs) -> anyhow::Result<World> {
-    let mut world =
-        world::resolve(&args.world).with_context(|| "cannot load the world".to_string())?;
+    let mut world = world::resolve_with(&args.world, &args.set)
+        .with_context(|| "cannot load the world".to_string())?;
     if let Some(n) = args.robots {
         if n == 0 {
             return Err(Usage("--robots 0 is out of range: expected at least 1".into()).into());

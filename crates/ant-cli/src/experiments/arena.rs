@@ -33,9 +33,9 @@ pub const TRIALS: u64 = 100;
 /// Trials per part in `--quick`.
 pub const QUICK_TRIALS: u64 = 4;
 
-/// The arena with `change` applied to its spec.
-pub fn world(change: impl FnOnce(&mut WorldSpec)) -> anyhow::Result<World> {
-    let base = World::bundled(WORLD)?;
+/// The arena (with the `--set` settings) with `change` applied to its spec.
+pub fn world(ctx: &Context, change: impl FnOnce(&mut WorldSpec)) -> anyhow::Result<World> {
+    let base = ctx.world(WORLD)?;
     let mut spec = base.spec().clone();
     change(&mut spec);
     Ok(World::from_spec(spec, &format!("{WORLD} (modified)"))?)
@@ -67,8 +67,8 @@ impl Comparison {
             sample: Some(SAMPLING),
             stop_when: None,
         };
-        let regular = PhysicsPart::run(ctx, "regular", &setup(World::bundled(WORLD)?), trials)?;
-        let variant = PhysicsPart::run(ctx, variant_label, &setup(world(change)?), trials)?;
+        let regular = PhysicsPart::run(ctx, "regular", &setup(ctx.world(WORLD)?), trials)?;
+        let variant = PhysicsPart::run(ctx, variant_label, &setup(world(ctx, change)?), trials)?;
         Ok(Self { regular, variant })
     }
 

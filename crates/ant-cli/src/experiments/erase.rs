@@ -38,7 +38,7 @@ fn recovery(events: &[Event]) -> Option<f64> {
 pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     let spec = spec("erase")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
-    let world = arena::world(|w| {
+    let world = arena::world(ctx, |w| {
         w.faults.push(FaultSpec::Erase {
             at: TriggerSpec {
                 time: None,

@@ -3,8 +3,6 @@
 //! rooms and narrow passages, for 85 hours. The paper: no robot got stuck; the journal: the
 //! floor was covered 35 times, 146.9 minutes per coverage on average.
 
-use ant_sim::world::World;
-
 use super::bootstrap;
 use super::output::Estimate;
 use super::output::{Check, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci};
@@ -50,7 +48,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     let spec = spec("factory")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let duration = if ctx.quick { QUICK_DURATION } else { DURATION };
-    let world = World::bundled(WORLD)?;
+    let world = ctx.world(WORLD)?;
     let robots = world.robot_count();
     let setup = PhysicsSetup {
         world,

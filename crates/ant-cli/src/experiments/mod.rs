@@ -32,6 +32,7 @@ pub mod terrain;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use ant_sim::monte_carlo::Plan;
+use ant_sim::world::{Setting, World, WorldError};
 
 pub use output::Report;
 
@@ -169,6 +170,8 @@ pub struct Context<'a> {
     pub stop_after: Option<u64>,
     /// Trials finished so far (for `stop_after`).
     pub done: &'a AtomicU64,
+    /// `--set`: fields changed in every world the experiment loads.
+    pub settings: &'a [Setting],
 }
 
 impl Context<'_> {
@@ -192,7 +195,13 @@ impl Context<'_> {
             seed: self.seed,
             trials,
             quick: self.quick,
+            set: self.settings.iter().map(Setting::to_string).collect(),
         }
+    }
+
+    /// The bundled world `name` with the `--set` settings applied.
+    pub fn world(&self, name: &str) -> Result<World, WorldError> {
+        World::bundled_with(name, self.settings)
     }
 
     /// Whether the run was interrupted.

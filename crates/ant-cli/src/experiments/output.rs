@@ -97,6 +97,11 @@ impl Figure {
     }
 }
 
+/// `, --set a=1 --set b=2` for a header line, or nothing.
+fn set_suffix(set: &[String]) -> String {
+    set.iter().map(|s| format!(", --set {s}")).collect()
+}
+
 /// Run settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Settings {
@@ -106,6 +111,9 @@ pub struct Settings {
     pub trials: u64,
     /// Whether this is the small `--quick` version.
     pub quick: bool,
+    /// `--set` settings applied to every world (none in the default runs).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub set: Vec<String>,
 }
 
 /// A named parameter value with the reason for it.
@@ -507,8 +515,10 @@ pub fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     writeln!(out, "{}: {} ({})", r.experiment, r.title, r.source)?;
     writeln!(
         out,
-        "seed {}, {} trials per part{quick}",
-        r.settings.seed, r.settings.trials
+        "seed {}, {} trials per part{quick}{}",
+        r.settings.seed,
+        r.settings.trials,
+        set_suffix(&r.settings.set)
     )?;
     let w = r
         .rows
@@ -632,10 +642,11 @@ pub fn markdown(
         }
         let _ = writeln!(
             md,
-            "\nParameters (seed {}, {} trials per part{}):\n",
+            "\nParameters (seed {}, {} trials per part{}{}):\n",
             r.settings.seed,
             r.settings.trials,
-            if r.settings.quick { ", quick" } else { "" }
+            if r.settings.quick { ", quick" } else { "" },
+            set_suffix(&r.settings.set)
         );
         for p in &r.parameters {
             let _ = writeln!(md, "- `{}` = {}: {}", p.name, p.value, p.why);

@@ -337,6 +337,7 @@ mod tests {
                 seed: 1,
                 trials: 2,
                 quick: true,
+                set: Vec::new(),
             },
             fig,
         );

@@ -6,8 +6,6 @@
 //! The absolute seconds belong to the physical robot; they are the calibration target of
 //! the default robot parameters (DESIGN section 7), reported here, never forced.
 
-use ant_sim::world::World;
-
 use super::arena::{MAX_TIME, SAMPLING, WORLD};
 use super::bootstrap;
 use super::output::{
@@ -40,7 +38,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     // A robot that gets stuck runs to the cap; the quick version caps sooner.
     let max_time = if ctx.quick { QUICK_MAX_TIME } else { MAX_TIME };
     let setup = PhysicsSetup {
-        world: World::bundled(WORLD)?,
+        world: ctx.world(WORLD)?,
         coverages,
         max_time,
         sample: Some(SAMPLING),

@@ -219,10 +219,10 @@ impl Pair {
 /// (with cleaning, the paper's factory) and with cleaning switched off.
 pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
     let (name, world) = if ctx.quick {
-        let w = World::bundled(QUICK_WORLD)?.with_robot_count(QUICK_ROBOTS)?;
+        let w = ctx.world(QUICK_WORLD)?.with_robot_count(QUICK_ROBOTS)?;
         (QUICK_WORLD, w)
     } else {
-        (WORLD, World::bundled(WORLD)?)
+        (WORLD, ctx.world(WORLD)?)
     };
     let robots = world.robot_count();
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);

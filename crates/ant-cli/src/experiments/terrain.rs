@@ -46,7 +46,7 @@ pub fn setup(
     max_time: f64,
 ) -> anyhow::Result<PhysicsSetup> {
     let name = world_name(ctx);
-    let mut spec = World::bundled(name)?.spec().clone();
+    let mut spec = ctx.world(name)?.spec().clone();
     spec.trail.cleaning.enabled = cleaning;
     let origin = if cleaning {
         format!("{name} with cleaning")
