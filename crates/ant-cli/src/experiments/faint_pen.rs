@@ -78,8 +78,9 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
              rule, not fitted to 573 s: one faint pass reads below the proximeters' threshold \
              and two above it (trail.pen.faint_ink_level, worlds/README.md). The paper does \
              not say how faint its pen was; a drier pen that needs about three passes before a \
-             trail is sensed gave the paper's time in our calibration (ink 0.2: 570 s, \
-             measured before track slip).",
+             trail is sensed comes nearer: `antcov experiment faint-pen --set \
+             trail.pen.faint_ink_level=0.2` gives 523 [493, 554] s, 1.57 [1.46, 1.68]x \
+             (seed 1, the current defaults; 570 s before track slip).",
             e.value
         ));
     }
