@@ -122,6 +122,14 @@ pub struct SimArgs {
     /// Interval of the covered-fraction time series, simulated seconds.
     #[arg(long, default_value_t = 5.0)]
     pub sample_every: f64,
+    /// Also write the first trial's robot poses to this CSV file as it runs (columns
+    /// time, robot, x, y, heading_deg, covered, coverages); an existing file is never
+    /// overwritten.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+    /// Interval of the --trace rows, simulated seconds (default: one control tick).
+    #[arg(long, default_value_t = 0.2, requires = "trace")]
+    pub trace_every: f64,
     /// Change a field of the world file before running: `key=value`, the key as the
     /// file's tables spell it and the value as TOML (`--set robot.track_slip=0.1 --set
     /// run.trails=private`); repeatable. Checked like the file's own fields.

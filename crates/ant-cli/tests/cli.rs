@@ -330,3 +330,52 @@ fn sim_set_changes_the_world_file_and_malformed_settings_are_usage_errors() {
         stderr(&out)
     );
 }
+
+#[test]
+fn sim_trace_writes_the_first_trials_poses_and_never_overwrites() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("trace");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |file: &str, threads: &str| {
+        let path = dir.join(file);
+        let out = antcov(&[
+            "sim",
+            "arena-3x4.5",
+            "--robots",
+            "2",
+            "--duration",
+            "10",
+            "--trials",
+            "3",
+            "--threads",
+            threads,
+            "--trace",
+            path.to_str().unwrap(),
+            "--trace-every",
+            "0.5",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        std::fs::read_to_string(path).unwrap()
+    };
+    let one = run("one.csv", "1");
+    let lines: Vec<&str> = one.lines().collect();
+    assert_eq!(lines[0], "time,robot,x,y,heading_deg,covered,coverages");
+    // 20 samples of 2 robots, the first at 0.5 s, the last at 10 s.
+    assert_eq!(lines.len(), 1 + 20 * 2, "{one}");
+    assert!(lines[1].starts_with("0.500,0,") && lines[2].starts_with("0.500,1,"));
+    assert!(lines[40].starts_with("10.000,1,"), "{}", lines[40]);
+    // The trace is the first trial's whatever the thread count.
+    assert_eq!(one, run("two.csv", "2"));
+    // An existing file is left alone.
+    let path = dir.join("one.csv");
+    let out = antcov(&["sim", "arena-3x4.5", "--trace", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("does not overwrite"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), one);
+    let out = antcov(&["sim", "arena-3x4.5", "--trace-every", "0.5"]);
+    assert_eq!(out.status.code(), Some(2), "--trace-every needs --trace");
+}

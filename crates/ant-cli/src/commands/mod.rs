@@ -6,6 +6,7 @@ mod coverage_table;
 pub mod experiment;
 pub mod grid;
 pub mod sim;
+mod trace;
 
 use crate::cli::{Cli, Command};
 

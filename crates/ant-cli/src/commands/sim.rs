@@ -2,6 +2,7 @@
 //! times per coverage, covered fraction over time, stuck events.
 
 use std::io::Write;
+use std::sync::Mutex;
 use std::time::Instant;
 
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
@@ -11,6 +12,7 @@ use ant_sim::world::{self, World};
 use anyhow::Context;
 use serde::Serialize;
 
+use super::trace::Tracer;
 use crate::cli::{ControllerArg, MarkingsArg, SimArgs};
 use crate::error::Usage;
 use crate::progress;
@@ -27,6 +29,21 @@ impl Recorder for FractionSampler {
         while sim.time() + 1e-9 >= self.next {
             self.samples.push(sim.coverage().covered_fraction());
             self.next += self.every;
+        }
+    }
+}
+
+/// The sampler, and the `--trace` file for the trial that writes one.
+struct Recorders<'a> {
+    sampler: FractionSampler,
+    trace: Option<&'a mut Tracer>,
+}
+
+impl Recorder for Recorders<'_> {
+    fn on_step(&mut self, sim: &Simulation) {
+        self.sampler.on_step(sim);
+        if let Some(t) = self.trace.as_deref_mut() {
+            t.on_step(sim);
         }
     }
 }
@@ -118,6 +135,13 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     Simulation::new(&world, plan.trial(0).seed)
         .map_err(|e| Usage(format!("{}: {e}", world.origin())))?;
 
+    // The first trial writes the trace (a Mutex because trials run on worker threads).
+    let tracer = match &args.trace {
+        Some(path) => Some(Tracer::create(path, args.trace_every)?),
+        None => None,
+    };
+    let tracer = Mutex::new(tracer);
+
     let bar = progress::bar(plan.trials, "sim");
     let started = Instant::now();
     let results = monte_carlo::run_all(
@@ -125,12 +149,25 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         &|| bar.inc(1),
         |trial| -> anyhow::Result<TrialResult> {
             let mut sim = Simulation::new(&world, trial.seed)?;
-            let mut sampler = FractionSampler {
-                every: args.sample_every,
-                next: 0.0,
-                samples: Vec::new(),
+            let mut trace = if trial.index == 0 {
+                tracer.lock().map_or(None, |mut t| t.take())
+            } else {
+                None
             };
-            let reason = sim.run_until(stop, &mut sampler);
+            let mut recorders = Recorders {
+                sampler: FractionSampler {
+                    every: args.sample_every,
+                    next: 0.0,
+                    samples: Vec::new(),
+                },
+                trace: trace.as_mut(),
+            };
+            let reason = sim.run_until(stop, &mut recorders);
+            let sampler = recorders.sampler;
+            if let Some(t) = trace {
+                t.finish()
+                    .map_err(|e| anyhow::anyhow!("--trace: cannot write: {e}"))?;
+            }
             let stuck = sim
                 .events()
                 .iter()
