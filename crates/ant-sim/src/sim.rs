@@ -705,6 +705,15 @@ impl Simulation {
                     };
                 }
             }
+            let miss = f64::from(self.models.trail.proximeters.miss);
+            let (left, right) = if miss > 0.0 {
+                (
+                    thin(left, miss, &mut r.noise_rng),
+                    thin(right, miss, &mut r.noise_rng),
+                )
+            } else {
+                (left, right)
+            };
             let (left, right) = if r.dropout > 0.0 {
                 (
                     thin(left, r.dropout, &mut r.noise_rng),
@@ -1040,6 +1049,28 @@ mod tests {
             },
             &mut (),
         )
+    }
+
+    #[test]
+    fn proximeter_misses_thin_the_trail_counts_at_their_rate() {
+        let w = world("arena-2x2.5", Some(&[(1.0, 1.25, 0.0)]));
+        let mut models = quiet();
+        models.trail.proximeters.miss = 0.25;
+        let mut sim = Simulation::with_models(&w, 1, models).unwrap();
+        sim.fill_trails(1.0);
+        // Wherever the robot drives on the filled floor, every read holds trail under all
+        // eight proximeters, so what is missing is the misses.
+        let (mut total, mut reads) = (0u32, 0u32);
+        for k in 1..=400 {
+            run(&mut sim, 0.2 * f64::from(k) + 0.01);
+            let (r, _) = sim.last_tick(RobotId(0)).unwrap();
+            total += u32::from(r.left_trail) + u32::from(r.right_trail);
+            reads += 1;
+        }
+        // 3200 proximeter reads, each kept with probability 0.75: mean 0.75, standard
+        // error sqrt(0.75 · 0.25 / 3200) = 0.0077; allow four.
+        let kept = f64::from(total) / (8.0 * f64::from(reads));
+        assert!((kept - 0.75).abs() < 4.0 * 0.0077, "{kept}");
     }
 
     #[test]

@@ -297,6 +297,15 @@ fn trail_parameters_and_a_cleaning_area_outside_the_body() {
     );
     let text = format!("{ARENA}\n[trail.pen]\nwidth_m = -1.0\n");
     expect(&text, 17, &["trail.pen.width_m = -1 is out of range"]);
+    let text = format!("{ARENA}\n[trail.proximeters]\nmiss = 1.0\n");
+    expect(
+        &text,
+        17,
+        &[
+            "trail.proximeters.miss = 1 is out of range",
+            "a probability below 1",
+        ],
+    );
     let text = format!("{ARENA}\n[trail]\ncell_size_m = 0.0\n");
     expect(
         &text,

@@ -88,6 +88,13 @@ pub struct ProximeterParams {
     /// Footprint centres of the right array, from the pen outwards. Default: the left
     /// array mirrored.
     pub right_m: [[f32; 2]; PROXIMETERS_PER_ARRAY],
+    /// Probability that a proximeter which held a trail reports none at a read, `[0, 1)`,
+    /// drawn per proximeter and read from the robot's sensor-noise stream. Default 0: the
+    /// max-hold of section IV catches every trail swept. A probe (worlds/README.md,
+    /// "Probe: trail misses") uses it as the randomness that acts only on trails, which a
+    /// robot with little track slip needs so that it does not circle for ever on a
+    /// saturated terrain; it is not calibrated yet.
+    pub miss: f32,
 }
 
 impl Default for ProximeterParams {
@@ -98,6 +105,7 @@ impl Default for ProximeterParams {
             footprint_m: [0.01, 0.01],
             left_m: left,
             right_m: left.map(|[x, y]| [x, -y]),
+            miss: 0.0,
         }
     }
 }
@@ -112,6 +120,13 @@ impl ProximeterParams {
             1e-3,
             1.0,
             "darkness; at most 1 so that saturated trails are sensed",
+        )?;
+        check_range(
+            "proximeters.miss",
+            wide(self.miss),
+            0.0,
+            0.999,
+            "a probability below 1 (at 1 no trail would ever be sensed)",
         )?;
         for (i, s) in self.footprint_m.iter().enumerate() {
             check_range(
