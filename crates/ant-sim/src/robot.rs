@@ -359,9 +359,6 @@ pub struct TrackSlip {
     right: f64,
     /// Seconds since the last draw.
     since: f64,
-    /// Half the robot's [`RobotParams::track_bias`], taken from the parameters on each
-    /// [`Self::advance`].
-    half_bias: f64,
 }
 
 impl TrackSlip {
@@ -372,14 +369,12 @@ impl TrackSlip {
             left: 1.0,
             right: 1.0,
             since: SLIP_INTERVAL,
-            half_bias: 0.0,
         }
     }
 
     /// Advances `dt` seconds, redrawing both tracks' slip when [`SLIP_INTERVAL`] has
     /// passed (at once on the first call).
     pub fn advance(&mut self, robot: &RobotParams, dt: f64) {
-        self.half_bias = 0.5 * robot.track_bias;
         let sigma = robot.track_slip;
         if sigma == 0.0 {
             return;
@@ -394,11 +389,13 @@ impl TrackSlip {
         }
     }
 
-    /// The tracks' ground speeds for belt speeds `belts`.
-    pub fn ground(&self, belts: &Tracks) -> Tracks {
+    /// The tracks' ground speeds for belt speeds `belts`: the slip drawn last, and the
+    /// robot's constant [`RobotParams::track_bias`] split evenly between the tracks.
+    pub fn ground(&self, robot: &RobotParams, belts: &Tracks) -> Tracks {
+        let half_bias = 0.5 * robot.track_bias;
         Tracks {
-            left: belts.left * (self.left - self.half_bias),
-            right: belts.right * (self.right + self.half_bias),
+            left: belts.left * (self.left - half_bias),
+            right: belts.right * (self.right + half_bias),
         }
     }
 }
@@ -528,10 +525,13 @@ mod tests {
         };
         let mut slip = TrackSlip::new(rng::stream(1, rng::Purpose::TrackSlip));
         slip.advance(&p, 1.0 / 60.0);
-        let g = slip.ground(&Tracks {
-            left: 0.2,
-            right: 0.2,
-        });
+        let g = slip.ground(
+            &p,
+            &Tracks {
+                left: 0.2,
+                right: 0.2,
+            },
+        );
         assert!(
             (g.left - 0.19).abs() < 1e-12 && (g.right - 0.21).abs() < 1e-12,
             "{g:?}"
@@ -554,7 +554,7 @@ mod tests {
         };
         for _ in 0..100 {
             slip.advance(&p, 1.0 / 60.0);
-            assert_eq!(slip.ground(&belts), belts);
+            assert_eq!(slip.ground(&p, &belts), belts);
         }
         let mut fresh = rng::stream(1, rng::Purpose::TrackSlip);
         assert_eq!(rng::bits(&mut slip.rng), rng::bits(&mut fresh));
@@ -579,7 +579,7 @@ mod tests {
             let mut next = 0;
             for step in 1..=marks[marks.len() - 1] {
                 slip.advance(p, dt);
-                heading += slip.ground(&belts).body_velocity(p).1 * dt;
+                heading += slip.ground(p, &belts).body_velocity(p).1 * dt;
                 if step == marks[next] {
                     sums[next].0 += heading;
                     sums[next].1 += heading * heading;

@@ -597,7 +597,8 @@ impl Simulation {
             r.tracks
                 .follow(&self.models.robot, r.target.0 * k, r.target.1 * k, dt);
             r.slip.advance(&self.models.robot, dt);
-            let (v, w) = r.slip.ground(&r.tracks).body_velocity(&self.models.robot);
+            let robot = &self.models.robot;
+            let (v, w) = r.slip.ground(robot, &r.tracks).body_velocity(robot);
             self.physics.set_drive(r.body, v, w);
         }
         self.physics.step();
@@ -686,6 +687,7 @@ impl Simulation {
         let ir = self.models.robot.ir;
         let drive: DriveParams = self.models.controller.drive;
         let chassis = self.models.robot.chassis();
+        let miss = f64::from(self.models.trail.proximeters.miss);
         for r in &mut self.robots {
             let bump = r.bump.take();
             let (left, right) = r.rig.read(&self.rasters[r.raster]);
@@ -705,23 +707,9 @@ impl Simulation {
                     };
                 }
             }
-            let miss = f64::from(self.models.trail.proximeters.miss);
-            let (left, right) = if miss > 0.0 {
-                (
-                    thin(left, miss, &mut r.noise_rng),
-                    thin(right, miss, &mut r.noise_rng),
-                )
-            } else {
-                (left, right)
-            };
-            let (left, right) = if r.dropout > 0.0 {
-                (
-                    thin(left, r.dropout, &mut r.noise_rng),
-                    thin(right, r.dropout, &mut r.noise_rng),
-                )
-            } else {
-                (left, right)
-            };
+            // Misses first, then the dropout fault, each drawing only when switched on.
+            let counts = thin_arrays((left, right), miss, &mut r.noise_rng);
+            let (left, right) = thin_arrays(counts, r.dropout, &mut r.noise_rng);
             let readings = Readings {
                 ir: dist,
                 left_trail: left,
@@ -986,6 +974,16 @@ fn sanitize(c: Command) -> Command {
 /// Each of `count` sensing proximeters lost with probability `p`.
 fn thin(count: u8, p: f64, rng: &mut Rng) -> u8 {
     (0..count).filter(|_| rng::unit(rng) >= p).count() as u8
+}
+
+/// Both arrays' counts [`thin`]ned with probability `p`; with `p` zero nothing is drawn,
+/// so switching a loss off leaves every other random draw where it was.
+fn thin_arrays((left, right): (u8, u8), p: f64, rng: &mut Rng) -> (u8, u8) {
+    if p > 0.0 {
+        (thin(left, p, rng), thin(right, p, rng))
+    } else {
+        (left, right)
+    }
 }
 
 /// The absolute difference of two headings, in `[0, π]`.
