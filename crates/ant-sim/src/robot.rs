@@ -50,16 +50,17 @@ pub const DEFAULT_TRACK_GAUGE: f64 = 0.25;
 /// one control period; it keeps the motion from jumping between control ticks.
 pub const DEFAULT_MAX_ACCEL: f64 = 1.0;
 /// Default track slip: the relative standard deviation of each track's ground speed about
-/// its belt speed ([`TrackSlip`]). The paper gives none. Calibrated (seed 1, table in
-/// worlds/README.md, "Track slip") as the smallest of the candidates 0.1, 0.15, 0.2 with
-/// which the saturation experiment's terrain saturated from the start is covered (a
-/// random walk, paper VII) and all 200 regular trials finish coverage 3: at 0.1 the
-/// saturated terrain was not covered in 600 000 s and 2 of 200 regular trials did not
-/// finish coverage 3, at 0.15 still 2 of 200. Driving straight at 0.2 m/s it spreads
-/// the heading by 0.010 rad²/s (6° after a second, a radian after 100 s, 20 m of travel).
-/// It costs the no-trail baseline its periodic wall orbit: 92 % covered at 451 s
-/// instead of 76 % without slip (paper 50-60 %).
-pub const DEFAULT_TRACK_SLIP: f64 = 0.2;
+/// its belt speed ([`TrackSlip`]). The paper gives none. Driving straight at 0.2 m/s, 0.03
+/// spreads the heading by 2.3e-4 rad²/s (a robot runs a 2.5 m wall within about 3°),
+/// little enough that the no-trail robot keeps moving along the walls as the paper's did
+/// (64 % covered at 451 s with the forward-looking side rangers; 92 % at 0.2, the
+/// previous default). What varies the heading on a saturated terrain is then the trail
+/// proximeters' misses ([`crate::trail::ProximeterParams::miss`]), not the tracks.
+/// Calibrated with them (seed 1, tables in worlds/README.md, "Calibration: track slip"
+/// and "Calibration: side rangers, slip and misses"): at 0.2 every regular trial
+/// finished but the no-trail robot wandered over the arena; at 0 with misses 0.1 the
+/// no-trail share was the same as at 0.03 (62 %).
+pub const DEFAULT_TRACK_SLIP: f64 = 0.03;
 /// Seconds between two draws of a track's slip: one control period (paper IV: about five
 /// control ticks a second). What the heading feels is the product of the slip variance and
 /// this interval ([`RobotParams::heading_diffusion`]); any interval short against the
@@ -411,7 +412,7 @@ mod tests {
         assert_eq!((p.length, p.width), (0.41, 0.30));
         assert!((p.max_turn_rate() - 2.4).abs() < 1e-12);
         assert_eq!(p.ir.max_range, 0.2);
-        assert_eq!(p.track_slip, 0.2);
+        assert_eq!(p.track_slip, 0.03);
     }
 
     #[test]

@@ -1018,6 +1018,7 @@ mod tests {
         let mut m = Models::default();
         m.robot.ir.noise_std = 0.0;
         m.robot.track_slip = 0.0;
+        m.trail.proximeters.miss = 0.0;
         m
     }
 
@@ -1096,15 +1097,16 @@ mod tests {
         let (r, _) = sim.last_tick(RobotId(0)).unwrap();
         let p = sim.pose(RobotId(0)).unwrap();
         assert!((p.heading - FRAC_PI_2).abs() < 1e-6 && (p.x - 0.8).abs() < 1e-6);
-        // Default layout: front (0.205, 0) looking ahead = +y; left (0, 0.15) looking -x;
-        // right (0, -0.15) looking +x; rear (-0.205, 0) looking -y; front-left at
-        // (0.15, 0.15) looking 45° left, i.e. towards -x +y.
+        // Default layout: front (0.205, 0) looking ahead = +y; front-left at (0.15, 0.15)
+        // looking 45° left, i.e. towards -x +y; left (0, 0.15) looking 45° forward too
+        // (SIDE_LOOK_DEGREES), so it meets the x = 0 wall 0.65 m away in x as well;
+        // the right ones mirrored, towards +x +y; rear (-0.205, 0) looking -y.
         let want = [
             2.5 - (1.0 + 0.205),
             (0.8 - 0.15) * 2f64.sqrt(),
             (2.0 - 0.8 - 0.15) * 2f64.sqrt(),
-            0.8 - 0.15,
-            2.0 - 0.8 - 0.15,
+            (0.8 - 0.15) * 2f64.sqrt(),
+            (2.0 - 0.8 - 0.15) * 2f64.sqrt(),
             1.0 - 0.205,
         ];
         for (got, want) in r.ir.iter().zip(want) {

@@ -79,8 +79,9 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
              and two above it (trail.pen.faint_ink_level, worlds/README.md). The paper does \
              not say how faint its pen was; a drier pen that needs about three passes before a \
              trail is sensed comes nearer: `antcov experiment faint-pen --set \
-             trail.pen.faint_ink_level=0.2` gives 523 [493, 554] s, 1.57 [1.46, 1.68]x \
-             (seed 1, the current defaults; 570 s before track slip).",
+             trail.pen.faint_ink_level=0.2` gives 589 [566, 612] s, 1.79 [1.68, 1.90]x \
+             (seed 1, the current defaults). Choosing the level by that match would tune \
+             the output, so the rule stays.",
             e.value
         ));
     }

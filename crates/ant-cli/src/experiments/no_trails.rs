@@ -130,18 +130,18 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
     ];
     if let Some(e) = base_est.as_ref().filter(|e| e.value > PAPER_COVERED[1]) {
         r.notes.push(format!(
-            "Why {:.0} % and not 50-60 %: the paper's robot \"moved along the walls\"; ours \
-             leaves them. Without track slip (robot.track_slip = 0) the baseline ran a \
-             deterministic orbit near the walls and covered 76 % at 451 s; with the calibrated \
-             slip its heading drifts off that orbit and over the arena. In the calibration \
-             (worlds/README.md) the side rangers pushed a wall-running robot off at 10-20 \
-             degrees (with them off: 63 %), weaker obstacle vectors bumped every 5-25 s, and \
-             slip only while turning kept 78-79 % but brought back the stalls on a saturated \
-             terrain. A constant track mismatch towards the followed wall (robot.track_bias, \
-             probed in worlds/README.md) holds the robot to the walls only at 20 % (83 %), \
-             and then the regular cover times stop rising over coverages. No physically \
-             plausible setting we tried holds the robot to the walls; the number is \
-             reported, not tuned.",
+            "Why {:.0} % and not 50-60 %: the paper's robot \"moved along the walls\", and so \
+             does ours: its side rangers look 45 degrees forward (a reading of the paper's \
+             Figure 4), so they see a wall it turns towards rather than one it runs beside, \
+             and its tracks slip little (robot.track_slip = 0.03). In trial 0 (seed 1, \
+             `antcov sim arena-2x2.5 --controller no-trails --trace`) its centre stays \
+             within 0.4 m of a wall 94 % of the time and its covered share barely grows \
+             after its first lap (58 % at 120 s, 62 % at 451 s). What such a loop sweeps \
+             depends on which patches count, and our wall margin (coverage.wall_margin = \
+             0.30 m) is a choice: the paper gives none. With the rangers looking sideways \
+             (the layout before the calibration, worlds/README.md) the side rangers pushed \
+             a wall-running robot off the wall and it crossed the arena: 92 % with the \
+             track slip of 0.2 then used. The number is reported, not tuned.",
             e.value
         ));
     }

@@ -420,6 +420,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         &growth,
         ref_over_first.as_ref(),
         world.spec().robot.track_slip,
+        world.spec().trail.proximeters.miss,
     ) {
         r.notes.push(note);
     }
@@ -520,31 +521,39 @@ fn notes(
 
 /// Why the growth stops short of the paper's 40x, when it does: the level a saturated
 /// terrain settles at is the random walk's, and how slow that walk is depends on how fast
-/// the robot's heading decorrelates — its track slip, which the paper does not give.
-fn level_note(growth: &Growth, reference: Option<&Estimate>, slip: f64) -> Option<String> {
+/// the robot's heading decorrelates there — its track slip and its proximeters' misses,
+/// neither of which the paper gives.
+fn level_note(
+    growth: &Growth,
+    reference: Option<&Estimate>,
+    slip: f64,
+    miss: f32,
+) -> Option<String> {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     if growth.max_over_first.is_empty() || mean(&growth.max_over_first) >= 0.5 * PAPER_GROWTH {
         return None;
     }
     Some(format!(
         "Peak and level, not 40x: the largest cover time is {:.1}x the first and the last \
-         {:.1}x (means over trials){}. On a terrain that reads as trail everywhere the \
-         robot's heading is varied only by its track slip (robot.track_slip, here {}), so \
-         the random walk's cover time is set by it: in the calibration (worlds/README.md, \
-         Calibration: track slip) one saturated coverage took 35x the first at slip 0.1 and \
-         about 2x at 0.2. The default is the smallest tried that lets the saturated \
-         terrain and every arena trial finish; the paper gives no slip (nor TeamBots' \
-         motion noise), so the 40x is not fitted. Once the curve is flat, the largest of \
-         its points stands above the level by noise too (each point's 95 % CI spans about \
-         +-15 %), so the peak's coverage index is loose; when the terrain saturates is \
-         measured by where the mean curve first reaches its settled level.",
+         {:.1}x (means over trials){}. On a terrain that reads as trail everywhere trail \
+         avoidance points straight ahead, and what varies the robot's heading is its \
+         proximeters' misses (trail.proximeters.miss, here {miss}: an unbalanced read \
+         turns it by 17 degrees per missing proximeter) and its track slip \
+         (robot.track_slip, here {slip}), so the random walk's cover time is set by them. \
+         In the calibration (worlds/README.md) a saturated coverage took 35x the first at \
+         slip 0.1 without misses, and the terrain saturated from the start 1.4x the first \
+         with misses 0.15. The defaults are the ones that let the no-trail robot move \
+         along the walls and every arena trial finish; the paper gives neither (nor \
+         TeamBots' motion noise), so the 40x is not fitted. Once the curve is flat, the \
+         largest of its points stands above the level by noise too (each point's 95 % CI \
+         spans about +-15 %), so the peak's coverage index is loose; when the terrain \
+         saturates is measured by where the mean curve first reaches its settled level.",
         mean(&growth.max_over_first),
         mean(&growth.last_over_first),
         reference.map_or(String::new(), |e| format!(
             "; the terrain saturated from the start took {}x",
             fmt_ci(e)
         )),
-        slip
     ))
 }
 

@@ -14,14 +14,16 @@ use crate::CoreError;
 use serde::{Deserialize, Serialize};
 
 /// Default turn rate per radian of heading, 1/s: a 34-degree heading turns at about
-/// 0.45 rad/s, 5° per 5 Hz tick, so a turn stops within a few degrees of where the sensor
+/// 0.6 rad/s, 7° per 5 Hz tick, so a turn stops within a few degrees of where the sensor
 /// that caused it stops seeing (a tracked base skids when it turns and is slow to turn).
-/// Calibrated in the 2 × 2.5 m arena with the obstacle `proportionality` (0.3) and the
-/// 0.2 m IR range (worlds/README.md): at 2.0 a turn at a wall overshot the wall's
-/// direction by up to 23° per tick and the no-trail robot bounced across the arena;
-/// at 1.0 the first cover time was 276 s and the no-trail coverage at 451 s 79 %; at
-/// 0.75, 339 s and 76 %; at 0.5, 590 s (trail turns too slow to steer by).
-pub const DEFAULT_TURN_GAIN: f64 = 0.75;
+/// Calibrated in the 2 × 2.5 m arena with the obstacle `proportionality` (0.3), the
+/// 0.2 m IR range, the forward-looking side rangers, track slip 0.03 and trail misses
+/// 0.05 (worlds/README.md, "Calibration: side rangers, slip and misses"): 0.75 gave a
+/// first cover time of 433 s, 1.0 gave 328 s (paper 320 s); with misses 0.1, 1.0 and 1.25
+/// gave 327 and 299 s. Earlier, with sideways rangers, 2.0 overshot a wall's direction by
+/// up to 23° per tick and the no-trail robot bounced across the arena, and 0.5 turned too
+/// slowly to steer by trails.
+pub const DEFAULT_TURN_GAIN: f64 = 1.0;
 /// Default largest turn rate, rad/s (about 115 degrees/s). To be calibrated.
 pub const DEFAULT_MAX_TURN_RATE: f64 = 2.0;
 

@@ -28,6 +28,17 @@ pub const BODY_LENGTH: f64 = 0.41;
 /// Body width along y, metres (about 30 cm; same source and status as [`BODY_LENGTH`]).
 pub const BODY_WIDTH: f64 = 0.30;
 
+/// Default looking direction of the left ranger, degrees left of straight ahead (the right
+/// one mirrored). The paper names a left and a right sensor and shows their lines only in
+/// its Figure 4; looking straight sideways (90) they kept pushing a robot that ran along a
+/// wall off it until the gap passed their 0.2 m range, so the no-trail robot left every
+/// wall at 10-20 degrees and crossed the arena (92 % covered at 451 s with track slip 0.2,
+/// 76 % without; paper 50-60 %). Looking 45 degrees forward they see a wall the robot
+/// turns towards, not one it runs beside, and the no-trail robot moves along the walls:
+/// 64 % at 451 s, none of 100 trials complete in 3 200 s (calibration table in
+/// worlds/README.md, "Calibration: side rangers, slip and misses"). 60 gave 69 %.
+pub const SIDE_LOOK_DEGREES: f64 = 45.0;
+
 /// Default `c` in `c × weight / distance`. The paper says only "inversely proportional".
 /// 0.3, calibrated with the simulator's 0.2 m IR range and the drive's turn gain in the
 /// 2 × 2.5 m arena (worlds/README.md has the table): the vector is linear in `c / d`, so
@@ -180,19 +191,20 @@ impl SensorPlacement {
 pub type SensorLayout = PerSensor<SensorPlacement>;
 
 /// The default layout. Pebbles' real sensor positions are not in the paper's text, so
-/// each ranger looks radially outwards at its nominal angle (0, ±45, ±90, 180 degrees)
-/// from where that ray leaves a 0.41 × 0.30 m footprint: front (0.205, 0), front-left
-/// (0.15, 0.15), left (0, 0.15), rear (−0.205, 0) and mirror images. Each vector then
-/// points exactly opposite its sensor's direction, e.g. the front-left one 135 degrees
-/// to the right.
+/// each ranger sits where a ray at its nominal angle (0, ±45, ±90, 180 degrees) leaves a
+/// 0.41 × 0.30 m footprint: front (0.205, 0), front-left (0.15, 0.15), left (0, 0.15),
+/// rear (−0.205, 0) and mirror images. Each looks radially outwards from there except the
+/// side rangers, which look [`SIDE_LOOK_DEGREES`] forward. Each vector still points from
+/// its sensor to the body centre (paper V-A), e.g. the front-left one 135 degrees to the
+/// right and the left one straight to the right.
 impl Default for SensorLayout {
     fn default() -> Self {
         on_body(BODY_LENGTH, BODY_WIDTH)
     }
 }
 
-/// The default layout's rule on another body: each ranger looks radially outwards at its
-/// nominal angle from where that ray leaves a `length` × `width` footprint. A simulator
+/// The default layout's rule on another body: each ranger sits where a ray at its nominal
+/// angle leaves a `length` × `width` footprint and looks as in the default layout. A simulator
 /// uses it when a world gives its robot another size but leaves the layout alone, so the
 /// rangers stay on the body.
 pub fn on_body(length: f64, width: f64) -> SensorLayout {
@@ -201,8 +213,14 @@ pub fn on_body(length: f64, width: f64) -> SensorLayout {
         front: at(0.0),
         front_left: at(45.0),
         front_right: at(-45.0),
-        left: at(90.0),
-        right: at(-90.0),
+        left: SensorPlacement {
+            direction_degrees: SIDE_LOOK_DEGREES,
+            ..at(90.0)
+        },
+        right: SensorPlacement {
+            direction_degrees: -SIDE_LOOK_DEGREES,
+            ..at(-90.0)
+        },
         rear: at(180.0),
     }
 }
@@ -386,6 +404,19 @@ mod tests {
         assert_eq!((l.right.x, l.right.y), (0.0, -0.15));
         assert!((l.front_left.x - 0.15).abs() < 1e-12 && (l.front_left.y - 0.15).abs() < 1e-12);
         assert!((l.front_right.x - 0.15).abs() < 1e-12 && (l.front_right.y + 0.15).abs() < 1e-12);
+        // Radial looks, except the side rangers, which look 45 degrees forward.
+        assert_eq!(SIDE_LOOK_DEGREES, 45.0);
+        let looks = l.to_array().map(|p| p.direction_degrees);
+        assert_eq!(looks, [0.0, 45.0, -45.0, 45.0, -45.0, 180.0]);
+        // Their vectors still point from the sensor to the centre: straight sideways.
+        assert_eq!(l.left.towards_centre(), Vec2::new(0.0, -1.0));
+        assert_eq!(l.right.towards_centre(), Vec2::new(0.0, 1.0));
+        // A larger body keeps the rule.
+        let big = on_body(0.6, 0.4);
+        assert_eq!(
+            (big.left.x, big.left.y, big.left.direction_degrees),
+            (0.0, 0.2, 45.0)
+        );
     }
 
     #[test]

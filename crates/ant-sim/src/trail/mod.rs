@@ -51,7 +51,9 @@ pub use cleaning::{Cleaner, CleaningArea, CleaningParams};
 pub use error::TrailError;
 pub use pen::{Pen, PenParams};
 pub use pose::RobotPose;
-pub use proximeter::{ProximeterBank, ProximeterParams, READ_RATE_HZ, SAMPLE_RATE_HZ};
+pub use proximeter::{
+    DEFAULT_MISS, ProximeterBank, ProximeterParams, READ_RATE_HZ, SAMPLE_RATE_HZ,
+};
 pub use raster::{Bounds, DownsampledView, TrailRaster, WorldRect};
 pub use rig::{FLUSH_DISTANCE_M, TrailRig};
 
@@ -140,6 +142,8 @@ mod tests {
         let [l, w] = REFERENCE_BODY_M;
         assert!(p.validate_for_body(l, w).is_ok());
         assert_eq!(p.cell_size_m, 0.005);
+        assert_eq!(p.proximeters.miss, DEFAULT_MISS);
+        assert_eq!(DEFAULT_MISS, 0.05);
         // The paper's numbers (section IV, VI-B-3, VIII).
         assert_eq!((SAMPLE_RATE_HZ, READ_RATE_HZ), (2000.0, 5.0));
         assert_eq!(proximeter::PROXIMETERS_PER_ARRAY, 4);

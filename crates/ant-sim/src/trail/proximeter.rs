@@ -68,6 +68,18 @@ pub const PROXIMETERS_PER_ARRAY: usize = 4;
 /// centimeters" (paper section IV).
 pub const ARRAY_SIZE_M: [f32; 2] = [0.04, 0.01];
 
+/// Default [`ProximeterParams::miss`]: a proximeter that held a trail reports none at one
+/// read in twenty. The paper gives no miss rate; its proximeters are analogue sensors
+/// thresholded at a read (IV), and a trail of uneven darkness near the threshold is not
+/// seen every time. It is the randomness that acts only where there are trails: with the
+/// little track slip of [`crate::robot::DEFAULT_TRACK_SLIP`] a robot on a saturated
+/// terrain, where all eight proximeters read trail and trail avoidance points straight
+/// ahead, would otherwise run the same loop for ever. Calibrated (seed 1, worlds/README.md,
+/// "Calibration: side rangers, slip and misses"): with 0 and 0.02, 34 and 13 of 100
+/// regular trials did not finish coverage 3 in 12 000 s; with 0.05, 1 (and none with the
+/// turn gain of 1.0); the no-trail robot is unaffected (it reads no trails).
+pub const DEFAULT_MISS: f32 = 0.05;
+
 /// Placement and threshold of the trail sensors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -89,11 +101,8 @@ pub struct ProximeterParams {
     /// array mirrored.
     pub right_m: [[f32; 2]; PROXIMETERS_PER_ARRAY],
     /// Probability that a proximeter which held a trail reports none at a read, `[0, 1)`,
-    /// drawn per proximeter and read from the robot's sensor-noise stream. Default 0: the
-    /// max-hold of section IV catches every trail swept. A probe (worlds/README.md,
-    /// "Probe: trail misses") uses it as the randomness that acts only on trails, which a
-    /// robot with little track slip needs so that it does not circle for ever on a
-    /// saturated terrain; it is not calibrated yet.
+    /// drawn per proximeter and read from the robot's sensor-noise stream
+    /// ([`DEFAULT_MISS`]).
     pub miss: f32,
 }
 
@@ -105,7 +114,7 @@ impl Default for ProximeterParams {
             footprint_m: [0.01, 0.01],
             left_m: left,
             right_m: left.map(|[x, y]| [x, -y]),
-            miss: 0.0,
+            miss: DEFAULT_MISS,
         }
     }
 }
