@@ -75,8 +75,8 @@ pub const MAX_TRACK_SLIP: f64 = 0.5;
 /// belt speed, relative to the belt speed ([`RobotParams::track_bias`]). The paper gives
 /// none, and zero keeps the runs as calibrated. It was probed as the cause of the paper's
 /// no-trail robot "moving along the walls" (table in worlds/README.md, "Track bias"): a
-/// bias towards the wall does hold the robot to it, but only at 20 % (-0.2: no-trail
-/// coverage at 451 s 83 % instead of 92 %), and there the regular arena's cover times stop
+/// bias towards the wall does hold the robot to it, but only at 20 % (-0.2, with the
+/// track slip of 0.2 then: no-trail coverage at 451 s 83 % instead of 92 %), and there the regular arena's cover times stop
 /// rising over coverages (coverage 3 / coverage 1 = 1.03, paper 1.53). So it stays a
 /// parameter for studies of mismatched tracks, not a default.
 pub const DEFAULT_TRACK_BIAS: f64 = 0.0;
@@ -97,7 +97,9 @@ pub const DEFAULT_IR_MIN_RANGE: f64 = 0.05;
 /// proportionality (0.3) and turn gain (0.75) to 0.2 m (seed 1, 100 trials, table in
 /// worlds/README.md): first cover time 339 s (paper 320 s), coverage 3 / coverage 1 =
 /// 1.43 (paper 1.53), no-trail coverage at 451 s 76 % (paper 50-60 %); 0.25 m gave
-/// 340 s, 1.32 and 75 %.
+/// 340 s, 1.32 and 75 %. The later calibration of the side rangers, slip and misses
+/// (worlds/README.md) kept 0.2 m: there 0.25 and 0.3 m slowed the first coverage to 389
+/// and 374 s (misses 0.1, turn gain 0.75).
 pub const DEFAULT_IR_MAX_RANGE: f64 = 0.2;
 /// Default standard deviation of the ranging noise, metres (Gaussian, added to the true
 /// distance and clamped to the range limits): a centimetre, a few per cent of the range.
