@@ -75,9 +75,10 @@ pub const ARRAY_SIZE_M: [f32; 2] = [0.04, 0.01];
 /// little track slip of [`crate::robot::DEFAULT_TRACK_SLIP`] a robot on a saturated
 /// terrain, where all eight proximeters read trail and trail avoidance points straight
 /// ahead, would otherwise run the same loop for ever. Calibrated (seed 1, worlds/README.md,
-/// "Calibration: side rangers, slip and misses"): with 0 and 0.02, 34 and 13 of 100
-/// regular trials did not finish coverage 3 in 12 000 s; with 0.05, 1 (and none with the
-/// turn gain of 1.0); the no-trail robot is unaffected (it reads no trails).
+/// "Calibration: side rangers, slip and misses"): at turn gain 0.75, with 0 and 0.02,
+/// 34 and 13 of 100 regular trials did not finish coverage 3 in 12 000 s, with 0.05, 1;
+/// at the default turn gain 1.0, 1 of 200 with 0.02 and none with 0.05. The no-trail
+/// robot is unaffected (it reads no trails).
 pub const DEFAULT_MISS: f32 = 0.05;
 
 /// Placement and threshold of the trail sensors.
