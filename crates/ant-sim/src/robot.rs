@@ -59,7 +59,9 @@ pub const DEFAULT_MAX_ACCEL: f64 = 1.0;
 /// Calibrated with them (seed 1, tables in worlds/README.md, "Calibration: track slip"
 /// and "Calibration: side rangers, slip and misses"): at 0.2 every regular trial
 /// finished but the no-trail robot wandered over the arena; at 0 with misses 0.1 the
-/// no-trail share was the same as at 0.03 (62 %).
+/// no-trail share was the same as at 0.03 (62 %). Not 0, because a tracked base that
+/// steers by skidding is never slip-free; 0.03 is about the most that keeps the heading
+/// within 3° along the arena's 2.5 m wall.
 pub const DEFAULT_TRACK_SLIP: f64 = 0.03;
 /// Seconds between two draws of a track's slip: one control period (paper IV: about five
 /// control ticks a second). What the heading feels is the product of the slip variance and
