@@ -34,15 +34,15 @@ impl Recorder for FractionSampler {
 }
 
 /// The sampler, and the `--trace` file for the trial that writes one.
-struct Recorders<'a> {
+struct Recorders {
     sampler: FractionSampler,
-    trace: Option<&'a mut Tracer>,
+    trace: Option<Tracer>,
 }
 
-impl Recorder for Recorders<'_> {
+impl Recorder for Recorders {
     fn on_step(&mut self, sim: &Simulation) {
         self.sampler.on_step(sim);
-        if let Some(t) = self.trace.as_deref_mut() {
+        if let Some(t) = &mut self.trace {
             t.on_step(sim);
         }
     }
@@ -149,7 +149,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         &|| bar.inc(1),
         |trial| -> anyhow::Result<TrialResult> {
             let mut sim = Simulation::new(&world, trial.seed)?;
-            let mut trace = if trial.index == 0 {
+            let trace = if trial.index == 0 {
                 tracer.lock().map_or(None, |mut t| t.take())
             } else {
                 None
@@ -160,10 +160,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                     next: 0.0,
                     samples: Vec::new(),
                 },
-                trace: trace.as_mut(),
+                trace,
             };
             let reason = sim.run_until(stop, &mut recorders);
-            let sampler = recorders.sampler;
+            let Recorders { sampler, trace } = recorders;
             if let Some(t) = trace {
                 t.finish()
                     .map_err(|e| anyhow::anyhow!("--trace: cannot write: {e}"))?;
