@@ -1050,13 +1050,19 @@ mod tests {
         )
     }
 
-    #[test]
-    fn proximeter_misses_thin_the_trail_counts_at_their_rate() {
+    /// One robot in the middle of the arena, on a floor filled with ink.
+    fn on_filled_floor(models: Models) -> Simulation {
         let w = world("arena-2x2.5", Some(&[(1.0, 1.25, 0.0)]));
-        let mut models = quiet();
-        models.trail.proximeters.miss = 0.25;
         let mut sim = Simulation::with_models(&w, 1, models).unwrap();
         sim.fill_trails(1.0);
+        sim
+    }
+
+    #[test]
+    fn proximeter_misses_thin_the_trail_counts_at_their_rate() {
+        let mut models = quiet();
+        models.trail.proximeters.miss = 0.25;
+        let mut sim = on_filled_floor(models);
         // Wherever the robot drives on the filled floor, every read holds trail under all
         // eight proximeters, so what is missing is the misses.
         let (mut total, mut reads) = (0u32, 0u32);
@@ -1074,9 +1080,7 @@ mod tests {
 
     #[test]
     fn filled_trails_read_as_trail_under_every_proximeter() {
-        let w = world("arena-2x2.5", Some(&[(1.0, 1.25, 0.0)]));
-        let mut sim = Simulation::with_models(&w, 1, quiet()).unwrap();
-        sim.fill_trails(1.0);
+        let mut sim = on_filled_floor(quiet());
         assert_eq!(sim.trail().saturated_fraction(), 1.0);
         run(&mut sim, 0.4);
         let (r, _) = sim.last_tick(RobotId(0)).unwrap();
