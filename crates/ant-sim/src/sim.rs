@@ -13,9 +13,9 @@
 //! 1. each robot's tracks follow the last command within the robot's limits, and move
 //!    it at their ground speed, which slips about the belt speed (`robot.track_slip`);
 //! 2. rapier moves the bodies;
-//! 3. per robot, in id order: the trail rig cleans, draws the swept pen stroke and
-//!    max-holds its proximeters (paper IV: sampled far faster than read); a bump is
-//!    latched; the body sweeps its coverage patches;
+//! 3. per robot, in id order: the trail rig (unless `trail.enabled` is off) cleans,
+//!    draws the swept pen stroke and max-holds its proximeters (paper IV: sampled far
+//!    faster than read); a bump is latched; the body sweeps its coverage patches;
 //! 4. every `0.2 s / dt` steps, a control tick (paper IV: "approximately every five times
 //!    a second"): each robot casts its six IR rays — only here, because ray casts cost
 //!    more than a physics step — reads and resets its proximeters, gets a command from
@@ -614,8 +614,10 @@ impl Simulation {
             if let Some(p) = self.physics.pose(r.body) {
                 r.pose = p;
             }
-            r.rig
-                .step(&mut self.rasters[r.raster], robot_pose(r.pose), dt as f32);
+            if self.models.trail.enabled {
+                r.rig
+                    .step(&mut self.rasters[r.raster], robot_pose(r.pose), dt as f32);
+            }
             if r.bump.is_none() {
                 r.bump = self.physics.contact(r.body);
             }

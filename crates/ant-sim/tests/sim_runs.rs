@@ -73,6 +73,60 @@ fn the_no_trail_baseline_covers_less_in_the_same_time() {
     );
 }
 
+/// `trail.enabled = false`: robots without trail hardware draw, sense and clean nothing,
+/// and the no-trail baseline, whose lifted pen leaves the floor white anyway, runs exactly
+/// as with the hardware (the setting only saves its cost).
+#[test]
+fn robots_without_trail_hardware_leave_the_floor_alone() {
+    let without = |kind: ControllerKind, cleaning: bool| {
+        let mut spec = world("arena-2x2.5", None, kind).spec().clone();
+        spec.trail.enabled = false;
+        spec.trail.cleaning.enabled = cleaning;
+        World::from_spec(spec, "bare").unwrap()
+    };
+    let run = |w: &World, before: fn(&mut Simulation)| {
+        let mut sim = Simulation::new(w, 3).unwrap();
+        before(&mut sim);
+        sim.run_until(
+            Stop {
+                max_time: 200.0,
+                coverages: None,
+            },
+            &mut (),
+        );
+        sim
+    };
+    let nothing: fn(&mut Simulation) = |_| {};
+    let bare = run(&without(ControllerKind::Pebbles, false), nothing);
+    assert_eq!(bare.trail().total_ink(), 0.0);
+    assert!(bare.coverage().covered_fraction() > 0.3);
+    // A saturated floor is neither cleaned nor sensed.
+    let filled = run(&without(ControllerKind::Pebbles, true), |s| {
+        s.fill_trails(1.0)
+    });
+    assert_eq!(filled.trail().saturated_fraction(), 1.0);
+    let ticks: Vec<_> = filled
+        .robot_ids()
+        .filter_map(|id| filled.last_tick(id))
+        .collect();
+    assert!(!ticks.is_empty());
+    for (readings, _) in ticks {
+        assert_eq!((readings.left_trail, readings.right_trail), (0, 0));
+    }
+
+    let with = run(
+        &world("arena-2x2.5", None, ControllerKind::NoTrails),
+        nothing,
+    );
+    let bare = run(&without(ControllerKind::NoTrails, false), nothing);
+    let poses = |s: &Simulation| s.poses().map(|(_, p)| p).collect::<Vec<_>>();
+    assert_eq!(poses(&with), poses(&bare));
+    assert_eq!(
+        with.coverage().covered_fraction(),
+        bare.coverage().covered_fraction()
+    );
+}
+
 /// Every body is inside free space, clear of walls up to the solver's slack, and no two
 /// bodies overlap: checked on poses sampled every second.
 fn check_in_free_space(sim: &Simulation) -> Result<(), TestCaseError> {

@@ -77,6 +77,14 @@ pub const REFERENCE_BODY_M: [f32; 2] = [0.41, 0.30];
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrailParams {
+    /// Whether the robots carry trail hardware at all. Default `true`. With `false`
+    /// nothing is drawn, sensed or cleaned (the raster stays as faults and the API leave
+    /// it, and the proximeters read nothing): a robot that knows no trails, and a
+    /// measure of what a run costs without them (`antcov sim WORLD --set
+    /// trail.enabled=false`). The no-trail baseline does not need it: its lifted pen
+    /// leaves the floor white, so its runs come out the same either way (tested), only
+    /// faster.
+    pub enabled: bool,
     /// Edge of a raster cell, metres. Default 0.005 ([`raster`] explains why).
     pub cell_size_m: f32,
     /// Half-life of trail darkness, seconds; omit for trails that last. Default: omitted —
@@ -123,6 +131,7 @@ impl TrailParams {
 impl Default for TrailParams {
     fn default() -> Self {
         TrailParams {
+            enabled: true,
             cell_size_m: raster::DEFAULT_CELL_SIZE_M,
             evaporation_half_life_s: None,
             pen: PenParams::default(),
@@ -174,6 +183,9 @@ mod tests {
             toml::from_str("[cleaning]\nareas = [{ x_m = [0.1, 0.16], y_m = [-0.02, 0.02] }]\n")
                 .unwrap();
         assert_eq!(areas.cleaning.areas.len(), 1);
+        assert!(areas.enabled);
+        let off: TrailParams = toml::from_str("enabled = false\n").unwrap();
+        assert!(!off.enabled && off.validate_for_body(0.41, 0.30).is_ok());
     }
 
     #[test]
