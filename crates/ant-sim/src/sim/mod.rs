@@ -464,10 +464,8 @@ impl Simulation {
             if let Some(p) = self.physics.pose(r.body) {
                 r.pose = p;
             }
-            if self.models.trail.enabled {
-                r.rig
-                    .step(&mut self.rasters[r.raster], robot_pose(r.pose), dt as f32);
-            }
+            r.rig
+                .step(&mut self.rasters[r.raster], robot_pose(r.pose), dt as f32);
             if r.bump.is_none() {
                 r.bump = self.physics.contact(r.body);
             }

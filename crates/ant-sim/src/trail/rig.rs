@@ -39,6 +39,9 @@ pub struct TrailRig {
     pending: Option<RobotPose>,
     /// Time since the pen was last applied, for its speed.
     pending_dt: f32,
+    /// `trail.enabled`: without the hardware a step does nothing, so nothing is drawn or
+    /// cleaned and the proximeters, never sampled, read nothing.
+    fitted: bool,
 }
 
 impl TrailRig {
@@ -76,13 +79,15 @@ impl TrailRig {
             applied: None,
             pending: None,
             pending_dt: 0.0,
+            fitted: params.enabled,
         }
     }
 
     /// One physics step of `dt_s` seconds ending at `pose`. Once the hardware has moved
     /// [`FLUSH_DISTANCE_M`] since it was last applied (or the pose jumped): clean under the
     /// swept cleaning areas, max-hold the proximeters over their swept footprints, then
-    /// draw the swept pen stroke. A non-finite pose is ignored.
+    /// draw the swept pen stroke. A non-finite pose is ignored, and so is every pose of a
+    /// rig built with `enabled = false`.
     ///
     /// The order is the physical one: a part sees the terrain as it was when the part
     /// passed, so ink the pen lays *later* in a step must not be read by a sensor that
@@ -91,7 +96,7 @@ impl TrailRig {
     /// robot read its own line.) An area or sensor behind the pen still meets the line of
     /// earlier strokes.
     pub fn step(&mut self, raster: &mut TrailRaster, pose: RobotPose, dt_s: f32) {
-        if !pose.is_finite() {
+        if !self.fitted || !pose.is_finite() {
             return;
         }
         self.pending_dt += dt_s.max(0.0);
@@ -393,5 +398,27 @@ mod tests {
         rig.reset_path();
         rig.step(&mut raster, RobotPose::new(1.1, 1.0, 0.0), DT); // within the jump limit
         assert_eq!(raster.total_ink(), 0.0);
+    }
+
+    #[test]
+    fn a_rig_without_hardware_neither_draws_nor_cleans_nor_senses() {
+        let mut p = params(Some(CleaningParams {
+            enabled: true,
+            ..CleaningParams::default()
+        }));
+        p.enabled = false;
+        let mut raster = TrailRaster::from_params(Bounds::new([0.0, 0.0], [4.0, 4.0]), &p).unwrap();
+        raster.fill(1.0);
+        let mut rig = TrailRig::new(&p, rng::stream(3, Purpose::Ink));
+        for i in 0..=120 {
+            rig.step(
+                &mut raster,
+                RobotPose::new(1.0 + i as f32 * 0.005, 2.0, 0.0),
+                DT,
+            );
+        }
+        rig.flush(&mut raster);
+        assert_eq!(rig.read(&raster), (0, 0));
+        assert_eq!(raster.saturated_fraction(), 1.0);
     }
 }
