@@ -100,13 +100,19 @@ fn filled_trails_read_as_trail_under_every_proximeter() {
 fn ir_readings_match_the_distances_to_the_walls() {
     // Facing +y in the 2 × 2.5 m arena at (0.8, 1.0), standing still.
     let w = world("arena-2x2.5", Some(&[(0.8, 1.0, 90.0)]));
-    let mut m = quiet();
-    m.robot.ir.max_range = 2.0;
-    let mut sim = Simulation::with_models(&w, 1, m).unwrap();
-    sim.set_controller(RobotId(0), forward(0.0)).unwrap();
-    run(&mut sim, 0.2);
-    let (r, _) = sim.last_tick(RobotId(0)).unwrap();
-    let p = sim.pose(RobotId(0)).unwrap();
+    // The first tick's readings and the pose then, with IR range `max_range`.
+    let still = |max_range: f64| {
+        let mut m = quiet();
+        m.robot.ir.max_range = max_range;
+        let mut sim = Simulation::with_models(&w, 1, m).unwrap();
+        sim.set_controller(RobotId(0), forward(0.0)).unwrap();
+        run(&mut sim, 0.2);
+        (
+            sim.last_tick(RobotId(0)).unwrap().0,
+            sim.pose(RobotId(0)).unwrap(),
+        )
+    };
+    let (r, p) = still(2.0);
     assert!((p.heading - FRAC_PI_2).abs() < 1e-6 && (p.x - 0.8).abs() < 1e-6);
     // Default layout: front (0.205, 0) looking ahead = +y; front-left at (0.15, 0.15)
     // looking 45° left, i.e. towards -x +y; left (0, 0.15) looking 45° forward too
@@ -125,12 +131,7 @@ fn ir_readings_match_the_distances_to_the_walls() {
         assert!((got - want).abs() < 2e-4, "{:?} vs {want}", r.ir);
     }
     // Out of range reads nothing; near reads the minimum.
-    let mut m = quiet();
-    m.robot.ir.max_range = 0.5;
-    let mut sim = Simulation::with_models(&w, 1, m).unwrap();
-    sim.set_controller(RobotId(0), forward(0.0)).unwrap();
-    run(&mut sim, 0.2);
-    let (r, _) = sim.last_tick(RobotId(0)).unwrap();
+    let (r, _) = still(0.5);
     assert_eq!(r.ir[0], None);
     assert!(r.ir[3].is_none() && r.ir[5].is_none());
 }
