@@ -14,10 +14,10 @@
 //! sit belongs to the controller (`ant_core::controller`'s `SensorLayout`, which a real
 //! robot's software would hold too); the simulator casts its rays from that layout, and a
 //! world that resizes the body but keeps the default layout gets it moved onto the new
-//! body. The pen and the trail
-//! proximeters are placed by the trail model's parameters (`trail::PenParams`,
-//! `trail::ProximeterParams`), which are validated against this body. What is here is the physical robot: its body,
-//! how fast its tracks can go, and how its rangers measure.
+//! body. The pen and the trail proximeters are placed by the trail model's parameters
+//! (`trail::PenParams`, `trail::ProximeterParams`), which are validated against this
+//! body. What is here is the physical robot: its body, how fast its tracks can go, and
+//! how its rangers measure.
 
 use ant_core::CoreError;
 use ant_core::controller::drive::Chassis;
@@ -78,9 +78,10 @@ pub const MAX_TRACK_SLIP: f64 = 0.5;
 /// none, and zero keeps the runs as calibrated. It was probed as the cause of the paper's
 /// no-trail robot "moving along the walls" (table in worlds/README.md, "Track bias"): a
 /// bias towards the wall does hold the robot to it, but only at 20 % (-0.2, with the
-/// track slip of 0.2 then: no-trail coverage at 451 s 83 % instead of 92 %), and there the regular arena's cover times stop
-/// rising over coverages (coverage 3 / coverage 1 = 1.03, paper 1.53). So it stays a
-/// parameter for studies of mismatched tracks, not a default.
+/// track slip of 0.2 then: no-trail coverage at 451 s 83 % instead of 92 %), and there
+/// the regular arena's cover times stop rising over coverages (coverage 3 / coverage 1 =
+/// 1.03, paper 1.53). So it stays a parameter for studies of mismatched tracks, not a
+/// default.
 pub const DEFAULT_TRACK_BIAS: f64 = 0.0;
 /// Largest valid |[`RobotParams::track_bias`]|: a robot whose tracks differ by a fifth
 /// drives in a circle of five gauges' radius, more a fault than a tolerance.
