@@ -340,12 +340,15 @@ mod tests {
         );
     }
 
-    #[test]
-    fn cleaning_removes_old_trails_the_robot_drives_over() {
-        let p = params(Some(CleaningParams {
+    /// Drives 1 m east at 0.25 m/s from (1, 2) over a saturated 4 × 4 m floor with a
+    /// cleaning rig (`enabled` says whether the rig is fitted at all); returns the floor
+    /// and the rig, flushed.
+    fn clean_over_filled_floor(enabled: bool) -> (TrailRaster, TrailRig) {
+        let mut p = params(Some(CleaningParams {
             enabled: true,
             ..CleaningParams::default()
         }));
+        p.enabled = enabled;
         let mut raster = TrailRaster::from_params(Bounds::new([0.0, 0.0], [4.0, 4.0]), &p).unwrap();
         raster.fill(1.0);
         let mut rig = TrailRig::new(&p, rng::stream(3, Purpose::Ink));
@@ -357,6 +360,12 @@ mod tests {
             );
         }
         rig.flush(&mut raster);
+        (raster, rig)
+    }
+
+    #[test]
+    fn cleaning_removes_old_trails_the_robot_drives_over() {
+        let (raster, _) = clean_over_filled_floor(true);
         // Two strips of about 5.5 cm cleared over 1 m of travel.
         let cleared = 1.0 - raster.fraction_at_least(0.99);
         assert!(
@@ -402,22 +411,7 @@ mod tests {
 
     #[test]
     fn a_rig_without_hardware_neither_draws_nor_cleans_nor_senses() {
-        let mut p = params(Some(CleaningParams {
-            enabled: true,
-            ..CleaningParams::default()
-        }));
-        p.enabled = false;
-        let mut raster = TrailRaster::from_params(Bounds::new([0.0, 0.0], [4.0, 4.0]), &p).unwrap();
-        raster.fill(1.0);
-        let mut rig = TrailRig::new(&p, rng::stream(3, Purpose::Ink));
-        for i in 0..=120 {
-            rig.step(
-                &mut raster,
-                RobotPose::new(1.0 + i as f32 * 0.005, 2.0, 0.0),
-                DT,
-            );
-        }
-        rig.flush(&mut raster);
+        let (raster, mut rig) = clean_over_filled_floor(false);
         assert_eq!(rig.read(&raster), (0, 0));
         assert_eq!(raster.saturated_fraction(), 1.0);
     }
