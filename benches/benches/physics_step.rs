@@ -11,7 +11,8 @@
 use ant_sim::geometry::{Point, Pose, Segment};
 use ant_sim::physics::Physics;
 use ant_sim::robot::RobotParams;
-use ant_sim::sim::{Simulation, Stop};
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::{Simulation, Until};
 use ant_sim::world::World;
 use criterion::measurement::Measurement;
 use criterion::{Criterion, Throughput};
@@ -98,16 +99,10 @@ fn full_sim<M: Measurement>(c: &mut Criterion<M>) {
             spec.run.dt = dt;
         }
         let world = World::from_spec(spec, name).expect("world");
-        let mut sim = Simulation::new(&world, 1).expect("simulation");
+        let mut sim = Simulation::new(&Scenario::new(world.clone(), 1, 0)).expect("simulation");
         let steps = (1.0 / sim.dt()).round() as u64;
         // Past the start, so the trails and patches are not blank.
-        sim.run_until(
-            Stop {
-                max_time: from,
-                coverages: None,
-            },
-            &mut (),
-        );
+        sim.run(&Until::time(from), &mut ());
         let label = format!("{name}_dt{:.4}_from{from}s_sim_second", sim.dt());
         group.bench_function(label, |b| {
             b.iter(|| {

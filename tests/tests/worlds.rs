@@ -1,18 +1,14 @@
 //! Every bundled world loads, runs with its own robots, keeps them in the terrain with
 //! finite poses, and replays bit-identically from the same seed.
 
-use ant_sim::sim::{Simulation, Stop};
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::{Simulation, Until};
 use ant_sim::world::{BUNDLED, World};
 
 fn poses_after(world: &World, seed: u64, seconds: f64) -> Vec<(u64, u64, u64)> {
-    let mut sim = Simulation::new(world, seed).expect("a bundled world builds");
-    sim.run_until(
-        Stop {
-            max_time: seconds,
-            coverages: None,
-        },
-        &mut (),
-    );
+    let mut sim =
+        Simulation::new(&Scenario::new(world.clone(), seed, 0)).expect("a bundled world builds");
+    sim.run(&Until::time(seconds), &mut ());
     sim.poses()
         .map(|(_, p)| (p.x.to_bits(), p.y.to_bits(), p.heading.to_bits()))
         .collect()

@@ -1,7 +1,10 @@
 //! Runtime faults (paper section VI-B): a robot moved without its knowledge, trails
 //! erased under sheets of paper, a faint pen, a robot that stops, noisy and lossy
 //! sensors — scheduled by the world file (`[[faults]]`, [`FaultSpec`]) at a simulated
-//! time or a covered fraction, or injected through [`Simulation::inject`].
+//! time or a covered fraction, or injected and scheduled by a
+//! [`Command`](crate::command::Command). This module holds the schedule, the range checks
+//! and what a fault did ([`FaultEffect`]); the simulation applies them
+//! (`crate::sim`'s `faults.rs`).
 //!
 //! Placement draws come from the trial's `Purpose::Faults` stream, in the order the
 //! faults fire, so a run with the same seed and schedule is repeated exactly.
@@ -15,7 +18,7 @@
 //! - **Erase**: `count` sheets of `width` × `height` metres, each centred on a random
 //!   coverable patch (one visited in the current coverage when `over = "covered"`, the
 //!   paper's choice) and turned by a random angle, wipe the trail raster beneath them. An
-//!   [`Event::ErasedRecovered`] reports when every coverable patch under the sheets has
+//!   [`EventKind::ErasedRecovered`](crate::sim::EventKind::ErasedRecovered) reports when every coverable patch under the sheets has
 //!   been swept again (the paper's "covered the three areas again only 103 seconds
 //!   later").
 //! - **Faint pen**: the pen's ink level drops to `ink`.
@@ -23,12 +26,14 @@
 //! - **Sensor noise**: the IR ranging noise grows to `hypot(robot.ir.noise_std, sigma)`,
 //!   and each IR reading and each sensing proximeter is lost with the combined dropout.
 
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use crate::field::{self, FieldError};
 use crate::geometry::Pose;
-use crate::sim::{Event, RobotId, SimError, Simulation};
-use crate::trail::WorldRect;
-use crate::world::schema::{EraseOver, FaultSpec, TriggerSpec};
-use ant_core::rng;
-use std::f64::consts::{PI, TAU};
+use crate::sim::RobotId;
+use crate::world::schema::{FaultSpec, TriggerSpec};
 
 /// Draws of a kidnap target before the fault is skipped.
 pub const KIDNAP_ATTEMPTS: u32 = 512;
@@ -86,29 +91,28 @@ pub fn is_due(at: &TriggerSpec, time: f64, completed: usize, covered_fraction: f
     true
 }
 
-/// Applies every pending fault whose trigger has come, in schedule order.
-pub(crate) fn fire_due(sim: &mut Simulation) {
-    let (time, completed, fraction) = (
-        sim.time(),
-        sim.coverage().completed(),
-        sim.coverage().covered_fraction(),
-    );
-    let schedule = sim.faults_mut();
-    let mut due = Vec::new();
-    schedule.pending.retain(|f| {
-        let now = is_due(trigger(f), time, completed, fraction);
-        if now {
-            due.push(f.clone());
-        }
-        !now
-    });
-    for f in &due {
-        apply(sim, f);
+impl FaultSchedule {
+    /// Removes and returns, in schedule order, every fault whose trigger has come.
+    pub fn take_due(
+        &mut self,
+        time: f64,
+        completed: usize,
+        covered_fraction: f64,
+    ) -> Vec<FaultSpec> {
+        let mut due = Vec::new();
+        self.pending.retain(|f| {
+            let now = is_due(trigger(f), time, completed, covered_fraction);
+            if now {
+                due.push(f.clone());
+            }
+            !now
+        });
+        due
     }
 }
 
 /// The robot a fault names, if any.
-fn named_robot(fault: &FaultSpec) -> Option<u32> {
+pub fn named_robot(fault: &FaultSpec) -> Option<u32> {
     match fault {
         FaultSpec::Kidnap { robot, .. } | FaultSpec::Fail { robot, .. } => Some(*robot),
         FaultSpec::FaintPen { robot, .. } | FaultSpec::SensorNoise { robot, .. } => *robot,
@@ -116,203 +120,304 @@ fn named_robot(fault: &FaultSpec) -> Option<u32> {
     }
 }
 
-/// `Err(UnknownRobot)` if `fault` names a robot that is not in the run.
-pub(crate) fn check_robot(sim: &Simulation, fault: &FaultSpec) -> Result<(), SimError> {
-    match named_robot(fault) {
-        Some(n) if sim.robot_index(RobotId(n)).is_none() => Err(SimError::UnknownRobot(n)),
-        _ => Ok(()),
+/// Most sheets one erase fault may lay.
+pub const MAX_ERASE_SHEETS: u32 = 1000;
+
+/// Most area one erase fault may wipe, in multiples of the terrain's bounding box: enough
+/// to wipe the whole floor several times over, few enough that an erase never takes long.
+pub const MAX_ERASE_AREA_FACTOR: f64 = 10.0;
+
+/// The terrain a fault must fit: its bounding box's width and height, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultLimits {
+    /// Width of the terrain's bounding box, metres.
+    pub width: f64,
+    /// Height of the terrain's bounding box, metres.
+    pub height: f64,
+}
+
+impl FaultLimits {
+    /// The limits of `terrain`.
+    pub fn of(terrain: &crate::world::Terrain) -> Self {
+        let b = terrain.bounds();
+        Self {
+            width: b.max.x - b.min.x,
+            height: b.max.y - b.min.y,
+        }
+    }
+
+    fn diagonal(&self) -> f64 {
+        self.width.hypot(self.height)
     }
 }
 
-/// The indices of the robots `robot` selects (`None` = all).
-fn selected(sim: &Simulation, robot: Option<u32>) -> Vec<usize> {
-    match robot {
-        Some(n) => sim.robot_index(RobotId(n)).into_iter().collect(),
-        None => (0..sim.robot_slots()).collect(),
+/// Checks every field of `fault` (named under `path`, e.g. `faults[2]`) against its range
+/// and the terrain; `robot` checks a robot id the fault names (at its path). The world-file
+/// loader and run-time commands both call this, so a value has one range whichever way it
+/// comes in.
+pub fn check(
+    fault: &FaultSpec,
+    path: &str,
+    limits: FaultLimits,
+    robot: &dyn Fn(&str, u32) -> Result<(), FieldError>,
+) -> Result<(), FieldError> {
+    check_trigger(trigger(fault), path)?;
+    if let Some(r) = named_robot(fault) {
+        robot(&format!("{path}.robot"), r)?;
     }
-}
-
-/// Applies `fault` now and records what it did as an event.
-pub(crate) fn apply(sim: &mut Simulation, fault: &FaultSpec) {
-    let time = sim.time();
-    let outcome = match fault {
+    match fault {
         FaultSpec::Kidnap {
-            robot,
             distance,
             direction,
             ..
-        } => kidnap(sim, RobotId(*robot), *distance, *direction),
+        } => {
+            let dp = format!("{path}.distance");
+            field::positive(&dp, *distance, "metres")?;
+            field::at_most(&dp, *distance, limits.diagonal(), "the terrain's diagonal")?;
+            if let Some(d) = direction {
+                field::finite(&format!("{path}.direction"), *d)?;
+            }
+        }
         FaultSpec::Erase {
             count,
             width,
             height,
-            over,
-            ..
-        } => erase(sim, *count, *width, *height, *over),
-        FaultSpec::FaintPen { robot, ink, .. } => {
-            // Omitted: the trail model's own faint level, so one number describes "faint".
-            let ink = ink.unwrap_or(f64::from(sim.models().trail.pen.faint_ink_level));
-            let which = selected(sim, *robot);
-            for &i in &which {
-                sim.set_ink(i, ink);
-            }
-            nonempty(
-                &which,
-                format!("ink level {ink} for {}", robots(sim, &which)),
-            )
-        }
-        FaultSpec::Fail { robot, .. } => {
-            let which = selected(sim, Some(*robot));
-            for &i in &which {
-                sim.fail_robot(i);
-            }
-            nonempty(&which, format!("{} stopped", robots(sim, &which)))
-        }
-        FaultSpec::SensorNoise {
-            robot,
-            sigma,
-            dropout,
             ..
         } => {
-            let which = selected(sim, *robot);
-            for &i in &which {
-                sim.set_sensor_noise(i, *sigma, *dropout);
+            let cp = format!("{path}.count");
+            if !(1..=MAX_ERASE_SHEETS).contains(count) {
+                return Err(FieldError::new(
+                    &cp,
+                    format!("{cp} = {count} is out of range: expected 1..={MAX_ERASE_SHEETS}"),
+                ));
             }
-            nonempty(
-                &which,
-                format!(
-                    "IR noise +{sigma} m, dropout {dropout} for {}",
-                    robots(sim, &which)
-                ),
-            )
+            let wp = format!("{path}.width");
+            let hp = format!("{path}.height");
+            field::positive(&wp, *width, "metres")?;
+            field::positive(&hp, *height, "metres")?;
+            let side = limits.width.max(limits.height);
+            field::at_most(&wp, *width, side, "the terrain's larger side")?;
+            field::at_most(&hp, *height, side, "the terrain's larger side")?;
+            let area = f64::from(*count) * width * height;
+            let most = MAX_ERASE_AREA_FACTOR * limits.width * limits.height;
+            if area > most {
+                return Err(FieldError::new(
+                    &cp,
+                    format!(
+                        "{cp} = {count} sheets of {width} × {height} m cover {area:.1} m²: \
+                         expected at most {MAX_ERASE_AREA_FACTOR} times the terrain's \
+                         bounding box ({most:.1} m²)"
+                    ),
+                ));
+            }
         }
-    };
-    sim.push_event(match outcome {
-        Ok(detail) => Event::Fault {
-            time,
-            fault: fault.clone(),
-            detail,
-        },
-        Err(reason) => Event::FaultSkipped {
-            time,
-            fault: fault.clone(),
-            reason,
-        },
-    });
-}
-
-fn nonempty(which: &[usize], detail: String) -> Result<String, String> {
-    if which.is_empty() {
-        Err("the robot it names is not in the run".to_owned())
-    } else {
-        Ok(detail)
-    }
-}
-
-fn robots(sim: &Simulation, which: &[usize]) -> String {
-    if which.len() == 1 {
-        format!("robot {}", sim.robot_id_at(which[0]).0)
-    } else {
-        format!("{} robots", which.len())
-    }
-}
-
-fn kidnap(
-    sim: &mut Simulation,
-    id: RobotId,
-    distance: f64,
-    direction_deg: Option<f64>,
-) -> Result<String, String> {
-    let Some(i) = sim.robot_index(id) else {
-        return Err("the robot it names is not in the run".to_owned());
-    };
-    let Some(from) = sim.pose(id) else {
-        return Err("the robot it names is not in the run".to_owned());
-    };
-    for attempt in 0..KIDNAP_ATTEMPTS {
-        let rng = sim.fault_rng();
-        let angle = match direction_deg {
-            Some(d) => d.to_radians(),
-            None => TAU * rng::unit(rng),
-        };
-        let d = if attempt < KIDNAP_ATTEMPTS / 2 {
-            distance
-        } else {
-            distance * (0.5 + 0.5 * rng::unit(rng))
-        };
-        let heading = if attempt % 2 == 0 {
-            from.heading
-        } else {
-            TAU * rng::unit(rng) - PI
-        };
-        let to = Pose::new(from.x + d * angle.cos(), from.y + d * angle.sin(), heading);
-        if sim.is_free(to, KIDNAP_CLEARANCE, Some(id)) {
-            sim.teleport(i, to);
-            return Ok(format!(
-                "robot {} moved {:.2} m to ({:.2}, {:.2})",
-                id.0, d, to.x, to.y
-            ));
+        FaultSpec::FaintPen { ink, .. } => {
+            if let Some(ink) = ink {
+                let ip = format!("{path}.ink");
+                field::finite(&ip, *ink)?;
+                if !(*ink > 0.0 && *ink <= 1.0) {
+                    return Err(FieldError::new(
+                        &ip,
+                        format!(
+                            "{ip} = {ink} is out of range: expected 0 < ink ≤ 1 (the pen's ink level; 1 = a fresh pen)"
+                        ),
+                    ));
+                }
+            }
+        }
+        FaultSpec::Fail { .. } => {}
+        FaultSpec::SensorNoise { sigma, dropout, .. } => {
+            field::non_negative(&format!("{path}.sigma"), *sigma, "metres")?;
+            let dp = format!("{path}.dropout");
+            field::finite(&dp, *dropout)?;
+            if !(0.0..=1.0).contains(dropout) {
+                return Err(FieldError::new(
+                    &dp,
+                    format!("{dp} = {dropout} is out of range: expected 0 ≤ dropout ≤ 1"),
+                ));
+            }
+            if *sigma == 0.0 && *dropout == 0.0 {
+                return Err(FieldError::new(
+                    path,
+                    format!(
+                        "{path}: sigma and dropout are both 0, so the fault does nothing: expected sigma > 0 or dropout > 0"
+                    ),
+                ));
+            }
         }
     }
-    Err(format!(
-        "no free pose about {distance} m from robot {} after {KIDNAP_ATTEMPTS} draws",
-        id.0
-    ))
+    Ok(())
 }
 
-fn erase(
-    sim: &mut Simulation,
-    count: u32,
-    width: f64,
-    height: f64,
-    over: EraseOver,
-) -> Result<String, String> {
-    let time = sim.time();
-    let candidates: Vec<usize> = {
-        let cov = sim.coverage();
-        (0..cov.len())
-            .filter(|&p| {
-                cov.coverable()[p]
-                    && match over {
-                        EraseOver::Covered => cov.visited_in_current(p),
-                        EraseOver::Anywhere => true,
-                    }
-            })
-            .collect()
-    };
-    if candidates.is_empty() {
-        return Err("no coverable patch to erase over".to_owned());
-    }
-    let mut sheets = Vec::with_capacity(count as usize);
-    for _ in 0..count {
-        let rng = sim.fault_rng();
-        let p = candidates[rng::below(rng, candidates.len() as u32) as usize];
-        let angle = PI * rng::unit(rng);
-        let c = sim.world().patches().centre(p);
-        sheets.push(Pose::new(c.x, c.y, angle));
-    }
-    let group = sim.erased.open(time);
-    for s in &sheets {
-        let rect = WorldRect {
-            center: [s.x as f32, s.y as f32],
-            size: [width as f32, height as f32],
-            angle: s.heading as f32,
-        };
-        for raster in sim.rasters_mut() {
-            raster.erase_rect(&rect);
+/// Checks a trigger: exactly one of `time` and `covered`, each in range.
+pub fn check_trigger(at: &TriggerSpec, path: &str) -> Result<(), FieldError> {
+    let ap = format!("{path}.at");
+    match (at.time, at.covered) {
+        (Some(_), Some(_)) => Err(FieldError::new(
+            &ap,
+            format!("{ap} gives both time and covered: expected exactly one"),
+        )),
+        (Some(t), None) => {
+            field::non_negative(&format!("{ap}.time"), t, "seconds")?;
+            if at.coverage.is_some() {
+                return Err(FieldError::new(
+                    format!("{ap}.coverage"),
+                    format!("{ap}.coverage only applies with covered: remove it or use covered"),
+                ));
+            }
+            Ok(())
         }
-        sim.mark_erased(s, 0.5 * width, 0.5 * height, group);
+        (None, Some(f)) => {
+            let fp = format!("{ap}.covered");
+            field::finite(&fp, f)?;
+            if !(f > 0.0 && f <= 1.0) {
+                return Err(FieldError::new(
+                    &fp,
+                    format!("{fp} = {f} is out of range: expected 0 < covered ≤ 1"),
+                ));
+            }
+            if at.coverage == Some(0) {
+                return Err(FieldError::new(
+                    format!("{ap}.coverage"),
+                    format!(
+                        "{ap}.coverage = 0 is out of range: expected ≥ 1 (1 = the first coverage)"
+                    ),
+                ));
+            }
+            Ok(())
+        }
+        (None, None) => Ok(()), // at time 0
     }
-    // A robot standing on an erased patch sweeps it at the next step.
-    sim.full_sweep = true;
-    let at: Vec<String> = sheets
-        .iter()
-        .map(|s| format!("({:.2}, {:.2})", s.x, s.y))
-        .collect();
-    Ok(format!(
-        "{count} sheets of {width} × {height} m erased at {}",
-        at.join(", ")
-    ))
+}
+
+/// What an applied fault did: the data behind its event, rendered as prose only when
+/// printed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "effect", rename_all = "snake_case")]
+pub enum FaultEffect {
+    /// A robot was lifted to another pose.
+    Kidnapped {
+        /// Which robot.
+        robot: RobotId,
+        /// Where it was.
+        from: Pose,
+        /// Where it was put.
+        to: Pose,
+        /// How far it moved, metres.
+        distance: f64,
+    },
+    /// Sheets wiped the trails beneath them.
+    Erased {
+        /// Each sheet's centre and angle (radians).
+        sheets: Vec<Pose>,
+        /// Sheet width, metres.
+        width: f64,
+        /// Sheet height, metres.
+        height: f64,
+    },
+    /// Pens' ink level changed.
+    Ink {
+        /// Which robots.
+        robots: Vec<RobotId>,
+        /// The new ink level.
+        ink: f64,
+    },
+    /// Robots stopped for good.
+    Failed {
+        /// Which robots.
+        robots: Vec<RobotId>,
+    },
+    /// Sensors got noisier and lossier.
+    Noise {
+        /// Which robots.
+        robots: Vec<RobotId>,
+        /// Added IR noise, metres.
+        sigma: f64,
+        /// Added dropout probability.
+        dropout: f64,
+    },
+}
+
+fn which(robots: &[RobotId]) -> String {
+    match robots {
+        [one] => format!("robot {}", one.0),
+        _ => format!("{} robots", robots.len()),
+    }
+}
+
+impl std::fmt::Display for FaultEffect {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Kidnapped {
+                robot,
+                to,
+                distance,
+                ..
+            } => write!(
+                f,
+                "robot {} moved {distance:.2} m to ({:.2}, {:.2})",
+                robot.0, to.x, to.y
+            ),
+            Self::Erased {
+                sheets,
+                width,
+                height,
+            } => {
+                let at: Vec<String> = sheets
+                    .iter()
+                    .map(|s| format!("({:.2}, {:.2})", s.x, s.y))
+                    .collect();
+                write!(
+                    f,
+                    "{} sheets of {width} × {height} m erased at {}",
+                    sheets.len(),
+                    at.join(", ")
+                )
+            }
+            Self::Ink { robots, ink } => write!(f, "ink level {ink} for {}", which(robots)),
+            Self::Failed { robots } => write!(f, "{} stopped", which(robots)),
+            Self::Noise {
+                robots,
+                sigma,
+                dropout,
+            } => write!(
+                f,
+                "IR noise +{sigma} m, dropout {dropout} for {}",
+                which(robots)
+            ),
+        }
+    }
+}
+
+/// Why a fault could not be applied.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum SkipReason {
+    /// The robot it names is not (or no longer) in the run.
+    NoSuchRobot,
+    /// No free pose about `distance` from the robot.
+    NoFreePose {
+        /// Which robot.
+        robot: RobotId,
+        /// The distance asked for, metres.
+        distance: f64,
+    },
+    /// Nothing coverable to lay a sheet over.
+    NothingToErase,
+}
+
+impl std::fmt::Display for SkipReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoSuchRobot => write!(f, "the robot it names is not in the run"),
+            Self::NoFreePose { robot, distance } => write!(
+                f,
+                "no free pose about {distance} m from robot {} after {KIDNAP_ATTEMPTS} draws",
+                robot.0
+            ),
+            Self::NothingToErase => write!(f, "no coverable patch to erase over"),
+        }
+    }
 }
 
 /// Patches erased by erase faults that have not been swept since.
@@ -323,7 +428,7 @@ pub struct ErasedPatches {
     /// Per group: erase time and patches still waiting.
     groups: Vec<(f64, u32)>,
     /// Groups whose last patch was just swept, oldest first.
-    recovered: Vec<f64>,
+    recovered: VecDeque<f64>,
 }
 
 impl ErasedPatches {
@@ -332,7 +437,7 @@ impl ErasedPatches {
         Self {
             owner: vec![0; patches],
             groups: Vec::new(),
-            recovered: Vec::new(),
+            recovered: VecDeque::new(),
         }
     }
 
@@ -359,7 +464,7 @@ impl ErasedPatches {
         let g = &mut self.groups[group as usize - 1];
         g.1 -= 1;
         if g.1 == 0 {
-            self.recovered.push(g.0);
+            self.recovered.push_back(g.0);
         }
     }
 
@@ -375,11 +480,7 @@ impl ErasedPatches {
 
     /// The erase time of a group that has just been fully swept again, if any.
     pub fn take_recovered(&mut self) -> Option<f64> {
-        if self.recovered.is_empty() {
-            None
-        } else {
-            Some(self.recovered.remove(0))
-        }
+        self.recovered.pop_front()
     }
 }
 

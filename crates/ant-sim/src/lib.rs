@@ -1,12 +1,17 @@
 //! Physics simulation of trail-laying ant robots and Monte Carlo over seeded trials.
 //!
+//! - [`scenario`]: the one serialisable run input — the resolved world, the seed and the
+//!   trial index — from which every [`sim::Simulation`] is built.
+//! - [`command`]: every run-time change as plain data, applied by
+//!   [`sim::Simulation::apply`] and recorded as an event, so runs replay exactly.
+//! - [`field`]: the range checks shared by world files, scenarios and commands.
 //! - [`geometry`]: points, poses, wall segments in metres (world frame).
 //! - [`monte_carlo`]: trials on rayon from per-trial seeds, identical for any thread
 //!   count, and the per-coverage summary every command prints.
 //! - [`physics`]: the rapier2d world of walls and velocity-driven robot bodies.
 //! - [`robot`]: the simulated Pebbles III's body, tracks and rangers as parameters.
-//! - [`sim`]: the runner — one trial stepped in simulated time, its events, recorders,
-//!   and changes while it runs.
+//! - [`sim`]: the runner — one trial stepped in simulated time until a stop rule holds,
+//!   its structured events and the recorders that watch it.
 //! - [`fault`]: runtime faults (kidnap, erase, faint pen, failure, sensor noise).
 //! - [`stuck`]: stuck detection: a robot that stays near one spot for a whole window.
 //! - [`world`]: world files (`worlds/*.toml`): terrain, start poses, coverage rule,
@@ -16,12 +21,15 @@
 //!   them and the cleaning areas that remove them (paper sections IV, VI-B, VIII); pure,
 //!   no physics.
 
+pub mod command;
 pub mod fault;
+pub mod field;
 pub mod geometry;
 pub mod monte_carlo;
 pub mod patches;
 pub mod physics;
 pub mod robot;
+pub mod scenario;
 pub mod sim;
 pub mod stuck;
 pub mod trail;

@@ -1,8 +1,10 @@
 //! Whole runs through the public API: robots stay in free space, the paper's coverage
 //! comparisons hold in shape, many robots share a floor.
 
+use ant_sim::command::Command;
 use ant_sim::geometry::{OrientedRect, Pose};
-use ant_sim::sim::{Event, RobotId, Simulation, Stop};
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::{EventKind, RobotId, Simulation, Until};
 use ant_sim::world::World;
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use proptest::prelude::*;
@@ -20,28 +22,21 @@ fn world(name: &str, n: Option<u32>, kind: ControllerKind) -> World {
     World::from_spec(spec, name).unwrap()
 }
 
+/// Trial 0 of `w` under master seed `seed`.
+fn scenario(w: &World, seed: u64) -> Scenario {
+    Scenario::new(w.clone(), seed, 0)
+}
+
 /// The first cover time within `cap` seconds, and the covered fraction at `at`.
 fn first_cover(w: &World, seed: u64, at: f64, cap: f64) -> (Option<f64>, f64) {
-    let mut sim = Simulation::new(w, seed).unwrap();
-    sim.run_until(
-        Stop {
-            max_time: at,
-            coverages: Some(1),
-        },
-        &mut (),
-    );
+    let mut sim = Simulation::new(&scenario(w, seed)).unwrap();
+    sim.run(&Until::time(at).coverages(Some(1)), &mut ());
     let fraction = if sim.coverage().completed() > 0 {
         1.0
     } else {
         sim.coverage().covered_fraction()
     };
-    sim.run_until(
-        Stop {
-            max_time: cap,
-            coverages: Some(1),
-        },
-        &mut (),
-    );
+    sim.run(&Until::time(cap).coverages(Some(1)), &mut ());
     (sim.coverage().cover_times().first().copied(), fraction)
 }
 
@@ -85,15 +80,9 @@ fn robots_without_trail_hardware_leave_the_floor_alone() {
         World::from_spec(spec, "bare").unwrap()
     };
     let run = |w: &World, before: fn(&mut Simulation)| {
-        let mut sim = Simulation::new(w, 3).unwrap();
+        let mut sim = Simulation::new(&scenario(w, 3)).unwrap();
         before(&mut sim);
-        sim.run_until(
-            Stop {
-                max_time: 200.0,
-                coverages: None,
-            },
-            &mut (),
-        );
+        sim.run(&Until::time(200.0), &mut ());
         sim
     };
     let nothing: fn(&mut Simulation) = |_| {};
@@ -102,7 +91,7 @@ fn robots_without_trail_hardware_leave_the_floor_alone() {
     assert!(bare.coverage().covered_fraction() > 0.3);
     // A saturated floor is neither cleaned nor sensed.
     let filled = run(&without(ControllerKind::Pebbles, true), |s| {
-        s.fill_trails(1.0)
+        s.apply(Command::FillTrails { darkness: 1.0 }).unwrap();
     });
     assert_eq!(filled.trail().saturated_fraction(), 1.0);
     let ticks: Vec<_> = filled
@@ -186,9 +175,9 @@ proptest! {
     ) {
         let name = ["arena-2x2.5", "l-room", "offices", "u-room"][which];
         let w = world(name, Some(robots), ControllerKind::Pebbles);
-        let mut sim = Simulation::new(&w, seed).unwrap();
+        let mut sim = Simulation::new(&scenario(&w, seed)).unwrap();
         for s in 1..=120 {
-            sim.run_until(Stop { max_time: f64::from(s), coverages: None }, &mut ());
+            sim.run(&Until::time(f64::from(s)), &mut ());
             check_in_free_space(&sim)?;
         }
     }
@@ -197,17 +186,11 @@ proptest! {
 #[test]
 fn ten_robots_share_the_factory_floor() {
     let w = world("factory-25x25", Some(10), ControllerKind::Pebbles);
-    let mut sim = Simulation::new(&w, 1).unwrap();
+    let mut sim = Simulation::new(&scenario(&w, 1)).unwrap();
     assert_eq!(sim.robot_ids().count(), 10);
     check_in_free_space(&sim).unwrap();
     let start: Vec<Pose> = sim.poses().map(|(_, p)| p).collect();
-    sim.run_until(
-        Stop {
-            max_time: 300.0,
-            coverages: None,
-        },
-        &mut (),
-    );
+    sim.run(&Until::time(300.0), &mut ());
     check_in_free_space(&sim).unwrap();
     // Every robot got somewhere, and they share one coverage bookkeeping.
     for ((_, p), s) in sim.poses().zip(&start) {
@@ -217,7 +200,7 @@ fn ten_robots_share_the_factory_floor() {
     assert!(
         !sim.events()
             .iter()
-            .any(|e| matches!(e, Event::FaultSkipped { .. }))
+            .any(|e| matches!(e.kind, EventKind::FaultSkipped { .. }))
     );
 }
 
@@ -227,14 +210,8 @@ fn ten_robots_share_the_factory_floor() {
 fn private_trails_are_each_robots_own() {
     let mut w = world("arena-3x4.5", Some(2), ControllerKind::Pebbles);
     let run = |w: &World| {
-        let mut sim = Simulation::new(w, 7).unwrap();
-        sim.run_until(
-            Stop {
-                max_time: 120.0,
-                coverages: None,
-            },
-            &mut (),
-        );
+        let mut sim = Simulation::new(&scenario(w, 7)).unwrap();
+        sim.run(&Until::time(120.0), &mut ());
         sim
     };
     let shared = run(&w);

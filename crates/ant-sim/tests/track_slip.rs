@@ -4,7 +4,8 @@
 
 use ant_core::controller::{Command, Controller, Readings};
 use ant_sim::geometry::Pose;
-use ant_sim::sim::{Models, RobotId, Simulation, Stop};
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::{RobotId, Simulation, Until};
 use ant_sim::world::World;
 use ant_sim::world::schema::RobotStart;
 
@@ -45,19 +46,15 @@ fn heading_after(world: &World, slip: f64, seed: u64, time: f64) -> Pose {
 
 /// The robot's pose after `time` seconds of driving straight with `slip` and `bias`.
 fn biased_pose_after(world: &World, slip: f64, bias: f64, seed: u64, time: f64) -> Pose {
-    let mut models = Models::from_world(world);
-    models.robot.track_slip = slip;
-    models.robot.track_bias = bias;
-    models.robot.ir.noise_std = 0.0;
-    let mut sim = Simulation::with_models(world, seed, models).unwrap();
-    sim.set_controller(RobotId(0), Box::new(Straight)).unwrap();
-    sim.run_until(
-        Stop {
-            max_time: time,
-            coverages: None,
-        },
-        &mut (),
-    );
+    let mut spec = world.spec().clone();
+    spec.robot.track_slip = slip;
+    spec.robot.track_bias = bias;
+    spec.robot.ir.noise_std = 0.0;
+    let world = World::from_spec(spec, "open").unwrap();
+    let mut sim = Simulation::new(&Scenario::new(world, seed, 0)).unwrap();
+    sim.replace_controller(RobotId(0), Box::new(Straight))
+        .unwrap();
+    sim.run(&Until::time(time), &mut ());
     sim.pose(RobotId(0)).unwrap()
 }
 
@@ -79,7 +76,7 @@ fn heading_variance_in_free_space_grows_at_the_configured_rate() {
         .collect();
     let mean = headings.iter().sum::<f64>() / n as f64;
     let var = headings.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / (n as f64 - 1.0);
-    let mut robot = Models::from_world(&w).robot;
+    let mut robot = w.spec().robot;
     robot.track_slip = slip;
     // The tracks take 0.2 s to reach speed; the heading wanders only while they roll.
     let want = robot.heading_diffusion(SPEED) * (time - 0.2);
@@ -98,7 +95,7 @@ fn heading_variance_in_free_space_grows_at_the_configured_rate() {
 fn a_track_bias_drives_the_circle_it_states() {
     let w = open_world();
     for bias in [-0.05, 0.1] {
-        let mut robot = Models::from_world(&w).robot;
+        let mut robot = w.spec().robot;
         robot.track_bias = bias;
         let p = biased_pose_after(&w, 0.0, bias, 1, 10.0);
         // The bias is relative, so the curvature is the same while the tracks speed up:

@@ -6,7 +6,8 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
-use ant_sim::sim::{Event, Recorder, Simulation, Stop, StopReason};
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::{EventKind, FractionSampler, Recorder, Simulation, StopReason, Until};
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use ant_sim::world::{self, World};
 use anyhow::Context;
@@ -16,22 +17,6 @@ use super::trace::Tracer;
 use crate::cli::{ControllerArg, MarkingsArg, SimArgs};
 use crate::error::Usage;
 use crate::progress;
-
-/// Samples the covered fraction of the coverage in progress at a fixed simulated interval.
-struct FractionSampler {
-    every: f64,
-    next: f64,
-    samples: Vec<f64>,
-}
-
-impl Recorder for FractionSampler {
-    fn on_step(&mut self, sim: &Simulation) {
-        while sim.time() + 1e-9 >= self.next {
-            self.samples.push(sim.coverage().covered_fraction());
-            self.next += self.every;
-        }
-    }
-}
 
 /// The sampler, and the `--trace` file for the trial that writes one.
 struct Recorders {
@@ -107,10 +92,8 @@ struct Timing {
 /// Runs `antcov sim`.
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let world = configure(&args)?;
-    let stop = Stop {
-        max_time: args.duration.unwrap_or(world.spec().run.duration),
-        coverages: args.coverages,
-    };
+    let stop =
+        Until::time(args.duration.unwrap_or(world.spec().run.duration)).coverages(args.coverages);
     if !(stop.max_time.is_finite() && stop.max_time > 0.0) {
         return Err(Usage(format!(
             "--duration {} is out of range: expected a positive number of seconds",
@@ -131,9 +114,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         seed,
         threads: args.trials.threads,
     };
+    let scenario = Scenario::new(world, seed, 0);
+    let world = scenario.world();
     // One simulation up front reports impossible parameters before any thread starts.
-    Simulation::new(&world, plan.trial(0).seed)
-        .map_err(|e| Usage(format!("{}: {e}", world.origin())))?;
+    Simulation::new(&scenario).map_err(|e| Usage(format!("{}: {e}", world.origin())))?;
 
     // The first trial writes the trace (a Mutex because trials run on worker threads).
     let tracer = match &args.trace {
@@ -148,21 +132,17 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         &plan,
         &|| bar.inc(1),
         |trial| -> anyhow::Result<TrialResult> {
-            let mut sim = Simulation::new(&world, trial.seed)?;
+            let mut sim = Simulation::new(&scenario.with_trial(trial.index))?;
             let trace = if trial.index == 0 {
                 tracer.lock().map_or(None, |mut t| t.take())
             } else {
                 None
             };
             let mut recorders = Recorders {
-                sampler: FractionSampler {
-                    every: args.sample_every,
-                    next: 0.0,
-                    samples: Vec::new(),
-                },
+                sampler: FractionSampler::new(args.sample_every, usize::MAX),
                 trace,
             };
-            let reason = sim.run_until(stop, &mut recorders);
+            let reason = sim.run(&stop, &mut recorders);
             let Recorders { sampler, trace } = recorders;
             if let Some(t) = trace {
                 t.finish()
@@ -171,18 +151,18 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             let stuck = sim
                 .events()
                 .iter()
-                .filter_map(|e| match e {
-                    Event::Stuck { time, robot } => Some(StuckEvent {
+                .filter_map(|e| match e.kind {
+                    EventKind::Stuck { robot, .. } => Some(StuckEvent {
                         trial: trial.index,
                         robot: robot.0,
-                        time: *time,
+                        time: e.time,
                     }),
                     _ => None,
                 })
                 .collect();
             Ok(TrialResult {
                 cover_times: sim.coverage().cover_times(),
-                fraction: sampler.samples,
+                fraction: sampler.into_samples(),
                 sim_seconds: sim.time(),
                 steps: sim.steps(),
                 stop: reason,

@@ -3,7 +3,7 @@
 //! three areas again only 103 seconds later since it was drawn to each area once it had
 //! sensed part of it and noticed that it did not contain trails".
 
-use ant_sim::sim::Event;
+use ant_sim::sim::{Event, EventKind};
 use ant_sim::world::schema::{
     DEFAULT_ERASE_COUNT, DEFAULT_ERASE_HEIGHT, DEFAULT_ERASE_WIDTH, EraseOver, FaultSpec,
     TriggerSpec,
@@ -28,8 +28,8 @@ pub const AT_COVERED: f64 = 0.9;
 pub const CURVE_UNTIL: f64 = 900.0;
 
 fn recovery(events: &[Event]) -> Option<f64> {
-    events.iter().find_map(|e| match e {
-        Event::ErasedRecovered { time, erased_at } => Some(time - erased_at),
+    events.iter().find_map(|e| match e.kind {
+        EventKind::ErasedRecovered { erased_at } => Some(e.time - erased_at),
         _ => None,
     })
 }
@@ -71,7 +71,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         .filter(|t| {
             t.events
                 .iter()
-                .any(|e| matches!(e, Event::FaultSkipped { .. }))
+                .any(|e| matches!(e.kind, EventKind::FaultSkipped { .. }))
         })
         .count();
     let mean = bootstrap::mean(&times, "s");

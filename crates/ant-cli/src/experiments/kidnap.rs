@@ -52,7 +52,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         .map(|t| {
             t.events
                 .iter()
-                .filter(|e| matches!(e, ant_sim::sim::Event::FaultSkipped { .. }))
+                .filter(|e| matches!(e.kind, ant_sim::sim::EventKind::FaultSkipped { .. }))
                 .count()
         })
         .sum();

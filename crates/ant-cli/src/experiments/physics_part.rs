@@ -6,10 +6,10 @@
 //! inside a trial (every simulated second): a trial cut short is dropped, not counted, so
 //! that every summarised trial ran under the same conditions.
 
-use std::sync::atomic::Ordering;
-
-use ant_sim::monte_carlo;
-use ant_sim::sim::{Event, Recorder, Simulation};
+use ant_sim::command::Command;
+use ant_sim::monte_carlo::{self, Trial};
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::{Event, EventKind, FractionSampler, Recorder, Simulation, StopReason, Until};
 use ant_sim::world::World;
 
 use super::Context;
@@ -76,32 +76,36 @@ pub struct StuckEpisode {
     pub until: Option<f64>,
 }
 
-/// The stuck episodes of a trial in the order they began, kept from its stuck and unstuck
-/// events as they happen.
+/// The stuck episodes of a trial in the order they began, from its stuck and unstuck
+/// events.
 #[derive(Debug, Clone, Default)]
 pub struct StuckLog(pub Vec<StuckEpisode>);
 
 impl StuckLog {
-    /// Takes in `event`; `at` is the robot's position when the event happened.
-    pub fn on_event(&mut self, event: &Event, at: [f64; 2]) {
-        match *event {
-            Event::Stuck { robot, time } => self.0.push(StuckEpisode {
-                robot: robot.0,
-                since: time,
-                at,
-                until: None,
-            }),
-            Event::Unstuck { robot, time } => {
-                if let Some(e) = self
-                    .0
-                    .iter_mut()
-                    .find(|e| e.robot == robot.0 && e.until.is_none())
-                {
-                    e.until = Some(time);
+    /// The episodes of `events`.
+    pub fn of(events: &[Event]) -> Self {
+        let mut log = Self::default();
+        for e in events {
+            match e.kind {
+                EventKind::Stuck { robot, at } => log.0.push(StuckEpisode {
+                    robot: robot.0,
+                    since: e.time,
+                    at,
+                    until: None,
+                }),
+                EventKind::Unstuck { robot } => {
+                    if let Some(ep) = log
+                        .0
+                        .iter_mut()
+                        .find(|ep| ep.robot == robot.0 && ep.until.is_none())
+                    {
+                        ep.until = Some(e.time);
+                    }
                 }
+                _ => {}
             }
-            _ => {}
         }
+        log
     }
 }
 
@@ -148,8 +152,8 @@ impl PhysicsTrial {
         let mut ids: Vec<u32> = self
             .events
             .iter()
-            .filter_map(|e| match e {
-                Event::Stuck { robot, .. } => Some(robot.0),
+            .filter_map(|e| match e.kind {
+                EventKind::Stuck { robot, .. } => Some(robot.0),
                 _ => None,
             })
             .collect();
@@ -189,36 +193,36 @@ pub struct PhysicsPart {
     pub sample: Option<Sampling>,
 }
 
-struct FractionRecorder {
-    every_steps: u64,
-    last_step: u64,
-    samples: Vec<f64>,
-    max_samples: usize,
-    stuck: StuckLog,
+/// Where each coverage's tail starts and what is left at [`TAIL_PLACE`], looked at every
+/// whole simulated second.
+struct Tails {
+    per_second: u64,
+    start: Vec<f64>,
+    patches: Vec<[f64; 2]>,
+    placed: usize,
 }
 
-impl Recorder for FractionRecorder {
+impl Recorder for Tails {
     fn on_step(&mut self, sim: &Simulation) {
-        if self.samples.len() < self.max_samples && sim.steps() >= self.last_step + self.every_steps
-        {
-            self.last_step = sim.steps();
-            self.samples.push(first_coverage_fraction(sim));
+        if !sim.steps().is_multiple_of(self.per_second) {
+            return;
         }
-    }
-
-    fn on_event(&mut self, sim: &Simulation, event: &Event) {
-        if let Event::Stuck { robot, .. } | Event::Unstuck { robot, .. } = *event {
-            let p = sim.pose(robot).unwrap_or_default();
-            self.stuck.on_event(event, [p.x, p.y]);
+        let done = sim.coverage().completed();
+        let fraction = sim.coverage().covered_fraction();
+        // A coverage that got past both marks within one second: its tail starts at its
+        // end, and its remaining patches are not placed.
+        while self.start.len() < done {
+            self.start
+                .push(sim.coverage().cover_times()[self.start.len()]);
         }
-    }
-}
-
-fn first_coverage_fraction(sim: &Simulation) -> f64 {
-    if sim.coverage().completed() >= 1 {
-        1.0
-    } else {
-        sim.coverage().covered_fraction()
+        self.placed = self.placed.max(done);
+        if fraction >= TAIL_START && self.start.len() == done {
+            self.start.push(sim.time() - sim.coverage().current_start());
+        }
+        if fraction >= TAIL_PLACE && self.placed == done {
+            self.placed += 1;
+            self.patches.extend(uncovered(sim));
+        }
     }
 }
 
@@ -242,11 +246,12 @@ impl PhysicsPart {
         trials: u64,
     ) -> anyhow::Result<Self> {
         let plan = ctx.plan(trials);
+        let scenario = Scenario::new(setup.world.clone(), plan.seed, 0);
         // Bad parameters show before any thread starts.
-        Simulation::new(&setup.world, plan.trial(0).seed).map_err(|e| Usage(e.to_string()))?;
+        Simulation::new(&scenario).map_err(|e| Usage(e.to_string()))?;
         let bar = progress::bar(plan.trials, label);
         let outcomes = monte_carlo::run(&plan, Some(ctx.stop), &|| ctx.trial_done(&bar), |t| {
-            run_trial(ctx, setup, options, t.seed)
+            run_trial(ctx, &scenario, setup, options, t)
         })?;
         bar.finish_and_clear();
         let mut out = Vec::new();
@@ -386,87 +391,54 @@ impl PhysicsPart {
 /// One trial; `None` if Ctrl-C cut it short.
 fn run_trial(
     ctx: &Context,
+    scenario: &Scenario,
     setup: &PhysicsSetup,
     options: RunOptions,
-    seed: u64,
+    trial: Trial,
 ) -> anyhow::Result<Option<PhysicsTrial>> {
-    let mut sim = Simulation::new(&setup.world, seed)?;
+    let mut sim = Simulation::new(&scenario.with_trial(trial.index))?;
     if let Some(d) = options.initial_darkness {
-        sim.fill_trails(d);
+        sim.apply(Command::FillTrails {
+            darkness: f64::from(d),
+        })?;
     }
-    let dt = sim.dt();
-    let steps_per_second = (1.0 / dt).round().max(1.0) as u64;
-    let max_steps = (setup.max_time / dt).round() as u64;
-    let mut rec = FractionRecorder {
-        every_steps: setup
-            .sample
-            .map_or(u64::MAX, |s| ((s.every / dt).round() as u64).max(1)),
-        last_step: 0,
-        samples: Vec::new(),
-        max_samples: setup
-            .sample
-            .map_or(0, |s| (s.until / s.every).floor() as usize),
-        stuck: StuckLog::default(),
+    let sampler = match setup.sample {
+        Some(s) => FractionSampler::new(s.every, (s.until / s.every).floor() as usize),
+        None => FractionSampler::new(1.0, 0),
     };
-    // Progress: (completed coverages, covered share) at the last simulated second.
-    let mut progress = (0, sim.coverage().covered_fraction());
-    let mut last_progress = 0.0;
-    let mut stalled = false;
-    let (mut tail_start, mut tail_patches, mut placed) = (Vec::new(), Vec::new(), 0);
-    while sim.coverage().completed() < setup.coverages && sim.steps() < max_steps {
-        sim.step_with(&mut rec);
-        if sim.steps() % steps_per_second == 0 {
-            if ctx.stop.load(Ordering::Relaxed) {
-                return Ok(None);
-            }
-            if setup.stop_when.is_some_and(|done| done(sim.events())) {
-                break;
-            }
-            let now = (
-                sim.coverage().completed(),
-                sim.coverage().covered_fraction(),
-            );
-            // A coverage that got past both marks within one second: its tail starts at
-            // its end, and its remaining patches are not placed.
-            while tail_start.len() < now.0 {
-                tail_start.push(sim.coverage().cover_times()[tail_start.len()]);
-            }
-            placed = placed.max(now.0);
-            if now.1 >= TAIL_START && tail_start.len() == now.0 {
-                tail_start.push(sim.time() - sim.coverage().current_start());
-            }
-            if now.1 >= TAIL_PLACE && placed == now.0 {
-                placed += 1;
-                tail_patches.extend(uncovered(&sim));
-            }
-            if now != progress {
-                progress = now;
-                last_progress = sim.time();
-            } else if options
-                .stall_time
-                .is_some_and(|t| sim.time() - last_progress >= t)
-            {
-                stalled = true;
-                break;
-            }
-        }
+    let tails = Tails {
+        per_second: (1.0 / sim.dt()).round().max(1.0) as u64,
+        start: Vec::new(),
+        patches: Vec::new(),
+        placed: 0,
+    };
+    let mut rec = (sampler.first_coverage().skip_start(), tails);
+    let stop_when = setup.stop_when;
+    let predicate = move |s: &Simulation| stop_when.is_some_and(|done| done(s.events()));
+    let until = Until::time(setup.max_time)
+        .coverages(Some(setup.coverages))
+        .stall(options.stall_time)
+        .when(&predicate)
+        .interrupt(ctx.stop);
+    let reason = sim.run(&until, &mut rec);
+    if reason == StopReason::Interrupted {
+        return Ok(None);
     }
+    let (mut sampler, tails) = rec;
     // Samples past the end of a trial that finished early: the first coverage is done.
-    while rec.samples.len() < rec.max_samples {
-        rec.samples.push(first_coverage_fraction(&sim));
-    }
+    sampler.fill_to_max(&sim);
     let uncovered = uncovered(&sim);
     Ok(Some(PhysicsTrial {
         cover_times: sim.coverage().cover_times(),
-        fraction: rec.samples,
+        fraction: sampler.into_samples(),
         events: sim.events().to_vec(),
-        stuck: rec.stuck,
+        stuck: StuckLog::of(sim.events()),
         final_fraction: sim.coverage().covered_fraction(),
         end_time: sim.time(),
-        last_progress,
-        stalled,
-        tail_start,
-        tail_patches,
+        last_progress: sim.last_progress(),
+        stalled: reason == StopReason::Stalled,
+        tail_start: tails.start,
+        tail_patches: tails.patches,
         trail_share: trail_share(&sim, &coverable(&sim)),
         uncovered_trail_share: trail_share(&sim, &uncovered),
         uncovered,
@@ -531,28 +503,22 @@ mod tests {
 
     #[test]
     fn stuck_episodes_pair_each_stuck_event_with_its_place_and_end() {
+        let at = |time: f64, kind| Event {
+            step: (time * 30.0) as u64,
+            time,
+            kind,
+        };
+        let stuck = |robot, x| EventKind::Stuck {
+            robot: RobotId(robot),
+            at: [x, 1.0],
+        };
         let events = vec![
-            Event::Stuck {
-                time: 100.0,
-                robot: RobotId(3),
-            },
-            Event::Stuck {
-                time: 150.0,
-                robot: RobotId(1),
-            },
-            Event::Unstuck {
-                time: 400.0,
-                robot: RobotId(3),
-            },
-            Event::Stuck {
-                time: 500.0,
-                robot: RobotId(3),
-            },
+            at(100.0, stuck(3, 2.0)),
+            at(150.0, stuck(1, 5.0)),
+            at(400.0, EventKind::Unstuck { robot: RobotId(3) }),
+            at(500.0, stuck(3, 7.0)),
         ];
-        let mut log = StuckLog::default();
-        for (e, x) in events.iter().zip([2.0, 5.0, 6.0, 7.0]) {
-            log.on_event(e, [x, 1.0]);
-        }
+        let log = StuckLog::of(&events);
         let t = trial(events, log, 1000.0);
         let list: Vec<(StuckEpisode, f64, bool)> = t
             .stuck

@@ -4,7 +4,7 @@
 //! walk, resulting in a cover time that is 40 times larger than the initial cover time".
 //! The paper "verified the cover time of a random walk by saturating the terrain with
 //! trails": the second part here starts on a terrain filled with ink
-//! ([`ant_sim::sim::Simulation::fill_trails`]).
+//! ([`ant_sim::command::Command::FillTrails`]).
 //!
 //! A physics coverage of 10 x 10 m takes hours of simulated time, so the trials run within
 //! a simulated-time budget, and a trial whose coverage in progress has not gained a patch

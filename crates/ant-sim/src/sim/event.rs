@@ -1,65 +1,77 @@
-//! What a run reports while it goes — events, the recorder that watches every step —
-//! and when [`Simulation::run_until`] stops.
+//! What a run reports while it goes: [`Event`]s, each with its step and simulated time and
+//! the data of what happened; prose is rendered from that data only when printed
+//! ([`std::fmt::Display`]).
 
-use super::{RobotId, Simulation};
+use serde::{Deserialize, Serialize};
+
+use super::RobotId;
+use crate::command::Command;
+use crate::fault::{FaultEffect, SkipReason};
 use crate::geometry::Pose;
-use crate::world::World;
 use crate::world::schema::FaultSpec;
 
-/// Something that happened in a run, with its simulated time.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// Something that happened in a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Physics steps taken when it happened (a command applied between steps `s` and
+    /// `s + 1` has step `s`).
+    pub step: u64,
+    /// Simulated time then, seconds.
+    pub time: f64,
+    /// What happened.
+    #[serde(flatten)]
+    pub kind: EventKind,
+}
+
+/// What happened.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Event {
+pub enum EventKind {
     /// Coverage `index` (1-based) completed.
     CoverageCompleted {
-        /// When, seconds.
-        time: f64,
         /// Which coverage, 1-based.
         index: usize,
+        /// How long it took, seconds.
+        cover_time: f64,
+    },
+    /// A command was applied (what follows from it has events of its own).
+    Command {
+        /// The command.
+        command: Command,
     },
     /// A fault was applied.
     Fault {
-        /// When, seconds.
-        time: f64,
         /// The fault as scheduled or injected.
         fault: FaultSpec,
-        /// What it did, in words (`robot 0 moved 2.00 m to (1.20, 0.80)`).
-        detail: String,
+        /// What it did.
+        effect: FaultEffect,
     },
-    /// A fault could not be applied (no free pose for a kidnap, nothing covered to erase).
+    /// A fault could not be applied.
     FaultSkipped {
-        /// When, seconds.
-        time: f64,
         /// The fault.
         fault: FaultSpec,
         /// Why.
-        reason: String,
+        reason: SkipReason,
     },
     /// Every patch under the rectangles of an erase fault has been swept again.
     ErasedRecovered {
-        /// When, seconds.
-        time: f64,
         /// When the patches were erased, seconds.
         erased_at: f64,
     },
     /// A robot's net displacement over the stuck window fell below the stuck distance.
     Stuck {
-        /// When it was noticed, seconds (the window ended).
-        time: f64,
         /// Which robot.
         robot: RobotId,
+        /// Where it was, metres.
+        at: [f64; 2],
     },
     /// A stuck robot moved far enough again.
     Unstuck {
-        /// When, seconds.
-        time: f64,
         /// Which robot.
         robot: RobotId,
     },
     /// A robot joined the run.
     RobotAdded {
-        /// When, seconds.
-        time: f64,
         /// Its id.
         robot: RobotId,
         /// Where.
@@ -67,66 +79,159 @@ pub enum Event {
     },
     /// A robot left the run.
     RobotRemoved {
-        /// When, seconds.
-        time: f64,
         /// Its id.
         robot: RobotId,
     },
 }
 
-impl Event {
-    /// When it happened, simulated seconds.
-    pub fn time(&self) -> f64 {
+impl std::fmt::Display for Event {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:.2} s: {}", self.time, self.kind)
+    }
+}
+
+impl std::fmt::Display for EventKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Event::CoverageCompleted { time, .. }
-            | Event::Fault { time, .. }
-            | Event::FaultSkipped { time, .. }
-            | Event::ErasedRecovered { time, .. }
-            | Event::Stuck { time, .. }
-            | Event::Unstuck { time, .. }
-            | Event::RobotAdded { time, .. }
-            | Event::RobotRemoved { time, .. } => *time,
+            Self::CoverageCompleted { index, cover_time } => {
+                write!(f, "coverage {index} completed in {cover_time:.1} s")
+            }
+            Self::Command { command } => write!(f, "command: {command}"),
+            Self::Fault { effect, .. } => write!(f, "fault: {effect}"),
+            Self::FaultSkipped { fault, reason } => {
+                write!(f, "fault {} skipped: {reason}", fault_name(fault))
+            }
+            Self::ErasedRecovered { erased_at } => {
+                write!(f, "patches erased at {erased_at:.1} s swept again")
+            }
+            Self::Stuck { robot, at } => {
+                write!(f, "robot {} stuck at ({:.2}, {:.2})", robot.0, at[0], at[1])
+            }
+            Self::Unstuck { robot } => write!(f, "robot {} moving again", robot.0),
+            Self::RobotAdded { robot, pose } => write!(
+                f,
+                "robot {} added at ({:.2}, {:.2}), heading {:.0}°",
+                robot.0,
+                pose.x,
+                pose.y,
+                pose.heading.to_degrees()
+            ),
+            Self::RobotRemoved { robot } => write!(f, "robot {} removed", robot.0),
         }
     }
 }
 
-/// Watches a run: called after every step and for every event. `()` records nothing and
-/// costs nothing (the calls are inlined away).
-pub trait Recorder {
-    /// After each physics step.
-    fn on_step(&mut self, _sim: &Simulation) {}
-    /// When an event happens (also appended to [`Simulation::events`]).
-    fn on_event(&mut self, _sim: &Simulation, _event: &Event) {}
-}
-
-impl Recorder for () {}
-
-/// When [`Simulation::run_until`] stops.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Stop {
-    /// Simulated time at which the run stops in any case, seconds: runs never hang.
-    pub max_time: f64,
-    /// Stop once this many coverages have completed.
-    pub coverages: Option<usize>,
-}
-
-impl Stop {
-    /// The world file's `run.duration` and `run.coverages`.
-    pub fn from_world(world: &World) -> Self {
-        let run = &world.spec().run;
-        Self {
-            max_time: run.duration,
-            coverages: run.coverages.map(|c| c as usize),
-        }
+/// The fault's kind as the world file spells it.
+pub(crate) fn fault_name(fault: &FaultSpec) -> &'static str {
+    match fault {
+        FaultSpec::Kidnap { .. } => "kidnap",
+        FaultSpec::Erase { .. } => "erase",
+        FaultSpec::FaintPen { .. } => "faint_pen",
+        FaultSpec::Fail { .. } => "fail",
+        FaultSpec::SensorNoise { .. } => "sensor_noise",
     }
 }
 
-/// Why [`Simulation::run_until`] stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StopReason {
-    /// The requested number of coverages completed.
-    Coverages,
-    /// The time cap was reached first.
-    TimeCap,
+/// The events of a run, kept in order, with an optional cap so that a long run with a
+/// live consumer keeps flat memory: past the cap the oldest are dropped (and counted).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct EventLog {
+    kept: Vec<Event>,
+    /// Events dropped from the front (by the cap or by draining).
+    dropped: u64,
+    cap: Option<usize>,
+}
+
+impl EventLog {
+    pub(crate) fn push(&mut self, e: Event) {
+        self.kept.push(e);
+        if let Some(cap) = self.cap
+            && self.kept.len() >= 2 * cap.max(1)
+        {
+            // Drop in halves, so the cost per event stays constant.
+            let n = self.kept.len() - cap;
+            self.kept.drain(..n);
+            self.dropped += n as u64;
+        }
+    }
+
+    pub(crate) fn kept(&self) -> &[Event] {
+        &self.kept
+    }
+
+    pub(crate) fn get(&self, i: usize) -> Option<&Event> {
+        self.kept.get(i)
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.kept.len()
+    }
+
+    pub(crate) fn dropped(&self) -> u64 {
+        self.dropped
+    }
+
+    pub(crate) fn set_cap(&mut self, cap: Option<usize>) {
+        self.cap = cap;
+        if let Some(cap) = cap
+            && self.kept.len() > cap
+        {
+            let n = self.kept.len() - cap;
+            self.kept.drain(..n);
+            self.dropped += n as u64;
+        }
+    }
+
+    pub(crate) fn drain(&mut self) -> Vec<Event> {
+        self.dropped += self.kept.len() as u64;
+        std::mem::take(&mut self.kept)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn e(step: u64) -> Event {
+        Event {
+            step,
+            time: step as f64,
+            kind: EventKind::Unstuck { robot: RobotId(0) },
+        }
+    }
+
+    #[test]
+    fn a_capped_log_keeps_the_newest_and_counts_the_rest() {
+        let mut log = EventLog::default();
+        log.set_cap(Some(3));
+        for s in 0..100 {
+            log.push(e(s));
+            assert!(log.len() < 6);
+        }
+        assert_eq!(log.dropped() + log.len() as u64, 100);
+        assert_eq!(log.kept().last().map(|e| e.step), Some(99));
+        let drained = log.drain();
+        assert_eq!(log.len(), 0);
+        assert_eq!(log.dropped(), 100);
+        assert_eq!(drained.last().map(|e| e.step), Some(99));
+    }
+
+    #[test]
+    fn events_serialise_flat_with_their_kind_and_read_back() {
+        let ev = Event {
+            step: 30,
+            time: 1.0,
+            kind: EventKind::CoverageCompleted {
+                index: 1,
+                cover_time: 1.0,
+            },
+        };
+        let j = serde_json::to_string(&ev).unwrap();
+        assert_eq!(
+            j,
+            r#"{"step":30,"time":1.0,"kind":"coverage_completed","index":1,"cover_time":1.0}"#
+        );
+        assert_eq!(serde_json::from_str::<Event>(&j).unwrap(), ev);
+        assert_eq!(ev.to_string(), "1.00 s: coverage 1 completed in 1.0 s");
+    }
 }

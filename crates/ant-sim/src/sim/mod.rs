@@ -1,12 +1,27 @@
 //! The runner: one trial of robots in a world, stepped in simulated time.
 //!
-//! Everything that drives a physics run — the CLI, MCAP logs, the Python wheel, the live
-//! server, Monte Carlo — binds to [`Simulation`]: build it from a [`World`] and a seed,
-//! then [`step`](Simulation::step) or [`run_until`](Simulation::run_until), read
-//! [`time`](Simulation::time), [`poses`](Simulation::poses),
+//! Everything that drives a physics run — the CLI, the experiments, logs, the Python
+//! wheel, a server, Monte Carlo — binds to [`Simulation`]: build it from a [`Scenario`],
+//! then [`step`](Simulation::step) or [`run`](Simulation::run) until a stop rule
+//! ([`Until`]) says so, read [`time`](Simulation::time), [`poses`](Simulation::poses),
 //! [`coverage`](Simulation::coverage), [`trail`](Simulation::trail) and
-//! [`events`](Simulation::events), and change the run while it goes (inject a fault, add
-//! or remove a robot, set a speed factor, swap a controller).
+//! [`events`](Simulation::events), and change the run while it goes only through
+//! [`apply`](Simulation::apply) and a [`Command`](crate::command::Command) (inject or
+//! schedule a fault, add or remove a robot, set a speed factor or a controller, fill the
+//! trails). Every applied command is an event with its step, so the scenario and the
+//! commands in the events rebuild the run exactly.
+//!
+//! ```
+//! use ant_sim::command::Command;
+//! use ant_sim::scenario::Scenario;
+//! use ant_sim::sim::{Simulation, Until};
+//! use ant_sim::world::World;
+//! let scenario = Scenario::new(World::bundled("arena-2x2.5").unwrap(), 1, 0);
+//! let mut sim = Simulation::new(&scenario).unwrap();
+//! sim.apply(Command::SetSpeedFactor { factor: 0.5 }).unwrap();
+//! sim.run(&Until::time(2.0), &mut ());
+//! assert_eq!(sim.steps(), 60);
+//! ```
 //!
 //! # One step
 //! Each physics step of `dt` seconds (the world's `run.dt`):
@@ -21,7 +36,9 @@
 //!    more than a physics step — reads and resets its proximeters, gets a command from
 //!    its controller; stuck detection samples the positions;
 //! 5. scheduled faults whose trigger has come are applied;
-//! 6. the recorder sees the step.
+//! 6. at each whole simulated second, coverage progress is noted
+//!    ([`Simulation::last_progress`]);
+//! 7. the recorder sees the step's events, then the step.
 //!
 //! A robot sweeps its coverage patches when it has moved a patch
 //! ([`SWEEP_DISTANCE`]) or turned [`SWEEP_TURN`] since its last sweep, and then visits
@@ -37,14 +54,17 @@
 //! placement (`Purpose::Faults`) and one for placing robots added at run time
 //! (`Purpose::Start`).
 
+use std::sync::Arc;
+
 use crate::fault::{self, FaultSchedule};
 use crate::geometry::{Point, Pose};
 use crate::physics::{BodyId, Physics};
 use crate::robot::{RobotParams, TrackSlip, Tracks};
+use crate::scenario::Scenario;
 use crate::stuck::{StuckChange, StuckDetector};
 use crate::trail::{Bounds, RobotPose, TrailError, TrailParams, TrailRaster, TrailRig};
 use crate::world::World;
-use crate::world::schema::{ControllerKind, FaultSpec, TrailSharing};
+use crate::world::schema::{ControllerKind, TrailSharing};
 use ant_core::CoreError;
 use ant_core::controller::drive::DriveParams;
 use ant_core::controller::{
@@ -53,11 +73,18 @@ use ant_core::controller::{
 use ant_core::coverage::Coverage;
 use ant_core::rng::{self, Purpose, Rng};
 
+mod apply;
 mod error;
 mod event;
+mod faults;
+mod recorder;
+mod run;
 
 pub use error::SimError;
-pub use event::{Event, Recorder, Stop, StopReason};
+pub use event::{Event, EventKind};
+pub(crate) use event::{EventLog, fault_name};
+pub use recorder::{ChannelRecorder, FractionSampler, Recorder};
+pub use run::{StopReason, Until};
 
 /// Travel, in patches, after which a robot sweeps the patches it has moved onto.
 pub const SWEEP_DISTANCE: f64 = 1.0;
@@ -74,11 +101,15 @@ const PLACEMENT_CLEARANCE: f64 = 0.05;
 
 /// A robot's id in a run: its index in start order, then in order of addition. Ids of
 /// removed robots are not reused.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(transparent)]
 pub struct RobotId(pub u32);
 
 /// The models a run uses besides the world's geometry: the robot's body and sensors, the
-/// controller's parameters and the trails.
+/// controller's parameters and the trails — the world's `[robot]`, `[controller]` and
+/// `[trail]` tables.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Models {
     /// Body, tracks, IR ranging.
@@ -92,7 +123,7 @@ pub struct Models {
 
 impl Models {
     /// The world file's `[robot]`, `[controller]` and `[trail]` tables.
-    pub fn from_world(world: &World) -> Self {
+    pub fn of(world: &World) -> Self {
         Self {
             robot: world.spec().robot,
             controller: world.spec().controller.clone(),
@@ -129,7 +160,10 @@ struct RobotState {
 /// One trial: the physics world, the robots with their controllers and trail rigs, the
 /// shared trail raster and the coverage bookkeeping.
 pub struct Simulation {
-    world: World,
+    scenario: Scenario,
+    /// The scenario's world (shared with it).
+    world: Arc<World>,
+    /// The trial seed every stream derives from.
     seed: u64,
     models: Models,
     /// The six IR rays in body frame (origin, direction in radians) from the controller's
@@ -149,21 +183,28 @@ pub struct Simulation {
     faults: FaultSchedule,
     fault_rng: Rng,
     place_rng: Rng,
-    events: Vec<Event>,
-    /// Events of the current step not yet shown to the recorder.
-    fresh_events: usize,
+    events: EventLog,
+    /// Events ever recorded up to the last one shown to the recorder.
+    shown_events: u64,
     /// Patches awaiting a sweep after an erase fault, and the erases they belong to.
-    pub(crate) erased: fault::ErasedPatches,
+    erased: fault::ErasedPatches,
     /// Every robot sweeps all the patches under it at the next step (after a coverage
     /// completed or patches were erased), not only those it moves onto.
-    pub(crate) full_sweep: bool,
+    full_sweep: bool,
+    /// Physics steps per simulated second (rounded), for the once-a-second checks.
+    per_second: u64,
+    /// (completed coverages, covered fraction) at the last whole second.
+    progress: (usize, f64),
+    /// When `progress` last changed, seconds.
+    last_progress: f64,
 }
 
 impl std::fmt::Debug for Simulation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
             .field("world", &self.world.origin())
-            .field("seed", &self.seed)
+            .field("seed", &self.scenario.seed())
+            .field("trial", &self.scenario.trial())
             .field("time", &self.time())
             .field("robots", &self.robots.len())
             .finish()
@@ -194,14 +235,12 @@ fn robot_pose(p: Pose) -> RobotPose {
 }
 
 impl Simulation {
-    /// A run of `world` with the world file's models, its robots at their start poses
-    /// for `seed`.
-    pub fn new(world: &World, seed: u64) -> Result<Self, SimError> {
-        Self::with_models(world, seed, Models::from_world(world))
-    }
-
-    /// A run of `world` with the given models.
-    pub fn with_models(world: &World, seed: u64, models: Models) -> Result<Self, SimError> {
+    /// The run `scenario` describes: its world with its models, its robots at their
+    /// start poses for the trial's seed.
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let world = Arc::clone(scenario.world_arc());
+        let models = Models::of(&world);
+        let seed = scenario.trial_seed();
         models.robot.validate()?;
         models.controller.validate()?;
         models
@@ -218,12 +257,12 @@ impl Simulation {
         }
         let walls = world.terrain().walls();
         let physics = Physics::new(walls, dt);
-        let first = new_raster(world, &models.trail)?;
+        let first = new_raster(&world, &models.trail)?;
         let coverage = world.patches().coverage()?;
         let layout = models.controller.layout.to_array();
         let rays = layout.map(|s| (Point::new(s.x, s.y), s.direction_degrees.to_radians()));
         let mut sim = Self {
-            world: world.clone(),
+            scenario: scenario.clone(),
             seed,
             rays,
             physics,
@@ -238,31 +277,39 @@ impl Simulation {
             faults: FaultSchedule::new(&world.spec().faults),
             fault_rng: rng::stream(seed, Purpose::Faults),
             place_rng: rng::stream(seed, Purpose::Start),
-            events: Vec::new(),
-            fresh_events: 0,
+            events: EventLog::default(),
+            shown_events: 0,
             erased: fault::ErasedPatches::new(world.patches().len()),
             full_sweep: false,
+            per_second: (1.0 / dt).round().max(1.0) as u64,
+            progress: (0, 0.0),
+            last_progress: 0.0,
             models,
+            world,
         };
-        for pose in world.start_poses(seed)? {
+        for pose in sim.world.start_poses(seed)? {
             sim.spawn(pose)?;
         }
         // The start poses count as swept at time 0.
         for i in 0..sim.robots.len() {
             sim.sweep(i, true);
         }
+        sim.progress = (0, sim.coverage.covered_fraction());
         Ok(sim)
     }
 
-    fn new_controller(&self) -> Result<Box<dyn Controller + Send>, CoreError> {
-        let p = self.models.controller.clone();
-        Ok(match self.world.spec().run.controller {
+    fn new_controller(
+        kind: ControllerKind,
+        params: &PebblesParams,
+    ) -> Result<Box<dyn Controller + Send>, CoreError> {
+        let p = params.clone();
+        Ok(match kind {
             ControllerKind::Pebbles => Box::new(Pebbles::new(p)?),
             ControllerKind::NoTrails => Box::new(Baseline::new(p)?),
         })
     }
 
-    /// Adds a robot at `pose` (validated parameters, so the controller cannot fail).
+    /// Adds a robot at `pose` with the run's controller.
     fn spawn(&mut self, pose: Pose) -> Result<RobotId, SimError> {
         let id = RobotId(self.next_id);
         let raster = match self.world.spec().run.trails {
@@ -286,7 +333,8 @@ impl Simulation {
             // The paper's baseline moves "without laying trails" (VI-A).
             rig.pen.lift();
         }
-        let controller = self.new_controller().unwrap_or_else(|_| Box::new(Stopped));
+        let controller =
+            Self::new_controller(self.world.spec().run.controller, &self.models.controller)?;
         self.robots.push(RobotState {
             id,
             body,
@@ -327,9 +375,14 @@ impl Simulation {
         self.dt
     }
 
-    /// The trial seed.
+    /// The trial seed every random stream of the run derives from.
     pub fn seed(&self) -> u64 {
         self.seed
+    }
+
+    /// What the run was built from.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
     }
 
     /// The world.
@@ -392,28 +445,46 @@ impl Simulation {
         }
     }
 
-    /// Sets every trail cell of every raster to `darkness` (clamped to `[0, 1]`) through
-    /// the raster's own writer ([`TrailRaster::fill`], which keeps its occupancy map):
-    /// `fill_trails(1.0)` saturates the terrain, as the paper did to measure the cover
-    /// time of a random walk (section VII). Call it before stepping to start from a
-    /// pre-filled terrain; a private raster made later for an added robot starts white.
-    pub fn fill_trails(&mut self, darkness: f32) {
-        for raster in &mut self.rasters {
-            raster.fill(darkness);
-        }
-    }
-
-    /// Everything that happened so far, in order.
+    /// The events kept so far, in order: all of them, unless a cap
+    /// ([`Self::set_event_cap`]) or [`Self::drain_events`] removed older ones.
     pub fn events(&self) -> &[Event] {
-        &self.events
+        self.events.kept()
     }
 
-    /// The stuck events so far (entering the stuck state), in order.
+    /// How many events were removed from the front of [`Self::events`] (by the cap or by
+    /// draining): event `i` of `events()` is the run's event number `events_dropped() + i`.
+    pub fn events_dropped(&self) -> u64 {
+        self.events.dropped()
+    }
+
+    /// Removes and returns the events kept so far, for a consumer that keeps its own
+    /// history (a server, a log): memory stays flat however long the run.
+    pub fn drain_events(&mut self) -> Vec<Event> {
+        self.events.drain()
+    }
+
+    /// Keeps at most about `cap` recent events (between `cap` and `2 · cap`; older ones
+    /// are dropped and counted); `None` keeps every event (the default).
+    pub fn set_event_cap(&mut self, cap: Option<usize>) {
+        self.events.set_cap(cap);
+    }
+
+    /// The stuck events kept so far (entering the stuck state), in order.
     pub fn stuck_events(&self) -> impl Iterator<Item = (f64, RobotId)> + '_ {
-        self.events.iter().filter_map(|e| match e {
-            Event::Stuck { time, robot } => Some((*time, *robot)),
+        self.events().iter().filter_map(|e| match e.kind {
+            EventKind::Stuck { robot, .. } => Some((e.time, robot)),
             _ => None,
         })
+    }
+
+    /// When the coverage in progress last gained a patch (or one completed), seconds, to
+    /// the whole simulated second at which that was noticed.
+    pub fn last_progress(&self) -> f64 {
+        self.last_progress
+    }
+
+    fn steps_per_second(&self) -> u64 {
+        self.per_second
     }
 
     /// The speed factor applied to every robot's tracks (1 = as commanded).
@@ -426,12 +497,13 @@ impl Simulation {
         self.robots.binary_search_by_key(&id, |r| r.id).ok()
     }
 
-    fn index_of(&self, id: RobotId) -> Result<usize, SimError> {
-        self.index(id).ok_or(SimError::UnknownRobot(id.0))
-    }
-
-    pub(crate) fn push_event(&mut self, e: Event) {
-        self.events.push(e);
+    /// Records `kind` at the current step.
+    fn push(&mut self, kind: EventKind) {
+        self.events.push(Event {
+            step: self.steps,
+            time: self.time(),
+            kind,
+        });
     }
 
     /// One physics step (see the module docs for what it does).
@@ -480,14 +552,32 @@ impl Simulation {
             self.control_tick();
         }
         if self.faults.has_pending() {
-            fault::fire_due(self);
+            self.fire_due_faults();
         }
-        while self.fresh_events < self.events.len() {
-            let e = self.events[self.fresh_events].clone();
-            self.fresh_events += 1;
-            recorder.on_event(self, &e);
+        if self.steps.is_multiple_of(self.per_second) {
+            let now = (self.coverage.completed(), self.coverage.covered_fraction());
+            if now != self.progress {
+                self.progress = now;
+                self.last_progress = self.time();
+            }
         }
+        self.show_events(recorder);
         recorder.on_step(self);
+    }
+
+    /// Shows `recorder` the events it has not seen (also those of commands applied
+    /// between steps).
+    fn show_events<R: Recorder>(&mut self, recorder: &mut R) {
+        let total = self.events.dropped() + self.events.len() as u64;
+        // Events a tiny cap dropped before any recorder saw them are skipped.
+        self.shown_events = self.shown_events.max(self.events.dropped());
+        while self.shown_events < total {
+            let i = (self.shown_events - self.events.dropped()) as usize;
+            self.shown_events += 1;
+            if let Some(e) = self.events.get(i).cloned() {
+                recorder.on_event(self, &e);
+            }
+        }
     }
 
     /// Sweeps robot `i`'s coverage patches at its pose: all patches under it when `full`,
@@ -520,14 +610,11 @@ impl Simulation {
             self.full_sweep = true;
         }
         for index in before + 1..=after {
-            self.events
-                .push(Event::CoverageCompleted { time: now, index });
+            let cover_time = self.coverage.cover_times()[index - 1];
+            self.push(EventKind::CoverageCompleted { index, cover_time });
         }
         while let Some(erased_at) = self.erased.take_recovered() {
-            self.events.push(Event::ErasedRecovered {
-                time: now,
-                erased_at,
-            });
+            self.push(EventKind::ErasedRecovered { erased_at });
         }
     }
 
@@ -571,104 +658,72 @@ impl Simulation {
             let t = drive.track_speeds(&cmd, &chassis);
             r.target = (t.left, t.right);
             if let Some(change) = r.stuck.sample(Point::new(r.pose.x, r.pose.y), now) {
-                self.events.push(match change {
-                    StuckChange::Became => Event::Stuck {
-                        time: now,
-                        robot: r.id,
-                    },
-                    StuckChange::Cleared => Event::Unstuck {
-                        time: now,
-                        robot: r.id,
+                self.events.push(Event {
+                    step: self.steps,
+                    time: now,
+                    kind: match change {
+                        StuckChange::Became => EventKind::Stuck {
+                            robot: r.id,
+                            at: [r.pose.x, r.pose.y],
+                        },
+                        StuckChange::Cleared => EventKind::Unstuck { robot: r.id },
                     },
                 });
             }
         }
     }
 
-    /// Steps until `stop` says so; `recorder` sees every step and event.
-    pub fn run_until<R: Recorder>(&mut self, stop: Stop, recorder: &mut R) -> StopReason {
-        // Compare step counts, not accumulated floats, so the cap is exact.
-        let max_steps = (stop.max_time / self.dt).round().max(0.0) as u64;
-        loop {
-            if stop
-                .coverages
-                .is_some_and(|n| self.coverage.completed() >= n)
-            {
-                return StopReason::Coverages;
-            }
-            if self.steps >= max_steps {
-                return StopReason::TimeCap;
-            }
-            self.step_with(recorder);
-        }
-    }
-
-    /// Applies `fault` now (as if scheduled for this moment); the outcome is an event.
-    pub fn inject(&mut self, fault: &FaultSpec) -> Result<(), SimError> {
-        fault::check_robot(self, fault)?;
-        fault::apply(self, fault);
-        Ok(())
-    }
-
-    /// Adds a robot at `pose`, or at a random free pose among the reachable ones when
-    /// `None`. Fails if `pose` overlaps a wall or robot, or no free pose is found.
-    pub fn add_robot(&mut self, pose: Option<Pose>) -> Result<RobotId, SimError> {
-        let pose = match pose {
-            Some(p) => {
-                if !self.is_free(p, 0.0, None) {
-                    return Err(SimError::NoFreePose);
-                }
-                p
-            }
-            None => self.random_free_pose()?,
-        };
-        let id = self.spawn(pose)?;
+    /// Adds a robot at `pose` (already checked to be free) and records it.
+    fn add_robot_at(&mut self, pose: Pose) -> Result<RobotId, crate::command::CommandError> {
+        let id = self
+            .spawn(pose)
+            .map_err(|e| crate::command::CommandError::Params(e.to_string()))?;
         let i = self.robots.len() - 1;
         self.sweep(i, true);
-        self.events.push(Event::RobotAdded {
-            time: self.time(),
-            robot: id,
-            pose,
-        });
+        self.push(EventKind::RobotAdded { robot: id, pose });
         Ok(id)
     }
 
-    /// Removes a robot from the run; its trails stay.
-    pub fn remove_robot(&mut self, id: RobotId) -> Result<(), SimError> {
-        let i = self.index_of(id)?;
-        let mut r = self.robots.remove(i);
-        r.rig.flush(&mut self.rasters[r.raster]);
-        self.physics.remove_robot(r.body);
-        self.events.push(Event::RobotRemoved {
-            time: self.time(),
-            robot: id,
-        });
-        Ok(())
-    }
-
-    /// Scales every robot's track speeds by `factor` (0..=10; 1 = as commanded): slower
-    /// or faster robots without touching their controllers.
-    pub fn set_speed_factor(&mut self, factor: f64) -> Result<(), SimError> {
-        if !(factor.is_finite() && (0.0..=10.0).contains(&factor)) {
-            return Err(CoreError::OutOfRange {
-                name: "speed_factor",
-                value: factor.to_string(),
-                range: "0..=10",
-            }
-            .into());
+    /// Removes a robot (checked to be in the run) and records it; its trails stay.
+    fn remove_robot(&mut self, id: RobotId) {
+        if let Some(i) = self.index(id) {
+            let mut r = self.robots.remove(i);
+            r.rig.flush(&mut self.rasters[r.raster]);
+            self.physics.remove_robot(r.body);
+            self.push(EventKind::RobotRemoved { robot: id });
         }
-        self.speed_factor = factor;
+    }
+
+    /// Gives robot `id` (or every robot) a `kind` controller with `params`; the pen is
+    /// lifted for the no-trails baseline and lowered for the others.
+    fn set_controllers(
+        &mut self,
+        id: Option<RobotId>,
+        kind: ControllerKind,
+        params: &PebblesParams,
+    ) -> Result<(), CoreError> {
+        for r in &mut self.robots {
+            if id.is_none_or(|id| r.id == id) {
+                r.controller = Self::new_controller(kind, params)?;
+                if kind == ControllerKind::NoTrails {
+                    r.rig.pen.lift();
+                } else {
+                    r.rig.pen.lower();
+                }
+            }
+        }
         Ok(())
     }
 
-    /// Replaces one robot's controller (from its next control tick); the IR layout and
-    /// the command-to-tracks mapping stay those of [`Models::controller`].
-    pub fn set_controller(
+    /// Replaces robot `id`'s controller with one written in Rust by the caller (a test,
+    /// a user's own rule), from its next control tick. This is outside the command path:
+    /// a run that uses it is not rebuilt by its scenario and commands alone.
+    pub fn replace_controller(
         &mut self,
         id: RobotId,
         controller: Box<dyn Controller + Send>,
     ) -> Result<(), SimError> {
-        let i = self.index_of(id)?;
+        let i = self.index(id).ok_or(SimError::UnknownRobot(id.0))?;
         self.robots[i].controller = controller;
         Ok(())
     }
@@ -676,7 +731,7 @@ impl Simulation {
     /// Whether a body of the robot's footprint grown by `clearance` fits at `pose`: centre
     /// in free space, clear of every wall and of every robot but `skip`, and in a patch the
     /// body can reach from the start poses.
-    pub(crate) fn is_free(&self, pose: Pose, clearance: f64, skip: Option<RobotId>) -> bool {
+    fn is_free(&self, pose: Pose, clearance: f64, skip: Option<RobotId>) -> bool {
         let (hl, hw) = (
             0.5 * self.models.robot.length,
             0.5 * self.models.robot.width,
@@ -721,90 +776,6 @@ impl Simulation {
         }
         Err(SimError::NoFreePose)
     }
-
-    // --- hooks for fault.rs ---
-
-    pub(crate) fn fault_rng(&mut self) -> &mut Rng {
-        &mut self.fault_rng
-    }
-
-    pub(crate) fn faults_mut(&mut self) -> &mut FaultSchedule {
-        &mut self.faults
-    }
-
-    pub(crate) fn robot_slots(&self) -> usize {
-        self.robots.len()
-    }
-
-    pub(crate) fn robot_id_at(&self, i: usize) -> RobotId {
-        self.robots[i].id
-    }
-
-    pub(crate) fn robot_index(&self, id: RobotId) -> Option<usize> {
-        self.index(id)
-    }
-
-    /// Moves robot `i` to `pose` without telling its controller (a kidnap).
-    pub(crate) fn teleport(&mut self, i: usize, pose: Pose) {
-        let r = &mut self.robots[i];
-        self.physics.set_pose(r.body, pose);
-        r.pose = pose;
-        r.tracks = Tracks::default();
-        r.bump = None;
-        // The stroke up to where it was lifted is drawn; nothing sweeps the jump.
-        r.rig.flush(&mut self.rasters[r.raster]);
-        r.rig.reset_path();
-        r.stuck.reset();
-        self.sweep(i, true);
-    }
-
-    pub(crate) fn fail_robot(&mut self, i: usize) {
-        let r = &mut self.robots[i];
-        r.failed = true;
-        r.target = (0.0, 0.0);
-        // A failed robot stands still by design: it is failed, not stuck.
-        r.stuck.reset();
-    }
-
-    pub(crate) fn set_ink(&mut self, i: usize, ink: f64) {
-        self.robots[i].rig.pen.set_ink_level(ink as f32);
-    }
-
-    pub(crate) fn set_sensor_noise(&mut self, i: usize, sigma: f64, dropout: f64) {
-        let base = self.models.robot.ir;
-        let r = &mut self.robots[i];
-        r.noise_std = base.noise_std.hypot(sigma);
-        r.dropout = 1.0 - (1.0 - base.dropout) * (1.0 - dropout);
-    }
-
-    /// Marks the coverable patches under a sheet centred at `sheet` as erased by `group`.
-    pub(crate) fn mark_erased(&mut self, sheet: &Pose, half_w: f64, half_h: f64, group: u32) {
-        let coverable = self.coverage.coverable();
-        let erased = &mut self.erased;
-        self.world
-            .patches()
-            .for_each_under(sheet, half_w, half_h, |p| {
-                if coverable[p] {
-                    erased.mark(p, group);
-                }
-            });
-    }
-
-    /// Every trail raster: faults that act on the floor (erasing) act on all of them.
-    pub(crate) fn rasters_mut(&mut self) -> &mut [TrailRaster] {
-        &mut self.rasters
-    }
-}
-
-/// A controller that never moves: stands in if a controller cannot be built, which
-/// validated parameters rule out.
-struct Stopped;
-
-impl Controller for Stopped {
-    fn tick(&mut self, _readings: &Readings) -> Command {
-        Command::default()
-    }
-    fn reset(&mut self) {}
 }
 
 /// A user controller's command with non-finite parts replaced, so the physics never sees

@@ -2,8 +2,23 @@
 //! run-time changes.
 
 use super::*;
-use crate::world::schema::{RobotStart, TriggerSpec};
+use crate::command::{Applied, Command as RunCommand, CommandError};
+use crate::world::schema::{FaultSpec, RobotStart, TriggerSpec};
 use std::f64::consts::FRAC_PI_2;
+
+/// Trial 0 of `w` under master seed `seed`.
+fn scenario(w: &World, seed: u64) -> Scenario {
+    Scenario::new(w.clone(), seed, 0)
+}
+
+/// `w` with its `[robot]`, `[controller]` and `[trail]` tables replaced by `models`.
+fn with_models(w: &World, models: Models) -> World {
+    let mut spec = w.spec().clone();
+    spec.robot = models.robot;
+    spec.controller = models.controller;
+    spec.trail = models.trail;
+    World::from_spec(spec, w.origin()).unwrap()
+}
 
 /// A bundled world with a 0.1 s physics step (tests run unoptimised) and its robots
 /// replaced by `starts` (x, y, heading in degrees) when given.
@@ -48,20 +63,14 @@ fn forward(speed: f64) -> Box<dyn Controller + Send> {
 }
 
 fn run(sim: &mut Simulation, until: f64) -> StopReason {
-    sim.run_until(
-        Stop {
-            max_time: until,
-            coverages: None,
-        },
-        &mut (),
-    )
+    sim.run(&Until::time(until), &mut ())
 }
 
 /// One robot in the middle of the arena, on a floor filled with ink.
 fn on_filled_floor(models: Models) -> Simulation {
     let w = world("arena-2x2.5", Some(&[(1.0, 1.25, 0.0)]));
-    let mut sim = Simulation::with_models(&w, 1, models).unwrap();
-    sim.fill_trails(1.0);
+    let mut sim = Simulation::new(&scenario(&with_models(&w, models), 1)).unwrap();
+    sim.apply(RunCommand::FillTrails { darkness: 1.0 }).unwrap();
     sim
 }
 
@@ -92,7 +101,7 @@ fn filled_trails_read_as_trail_under_every_proximeter() {
     run(&mut sim, 0.4);
     let (r, _) = sim.last_tick(RobotId(0)).unwrap();
     assert_eq!((r.left_trail, r.right_trail), (4, 4));
-    sim.fill_trails(0.0);
+    sim.apply(RunCommand::FillTrails { darkness: 0.0 }).unwrap();
     assert_eq!(sim.trail().total_ink(), 0.0);
 }
 
@@ -104,8 +113,8 @@ fn ir_readings_match_the_distances_to_the_walls() {
     let still = |max_range: f64| {
         let mut m = quiet();
         m.robot.ir.max_range = max_range;
-        let mut sim = Simulation::with_models(&w, 1, m).unwrap();
-        sim.set_controller(RobotId(0), forward(0.0)).unwrap();
+        let mut sim = Simulation::new(&scenario(&with_models(&w, m), 1)).unwrap();
+        sim.replace_controller(RobotId(0), forward(0.0)).unwrap();
         run(&mut sim, 0.2);
         (
             sim.last_tick(RobotId(0)).unwrap().0,
@@ -139,8 +148,8 @@ fn ir_readings_match_the_distances_to_the_walls() {
 #[test]
 fn a_robot_driving_into_a_wall_bumps_at_its_front() {
     let w = world("arena-2x2.5", Some(&[(1.0, 1.0, 0.0)]));
-    let mut sim = Simulation::with_models(&w, 1, quiet()).unwrap();
-    sim.set_controller(RobotId(0), forward(0.2)).unwrap();
+    let mut sim = Simulation::new(&scenario(&with_models(&w, quiet()), 1)).unwrap();
+    sim.replace_controller(RobotId(0), forward(0.2)).unwrap();
     run(&mut sim, 8.0);
     let p = sim.pose(RobotId(0)).unwrap();
     assert!((p.x - (2.0 - 0.205)).abs() < 0.01, "{p:?}");
@@ -158,24 +167,21 @@ fn a_robot_driving_into_a_wall_bumps_at_its_front() {
 #[test]
 fn runs_stop_at_the_time_cap_or_the_coverage_count() {
     let w = world("arena-2x2.5", None);
-    let mut sim = Simulation::new(&w, 1).unwrap();
+    let mut sim = Simulation::new(&scenario(&w, 1)).unwrap();
     assert_eq!(run(&mut sim, 10.0), StopReason::TimeCap);
     assert!((sim.time() - 10.0).abs() < 1e-9);
     assert_eq!(sim.steps(), 100);
-    let r = sim.run_until(
-        Stop {
-            max_time: 3000.0,
-            coverages: Some(1),
-        },
-        &mut (),
-    );
+    let r = sim.run(&Until::time(3000.0).coverages(Some(1)), &mut ());
     assert_eq!(r, StopReason::Coverages);
     let t = sim.coverage().cover_times()[0];
     // The paper's Pebbles took 320 s; the default model is calibrated to that order.
     assert!(t > 60.0 && t < 1500.0, "first cover time {t}");
     assert!(matches!(
         sim.events().last(),
-        Some(Event::CoverageCompleted { index: 1, .. })
+        Some(Event {
+            kind: EventKind::CoverageCompleted { index: 1, .. },
+            ..
+        })
     ));
 }
 
@@ -192,15 +198,9 @@ fn same_seed_same_run_and_recorders_see_every_step() {
     }
     let w = world("arena-2x2.5", None);
     let go = |seed| {
-        let mut sim = Simulation::new(&w, seed).unwrap();
+        let mut sim = Simulation::new(&scenario(&w, seed)).unwrap();
         let mut c = Count(0, 0);
-        sim.run_until(
-            Stop {
-                max_time: 120.0,
-                coverages: None,
-            },
-            &mut c,
-        );
+        sim.run(&Until::time(120.0), &mut c);
         assert_eq!(c.0, sim.steps());
         assert_eq!(c.1, sim.events().len());
         let poses: Vec<_> = sim.poses().collect();
@@ -217,55 +217,91 @@ fn same_seed_same_run_and_recorders_see_every_step() {
     assert_ne!(go(8).0, a.0);
 }
 
+fn inject(sim: &mut Simulation, fault: FaultSpec) -> Result<Applied, CommandError> {
+    sim.apply(RunCommand::InjectFault { fault })
+}
+
 #[test]
 fn faults_kidnap_fail_and_erase() {
     let w = world("arena-3x4.5", None);
-    let mut sim = Simulation::new(&w, 3).unwrap();
+    let mut sim = Simulation::new(&scenario(&w, 3)).unwrap();
     run(&mut sim, 30.0);
     let before = sim.pose(RobotId(0)).unwrap();
-    sim.inject(&FaultSpec::Kidnap {
+    let kidnap = FaultSpec::Kidnap {
         at: TriggerSpec::default(),
         robot: 0,
         distance: 2.0,
         direction: None,
-    })
-    .unwrap();
+    };
+    assert_eq!(
+        inject(&mut sim, kidnap.clone()),
+        Ok(Applied::FaultApplied { skipped: false })
+    );
     let after = sim.pose(RobotId(0)).unwrap();
     let d = (after.x - before.x).hypot(after.y - before.y);
     assert!(d > 0.99 && d < 2.0 + 1e-9, "moved {d}");
-    assert!(
-        matches!(sim.events().last(), Some(Event::Fault { .. })),
-        "{:?}",
-        sim.events().last()
+    // The command, then what the fault did, with its data.
+    let n = sim.events().len();
+    assert_eq!(
+        sim.events()[n - 2].kind,
+        EventKind::Command {
+            command: RunCommand::InjectFault { fault: kidnap }
+        }
     );
+    match &sim.events()[n - 1].kind {
+        EventKind::Fault {
+            effect:
+                fault::FaultEffect::Kidnapped {
+                    robot, from, to, ..
+                },
+            ..
+        } => assert_eq!((*robot, *from, *to), (RobotId(0), before, after)),
+        other => panic!("{other:?}"),
+    }
     assert!(sim.is_free(after, 0.0, Some(RobotId(0))));
-    assert!(matches!(
-        sim.inject(&FaultSpec::Fail {
+    let refused = inject(
+        &mut sim,
+        FaultSpec::Fail {
             at: TriggerSpec::default(),
-            robot: 5
-        }),
-        Err(SimError::UnknownRobot(5))
-    ));
+            robot: 5,
+        },
+    )
+    .unwrap_err();
+    assert!(refused.to_string().contains("fault.robot = 5"), "{refused}");
+    assert_eq!(sim.events().len(), n, "a refused command leaves no event");
     // Erase three sheets over covered terrain; they are swept again later.
-    sim.inject(&FaultSpec::Erase {
-        at: TriggerSpec::default(),
-        count: 3,
-        width: 0.15,
-        height: 0.2,
-        over: crate::world::schema::EraseOver::Covered,
-    })
+    inject(
+        &mut sim,
+        FaultSpec::Erase {
+            at: TriggerSpec::default(),
+            count: 3,
+            width: 0.15,
+            height: 0.2,
+            over: crate::world::schema::EraseOver::Covered,
+        },
+    )
     .unwrap();
+    match &sim.events().last().unwrap().kind {
+        EventKind::Fault {
+            effect: fault::FaultEffect::Erased { sheets, .. },
+            ..
+        } => assert_eq!(sheets.len(), 3),
+        other => panic!("{other:?}"),
+    }
     run(&mut sim, 2000.0);
     assert!(
-        sim.events().iter().any(|e| matches!(e, Event::ErasedRecovered { erased_at, .. } if (*erased_at - 30.0).abs() < 1e-9)),
+        sim.events().iter().any(|e| matches!(e.kind, EventKind::ErasedRecovered { erased_at } if (erased_at - 30.0).abs() < 1e-9)),
         "{:?}",
         sim.events()
     );
     // A failed robot stays put.
-    sim.inject(&FaultSpec::Fail {
-        at: TriggerSpec::default(),
-        robot: 0,
-    })
+    inject(
+        &mut sim,
+        FaultSpec::Fail {
+            at: TriggerSpec::default(),
+            robot: 0,
+        },
+    )
     .unwrap();
     run(&mut sim, 2002.0);
     let p = sim.pose(RobotId(0)).unwrap();
@@ -301,41 +337,102 @@ fn scheduled_faults_fire_at_their_trigger() {
         },
     ];
     let w = World::from_spec(spec, "test").unwrap();
-    let mut sim = Simulation::new(&w, 1).unwrap();
+    let mut sim = Simulation::new(&scenario(&w, 1)).unwrap();
+    // One more by command, for a time that comes later.
+    let at = TriggerSpec {
+        time: Some(20.0),
+        covered: None,
+        coverage: None,
+    };
+    let fail = FaultSpec::Fail { at, robot: 0 };
+    assert_eq!(
+        sim.apply(RunCommand::ScheduleFault { fault: fail }),
+        Ok(Applied::Scheduled)
+    );
     run(&mut sim, 300.0);
     let times: Vec<f64> = sim
         .events()
         .iter()
-        .filter(|e| matches!(e, Event::Fault { .. }))
-        .map(Event::time)
+        .filter(|e| matches!(e.kind, EventKind::Fault { .. }))
+        .map(|e| e.time)
         .collect();
-    assert_eq!(times.len(), 2, "{:?}", sim.events());
+    assert_eq!(times.len(), 3, "{:?}", sim.events());
     assert!((times[0] - 5.0).abs() < 1e-9);
     assert!(times[1] > 5.0);
+    assert!(times.iter().any(|t| (t - 20.0).abs() < 1e-9), "{times:?}");
+    assert_eq!(sim.has_failed(RobotId(0)), Some(true));
 }
 
 #[test]
 fn robots_can_join_and_leave_and_the_speed_factor_scales_them() {
     let w = world("arena-3x4.5", None);
-    let mut sim = Simulation::new(&w, 1).unwrap();
-    let id = sim.add_robot(None).unwrap();
-    assert_eq!(id, RobotId(1));
-    assert!(sim.add_robot(Some(Pose::new(0.1, 0.1, 0.0))).is_err());
+    let mut sim = Simulation::new(&scenario(&w, 1)).unwrap();
+    let add = RunCommand::AddRobot { at: None };
+    assert_eq!(sim.apply(add), Ok(Applied::RobotAdded(RobotId(1))));
+    let id = RobotId(1);
+    let in_wall = RunCommand::AddRobot {
+        at: Some(RobotStart {
+            x: 0.1,
+            y: 0.1,
+            heading: 0.0,
+        }),
+    };
+    assert!(matches!(
+        sim.apply(in_wall),
+        Err(CommandError::NoFreePose(_))
+    ));
     run(&mut sim, 20.0);
     assert_eq!(sim.robot_ids().count(), 2);
-    sim.remove_robot(RobotId(0)).unwrap();
-    assert!(matches!(
-        sim.remove_robot(RobotId(0)),
-        Err(SimError::UnknownRobot(0))
-    ));
+    sim.apply(RunCommand::RemoveRobot { robot: 0 }).unwrap();
+    let again = sim.apply(RunCommand::RemoveRobot { robot: 0 }).unwrap_err();
+    assert!(again.to_string().contains("expected one of 1"), "{again}");
     assert_eq!(sim.robot_ids().collect::<Vec<_>>(), vec![RobotId(1)]);
-    sim.set_speed_factor(0.0).unwrap();
+    sim.apply(RunCommand::SetSpeedFactor { factor: 0.0 })
+        .unwrap();
     run(&mut sim, 21.0);
     let p = sim.pose(id).unwrap();
     run(&mut sim, 25.0);
     let q = sim.pose(id).unwrap();
     assert!((p.x - q.x).abs() < 1e-3 && (p.y - q.y).abs() < 1e-3);
-    assert!(sim.set_speed_factor(f64::NAN).is_err());
+    for factor in [f64::NAN, -1.0, 10.5] {
+        let e = sim
+            .apply(RunCommand::SetSpeedFactor { factor })
+            .unwrap_err();
+        assert!(e.to_string().starts_with("factor = "), "{e}");
+    }
+    assert_eq!(sim.speed_factor(), 0.0);
+}
+
+#[test]
+fn a_robot_can_get_the_no_trails_controller_and_back() {
+    let w = world("arena-2x2.5", None);
+    let mut sim = Simulation::new(&scenario(&w, 2)).unwrap();
+    run(&mut sim, 10.0);
+    let set = |controller| RunCommand::SetController {
+        robot: Some(0),
+        controller,
+        params: None,
+    };
+    sim.apply(set(ControllerKind::NoTrails)).unwrap();
+    let ink = sim.trail().total_ink();
+    run(&mut sim, 30.0);
+    // The baseline's pen is lifted: nothing new is drawn.
+    assert_eq!(sim.trail().total_ink(), ink);
+    sim.apply(set(ControllerKind::Pebbles)).unwrap();
+    run(&mut sim, 40.0);
+    assert!(sim.trail().total_ink() > ink);
+    let bad = PebblesParams {
+        trail_weight: f64::NAN,
+        ..PebblesParams::default()
+    };
+    let e = sim
+        .apply(RunCommand::SetController {
+            robot: None,
+            controller: ControllerKind::Pebbles,
+            params: Some(Box::new(bad)),
+        })
+        .unwrap_err();
+    assert!(e.to_string().starts_with("params: "), "{e}");
 }
 
 #[test]
@@ -349,6 +446,6 @@ fn a_bad_dt_is_refused() {
     let mut spec = world("arena-2x2.5", None).spec().clone();
     spec.run.dt = 0.07;
     let w = World::from_spec(spec, "test").unwrap();
-    let e = Simulation::new(&w, 1).unwrap_err().to_string();
+    let e = Simulation::new(&scenario(&w, 1)).unwrap_err().to_string();
     assert!(e.contains("run.dt = 0.07"), "{e}");
 }

@@ -196,7 +196,12 @@ impl World {
                 .random_robots
                 .as_ref()
                 .map_or(0, |r| u64::from(r.count));
-        validate::faults(map, &spec, u32::try_from(robots).unwrap_or(u32::MAX))?;
+        validate::faults(
+            map,
+            &spec,
+            &terrain,
+            u32::try_from(robots).unwrap_or(u32::MAX),
+        )?;
         let patches = PatchGrid::new(&terrain, &spec.coverage, body, &listed);
         if patches.counts().coverable == 0 {
             return Err(map.invalid(

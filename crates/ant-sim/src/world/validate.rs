@@ -4,8 +4,10 @@
 
 use super::Body;
 use super::error::{SourceMap, WorldError};
-use super::schema::{Boundary, FaultSpec, Rect, SCHEMA_VERSION, TriggerSpec, Wall, WorldSpec};
+use super::schema::{Boundary, Rect, SCHEMA_VERSION, Wall, WorldSpec};
 use super::terrain::{Terrain, WallSource};
+use crate::fault::{self, FaultLimits};
+use crate::field::{self, FieldError};
 use crate::geometry::{OrientedRect, Point, Pose, Segment, polygon_signed_area2};
 use crate::trail::{Bounds, TrailError, TrailRaster};
 
@@ -19,41 +21,20 @@ pub(crate) const MAX_PATCHES: u64 = 50_000_000;
 type Result<T> = std::result::Result<T, WorldError>;
 
 fn finite(map: &SourceMap<'_>, path: &str, v: f64) -> Result<f64> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        // Spelt as TOML spells them (`nan`, `inf`), not as Rust prints them.
-        let spelt = if v.is_nan() {
-            "nan".to_owned()
-        } else {
-            format!("{v}").to_lowercase()
-        };
-        Err(map.invalid(path, format!("{path} = {spelt} is not a finite number")))
-    }
+    field::finite(path, v).map_err(|e| at(map, e))
 }
 
 fn positive(map: &SourceMap<'_>, path: &str, v: f64, unit: &str) -> Result<f64> {
-    finite(map, path, v)?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err(map.invalid(
-            path,
-            format!("{path} = {v} is out of range: expected > 0 {unit}"),
-        ))
-    }
+    field::positive(path, v, unit).map_err(|e| at(map, e))
 }
 
 fn non_negative(map: &SourceMap<'_>, path: &str, v: f64, unit: &str) -> Result<f64> {
-    finite(map, path, v)?;
-    if v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(map.invalid(
-            path,
-            format!("{path} = {v} is out of range: expected ≥ 0 {unit}"),
-        ))
-    }
+    field::non_negative(path, v, unit).map_err(|e| at(map, e))
+}
+
+/// A span-free field error placed at its field's line.
+fn at(map: &SourceMap<'_>, e: FieldError) -> WorldError {
+    map.invalid(e.path, e.message)
 }
 
 fn point(map: &SourceMap<'_>, path: &str, p: [f64; 2]) -> Result<Point> {
@@ -409,46 +390,6 @@ pub(crate) fn parameters(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrai
     Ok(())
 }
 
-fn trigger(map: &SourceMap<'_>, path: &str, at: &TriggerSpec) -> Result<()> {
-    let ap = format!("{path}.at");
-    match (at.time, at.covered) {
-        (Some(_), Some(_)) => Err(map.invalid(
-            &ap,
-            format!("{ap} gives both time and covered: expected exactly one"),
-        )),
-        (Some(t), None) => {
-            non_negative(map, &format!("{ap}.time"), t, "seconds")?;
-            if at.coverage.is_some() {
-                return Err(map.invalid(
-                    format!("{ap}.coverage"),
-                    format!("{ap}.coverage only applies with covered: remove it or use covered"),
-                ));
-            }
-            Ok(())
-        }
-        (None, Some(f)) => {
-            let fp = format!("{ap}.covered");
-            finite(map, &fp, f)?;
-            if !(f > 0.0 && f <= 1.0) {
-                return Err(map.invalid(
-                    &fp,
-                    format!("{fp} = {f} is out of range: expected 0 < covered ≤ 1"),
-                ));
-            }
-            if at.coverage == Some(0) {
-                return Err(map.invalid(
-                    format!("{ap}.coverage"),
-                    format!(
-                        "{ap}.coverage = 0 is out of range: expected ≥ 1 (1 = the first coverage)"
-                    ),
-                ));
-            }
-            Ok(())
-        }
-        (None, None) => Ok(()), // at time 0
-    }
-}
-
 /// A parameter error of an embedded table (`[robot]`, `[controller]`), at its path.
 fn core_error(map: &SourceMap<'_>, table: &str, e: ant_core::CoreError) -> WorldError {
     match e {
@@ -505,13 +446,18 @@ pub(crate) fn embedded(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrain)
 }
 
 /// Checks the fault schedule against the number of robots.
-pub(crate) fn faults(map: &SourceMap<'_>, spec: &WorldSpec, robots: u32) -> Result<()> {
-    let robot_ok = |path: String, r: u32| {
+pub(crate) fn faults(
+    map: &SourceMap<'_>,
+    spec: &WorldSpec,
+    terrain: &Terrain,
+    robots: u32,
+) -> Result<()> {
+    let robot_ok = |path: &str, r: u32| {
         if r < robots {
             Ok(())
         } else {
-            Err(map.invalid(
-                &path,
+            Err(FieldError::new(
+                path,
                 format!(
                     "{path} = {r} names a robot that does not exist: expected 0..={} (the world has {robots} robot{})",
                     robots.saturating_sub(1),
@@ -520,88 +466,9 @@ pub(crate) fn faults(map: &SourceMap<'_>, spec: &WorldSpec, robots: u32) -> Resu
             ))
         }
     };
+    let limits = FaultLimits::of(terrain);
     for (i, f) in spec.faults.iter().enumerate() {
-        let path = format!("faults[{i}]");
-        match f {
-            FaultSpec::Kidnap {
-                at,
-                robot,
-                distance,
-                direction,
-            } => {
-                trigger(map, &path, at)?;
-                robot_ok(format!("{path}.robot"), *robot)?;
-                positive(map, &format!("{path}.distance"), *distance, "metres")?;
-                if let Some(d) = direction {
-                    finite(map, &format!("{path}.direction"), *d)?;
-                }
-            }
-            FaultSpec::Erase {
-                at,
-                count,
-                width,
-                height,
-                ..
-            } => {
-                trigger(map, &path, at)?;
-                if *count == 0 {
-                    return Err(map.invalid(
-                        format!("{path}.count"),
-                        format!("{path}.count = 0 is out of range: expected ≥ 1"),
-                    ));
-                }
-                positive(map, &format!("{path}.width"), *width, "metres")?;
-                positive(map, &format!("{path}.height"), *height, "metres")?;
-            }
-            FaultSpec::FaintPen { at, robot, ink } => {
-                trigger(map, &path, at)?;
-                if let Some(r) = robot {
-                    robot_ok(format!("{path}.robot"), *r)?;
-                }
-                if let Some(ink) = ink {
-                    let ip = format!("{path}.ink");
-                    finite(map, &ip, *ink)?;
-                    if !(*ink > 0.0 && *ink <= 1.0) {
-                        return Err(map.invalid(
-                            &ip,
-                            format!(
-                                "{ip} = {ink} is out of range: expected 0 < ink ≤ 1 (the pen's ink level; 1 = a fresh pen)"
-                            ),
-                        ));
-                    }
-                }
-            }
-            FaultSpec::Fail { at, robot } => {
-                trigger(map, &path, at)?;
-                robot_ok(format!("{path}.robot"), *robot)?;
-            }
-            FaultSpec::SensorNoise {
-                at,
-                robot,
-                sigma,
-                dropout,
-            } => {
-                trigger(map, &path, at)?;
-                if let Some(r) = robot {
-                    robot_ok(format!("{path}.robot"), *r)?;
-                }
-                non_negative(map, &format!("{path}.sigma"), *sigma, "metres")?;
-                let dp = format!("{path}.dropout");
-                finite(map, &dp, *dropout)?;
-                if !(0.0..=1.0).contains(dropout) {
-                    return Err(map.invalid(
-                        &dp,
-                        format!("{dp} = {dropout} is out of range: expected 0 ≤ dropout ≤ 1"),
-                    ));
-                }
-                if *sigma == 0.0 && *dropout == 0.0 {
-                    return Err(map.invalid(
-                        &path,
-                        format!("{path}: sigma and dropout are both 0, so the fault does nothing: expected sigma > 0 or dropout > 0"),
-                    ));
-                }
-            }
-        }
+        fault::check(f, &format!("faults[{i}]"), limits, &robot_ok).map_err(|e| at(map, e))?;
     }
     Ok(())
 }

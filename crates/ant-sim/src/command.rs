@@ -1,0 +1,146 @@
+//! Every run-time change as plain data: a [`Command`].
+//! [`Simulation::apply`](crate::sim::Simulation::apply) is the only way
+//! to change a running simulation; each applied command becomes an event
+//! ([`EventKind::Command`](crate::sim::EventKind::Command)) with its step, so a run is its
+//! [`Scenario`](crate::scenario::Scenario) plus the commands in its events, and replaying
+//! them at their steps rebuilds it exactly.
+//!
+//! Commands are checked before anything changes, with the same ranges as the world file
+//! ([`crate::fault::check`]); a refused command changes nothing and leaves no event.
+//!
+//! ```
+//! use ant_sim::command::Command;
+//! let c: Command = serde_json::from_str(r#"{"command": "set_speed_factor", "factor": 0.5}"#).unwrap();
+//! assert_eq!(c, Command::SetSpeedFactor { factor: 0.5 });
+//! ```
+
+use ant_core::controller::PebblesParams;
+use serde::{Deserialize, Serialize};
+
+use crate::field::FieldError;
+use crate::sim::RobotId;
+use crate::world::schema::{ControllerKind, FaultSpec, RobotStart};
+
+/// Fastest speed factor a command may set (robots 10 times as fast as commanded).
+pub const MAX_SPEED_FACTOR: f64 = 10.0;
+
+/// One run-time change.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "command", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Command {
+    /// Apply a fault now (its trigger is ignored).
+    InjectFault {
+        /// The fault.
+        fault: FaultSpec,
+    },
+    /// Schedule a fault for its own trigger (a time or a covered fraction).
+    ScheduleFault {
+        /// The fault.
+        fault: FaultSpec,
+    },
+    /// Add a robot at a pose (heading in degrees, as in world files), or at a random
+    /// free pose among the reachable ones when `at` is omitted.
+    AddRobot {
+        /// Where; omitted = a random free pose.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<RobotStart>,
+    },
+    /// Remove a robot; its trails stay.
+    RemoveRobot {
+        /// Which robot.
+        robot: u32,
+    },
+    /// Scale every robot's track speeds (0 ..= [`MAX_SPEED_FACTOR`]; 1 = as commanded).
+    SetSpeedFactor {
+        /// The factor.
+        factor: f64,
+    },
+    /// Give one robot (or every robot) another controller from its next control tick,
+    /// with the run's controller parameters or with `params`. The IR layout and the
+    /// command-to-tracks mapping stay the run's.
+    SetController {
+        /// Which robot; omitted = every robot in the run.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        robot: Option<u32>,
+        /// The controller.
+        controller: ControllerKind,
+        /// Its parameters; omitted = the run's `[controller]` table.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        params: Option<Box<PebblesParams>>,
+    },
+    /// Set every trail cell of every raster to `darkness` (0 ..= 1): 1 saturates the
+    /// terrain, as the paper did to measure a random walk's cover time; 0 clears it.
+    FillTrails {
+        /// The darkness.
+        darkness: f64,
+    },
+}
+
+impl std::fmt::Display for Command {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::InjectFault { fault } => {
+                write!(f, "inject {}", crate::sim::fault_name(fault))
+            }
+            Self::ScheduleFault { fault } => {
+                write!(f, "schedule {}", crate::sim::fault_name(fault))
+            }
+            Self::AddRobot { at: Some(p) } => {
+                write!(
+                    f,
+                    "add a robot at ({}, {}), heading {}°",
+                    p.x, p.y, p.heading
+                )
+            }
+            Self::AddRobot { at: None } => write!(f, "add a robot at a random free pose"),
+            Self::RemoveRobot { robot } => write!(f, "remove robot {robot}"),
+            Self::SetSpeedFactor { factor } => write!(f, "speed factor {factor}"),
+            Self::SetController {
+                robot, controller, ..
+            } => {
+                let kind = match controller {
+                    ControllerKind::Pebbles => "pebbles",
+                    ControllerKind::NoTrails => "no-trails",
+                };
+                match robot {
+                    Some(r) => write!(f, "robot {r} controller {kind}"),
+                    None => write!(f, "every robot's controller {kind}"),
+                }
+            }
+            Self::FillTrails { darkness } => write!(f, "fill trails to darkness {darkness}"),
+        }
+    }
+}
+
+/// What an applied command did, beyond its event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Applied {
+    /// The change is made.
+    Done,
+    /// A robot was added, with this id.
+    RobotAdded(RobotId),
+    /// The fault waits for its trigger.
+    Scheduled,
+    /// The fault was applied now, or skipped (see its event).
+    FaultApplied {
+        /// Whether it was skipped (no free pose for a kidnap, nothing to erase).
+        skipped: bool,
+    },
+}
+
+/// Why a command was refused (nothing changed).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CommandError {
+    /// A field is out of its range.
+    #[error("{0}")]
+    Field(#[from] FieldError),
+    /// No robot has this id (never existed or was removed).
+    #[error("no robot {0}: expected the id of a robot in the run")]
+    UnknownRobot(u32),
+    /// A pose given for a new robot is not free, or no free pose was found.
+    #[error("{0}")]
+    NoFreePose(String),
+    /// Controller parameters out of range.
+    #[error("{0}")]
+    Params(String),
+}
