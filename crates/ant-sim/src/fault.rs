@@ -204,9 +204,10 @@ pub fn check(
                 return Err(FieldError::new(
                     &cp,
                     format!(
-                        "{cp} = {count} sheets of {width} × {height} m cover {area:.1} m²: \
+                        "{cp} = {count} sheets of {width} × {height} m cover {} m²: \
                          expected at most {MAX_ERASE_AREA_FACTOR} times the terrain's \
-                         bounding box ({most:.1} m²)"
+                         bounding box ({most:.1} m²)",
+                        field::short(area)
                     ),
                 ));
             }

@@ -23,6 +23,17 @@ impl FieldError {
     }
 }
 
+/// `v` as a user would write it: plain for everyday magnitudes, in exponent form
+/// (`1e300`, `2.5e-9`) when plain digits would run long.
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// `Ok(v)` if `v` is finite.
 pub fn finite(path: &str, v: f64) -> Result<f64, FieldError> {
     if v.is_finite() {
@@ -49,7 +60,7 @@ pub fn positive(path: &str, v: f64, unit: &str) -> Result<f64, FieldError> {
     } else {
         Err(FieldError::new(
             path,
-            format!("{path} = {v} is out of range: expected > 0 {unit}"),
+            format!("{path} = {} is out of range: expected > 0 {unit}", short(v)),
         ))
     }
 }
@@ -62,7 +73,7 @@ pub fn non_negative(path: &str, v: f64, unit: &str) -> Result<f64, FieldError> {
     } else {
         Err(FieldError::new(
             path,
-            format!("{path} = {v} is out of range: expected ≥ 0 {unit}"),
+            format!("{path} = {} is out of range: expected ≥ 0 {unit}", short(v)),
         ))
     }
 }
@@ -75,7 +86,10 @@ pub fn at_most(path: &str, v: f64, max: f64, what: &str) -> Result<f64, FieldErr
     } else {
         Err(FieldError::new(
             path,
-            format!("{path} = {v} is out of range: expected ≤ {max:.3} ({what})"),
+            format!(
+                "{path} = {} is out of range: expected ≤ {max:.3} ({what})",
+                short(v)
+            ),
         ))
     }
 }
@@ -103,6 +117,10 @@ mod tests {
         );
         assert!(non_negative("t", -1.0, "s").is_err());
         assert_eq!(non_negative("t", 0.0, "s"), Ok(0.0));
+        assert_eq!(short(1e300), "1e300");
+        assert_eq!(short(-2.5e-9), "-2.5e-9");
+        assert_eq!(short(123456.5), "123456.5");
+        assert_eq!(short(0.0), "0");
         let e = at_most("d", 9.0, 3.2, "the terrain's diagonal").unwrap_err();
         assert_eq!(e.path, "d");
         assert!(

@@ -377,6 +377,29 @@ fn faults_naming_missing_robots_or_bad_triggers() {
     );
 }
 
+/// The same ranges as run-time commands: a kidnap farther than the terrain's diagonal,
+/// sheets larger than the terrain or too many of them are refused at the field's line.
+#[test]
+fn faults_that_cannot_fit_the_terrain() {
+    let text = format!("{ARENA}[[faults]]\nkind = \"kidnap\"\nrobot = 0\ndistance = 50\n");
+    expect(
+        &text,
+        18,
+        &[
+            "faults[0].distance = 50 is out of range",
+            "≤ 3.202 (the terrain's diagonal)",
+        ],
+    );
+    let text = format!("{ARENA}[[faults]]\nkind = \"erase\"\nwidth = 1e12\n");
+    expect(&text, 17, &["faults[0].width = 1e12 is out of range"]);
+    let text = format!("{ARENA}[[faults]]\nkind = \"erase\"\ncount = 4000000000\n");
+    expect(
+        &text,
+        17,
+        &["faults[0].count = 4000000000 is out of range", "1..=1000"],
+    );
+}
+
 #[test]
 fn nothing_left_to_cover() {
     let text = format!("{ARENA}[coverage]\nwall_margin = 1.5\n");

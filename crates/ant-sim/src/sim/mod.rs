@@ -78,12 +78,14 @@ mod error;
 mod event;
 mod faults;
 mod recorder;
+mod replay;
 mod run;
 
 pub use error::SimError;
 pub use event::{Event, EventKind};
 pub(crate) use event::{EventLog, fault_name};
 pub use recorder::{ChannelRecorder, FractionSampler, Recorder};
+pub use replay::{ReplayError, recorded_commands};
 pub use run::{StopReason, Until};
 
 /// Travel, in patches, after which a robot sweeps the patches it has moved onto.

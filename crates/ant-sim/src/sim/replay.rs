@@ -1,0 +1,86 @@
+//! Rebuilding a run from what it was given: its [`Scenario`] and the commands recorded in
+//! its events, applied again at their steps.
+
+use super::{Event, EventKind, Recorder, Simulation};
+use crate::command::{Command, CommandError};
+use crate::scenario::Scenario;
+
+/// The commands of a run as its events recorded them: `(step, command)`, in order.
+pub fn recorded_commands(events: &[Event]) -> Vec<(u64, Command)> {
+    events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            EventKind::Command { command } => Some((e.step, command.clone())),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Why a replay could not be carried out.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The scenario does not build.
+    #[error(transparent)]
+    Build(#[from] super::SimError),
+    /// A command is listed before the one ahead of it.
+    #[error(
+        "command {index} is at step {step}, before the step of the one ahead of it ({previous})"
+    )]
+    OutOfOrder {
+        /// Its index in the list.
+        index: usize,
+        /// Its step.
+        step: u64,
+        /// The step of the command before it.
+        previous: u64,
+    },
+    /// A command the run took is refused now: the log does not belong to this scenario.
+    #[error("command {index} at step {step} is refused: {source}")]
+    Refused {
+        /// Its index in the list.
+        index: usize,
+        /// Its step.
+        step: u64,
+        /// Why.
+        source: CommandError,
+    },
+}
+
+impl Simulation {
+    /// The run of `scenario` with `commands` applied at their steps, stepped to step
+    /// `steps` (or to the last command's step, if later); `recorder` sees every step and
+    /// event, as in the first run.
+    pub fn replay<R: Recorder>(
+        scenario: &Scenario,
+        commands: &[(u64, Command)],
+        steps: u64,
+        recorder: &mut R,
+    ) -> Result<Self, ReplayError> {
+        let mut sim = Self::new(scenario)?;
+        let mut previous = 0;
+        for (index, (step, command)) in commands.iter().enumerate() {
+            if *step < previous {
+                return Err(ReplayError::OutOfOrder {
+                    index,
+                    step: *step,
+                    previous,
+                });
+            }
+            previous = *step;
+            while sim.steps() < *step {
+                sim.step_with(recorder);
+            }
+            sim.apply(command.clone())
+                .map_err(|source| ReplayError::Refused {
+                    index,
+                    step: *step,
+                    source,
+                })?;
+        }
+        while sim.steps() < steps {
+            sim.step_with(recorder);
+        }
+        sim.show_events(recorder);
+        Ok(sim)
+    }
+}

@@ -1,0 +1,319 @@
+//! A run is its scenario plus its commands: a random scenario driven by a random sequence
+//! of commands at random steps, rebuilt from the scenario and the commands its events
+//! recorded, gives bit-identical poses, coverage, trails and events. And every command
+//! with a field out of range is refused, naming the field, without changing the run.
+
+use ant_sim::command::{Command, CommandError};
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::{Simulation, recorded_commands};
+use ant_sim::world::World;
+use ant_sim::world::schema::{ControllerKind, EraseOver, FaultSpec, RobotStart, TriggerSpec};
+use proptest::prelude::*;
+
+/// A bundled world with a 0.1 s step (the tests run unoptimised) and `robots` robots.
+fn world(name: &str, robots: u32) -> World {
+    let w = World::bundled(name)
+        .unwrap()
+        .with_robot_count(robots)
+        .unwrap();
+    let mut spec = w.spec().clone();
+    spec.run.dt = 0.1;
+    World::from_spec(spec, name).unwrap()
+}
+
+/// Everything a run's state is compared on, as bits.
+fn digest(sim: &Simulation) -> (Vec<[u64; 3]>, Vec<u32>, Vec<u64>, u64) {
+    let poses = sim
+        .poses()
+        .map(|(_, p)| [p.x.to_bits(), p.y.to_bits(), p.heading.to_bits()])
+        .collect();
+    let t = sim.trail();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for r in 0..t.rows() {
+        for c in 0..t.cols() {
+            h = (h ^ u64::from(t.cell(r, c).to_bits())).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    let times = sim
+        .coverage()
+        .cover_times()
+        .iter()
+        .map(|t| t.to_bits())
+        .collect();
+    (poses, sim.coverage().visits().to_vec(), times, h)
+}
+
+fn now() -> TriggerSpec {
+    TriggerSpec::default()
+}
+
+/// A command of each kind from a few drawn numbers (some refused at run time, e.g. a
+/// removed robot's id, which the run then simply does not record).
+fn command(kind: u8, robot: u32, x: f64, y: f64) -> Command {
+    match kind % 9 {
+        0 => Command::InjectFault {
+            fault: FaultSpec::Kidnap {
+                at: now(),
+                robot,
+                distance: 0.5 + x,
+                direction: None,
+            },
+        },
+        1 => Command::InjectFault {
+            fault: FaultSpec::Erase {
+                at: now(),
+                count: 1 + robot,
+                width: 0.15,
+                height: 0.2,
+                over: EraseOver::Anywhere,
+            },
+        },
+        2 => Command::ScheduleFault {
+            fault: FaultSpec::FaintPen {
+                at: TriggerSpec {
+                    time: Some(10.0 * x),
+                    covered: None,
+                    coverage: None,
+                },
+                robot: None,
+                ink: Some(0.3),
+            },
+        },
+        3 => Command::AddRobot { at: None },
+        4 => Command::AddRobot {
+            at: Some(RobotStart {
+                x: 0.5 + 2.0 * x,
+                y: 0.5 + 2.0 * y,
+                heading: 90.0 * x,
+            }),
+        },
+        5 => Command::RemoveRobot { robot },
+        6 => Command::SetSpeedFactor { factor: 2.0 * x },
+        7 => Command::SetController {
+            robot: Some(robot),
+            controller: if x < 0.5 {
+                ControllerKind::NoTrails
+            } else {
+                ControllerKind::Pebbles
+            },
+            params: None,
+        },
+        _ => Command::FillTrails { darkness: y },
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 10,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x7e91a),
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn replaying_the_recorded_commands_rebuilds_the_run(
+        which in 0usize..3,
+        robots in 1u32..3,
+        seed in 0u64..1_000_000,
+        trial in 0u64..4,
+        commands in proptest::collection::vec(
+            (0u64..400, any::<u8>(), 0u32..3, 0.0f64..1.0, 0.0f64..1.0), 0..12),
+    ) {
+        let name = ["arena-2x2.5", "arena-3x4.5", "l-room"][which];
+        let scenario = Scenario::new(world(name, robots), seed, trial);
+        let mut plan: Vec<(u64, Command)> = commands
+            .iter()
+            .map(|&(s, k, r, x, y)| (s, command(k, r, x, y)))
+            .collect();
+        plan.sort_by_key(|c| c.0);
+        let steps = 450;
+        let mut first = Simulation::new(&scenario).unwrap();
+        let mut next = 0;
+        while first.steps() < steps {
+            while next < plan.len() && plan[next].0 == first.steps() {
+                // Refused commands leave no event and change nothing.
+                let _ = first.apply(plan[next].1.clone());
+                next += 1;
+            }
+            first.step();
+        }
+        let recorded = recorded_commands(first.events());
+        let again = Simulation::replay(&scenario, &recorded, steps, &mut ()).unwrap();
+        prop_assert_eq!(digest(&first), digest(&again));
+        prop_assert_eq!(first.events(), again.events());
+        // And through the scenario's JSON, as a log would carry it.
+        let read = Scenario::from_json(&scenario.to_json().unwrap()).unwrap();
+        let third = Simulation::replay(&read, &recorded, steps, &mut ()).unwrap();
+        prop_assert_eq!(digest(&first), digest(&third));
+    }
+}
+
+#[test]
+fn an_edited_scenario_does_not_replay_the_same() {
+    let scenario = Scenario::new(world("arena-2x2.5", 1), 3, 0);
+    let mut sim = Simulation::new(&scenario).unwrap();
+    for _ in 0..100 {
+        sim.step();
+    }
+    sim.apply(Command::SetSpeedFactor { factor: 0.5 }).unwrap();
+    for _ in 0..100 {
+        sim.step();
+    }
+    let recorded = recorded_commands(sim.events());
+    let mut spec = scenario.world().spec().clone();
+    spec.robot.track_slip = 0.1;
+    let edited = Scenario::new(World::from_spec(spec, "edited").unwrap(), 3, 0);
+    let other = Simulation::replay(&edited, &recorded, 200, &mut ()).unwrap();
+    assert_ne!(digest(&sim), digest(&other));
+    let late = vec![(5, recorded[0].1.clone()), (1, recorded[0].1.clone())];
+    assert!(Simulation::replay(&scenario, &late, 10, &mut ()).is_err());
+}
+
+/// Every command with an out-of-range or non-finite field is refused with the field's
+/// name and its range, and nothing changes; huge counts allocate nothing.
+#[test]
+fn out_of_range_commands_are_refused_naming_the_field() {
+    let scenario = Scenario::new(world("arena-2x2.5", 1), 1, 0);
+    let mut sim = Simulation::new(&scenario).unwrap();
+    for _ in 0..50 {
+        sim.step();
+    }
+    let erase = |count, width, height| Command::InjectFault {
+        fault: FaultSpec::Erase {
+            at: now(),
+            count,
+            width,
+            height,
+            over: EraseOver::Covered,
+        },
+    };
+    let kidnap = |distance, direction| Command::InjectFault {
+        fault: FaultSpec::Kidnap {
+            at: now(),
+            robot: 0,
+            distance,
+            direction,
+        },
+    };
+    let at = |time, covered| TriggerSpec {
+        time,
+        covered,
+        coverage: None,
+    };
+    let cases: Vec<(Command, &str)> = vec![
+        (erase(u32::MAX, 0.15, 0.2), "fault.count = 4294967295"),
+        (erase(0, 0.15, 0.2), "fault.count = 0"),
+        (erase(1000, 2.0, 2.0), "fault.count = 1000 sheets"),
+        (erase(3, 1e9, 0.2), "fault.width = 1e9"),
+        (erase(3, 0.15, f64::NAN), "fault.height = nan"),
+        (erase(3, -0.15, 0.2), "fault.width = -0.15"),
+        (kidnap(1e300, None), "fault.distance = 1e300"),
+        (kidnap(f64::INFINITY, None), "fault.distance = inf"),
+        (kidnap(1.0, Some(f64::NAN)), "fault.direction = nan"),
+        (
+            Command::InjectFault {
+                fault: FaultSpec::Fail {
+                    at: now(),
+                    robot: 7,
+                },
+            },
+            "fault.robot = 7",
+        ),
+        (
+            Command::ScheduleFault {
+                fault: FaultSpec::Fail {
+                    at: at(Some(-1.0), None),
+                    robot: 0,
+                },
+            },
+            "fault.at.time = -1",
+        ),
+        (
+            Command::ScheduleFault {
+                fault: FaultSpec::Fail {
+                    at: at(None, Some(1.5)),
+                    robot: 0,
+                },
+            },
+            "fault.at.covered = 1.5",
+        ),
+        (
+            Command::InjectFault {
+                fault: FaultSpec::SensorNoise {
+                    at: now(),
+                    robot: None,
+                    sigma: 0.0,
+                    dropout: 2.0,
+                },
+            },
+            "fault.dropout = 2",
+        ),
+        (
+            Command::InjectFault {
+                fault: FaultSpec::FaintPen {
+                    at: now(),
+                    robot: None,
+                    ink: Some(0.0),
+                },
+            },
+            "fault.ink = 0",
+        ),
+        (
+            Command::AddRobot {
+                at: Some(RobotStart {
+                    x: f64::NAN,
+                    y: 1.0,
+                    heading: 0.0,
+                }),
+            },
+            "at.x = nan",
+        ),
+        (Command::RemoveRobot { robot: 3 }, "robot = 3"),
+        (Command::SetSpeedFactor { factor: 11.0 }, "factor = 11"),
+        (Command::SetSpeedFactor { factor: -0.1 }, "factor = -0.1"),
+        (Command::FillTrails { darkness: 1.5 }, "darkness = 1.5"),
+        (
+            Command::FillTrails {
+                darkness: f64::NEG_INFINITY,
+            },
+            "darkness = -inf",
+        ),
+    ];
+    let before = digest(&sim);
+    let events = sim.events().len();
+    for (c, named) in cases {
+        let e = sim.apply(c.clone()).unwrap_err();
+        let text = e.to_string();
+        assert!(text.starts_with(named), "{c:?}: {text}");
+        assert!(
+            matches!(e, CommandError::Field(_)) || text.contains("expected"),
+            "{text}"
+        );
+        assert!(
+            text.contains("expected") || text.contains("not a finite number"),
+            "{text}"
+        );
+    }
+    assert_eq!(digest(&sim), before);
+    assert_eq!(sim.events().len(), events);
+}
+
+/// Commands read from JSON as a server or a log would get them.
+#[test]
+fn commands_read_from_json_and_unknown_fields_are_refused() {
+    let c: Command = serde_json::from_str(
+        r#"{"command": "inject_fault", "fault": {"kind": "erase", "count": 2}}"#,
+    )
+    .unwrap();
+    assert!(matches!(
+        c,
+        Command::InjectFault {
+            fault: FaultSpec::Erase { count: 2, .. }
+        }
+    ));
+    assert!(
+        serde_json::from_str::<Command>(r#"{"command": "set_speed_factor", "factr": 1}"#).is_err()
+    );
+    assert!(serde_json::from_str::<Command>(r#"{"command": "launch"}"#).is_err());
+    let round = serde_json::to_string(&c).unwrap();
+    assert_eq!(serde_json::from_str::<Command>(&round).unwrap(), c);
+}
