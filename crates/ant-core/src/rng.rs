@@ -53,9 +53,11 @@ pub fn stream(seed: u64, purpose: Purpose) -> Rng {
     Rng::seed_from_u64(splitmix64(seed ^ splitmix64(purpose as u64)))
 }
 
-/// A uniform integer in `0..n` (`n > 0`), by Lemire's multiply-shift; the tiny bias
-/// (below 2^-32 · n) is irrelevant for the n ≤ 8 choices of grid rules and avoids a
-/// division in the hot loop.
+/// A uniform integer in `0..n` (`n > 0`), by Lemire's multiply-shift on the top 32 bits
+/// of one draw, without a division. Each value's probability is off by at most 2^-32,
+/// i.e. by at most `n · 2^-32` relative to 1/n: below 2·10^-9 for the ≤ 8 choices of grid
+/// rules, and below 10^-4 for the patch counts (up to a few 10^5 on the factory floor)
+/// that placement and erase faults draw from.
 #[inline(always)]
 pub fn below(rng: &mut Rng, n: u32) -> u32 {
     debug_assert!(n > 0);

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 /// Pebbles' size as 41 cm; a tracked base is longer than wide, so that is the length.
 pub const DEFAULT_LENGTH: f64 = 0.41;
 /// Default body width across the tracks, metres: about 30 cm from the photographs
-/// (paper Figure 2) and the design brief's 0.30 × 0.41 m footprint.
+/// (paper Figure 2), which with the 41 cm length gives a 0.30 × 0.41 m footprint.
 pub const DEFAULT_WIDTH: f64 = 0.30;
 /// Default corner radius of the footprint, metres. Pebbles' corners are rounded; a sharp
 /// rectangle pushed flat into a wall by the solver cannot turn away, a rounded one can.

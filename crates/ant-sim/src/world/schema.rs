@@ -18,7 +18,7 @@ use crate::trail::TrailParams;
 /// instead of a confusing unknown-field error.
 pub const SCHEMA_VERSION: u32 = 1;
 
-/// Default coverage patch size, metres: the 5 cm squares of the brief. The paper does not
+/// Default coverage patch size, metres: 5 cm squares. The paper does not
 /// say how it measured "swept at least once" (section VI-A); 5 cm is a sixth of the body's
 /// width, fine enough that the covered fraction is not quantised visibly in Fig. 7's curve
 /// and coarse enough (2 000 patches in the 2 × 2.5 m arena) to stay cheap.
