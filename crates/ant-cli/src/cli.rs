@@ -34,6 +34,62 @@ pub enum Command {
     /// Fit the k of modified node counting whose cover-time peak comes at the coverage
     /// index where a physics `saturation` run peaked (the paper chose k = 170 by hand).
     Calibrate(CalibrateArgs),
+    /// Summarise an MCAP log of `antcov sim --log`: world, robots, seed, version, simulated
+    /// duration, coverages and their cover times, faults, messages per topic.
+    Info(InfoArgs),
+    /// Rebuild a logged run from the scenario and commands its MCAP log embeds: check it is
+    /// identical (--verify), or write the rebuilt run's log (--log).
+    Replay(ReplayArgs),
+}
+
+/// `antcov info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The MCAP log.
+    pub log: PathBuf,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `antcov replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The MCAP log of the run to rebuild.
+    pub log: PathBuf,
+    /// Check that the rebuilt run logs exactly the same messages; on a difference, say at
+    /// which step, on which topic, and exit 1.
+    #[arg(long)]
+    pub verify: bool,
+    /// Write the rebuilt run's log here (byte-identical to the original for an identical
+    /// run).
+    #[arg(long = "log", value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Overwrite the --log file if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Logging flags of `antcov sim`.
+#[derive(Debug, Args, Clone)]
+pub struct LogArgs {
+    /// Write the first trial as an MCAP log that opens in Foxglove (robots, walls, trails,
+    /// coverage, sensor readings, events; simulated time), replayable with `antcov replay`.
+    /// An existing file is never overwritten without --force. Ctrl-C or SIGTERM stops the
+    /// run and finishes the log.
+    #[arg(long = "log", value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// Topics to log, comma-separated: scene, tf, trail, coverage, readings, fraction,
+    /// events (default: all; the event data replay needs is always logged).
+    #[arg(long, value_delimiter = ',', requires = "log")]
+    pub log_topics: Vec<String>,
+    /// Rates: `poses=HZ` (the /tf rate, default 5), `grids=SECONDS` (trail and coverage
+    /// grids, default 30), `scene=SECONDS` (walls and robot shapes, default 10); repeatable.
+    #[arg(long, value_name = "KEY=VALUE", requires = "log")]
+    pub log_rate: Vec<String>,
+    /// Overwrite the --log file if it exists.
+    #[arg(long, requires = "log")]
+    pub force: bool,
 }
 
 /// `antcov calibrate`.
@@ -137,6 +193,8 @@ pub struct SimArgs {
     pub set: Vec<Setting>,
     #[command(flatten)]
     pub trials: SimTrialArgs,
+    #[command(flatten)]
+    pub log: LogArgs,
 }
 
 /// `--controller`.

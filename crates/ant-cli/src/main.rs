@@ -12,6 +12,7 @@ mod cli;
 mod commands;
 mod error;
 mod experiments;
+mod mcap_log;
 mod progress;
 
 use std::process::ExitCode;

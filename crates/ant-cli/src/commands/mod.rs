@@ -5,6 +5,8 @@ pub mod check;
 mod coverage_table;
 pub mod experiment;
 pub mod grid;
+pub mod info;
+pub mod replay;
 pub mod sim;
 mod trace;
 
@@ -18,5 +20,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Check(args) => check::run(args),
         Command::Experiment(args) => experiment::run(args),
         Command::Calibrate(args) => calibrate::run(args),
+        Command::Info(args) => info::run(args),
+        Command::Replay(args) => replay::run(args),
     }
 }

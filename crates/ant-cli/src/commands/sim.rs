@@ -1,8 +1,10 @@
 //! `antcov sim WORLD`: the simulated Pebbles robots in a world, over seeded trials: cover
 //! times per coverage, covered fraction over time, stuck events.
 
-use std::io::Write;
+use std::fs::File;
+use std::io::{BufWriter, Write};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
@@ -14,24 +16,18 @@ use anyhow::Context;
 use serde::Serialize;
 
 use super::trace::Tracer;
-use crate::cli::{ControllerArg, MarkingsArg, SimArgs};
+use crate::cli::{ControllerArg, LogArgs, MarkingsArg, SimArgs};
 use crate::error::Usage;
+use crate::mcap_log::writer::LogFile;
+use crate::mcap_log::{LogOptions, McapLog, Topic};
 use crate::progress;
 
-/// The sampler, and the `--trace` file for the trial that writes one.
-struct Recorders {
-    sampler: FractionSampler,
-    trace: Option<Tracer>,
-}
+/// The `--log` file of the first trial, and its recorder.
+type TrialLog = (LogFile, McapLog<BufWriter<File>>);
 
-impl Recorder for Recorders {
-    fn on_step(&mut self, sim: &Simulation) {
-        self.sampler.on_step(sim);
-        if let Some(t) = &mut self.trace {
-            t.on_step(sim);
-        }
-    }
-}
+/// Set by Ctrl-C or SIGTERM while a `--log` is written: the run stops and the log is
+/// finished.
+static STOP: AtomicBool = AtomicBool::new(false);
 
 /// What one trial leaves behind.
 struct TrialResult {
@@ -119,12 +115,25 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     // One simulation up front reports impossible parameters before any thread starts.
     Simulation::new(&scenario).map_err(|e| Usage(format!("{}: {e}", world.origin())))?;
 
-    // The first trial writes the trace (a Mutex because trials run on worker threads).
+    // The first trial writes the trace and the log (a Mutex because trials run on worker
+    // threads).
     let tracer = match &args.trace {
         Some(path) => Some(Tracer::create(path, args.trace_every)?),
         None => None,
     };
     let tracer = Mutex::new(tracer);
+    let log = match &args.log.log {
+        Some(path) => {
+            let options = log_options(&args.log, scenario.world().spec().run.dt)?;
+            let (file, writer) = LogFile::create(path, args.log.force)?;
+            install_stop();
+            Some((file, McapLog::create(writer, &scenario, &options)?))
+        }
+        None => None,
+    };
+    let logging = log.is_some();
+    let log: Mutex<Option<TrialLog>> = Mutex::new(log);
+    let stop = if logging { stop.interrupt(&STOP) } else { stop };
 
     let bar = progress::bar(plan.trials, "sim");
     let started = Instant::now();
@@ -133,17 +142,34 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         &|| bar.inc(1),
         |trial| -> anyhow::Result<TrialResult> {
             let mut sim = Simulation::new(&scenario.with_trial(trial.index))?;
-            let trace = if trial.index == 0 {
-                tracer.lock().map_or(None, |mut t| t.take())
+            let (trace, log) = if trial.index == 0 {
+                (
+                    tracer.lock().map_or(None, |mut t| t.take()),
+                    log.lock().map_or(None, |mut l| l.take()),
+                )
             } else {
-                None
+                (None, None)
             };
-            let mut recorders = Recorders {
-                sampler: FractionSampler::new(args.sample_every, usize::MAX),
-                trace,
-            };
+            let (file, log) = log.unzip();
+            let mut recorders = (
+                (FractionSampler::new(args.sample_every, usize::MAX), trace),
+                log,
+            );
+            recorders.on_begin(&sim);
             let reason = sim.run(&stop, &mut recorders);
-            let Recorders { sampler, trace } = recorders;
+            let ((sampler, trace), log) = recorders;
+            if let (Some(file), Some(log)) = (file, log) {
+                let interrupted = reason == StopReason::Interrupted;
+                let writer = log.finish(&sim, &crate::mcap_log::writer::end_reason(reason))?;
+                let path = file.commit(writer)?;
+                if interrupted {
+                    anyhow::bail!(crate::error::Interrupted(format!(
+                        "stopped at {:.1} simulated s; the log {} is complete up to there",
+                        sim.time(),
+                        path.display()
+                    )));
+                }
+            }
             if let Some(t) = trace {
                 t.finish()
                     .map_err(|e| anyhow::anyhow!("--trace: cannot write: {e}"))?;
@@ -221,6 +247,66 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         print_table(&mut out, &report)?;
     }
     Ok(())
+}
+
+/// The `--log-topics` and `--log-rate` flags as log options, checked.
+fn log_options(args: &LogArgs, dt: f64) -> anyhow::Result<LogOptions> {
+    let mut o = LogOptions::default();
+    if !args.log_topics.is_empty() {
+        o.topics = args
+            .log_topics
+            .iter()
+            .map(|t| {
+                Topic::parse(t.trim()).ok_or_else(|| {
+                    Usage(format!(
+                        "--log-topics {t}: unknown topic: expected some of {}",
+                        Topic::ALL.map(Topic::key).join(", ")
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()?;
+    }
+    for r in &args.log_rate {
+        let (key, value) = r
+            .split_once('=')
+            .ok_or_else(|| Usage(format!("--log-rate {r}: expected KEY=VALUE")))?;
+        let v: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| Usage(format!("--log-rate {r}: {value} is not a number")))?;
+        let (field, lo, hi) = match key.trim() {
+            "poses" => (&mut o.poses_hz, 1e-3, 1.0 / dt),
+            "grids" => (&mut o.grid_every, dt, 1e6),
+            "scene" => (&mut o.scene_every, dt, 1e6),
+            _ => {
+                return Err(Usage(format!(
+                    "--log-rate {r}: unknown rate {key}: expected poses, grids or scene"
+                ))
+                .into());
+            }
+        };
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            return Err(Usage(format!(
+                "--log-rate {r}: {v} is out of range: expected {lo} to {hi}"
+            ))
+            .into());
+        }
+        *field = v;
+    }
+    Ok(o)
+}
+
+/// Ctrl-C and SIGTERM set [`STOP`]; a second one quits at once.
+fn install_stop() {
+    let installed = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nantcov: stopping; the log will be finished (again to quit at once)");
+    });
+    if let Err(e) = installed {
+        eprintln!("antcov: Ctrl-C will not stop cleanly: {e}");
+    }
 }
 
 fn controller_name(kind: ControllerKind) -> &'static str {

@@ -6,8 +6,11 @@ use std::sync::mpsc::{Sender, SyncSender, TrySendError};
 
 use super::{Event, Simulation};
 
-/// Watches a run: called after every step and for every event.
+/// Watches a run: called once before it starts, after every step and for every event.
 pub trait Recorder {
+    /// Once, before the first step and before any command is applied: whoever starts a
+    /// run calls it ([`Simulation::replay`] does), so a recorder can record the start.
+    fn on_begin(&mut self, _sim: &Simulation) {}
     /// After each physics step.
     fn on_step(&mut self, _sim: &Simulation) {}
     /// When an event happens (it is also kept in [`Simulation::events`]).
@@ -17,6 +20,9 @@ pub trait Recorder {
 impl Recorder for () {}
 
 impl<R: Recorder + ?Sized> Recorder for &mut R {
+    fn on_begin(&mut self, sim: &Simulation) {
+        (**self).on_begin(sim);
+    }
     fn on_step(&mut self, sim: &Simulation) {
         (**self).on_step(sim);
     }
@@ -26,6 +32,10 @@ impl<R: Recorder + ?Sized> Recorder for &mut R {
 }
 
 impl<A: Recorder, B: Recorder> Recorder for (A, B) {
+    fn on_begin(&mut self, sim: &Simulation) {
+        self.0.on_begin(sim);
+        self.1.on_begin(sim);
+    }
     fn on_step(&mut self, sim: &Simulation) {
         self.0.on_step(sim);
         self.1.on_step(sim);
@@ -37,6 +47,11 @@ impl<A: Recorder, B: Recorder> Recorder for (A, B) {
 }
 
 impl<R: Recorder> Recorder for Option<R> {
+    fn on_begin(&mut self, sim: &Simulation) {
+        if let Some(r) = self {
+            r.on_begin(sim);
+        }
+    }
     fn on_step(&mut self, sim: &Simulation) {
         if let Some(r) = self {
             r.on_step(sim);

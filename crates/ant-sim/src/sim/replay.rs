@@ -57,6 +57,7 @@ impl Simulation {
         recorder: &mut R,
     ) -> Result<Self, ReplayError> {
         let mut sim = Self::new(scenario)?;
+        recorder.on_begin(&sim);
         let mut previous = 0;
         for (index, (step, command)) in commands.iter().enumerate() {
             if *step < previous {

@@ -1,0 +1,176 @@
+//! MCAP logs of physics runs that open in Foxglove, read back by `antcov info` and
+//! `antcov replay`.
+//!
+//! [`McapLog`] is a [`Recorder`](ant_sim::sim::Recorder): it logs a run through a Foxglove
+//! SDK `Context` (so a live WebSocket server can be a second sink of the same topics) into
+//! an MCAP file, in simulated time. The file embeds what replays the run: the antcov
+//! version and the [`Scenario`](ant_sim::scenario::Scenario) as metadata, every event as
+//! JSON on [`topics::EVENTS`] (the commands among them, with their steps), and at the end
+//! the step the run stopped at. Log times are simulated nanoseconds and the writer
+//! compresses on its own thread, so the same run gives the same bytes.
+//!
+//! - [`topics`]: the topics, their rates and the messages on them.
+//! - [`writer`]: the recorder and its file (written under a temporary name, renamed when
+//!   finished).
+//! - [`reader`]: what a log holds, read back with the `mcap` crate.
+
+pub mod reader;
+pub mod topics;
+pub mod writer;
+
+pub use topics::{LogOptions, Topic};
+pub use writer::McapLog;
+
+/// Metadata record holding the version and the scenario.
+pub const META_RUN: &str = "antcov.run";
+
+/// Metadata record written when the run ends: its last step and why it stopped.
+pub const META_END: &str = "antcov.end";
+
+#[cfg(test)]
+mod tests {
+    use std::io::Cursor;
+
+    use ant_sim::command::Command;
+    use ant_sim::scenario::Scenario;
+    use ant_sim::sim::{Simulation, Until};
+    use ant_sim::world::World;
+    use ant_sim::world::schema::{EraseOver, FaultSpec, TriggerSpec};
+
+    use super::reader::LogContents;
+    use super::topics::{EVENTS, ReadingsMsg};
+    use super::*;
+
+    fn scenario() -> Scenario {
+        let w = World::bundled("arena-3x4.5")
+            .unwrap()
+            .with_robot_count(2)
+            .unwrap();
+        let mut spec = w.spec().clone();
+        spec.run.dt = 0.1;
+        Scenario::new(World::from_spec(spec, "test").unwrap(), 4, 1)
+    }
+
+    /// A run with commands between its steps, logged into memory.
+    fn logged(scenario: &Scenario, options: &LogOptions) -> Vec<u8> {
+        let mut sim = Simulation::new(scenario).unwrap();
+        let mut log = McapLog::create(Cursor::new(Vec::new()), scenario, options).unwrap();
+        use ant_sim::sim::Recorder as _;
+        log.on_begin(&sim);
+        sim.run(&Until::time(20.0), &mut log);
+        let commands = [
+            Command::AddRobot { at: None },
+            Command::InjectFault {
+                fault: FaultSpec::Kidnap {
+                    at: TriggerSpec::default(),
+                    robot: 0,
+                    distance: 1.0,
+                    direction: None,
+                },
+            },
+            Command::SetSpeedFactor { factor: 0.5 },
+        ];
+        for c in commands {
+            sim.apply(c).unwrap();
+        }
+        sim.run(&Until::time(40.0), &mut log);
+        sim.apply(Command::RemoveRobot { robot: 1 }).unwrap();
+        sim.apply(Command::InjectFault {
+            fault: FaultSpec::Erase {
+                at: TriggerSpec::default(),
+                count: 2,
+                width: 0.3,
+                height: 0.3,
+                over: EraseOver::Anywhere,
+            },
+        })
+        .unwrap();
+        sim.run(&Until::time(60.0), &mut log);
+        log.finish(&sim, "time_cap").unwrap().into_inner()
+    }
+
+    fn rebuilt(log: &LogContents) -> Vec<u8> {
+        let mut rec =
+            McapLog::create(Cursor::new(Vec::new()), &log.scenario, &log.options).unwrap();
+        let sim =
+            Simulation::replay(&log.scenario, &log.commands(), log.last_step(), &mut rec).unwrap();
+        rec.finish(&sim, "time_cap").unwrap().into_inner()
+    }
+
+    #[test]
+    fn a_log_reads_back_with_its_scenario_topics_and_monotonic_times() {
+        let s = scenario();
+        let bytes = logged(&s, &LogOptions::default());
+        let log = LogContents::read(&bytes).unwrap();
+        assert_eq!(log.scenario.world().spec(), s.world().spec());
+        assert_eq!((log.scenario.seed(), log.scenario.trial()), (4, 1));
+        assert_eq!(log.end.as_ref().map(|e| e.steps), Some(600));
+        assert!(log.truncated.is_none());
+        let counts = log.counts();
+        for t in Topic::ALL {
+            assert!(counts.get(t.name()).copied().unwrap_or(0) > 0, "{t:?}");
+        }
+        // 5 Hz poses over 60 s, from time 0.
+        assert_eq!(counts["/tf"], 301);
+        assert_eq!(log.commands().len(), 5);
+        let mut last = std::collections::BTreeMap::new();
+        for m in &log.messages {
+            let t = last.entry(m.topic.clone()).or_insert(0);
+            assert!(m.log_time >= *t, "{} goes back in time", m.topic);
+            *t = m.log_time;
+        }
+        // The schema is in the file: mcap's own reader sees every channel's.
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        for c in summary.channels.values() {
+            assert!(c.schema.is_some(), "{}", c.topic);
+        }
+        let r: ReadingsMsg = log
+            .messages
+            .iter()
+            .find(|m| m.topic == "/robots/readings")
+            .map(|m| serde_json::from_slice(&m.data).unwrap())
+            .unwrap();
+        assert!(r.robot < 3);
+        assert!(log.messages.iter().any(|m| m.topic == EVENTS));
+    }
+
+    #[test]
+    fn the_same_run_gives_the_same_bytes_and_replays_identically() {
+        let s = scenario();
+        let options = LogOptions::default();
+        let a = logged(&s, &options);
+        assert_eq!(a, logged(&s, &options));
+        let log = LogContents::read(&a).unwrap();
+        assert_eq!(rebuilt(&log), a);
+        // An edited scenario replays differently.
+        let mut spec = s.world().spec().clone();
+        spec.robot.track_slip = 0.2;
+        let edited = Scenario::new(World::from_spec(spec, "test").unwrap(), 4, 1);
+        let mut log = log;
+        log.scenario = edited;
+        assert_ne!(rebuilt(&log), a);
+    }
+
+    #[test]
+    fn a_log_cut_short_still_reads_up_to_the_cut() {
+        let s = scenario();
+        let bytes = logged(&s, &LogOptions::default());
+        let cut = &bytes[..bytes.len() / 2];
+        let log = LogContents::read(cut).unwrap();
+        assert!(log.end.is_none());
+        assert!(!log.messages.is_empty());
+        assert!(log.last_step() > 0);
+    }
+
+    #[test]
+    fn topics_can_be_left_out() {
+        let s = scenario();
+        let options = LogOptions {
+            topics: vec![Topic::Tf],
+            ..LogOptions::default()
+        };
+        let log = LogContents::read(&logged(&s, &options)).unwrap();
+        let topics: Vec<&str> = log.counts().keys().copied().collect();
+        assert_eq!(topics, vec![EVENTS, "/tf"]);
+    }
+}

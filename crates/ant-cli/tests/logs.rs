@@ -1,0 +1,221 @@
+//! MCAP logs through the binary: `antcov sim --log`, `antcov info`, `antcov replay`, and
+//! what a signal leaves behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn antcov(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .args(args)
+        .output()
+        .expect("the antcov binary runs")
+}
+
+/// A fresh directory for one test.
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("antcov-logs-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("a temp dir");
+    d
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "exit {:?}: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("a UTF-8 temp path")
+}
+
+/// A short arena run with a scheduled kidnap, logged.
+fn log_run(d: &Path, name: &str) -> PathBuf {
+    let path = d.join(name);
+    ok(&antcov(&[
+        "sim",
+        "arena-2x2.5",
+        "--duration",
+        "60",
+        "--set",
+        "faults=[{kind = \"kidnap\", robot = 0, at = {time = 20}}]",
+        "--log",
+        s(&path),
+    ]));
+    path
+}
+
+#[test]
+fn a_logged_run_is_summarised_and_replays_byte_for_byte() {
+    let d = dir("replay");
+    let path = log_run(&d, "run.mcap");
+    let info = ok(&antcov(&["info", s(&path)]));
+    assert!(info.contains("arena-2x2.5"), "{info}");
+    assert!(
+        info.contains("60.0 s (1800 steps), ended: time_cap"),
+        "{info}"
+    );
+    assert!(info.contains("robot 0 moved"), "{info}");
+    assert!(info.contains("/tf"), "{info}");
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&antcov(&["info", s(&path), "--json"]))).expect("JSON");
+    assert_eq!(v["steps"], 1800);
+    assert_eq!(v["messages"]["/tf"], 301);
+    assert_eq!(v["faults"].as_array().map(Vec::len), Some(1));
+
+    let verified = ok(&antcov(&["replay", s(&path), "--verify"]));
+    assert!(verified.contains("replay identical"), "{verified}");
+    let again = d.join("again.mcap");
+    ok(&antcov(&["replay", s(&path), "--log", s(&again)]));
+    assert_eq!(
+        std::fs::read(&path).expect("the log"),
+        std::fs::read(&again).expect("the replayed log")
+    );
+    // Same inputs, same bytes.
+    let twice = log_run(&d, "twice.mcap");
+    assert_eq!(std::fs::read(&path).ok(), std::fs::read(&twice).ok());
+}
+
+#[test]
+fn an_existing_log_is_kept_unless_forced() {
+    let d = dir("force");
+    let path = log_run(&d, "run.mcap");
+    let before = std::fs::read(&path).expect("the log");
+    let out = antcov(&["sim", "arena-2x2.5", "--duration", "5", "--log", s(&path)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    assert_eq!(std::fs::read(&path).ok(), Some(before));
+    let out = antcov(&["replay", s(&path), "--log", s(&path)]);
+    assert_eq!(out.status.code(), Some(2));
+    ok(&antcov(&[
+        "sim",
+        "arena-2x2.5",
+        "--duration",
+        "5",
+        "--log",
+        s(&path),
+        "--force",
+    ]));
+    let info = ok(&antcov(&["info", s(&path)]));
+    assert!(info.contains("5.0 s (150 steps)"), "{info}");
+    // Bad flags are usage errors naming the flag.
+    for args in [
+        vec!["--log-topics", "tf,sound"],
+        vec!["--log-rate", "poses=0"],
+        vec!["--log-rate", "colour=1"],
+    ] {
+        let mut all = vec!["sim", "arena-2x2.5", "--log", "x.mcap"];
+        all.extend(args);
+        let out = antcov(&all);
+        assert_eq!(out.status.code(), Some(2), "{all:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("--log-"),
+            "{all:?}"
+        );
+    }
+    let out = antcov(&["info", s(&d.join("missing.mcap"))]);
+    assert_eq!(out.status.code(), Some(1));
+    let not_a_log = d.join("not.mcap");
+    std::fs::write(&not_a_log, b"hello").expect("a file");
+    assert_eq!(antcov(&["info", s(&not_a_log)]).status.code(), Some(1));
+}
+
+/// Waits (at most `limit`) until `path` exists.
+fn wait_for(path: &Path, limit: Duration) {
+    let start = Instant::now();
+    while !path.exists() && start.elapsed() < limit {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// The temporary file of a log being written in `d`.
+fn partial(d: &Path) -> Option<PathBuf> {
+    std::fs::read_dir(d)
+        .ok()?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "tmp"))
+}
+
+fn signal(child: &std::process::Child, name: &str) {
+    let status = Command::new("kill")
+        .args([name, &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(status.success());
+}
+
+#[test]
+fn a_signal_finishes_the_log_and_a_kill_leaves_a_readable_prefix() {
+    let d = dir("signals");
+    for (sig, name) in [("-INT", "int.mcap"), ("-TERM", "term.mcap")] {
+        let path = d.join(name);
+        let child = Command::new(env!("CARGO_BIN_EXE_antcov"))
+            .args([
+                "sim",
+                "arena-2x2.5",
+                "--duration",
+                "360000",
+                "--log",
+                s(&path),
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("antcov starts");
+        std::thread::sleep(Duration::from_millis(1500));
+        signal(&child, sig);
+        let out = child.wait_with_output().expect("antcov ends");
+        assert_eq!(out.status.code(), Some(130), "{sig}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("is complete up to there"), "{err}");
+        let info = ok(&antcov(&["info", s(&path)]));
+        assert!(info.contains("ended: interrupted"), "{info}");
+        let verified = ok(&antcov(&["replay", s(&path), "--verify"]));
+        assert!(verified.contains("replay identical"), "{verified}");
+    }
+    // SIGKILL: nothing under the final name; the chunks written so far read back.
+    let path = d.join("killed.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .args([
+            "sim",
+            "arena-2x2.5",
+            "--duration",
+            "360000",
+            "--log",
+            s(&path),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("antcov starts");
+    let start = Instant::now();
+    let tmp = loop {
+        if let Some(p) = partial(&d)
+            && std::fs::metadata(&p).is_ok_and(|m| m.len() > (32 << 10))
+        {
+            break p;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no chunk written"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    child.kill().expect("kill -9");
+    child.wait().expect("reaped");
+    wait_for(&path, Duration::from_millis(200));
+    assert!(
+        !path.exists(),
+        "a killed log must not appear under its final name"
+    );
+    let info = ok(&antcov(&["info", s(&tmp)]));
+    assert!(info.contains("cut short"), "{info}");
+    let verified = ok(&antcov(&["replay", s(&tmp), "--verify"]));
+    assert!(verified.contains("replay identical"), "{verified}");
+}
