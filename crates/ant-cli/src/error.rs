@@ -3,6 +3,8 @@
 
 use std::fmt;
 
+use ant_sim::experiments::ExperimentError;
+
 /// A mistake in how antcov was called: a flag value or a parameter outside its range.
 /// Wrapping an error in it makes `main` exit with 2 instead of 1.
 #[derive(Debug)]
@@ -34,12 +36,18 @@ pub fn usage<T>(message: impl fmt::Display) -> anyhow::Result<T> {
     Err(Usage(message.to_string()).into())
 }
 
-/// The exit code for `e`: 130 if interrupted, 2 if any cause is a usage error, 1
-/// otherwise.
+/// The exit code for `e`: 130 if interrupted, 2 if any cause is a usage error (ours, or
+/// an experiment refusing the run its parameters describe), 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
+    let refused = |c: &(dyn std::error::Error + 'static)| {
+        matches!(
+            c.downcast_ref::<ExperimentError>(),
+            Some(ExperimentError::Invalid(_))
+        )
+    };
     if e.chain().any(|c| c.is::<Interrupted>()) {
         130
-    } else if e.chain().any(|c| c.is::<Usage>()) {
+    } else if e.chain().any(|c| c.is::<Usage>() || refused(c)) {
         2
     } else {
         1

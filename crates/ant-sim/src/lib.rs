@@ -1,5 +1,6 @@
 //! Physics simulation of trail-laying ant robots and Monte Carlo over seeded trials.
 //!
+//! - [`experiments`]: the paper's experiments by name, each returning a typed report.
 //! - [`geometry`]: points, poses, wall segments in metres (world frame).
 //! - [`monte_carlo`]: trials on rayon from per-trial seeds, identical for any thread
 //!   count, and the per-coverage summary every command prints.
@@ -16,6 +17,7 @@
 //!   them and the cleaning areas that remove them (paper sections IV, VI-B, VIII); pure,
 //!   no physics.
 
+pub mod experiments;
 pub mod fault;
 pub mod geometry;
 pub mod monte_carlo;

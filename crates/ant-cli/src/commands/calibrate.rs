@@ -15,19 +15,21 @@
 //! the run does imply.
 
 use std::io::Write;
-use std::sync::atomic::{AtomicBool, AtomicU64};
+use std::sync::atomic::AtomicBool;
 
 use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_sim::GridConfig;
 use ant_core::rules::Rule;
+use ant_sim::experiments::grid_part::GridPart;
+use ant_sim::experiments::report::{Estimate, Report, fmt_num};
+use ant_sim::experiments::{Context, node_counting, peak, saturation};
 use anyhow::Context as _;
 use serde::Serialize;
 
 use crate::cli::CalibrateArgs;
 use crate::error::usage;
-use crate::experiments::grid_part::GridPart;
-use crate::experiments::output::{self, Estimate};
-use crate::experiments::{Context, node_counting, peak, saturation};
+use crate::experiments::output;
+use crate::experiments::progress::Bars;
 
 /// The row of `saturation.json` that holds the physics peak index.
 const PEAK_ROW: &str = saturation::PEAK_ROW;
@@ -95,16 +97,12 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         .find(|c| c.claim.starts_with("it peaks before the end"))
         .and_then(|c| c.passed);
     let stop = AtomicBool::new(false);
-    let done = AtomicU64::new(0);
+    let bars = Bars::new(&stop, None);
     let ctx = Context {
         trials: Some(args.trials),
-        seed: args.run.seed,
+        observer: &bars,
         threads: args.run.threads,
-        quick: false,
-        stop: &stop,
-        stop_after: None,
-        done: &done,
-        settings: &[],
+        ..Context::new(args.run.seed, &stop)
     };
     let grid = Grid::open(node_counting::SIDE, node_counting::SIDE, Connectivity::Four)?;
     let mut curve = Vec::new();
@@ -189,7 +187,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
 }
 
 /// Why a saturation report whose trials did not peak cannot fix k, from its rows.
-fn no_peak_reason(report: &output::Report, target: &Estimate) -> String {
+fn no_peak_reason(report: &Report, target: &Estimate) -> String {
     let stalled = report
         .rows
         .iter()
@@ -212,7 +210,7 @@ fn no_peak_reason(report: &output::Report, target: &Estimate) -> String {
          counting peaks and settles at the random-walk level, so only a physics peak can \
          fix k; this run bounds the peak index, and k, from below",
         report.title,
-        output::fmt_num(target.value)
+        fmt_num(target.value)
     )
 }
 

@@ -10,11 +10,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
+use ant_sim::experiments::{self, Context, EXPERIMENTS, Spec};
 use anyhow::Context as _;
 
 use crate::cli::ExperimentArgs;
 use crate::error::{Interrupted, Usage, usage};
-use crate::experiments::{self, Context, EXPERIMENTS, Spec, output, plot};
+use crate::experiments::progress::Bars;
+use crate::experiments::{output, plot};
 
 /// Set by Ctrl-C (and by the hidden `--interrupt-after-trials`).
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -43,15 +45,14 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     if !specs.is_empty() {
         install_ctrl_c();
     }
-    let done = AtomicU64::new(0);
+    let bars = Bars::new(&STOP, args.interrupt_after_trials);
     let ctx = Context {
         trials: args.trials,
         seed: args.seed,
         threads: args.threads,
         quick: args.quick,
         stop: &STOP,
-        stop_after: args.interrupt_after_trials,
-        done: &done,
+        observer: &bars,
         settings: &args.set,
     };
     let mut stdout = std::io::stdout().lock();

@@ -13,7 +13,7 @@ use anyhow::Context as _;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
-use super::output::{Axis, Corner, FigureStyle, Report, Series, fmt_num};
+use ant_sim::experiments::report::{Axis, Corner, FigureStyle, Report, Series, fmt_num};
 
 /// Figure size in pixels.
 pub const SIZE: (u32, u32) = (1000, 640);
@@ -312,7 +312,9 @@ where
 
 #[cfg(test)]
 mod tests {
-    use super::super::output::{Figure, Point, Settings};
+    use ant_sim::experiments::EXPERIMENTS;
+    use ant_sim::experiments::report::{Figure, Point, Reference, Settings};
+
     use super::*;
 
     #[test]
@@ -329,9 +331,9 @@ mod tests {
     fn log_axis_with_a_ci_below_zero_draws() {
         let mut fig = Figure::bands("t", String::new(), "x", "y");
         fig.log_y = true;
-        fig.references = vec![super::super::output::Reference::horizontal(-5.0, "below 0")];
+        fig.references = vec![Reference::horizontal(-5.0, "below 0")];
         let mut r = Report::new(
-            &super::super::EXPERIMENTS[0],
+            &EXPERIMENTS[0],
             "log axis".to_string(),
             Settings {
                 seed: 1,

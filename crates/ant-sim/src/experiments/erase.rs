@@ -3,19 +3,19 @@
 //! three areas again only 103 seconds later since it was drawn to each area once it had
 //! sensed part of it and noticed that it did not contain trails".
 
-use ant_sim::sim::Event;
-use ant_sim::world::schema::{
+use crate::sim::Event;
+use crate::world::schema::{
     DEFAULT_ERASE_COUNT, DEFAULT_ERASE_HEIGHT, DEFAULT_ERASE_WIDTH, EraseOver, FaultSpec,
     TriggerSpec,
 };
 
 use super::arena::{self, MAX_TIME, QUICK_TRIALS, TRIALS, WORLD};
 use super::bootstrap;
-use super::output::{
+use super::physics_part::{PhysicsPart, PhysicsSetup};
+use super::report::{
     Check, Corner, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
 };
-use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::{Context, spec};
+use super::{Context, ExperimentError, spec};
 
 /// The paper's time from erasing to re-covering the three areas, seconds.
 pub const PAPER_RECOVERY: f64 = 103.0;
@@ -35,7 +35,7 @@ fn recovery(events: &[Event]) -> Option<f64> {
 }
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("erase")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let world = arena::world(ctx, |w| {

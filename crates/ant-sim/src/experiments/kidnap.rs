@@ -2,12 +2,12 @@
 //! direction" in the middle of a run without being told. The paper's run took 385 s
 //! instead of 320 s, "but the difference is not significant".
 
-use ant_sim::world::schema::DEFAULT_KIDNAP_DISTANCE;
-use ant_sim::world::schema::{FaultSpec, TriggerSpec};
+use crate::world::schema::DEFAULT_KIDNAP_DISTANCE;
+use crate::world::schema::{FaultSpec, TriggerSpec};
 
 use super::arena::{Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
-use super::output::{Check, Parameter, Reference, Report, fmt_ci};
-use super::{Context, spec};
+use super::report::{Check, Parameter, Reference, Report, fmt_ci};
+use super::{Context, ExperimentError, spec};
 
 /// The paper's first cover time with two kidnaps, seconds.
 pub const PAPER_KIDNAP: f64 = 385.0;
@@ -22,7 +22,7 @@ pub const AT_COVERED: [f64; 2] = [1.0 / 3.0, 2.0 / 3.0];
 pub const SMALL_SLOWDOWN: f64 = 1.5;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("kidnap")?;
     let cmp = Comparison::run(
         ctx,
@@ -52,7 +52,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
         .map(|t| {
             t.events
                 .iter()
-                .filter(|e| matches!(e, ant_sim::sim::Event::FaultSkipped { .. }))
+                .filter(|e| matches!(e, crate::sim::Event::FaultSkipped { .. }))
                 .count()
         })
         .sum();

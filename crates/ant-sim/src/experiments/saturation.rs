@@ -4,7 +4,7 @@
 //! walk, resulting in a cover time that is 40 times larger than the initial cover time".
 //! The paper "verified the cover time of a random walk by saturating the terrain with
 //! trails": the second part here starts on a terrain filled with ink
-//! ([`ant_sim::sim::Simulation::fill_trails`]).
+//! ([`crate::sim::Simulation::fill_trails`]).
 //!
 //! A physics coverage of 10 x 10 m takes hours of simulated time, so the trials run within
 //! a simulated-time budget, and a trial whose coverage in progress has not gained a patch
@@ -12,12 +12,12 @@
 //! patches lie says why. `--quick` runs the same on the small arena.
 
 use super::bootstrap;
-use super::output::{
-    Check, Estimate, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
-};
 use super::peak::Peak;
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
-use super::{Context, spec, terrain};
+use super::report::{
+    Check, Estimate, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
+};
+use super::{Context, ExperimentError, spec, terrain};
 
 /// The paper's settled cover time over the first (VII: "40 times larger").
 pub const PAPER_GROWTH: f64 = 40.0;
@@ -49,7 +49,7 @@ pub const QUICK_STALL_TIME: f64 = 2000.0;
 pub const QUICK_COVERAGES: usize = 8;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("saturation")?;
     let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
     let ref_trials = ctx.trials_or(REFERENCE_TRIALS, terrain::QUICK_TRIALS);
@@ -565,7 +565,7 @@ struct Placement {
 }
 
 impl Placement {
-    fn of(patches: &ant_sim::patches::PatchGrid) -> Self {
+    fn of(patches: &crate::patches::PatchGrid) -> Self {
         let pts: Vec<[f64; 2]> = (0..patches.len())
             .filter(|&p| patches.coverable()[p])
             .map(|p| {

@@ -7,11 +7,11 @@
 //! how fast the cover time grows over the same coverages.
 
 use super::bootstrap;
-use super::output::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
 use super::physics_part::{PhysicsPart, RunOptions};
+use super::report::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
 use super::saturation::STALL_TIME;
 use super::terrain::{self, percent};
-use super::{Context, spec};
+use super::{Context, ExperimentError, spec};
 
 /// Coverages per trial: enough for a slope (the paper's Fig. 10 shows "a large number").
 pub const COVERAGES: usize = 12;
@@ -36,7 +36,7 @@ pub const MAX_TIME: f64 = 3.6e6;
 pub const FLAT_SLOPE: f64 = 0.05;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("cleaning")?;
     let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
     let (max_time, coverages, plain_coverages) = if ctx.quick {

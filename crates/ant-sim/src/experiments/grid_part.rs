@@ -2,12 +2,10 @@
 //! [`GridConfig`] on the Monte Carlo runner, stopping cleanly on Ctrl-C.
 
 use ant_core::grid_sim::{GridConfig, GridSim};
-use ant_sim::monte_carlo::{self, CoverageSummary};
 
-use super::output::{Figure, Point, Report, Series};
-use super::{Context, Spec};
-use crate::error::Usage;
-use crate::progress;
+use super::report::{Figure, Point, Report, Series};
+use super::{Context, ExperimentError, InvalidRun, Spec};
+use crate::monte_carlo::{self, CoverageSummary};
 
 /// Step cap per trial (rounds): far above every cover time these experiments see (the
 /// modified-node-counting peak on 15 x 15 is about 3·10⁴ rounds per coverage), so only a
@@ -38,18 +36,22 @@ impl GridPart {
         config: &GridConfig,
         trials: u64,
         coverages: usize,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self, ExperimentError> {
         let plan = ctx.plan(trials);
         // Report bad parameters before any thread starts.
-        GridSim::new(config, plan.trial(0).seed).map_err(|e| Usage(e.to_string()))?;
-        let bar = progress::bar(plan.trials, label);
-        let outcomes = monte_carlo::run(&plan, Some(ctx.stop), &|| ctx.trial_done(&bar), |t| {
-            GridSim::new(config, t.seed).map(|mut sim| sim.run(coverages, MAX_STEPS))
-        })?;
-        bar.finish_and_clear();
+        GridSim::new(config, plan.trial(0).seed)
+            .map_err(|e| ExperimentError::Invalid(InvalidRun::Grid(e)))?;
+        ctx.observer.part_started(label, plan.trials);
+        let outcomes = monte_carlo::run(
+            &plan,
+            Some(ctx.stop),
+            &|| ctx.observer.trial_finished(),
+            |t| GridSim::new(config, t.seed).map(|mut sim| sim.run(coverages, MAX_STEPS)),
+        );
+        ctx.observer.part_finished(label);
         let mut cover_times = Vec::new();
         let mut hit_cap = 0;
-        for o in outcomes.into_iter().flatten() {
+        for o in outcomes?.into_iter().flatten() {
             let o = o?;
             hit_cap += usize::from(o.hit_step_cap);
             cover_times.push(o.cover_times);

@@ -5,13 +5,13 @@
 //! markings are never removed; this part asks whether shared trails help a physical team
 //! as much, and whether cleaning, which wipes team-mates' trails too, takes that away.
 
-use ant_sim::world::World;
-use ant_sim::world::schema::TrailSharing;
+use crate::world::World;
+use crate::world::schema::TrailSharing;
 
-use super::Context;
 use super::bootstrap;
-use super::output::{Check, Estimate, Parameter, Row, fmt_ci, fmt_num};
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
+use super::report::{Check, Estimate, Parameter, Row, fmt_ci, fmt_num};
+use super::{Context, ExperimentError};
 
 /// The floor: the bundled factory with its ten robots (run with its cleaning and without).
 pub const WORLD: &str = "factory-25x25";
@@ -65,7 +65,7 @@ pub struct FloorTeam {
 }
 
 /// `world` with its trails set to `sharing` and its robots cleaning or not.
-fn variant(world: &World, sharing: TrailSharing, cleaning: bool) -> anyhow::Result<World> {
+fn variant(world: &World, sharing: TrailSharing, cleaning: bool) -> Result<World, ExperimentError> {
     let mut spec = world.spec().clone();
     spec.run.trails = sharing;
     spec.trail.cleaning.enabled = cleaning;
@@ -109,12 +109,8 @@ impl Pair {
         trials: u64,
         every: f64,
         stream: u64,
-    ) -> anyhow::Result<Self> {
-        let mut parts = Vec::new();
-        for (mode, sharing) in [
-            ("shared trails", TrailSharing::Shared),
-            ("private trails", TrailSharing::Private),
-        ] {
+    ) -> Result<Self, ExperimentError> {
+        let part = |mode: &str, sharing| -> Result<PhysicsPart, ExperimentError> {
             let setup = PhysicsSetup {
                 world: variant(world, sharing, cleaning)?,
                 coverages: 1,
@@ -125,16 +121,10 @@ impl Pair {
                 }),
                 stop_when: None,
             };
-            parts.push(PhysicsPart::run(
-                ctx,
-                &format!("{name}, {mode}"),
-                &setup,
-                trials,
-            )?);
-        }
-        let [shared, private]: [PhysicsPart; 2] = parts
-            .try_into()
-            .map_err(|_| anyhow::anyhow!("two trail modes"))?;
+            PhysicsPart::run(ctx, &format!("{name}, {mode}"), &setup, trials)
+        };
+        let shared = part("shared trails", TrailSharing::Shared)?;
+        let private = part("private trails", TrailSharing::Private)?;
         let mut rng = bootstrap::rng(ctx.seed, stream);
         let ratio = bootstrap::ratio_of_means(&minutes(&private), &minutes(&shared), &mut rng, "x");
         let mostly_ratio = bootstrap::ratio_of_means(
@@ -217,7 +207,7 @@ impl Pair {
 
 /// Runs both trail modes on the floor (or the `--quick` arena), as the world file has it
 /// (with cleaning, the paper's factory) and with cleaning switched off.
-pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
+pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentError> {
     let (name, world) = if ctx.quick {
         let w = ctx.world(QUICK_WORLD)?.with_robot_count(QUICK_ROBOTS)?;
         (QUICK_WORLD, w)

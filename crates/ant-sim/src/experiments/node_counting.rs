@@ -10,9 +10,9 @@ use ant_core::rules::{DEFAULT_K, Rule};
 
 use super::bootstrap::{self, RESAMPLES};
 use super::grid_part::{self, GridPart, MAX_STEPS};
-use super::output::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
 use super::peak::Peak;
-use super::{Context, spec};
+use super::report::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
+use super::{Context, ExperimentError, spec};
 
 /// Side of the square grid, cells (paper VII: "an obstacle-free grid of size 15 by 15
 /// cells").
@@ -41,7 +41,7 @@ pub const SETTLE_WINDOW: usize = 20;
 pub const SETTLE_TOLERANCE_SE: f64 = 3.0;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("node-counting")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let coverages = if ctx.quick {

@@ -5,7 +5,7 @@
 use ant_core::rng::{self, Purpose, Rng};
 use ant_core::stats::Summary;
 
-use super::output::Estimate;
+use super::report::Estimate;
 
 /// Resamples per bootstrap interval: enough for stable 2.5 / 97.5 % percentiles (the
 /// Monte Carlo error of a percentile at 2000 resamples is a few tenths of a percent of

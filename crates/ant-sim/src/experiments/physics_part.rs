@@ -8,14 +8,12 @@
 
 use std::sync::atomic::Ordering;
 
-use ant_sim::monte_carlo;
-use ant_sim::sim::{Event, Recorder, Simulation};
-use ant_sim::world::World;
+use crate::monte_carlo;
+use crate::sim::{Event, Recorder, Simulation};
+use crate::world::World;
 
-use super::Context;
-use super::output::{Point, Series};
-use crate::error::Usage;
-use crate::progress;
+use super::report::{Point, Series};
+use super::{Context, ExperimentError, InvalidRun};
 
 /// Covered share at which a coverage's tail starts: [`PhysicsTrial::tail_start`] is the
 /// time a coverage took to get here. 95 %: the remaining patches are the hard-to-reach
@@ -229,7 +227,7 @@ impl PhysicsPart {
         label: &str,
         setup: &PhysicsSetup,
         trials: u64,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self, ExperimentError> {
         Self::run_with(ctx, label, setup, RunOptions::default(), trials)
     }
 
@@ -240,17 +238,21 @@ impl PhysicsPart {
         setup: &PhysicsSetup,
         options: RunOptions,
         trials: u64,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self, ExperimentError> {
         let plan = ctx.plan(trials);
         // Bad parameters show before any thread starts.
-        Simulation::new(&setup.world, plan.trial(0).seed).map_err(|e| Usage(e.to_string()))?;
-        let bar = progress::bar(plan.trials, label);
-        let outcomes = monte_carlo::run(&plan, Some(ctx.stop), &|| ctx.trial_done(&bar), |t| {
-            run_trial(ctx, setup, options, t.seed)
-        })?;
-        bar.finish_and_clear();
+        Simulation::new(&setup.world, plan.trial(0).seed)
+            .map_err(|e| ExperimentError::Invalid(InvalidRun::Physics(e)))?;
+        ctx.observer.part_started(label, plan.trials);
+        let outcomes = monte_carlo::run(
+            &plan,
+            Some(ctx.stop),
+            &|| ctx.observer.trial_finished(),
+            |t| run_trial(ctx, setup, options, t.seed),
+        );
+        ctx.observer.part_finished(label);
         let mut out = Vec::new();
-        for o in outcomes.into_iter().flatten() {
+        for o in outcomes?.into_iter().flatten() {
             if let Some(trial) = o? {
                 out.push(trial);
             }
@@ -389,7 +391,7 @@ fn run_trial(
     setup: &PhysicsSetup,
     options: RunOptions,
     seed: u64,
-) -> anyhow::Result<Option<PhysicsTrial>> {
+) -> Result<Option<PhysicsTrial>, ExperimentError> {
     let mut sim = Simulation::new(&setup.world, seed)?;
     if let Some(d) = options.initial_darkness {
         sim.fill_trails(d);
@@ -509,7 +511,7 @@ fn trail_share(sim: &Simulation, at: &[[f64; 2]]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ant_sim::sim::RobotId;
+    use crate::sim::RobotId;
 
     fn trial(events: Vec<Event>, stuck: StuckLog, end_time: f64) -> PhysicsTrial {
         PhysicsTrial {

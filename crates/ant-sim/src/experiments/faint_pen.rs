@@ -2,17 +2,17 @@
 //! paper's Pebbles still covered the arena, in 573 s instead of 320 s, "since the
 //! intensity of the trails adds up over time".
 
-use ant_sim::world::schema::{FaultSpec, TriggerSpec};
+use crate::world::schema::{FaultSpec, TriggerSpec};
 
 use super::arena::{Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
-use super::output::{Check, Parameter, Reference, Report, fmt_ci};
-use super::{Context, spec};
+use super::report::{Check, Parameter, Reference, Report, fmt_ci};
+use super::{Context, ExperimentError, spec};
 
 /// The paper's first cover time with the faint pen, seconds.
 pub const PAPER_FAINT: f64 = 573.0;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("faint-pen")?;
     let cmp = Comparison::run(
         ctx,

@@ -13,10 +13,10 @@ use ant_core::rules::{DEFAULT_K, Rule};
 
 use super::bootstrap;
 use super::grid_part::{self, GridPart};
-use super::output::{
+use super::report::{
     Check, Estimate, Figure, FigureStyle, Parameter, Report, Row, fmt_ci, fmt_num,
 };
-use super::{Context, spec};
+use super::{Context, ExperimentError, spec};
 
 /// Side of the square grid, cells (journal: 25 x 25).
 pub const SIDE: usize = 25;
@@ -38,7 +38,7 @@ pub const TRIALS: u64 = 1000;
 pub const QUICK_TRIALS: u64 = 40;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("team")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let coverages = COVERAGES;

@@ -4,7 +4,7 @@
 //! (`saturation`) versions of the paper's Figure 9.
 
 use super::bootstrap::{self, RESAMPLES};
-use super::output::Estimate;
+use super::report::Estimate;
 
 /// Where a mean cover-time curve peaks, with bootstrap CIs over trials.
 pub struct Peak {

@@ -3,12 +3,12 @@
 //! about 50-60 percent of the terrain in 451 seconds but never covered the terrain
 //! completely in a reasonable amount of time".
 
-use ant_sim::world::schema::ControllerKind;
+use crate::world::schema::ControllerKind;
 
 use super::arena::{Comparison, PAPER_REGULAR, SAMPLING, WORLD};
 use super::bootstrap;
-use super::output::{Check, Parameter, Reference, Report, Row, fmt_ci};
-use super::{Context, spec};
+use super::report::{Check, Parameter, Reference, Report, Row, fmt_ci};
+use super::{Context, ExperimentError, spec};
 
 /// When the paper measured the baseline's coverage, seconds.
 pub const PAPER_AT: f64 = 451.0;
@@ -20,7 +20,7 @@ pub const PAPER_COVERED: [f64; 2] = [50.0, 60.0];
 pub const REASONABLE: f64 = 10.0 * PAPER_REGULAR;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("no-trails")?;
     let cmp = Comparison::run(
         ctx,

@@ -3,12 +3,12 @@
 //! the measures both report of such a long run — how saturated the terrain got, and
 //! whether the robot got stuck.
 
-use ant_sim::world::World;
+use crate::world::World;
 
-use super::Context;
 use super::bootstrap;
-use super::output::{Estimate, Row};
 use super::physics_part::{PhysicsPart, PhysicsSetup};
+use super::report::{Estimate, Row};
+use super::{Context, ExperimentError};
 
 /// The paper's terrain.
 pub const WORLD: &str = "terrain-10x10";
@@ -44,7 +44,7 @@ pub fn setup(
     cleaning: bool,
     coverages: usize,
     max_time: f64,
-) -> anyhow::Result<PhysicsSetup> {
+) -> Result<PhysicsSetup, ExperimentError> {
     let name = world_name(ctx);
     let mut spec = ctx.world(name)?.spec().clone();
     spec.trail.cleaning.enabled = cleaning;

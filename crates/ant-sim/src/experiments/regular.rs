@@ -8,11 +8,11 @@
 
 use super::arena::{MAX_TIME, SAMPLING, WORLD};
 use super::bootstrap;
-use super::output::{
+use super::physics_part::{PhysicsPart, PhysicsSetup};
+use super::report::{
     Check, Corner, Figure, FigureStyle, Parameter, Reference, Report, Row, SCHEMA, fmt_ci,
 };
-use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::{Context, spec};
+use super::{Context, ExperimentError, spec};
 
 /// The paper's cover times of coverages 1-3, seconds (VI-A).
 pub const PAPER_COVER_TIMES: [f64; 3] = [320.0, 329.0, 489.0];
@@ -31,7 +31,7 @@ pub const QUICK_MAX_TIME: f64 = 3000.0;
 pub const QUICK_TRIALS: u64 = 6;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("regular")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let coverages = 3;
@@ -165,7 +165,7 @@ pub fn run(ctx: &Context) -> anyhow::Result<Report> {
 }
 
 /// Mean cover time of coverage `a` over that of coverage `b`, paired by trial.
-fn paired(part: &PhysicsPart, a: usize, b: usize, seed: u64) -> Option<super::output::Estimate> {
+fn paired(part: &PhysicsPart, a: usize, b: usize, seed: u64) -> Option<super::report::Estimate> {
     let both: Vec<&[f64]> = part
         .cover_times()
         .into_iter()

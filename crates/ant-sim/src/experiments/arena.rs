@@ -2,12 +2,12 @@
 //! variant of it (another controller, a fault schedule), a regular run beside it from the
 //! same seeds, and the rows and figure that compare the two first coverages.
 
-use ant_sim::world::{World, WorldSpec};
+use crate::world::{World, WorldSpec};
 
 use super::bootstrap;
-use super::output::{Check, Corner, Estimate, Figure, Reference, Report, Row, fmt_ci};
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
-use super::{Context, Spec};
+use super::report::{Check, Corner, Estimate, Figure, Reference, Report, Row, fmt_ci};
+use super::{Context, ExperimentError, Spec};
 
 /// The bundled world of the paper's arena.
 pub const WORLD: &str = "arena-2x2.5";
@@ -34,7 +34,7 @@ pub const TRIALS: u64 = 100;
 pub const QUICK_TRIALS: u64 = 4;
 
 /// The arena (with the `--set` settings) with `change` applied to its spec.
-pub fn world(ctx: &Context, change: impl FnOnce(&mut WorldSpec)) -> anyhow::Result<World> {
+pub fn world(ctx: &Context, change: impl FnOnce(&mut WorldSpec)) -> Result<World, ExperimentError> {
     let base = ctx.world(WORLD)?;
     let mut spec = base.spec().clone();
     change(&mut spec);
@@ -58,7 +58,7 @@ impl Comparison {
         change: impl FnOnce(&mut WorldSpec),
         coverages: usize,
         max_time: f64,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self, ExperimentError> {
         let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
         let setup = |world| PhysicsSetup {
             world,

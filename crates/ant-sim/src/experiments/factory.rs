@@ -4,10 +4,10 @@
 //! floor was covered 35 times, 146.9 minutes per coverage on average.
 
 use super::bootstrap;
-use super::output::Estimate;
-use super::output::{Check, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci};
 use super::physics_part::{PhysicsPart, PhysicsSetup, TAIL_PLACE, TAIL_START};
-use super::{Context, spec};
+use super::report::Estimate;
+use super::report::{Check, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci};
+use super::{Context, ExperimentError, spec};
 
 /// The bundled factory floor (ten robots, cleaning on).
 pub const WORLD: &str = "factory-25x25";
@@ -44,7 +44,7 @@ pub const QUICK_TRIALS: u64 = 1;
 pub const QUICK_DURATION: f64 = 3600.0;
 
 /// Runs the experiment.
-pub fn run(ctx: &Context) -> anyhow::Result<Report> {
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("factory")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let duration = if ctx.quick { QUICK_DURATION } else { DURATION };

@@ -1,0 +1,195 @@
+//! The paper's results as experiments that anyone can rerun by name: each one runs the
+//! simulations behind one claim, compares what it measures with what the paper reports,
+//! and hands back a typed [`Report`] (rows of paper value against measured value with
+//! 95 % CIs, a check per claim, the plotted series and how to draw them). `antcov
+//! experiment` renders reports as a table, JSON, CSV, PNG and Markdown; a notebook or a
+//! server calls the same functions.
+//!
+//! [`EXPERIMENTS`] is the one list of them (name, the paper's claim, what is checked, the
+//! function that runs it). An experiment is a plain function from a [`Context`] to a
+//! [`Report`]: a new one is a file here and a line in the list. No experiment reports a
+//! number it did not measure; a claim it cannot check yet is a check marked "not
+//! evaluated" with the reason. The [`Context`] says how to run (trials, seed, threads,
+//! `--set` settings), whom to tell about progress ([`Observer`]) and when to stop (an
+//! interrupt flag: trials that have not started are skipped and the report says what is
+//! missing).
+//!
+//! ```no_run
+//! use std::sync::atomic::AtomicBool;
+//! use ant_sim::experiments::{self, Context};
+//!
+//! let stop = AtomicBool::new(false);
+//! let ctx = Context { quick: true, ..Context::new(1, &stop) };
+//! let spec = experiments::find("kidnap").expect("a listed experiment");
+//! let report = (spec.run)(&ctx)?;
+//! for row in &report.rows {
+//!     println!("{}: {:?}", row.quantity, row.measured.as_ref().map(|e| e.value));
+//! }
+//! # Ok::<(), ant_sim::experiments::ExperimentError>(())
+//! ```
+//!
+//! Shared parts: [`physics_part`] (seeded physics trials of one world), [`grid_part`]
+//! (seeded grid trials of one rule), [`arena`] and [`terrain`] (the worlds several
+//! experiments use), [`bootstrap`] (intervals), [`peak`] (where a cover-time curve peaks).
+
+pub mod arena;
+pub mod bootstrap;
+pub mod cleaning;
+mod context;
+pub mod erase;
+mod error;
+pub mod factory;
+pub mod faint_pen;
+pub mod grid_part;
+pub mod kidnap;
+pub mod no_trails;
+pub mod node_counting;
+pub mod peak;
+pub mod physics_part;
+pub mod regular;
+pub mod report;
+pub mod saturation;
+pub mod team;
+pub mod team_floor;
+pub mod terrain;
+
+pub use context::{Context, Observer};
+pub use error::{ExperimentError, InvalidRun};
+pub use report::Report;
+
+/// What runs an experiment: everything it reports, it measures.
+pub type Runner = fn(&Context) -> Result<Report, ExperimentError>;
+
+/// One experiment: a claim of the paper and how we check it.
+#[derive(Clone, Copy)]
+pub struct Spec {
+    /// The name users type (`antcov experiment node-counting`).
+    pub name: &'static str,
+    /// Where the claim is in the paper.
+    pub source: &'static str,
+    /// What the paper reports.
+    pub claim: &'static str,
+    /// What the experiment measures and checks.
+    pub checks: &'static str,
+    /// Runs it.
+    pub run: Runner,
+}
+
+/// Every experiment, in the order of the paper's results.
+pub const EXPERIMENTS: &[Spec] = &[
+    Spec {
+        name: "regular",
+        source: "paper VI-A, Fig. 7",
+        claim: "2 x 2.5 m arena covered in 320 s, then 329 s and 489 s for coverages 2 and 3",
+        checks: "covered fraction vs time; coverage 3 slower than coverage 1; first cover time vs the calibration band",
+        run: regular::run,
+    },
+    Spec {
+        name: "no-trails",
+        source: "paper VI-A",
+        claim: "without trails (forward motion with obstacle avoidance) 50-60 % covered in 451 s, never complete",
+        checks: "covered fraction at 451 s; no complete coverage within the time cap",
+        run: no_trails::run,
+    },
+    Spec {
+        name: "faint-pen",
+        source: "paper VI-B1",
+        claim: "with a nearly exhausted pen the cover time is 573 s instead of 320 s",
+        checks: "faint, uneven trails: slower than regular, still completes",
+        run: faint_pen::run,
+    },
+    Spec {
+        name: "kidnap",
+        source: "paper VI-B2",
+        claim: "moved twice by a couple of metres: 385 s instead of 320 s, not significant",
+        checks: "completes; difference to regular with a CI",
+        run: kidnap::run,
+    },
+    Spec {
+        name: "erase",
+        source: "paper VI-B3",
+        claim: "three 15 x 20 cm patches erased at 90 % coverage are re-covered 103 s later",
+        checks: "time from erasure until every erased patch is swept again",
+        run: erase::run,
+    },
+    Spec {
+        name: "saturation",
+        source: "paper VII, Fig. 9",
+        claim: "simulated Pebbles on 10 x 10 m: cover time grows to about 40x the first, peaks, settles at the random-walk level",
+        checks: "largest and last cover time over the first vs 40x; a peak before the end; stalled coverages and where their patches lie; the random-walk reference on a terrain saturated from the start",
+        run: saturation::run,
+    },
+    Spec {
+        name: "node-counting",
+        source: "paper VII, Fig. 9",
+        claim: "modified node counting (k = 170) on a 15 x 15 grid: cover time rises, peaks, then settles at the random-walk level; node counting stays small",
+        checks: "peak above the first coverage and above random walk; late coverages within error of random walk; node counting flat",
+        run: node_counting::run,
+    },
+    Spec {
+        name: "cleaning",
+        source: "paper VIII, Fig. 10",
+        claim: "with robot-mounted cleaning areas the cover time on 10 x 10 m stays small and constant over many coverages",
+        checks: "relative slope of cover time over coverages 2- within 5 % per coverage; less of the terrain reads as trail than without cleaning",
+        run: cleaning::run,
+    },
+    Spec {
+        name: "team",
+        source: "journal version, grid study",
+        claim: "14 robots on a 25 x 25 grid cover 2.95x faster when they share markings than when each keeps its own",
+        checks: "first cover time private / shared with a bootstrap CI, on the grid and for ten simulated Pebbles on the factory floor with and without cleaning; shared faster",
+        run: team::run,
+    },
+    Spec {
+        name: "factory",
+        source: "paper VIII, Fig. 11; journal",
+        claim: "10 robots with cleaning on a 25 x 25 m factory floor for 85 h: covered 35 times, 146.9 min average, none stuck",
+        checks: "coverages in 85 h, mean cover time, time to 95 % and where the last 1 % lies, robots stuck (at all and for good)",
+        run: factory::run,
+    },
+];
+
+/// `"LABEL: K of N trials"` if only `done` of `planned` trials of part `label` ran.
+pub fn missing_trials(label: &str, planned: u64, done: u64) -> Option<String> {
+    (done < planned).then(|| format!("{label}: {} of {planned} trials", planned - done))
+}
+
+/// The experiment called `name`.
+pub fn find(name: &str) -> Option<&'static Spec> {
+    EXPERIMENTS.iter().find(|s| s.name == name)
+}
+
+/// The table entry of a running experiment: an error, not a panic, if a module's name
+/// and the table ever disagree.
+pub fn spec(name: &str) -> Result<&'static Spec, ExperimentError> {
+    find(name).ok_or_else(|| ExperimentError::Unlisted(name.to_string()))
+}
+
+/// The names of every experiment, comma-separated, for error messages.
+pub fn names() -> String {
+    EXPERIMENTS
+        .iter()
+        .map(|s| s.name)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_unique_and_listed_in_the_design_order() {
+        let names: Vec<&str> = EXPERIMENTS.iter().map(|s| s.name).collect();
+        let mut sorted = names.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), names.len());
+        assert_eq!(names.first(), Some(&"regular"));
+        assert!(find("team").is_some());
+        assert!(
+            find("all").is_none(),
+            "`all` is reserved for running every experiment"
+        );
+    }
+}

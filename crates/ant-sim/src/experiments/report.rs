@@ -1,0 +1,409 @@
+//! What an experiment hands back: a [`Report`] of the paper's values against the measured
+//! ones, the checks of each claim, the plotted series and a description of the figure
+//! (what to draw, not the drawing). Every type is serde-serialisable; `antcov experiment`
+//! writes a report as `NAME.json` and renders it as a table, CSV, PNG and Markdown.
+//!
+//! A report is a function of the experiment's inputs alone (no wall clock, no thread
+//! count), so the same seed gives byte-identical JSON.
+
+use serde::{Deserialize, Serialize};
+
+use super::Spec;
+
+/// Version of the JSON layout; bumped when a field changes meaning.
+pub const SCHEMA: u32 = 1;
+
+/// The outcome of one experiment.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Report {
+    /// [`SCHEMA`].
+    pub schema: u32,
+    /// The experiment's name.
+    pub experiment: String,
+    /// One-line title (also the figure's title).
+    pub title: String,
+    /// Where the claim is in the paper.
+    pub source: String,
+    /// What the paper reports.
+    pub claim: String,
+    /// Master seed, trials per part, quick or full.
+    pub settings: Settings,
+    /// Every parameter that shapes the result, with its value and why it has it.
+    pub parameters: Vec<Parameter>,
+    /// The comparison table: paper value vs measured.
+    pub rows: Vec<Row>,
+    /// The direction of each claim, tested on the measurements.
+    pub checks: Vec<Check>,
+    /// The plotted data.
+    pub series: Vec<Series>,
+    /// How to draw the series.
+    pub figure: Figure,
+    /// Whether every planned trial ran (false after Ctrl-C).
+    pub complete: bool,
+    /// What an interrupted run did not measure.
+    pub missing: Vec<String>,
+    /// Definitions, caveats and where the result differs from the paper and why.
+    pub notes: Vec<String>,
+}
+
+impl Report {
+    /// An empty report of experiment `spec` (rows, checks, series and notes to be filled
+    /// in), complete until [`Report::set_missing`] says otherwise.
+    pub fn new(spec: &Spec, title: String, settings: Settings, figure: Figure) -> Self {
+        Self {
+            schema: SCHEMA,
+            experiment: spec.name.to_string(),
+            title,
+            source: spec.source.to_string(),
+            claim: spec.claim.to_string(),
+            settings,
+            parameters: Vec::new(),
+            rows: Vec::new(),
+            checks: Vec::new(),
+            series: Vec::new(),
+            figure,
+            complete: true,
+            missing: Vec::new(),
+            notes: Vec::new(),
+        }
+    }
+
+    /// Records what an interrupted run did not measure (nothing: the report is complete).
+    pub fn set_missing(&mut self, missing: Vec<String>) {
+        self.complete = missing.is_empty();
+        self.missing = missing;
+    }
+}
+
+impl Figure {
+    /// Lines with CI bands on linear axes, legend top left, no reference lines; the file is
+    /// `NAME.png`.
+    pub fn bands(name: &str, caption: String, x_label: &str, y_label: &str) -> Self {
+        Self {
+            file: format!("{name}.png"),
+            caption,
+            x_label: x_label.to_string(),
+            y_label: y_label.to_string(),
+            log_y: false,
+            style: FigureStyle::Bands,
+            references: Vec::new(),
+            legend: Corner::UpperLeft,
+        }
+    }
+}
+
+/// Run settings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Settings {
+    /// Master seed.
+    pub seed: u64,
+    /// Trials planned per part (each rule or variant is one part).
+    pub trials: u64,
+    /// Whether this is the small `--quick` version.
+    pub quick: bool,
+    /// `--set` settings applied to every world (none in the default runs).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub set: Vec<String>,
+}
+
+/// A named parameter value with the reason for it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Parameter {
+    /// Name.
+    pub name: String,
+    /// Value as text (with its unit).
+    pub value: String,
+    /// Why it has this value (a paper section, or our reasoning).
+    pub why: String,
+}
+
+impl Parameter {
+    /// A parameter from anything printable.
+    pub fn new(name: &str, value: impl std::fmt::Display, why: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            value: value.to_string(),
+            why: why.to_string(),
+        }
+    }
+}
+
+/// One line of the comparison table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Row {
+    /// What is compared.
+    pub quantity: String,
+    /// What the paper says (a number with its unit, or a qualitative statement).
+    pub paper: String,
+    /// The paper's number, when it gives one in the same unit as `measured`.
+    pub paper_value: Option<f64>,
+    /// What we measured (None if the run was interrupted before it).
+    pub measured: Option<Estimate>,
+}
+
+/// A measured value with its uncertainty.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Estimate {
+    /// Point estimate (a mean, a ratio, an index).
+    pub value: f64,
+    /// 95 % confidence interval, `[low, high]`.
+    pub ci95: [f64; 2],
+    /// Number of independent trials it rests on.
+    pub n: usize,
+    /// Unit (`rounds`, `x`, `coverage index`, …).
+    pub unit: String,
+    /// How the interval was obtained.
+    pub method: String,
+}
+
+/// A claim's direction, tested.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Check {
+    /// What must hold.
+    pub claim: String,
+    /// Whether it held (None: not evaluated, the run was interrupted first).
+    pub passed: Option<bool>,
+    /// The numbers it was decided on.
+    pub detail: String,
+}
+
+impl Check {
+    /// The check `claim` decided by `passed` on `e`, with `detail` saying on what; not
+    /// evaluated if `e` was not measured.
+    pub fn on<E>(
+        claim: &str,
+        e: Option<E>,
+        passed: impl FnOnce(&E) -> bool,
+        detail: impl FnOnce(&E) -> String,
+    ) -> Self {
+        match e {
+            Some(e) => Self {
+                claim: claim.to_string(),
+                passed: Some(passed(&e)),
+                detail: detail(&e),
+            },
+            None => Self::not_evaluated(claim),
+        }
+    }
+
+    /// A check that an interrupted run could not decide.
+    pub fn not_evaluated(claim: &str) -> Self {
+        Self {
+            claim: claim.to_string(),
+            passed: None,
+            detail: "not measured (interrupted)".to_string(),
+        }
+    }
+}
+
+/// One plotted series.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Series {
+    /// Legend label.
+    pub name: String,
+    /// Points in x order.
+    pub points: Vec<Point>,
+}
+
+/// One point of a series: the mean over trials and its 95 % CI.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Point {
+    /// x (a coverage index, a time, …).
+    pub x: f64,
+    /// Mean over the trials that reached this point (NaN, written as null, if none).
+    #[serde(with = "nan_as_null")]
+    pub mean: f64,
+    /// 95 % CI of the mean.
+    #[serde(with = "nan_pair_as_null")]
+    pub ci95: [f64; 2],
+    /// Trials that reached this point.
+    pub n: usize,
+    /// Trials that did not (hit the step cap).
+    pub not_completed: usize,
+}
+
+impl From<crate::monte_carlo::CoverageSummary> for Point {
+    /// The cover time of one coverage index across trials, as a plotted point.
+    fn from(c: crate::monte_carlo::CoverageSummary) -> Self {
+        Self {
+            x: c.index as f64,
+            mean: c.mean,
+            ci95: c.ci95,
+            n: c.n,
+            not_completed: c.not_completed,
+        }
+    }
+}
+
+/// How the figure is drawn.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Figure {
+    /// File name inside the output directory.
+    pub file: String,
+    /// What the figure shows, in one or two sentences (also the Markdown caption).
+    pub caption: String,
+    /// x axis label.
+    pub x_label: String,
+    /// y axis label.
+    pub y_label: String,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+    /// Lines with shaded CI bands, or points with error bars.
+    pub style: FigureStyle,
+    /// Dashed reference lines (the paper's value, a baseline level).
+    #[serde(default)]
+    pub references: Vec<Reference>,
+    /// Where the legend goes (a corner the data leaves free).
+    #[serde(default)]
+    pub legend: Corner,
+}
+
+/// A corner of the plot area.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Corner {
+    /// Top left.
+    #[default]
+    UpperLeft,
+    /// Top right.
+    UpperRight,
+    /// Bottom left.
+    LowerLeft,
+    /// Bottom right.
+    LowerRight,
+}
+
+/// A dashed line across the plot at a fixed x or y, with a label.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Reference {
+    /// Vertical line at this x, or horizontal line at this y.
+    pub axis: Axis,
+    /// Where.
+    pub at: f64,
+    /// Legend label.
+    pub label: String,
+}
+
+/// Which axis a [`Reference`] value is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// A vertical line at an x value.
+    X,
+    /// A horizontal line at a y value.
+    Y,
+}
+
+impl Reference {
+    /// A horizontal line at `y`.
+    pub fn horizontal(y: f64, label: &str) -> Self {
+        Self {
+            axis: Axis::Y,
+            at: y,
+            label: label.to_string(),
+        }
+    }
+
+    /// A vertical line at `x`.
+    pub fn vertical(x: f64, label: &str) -> Self {
+        Self {
+            axis: Axis::X,
+            at: x,
+            label: label.to_string(),
+        }
+    }
+}
+
+/// How series are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FigureStyle {
+    /// A line through the means with a shaded 95 % CI band (many x values).
+    Bands,
+    /// Points with 95 % CI error bars, series side by side (few x values).
+    ErrorBars,
+}
+
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+mod nan_pair_as_null {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64; 2], s: S) -> Result<S::Ok, S::Error> {
+        let f = |x: f64| x.is_finite().then_some(x);
+        [f(v[0]), f(v[1])].serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+        let [a, b] = <[Option<f64>; 2]>::deserialize(d)?;
+        Ok([a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN)])
+    }
+}
+
+/// A number with a sensible number of digits for a table.
+pub fn fmt_num(v: f64) -> String {
+    if !v.is_finite() {
+        return "-".to_string();
+    }
+    let a = v.abs();
+    if a >= 1000.0 {
+        format!("{v:.0}")
+    } else if a >= 100.0 {
+        format!("{v:.1}")
+    } else if a >= 1.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+/// `value [low, high]`.
+pub fn fmt_ci(e: &Estimate) -> String {
+    format!(
+        "{} [{}, {}]",
+        fmt_num(e.value),
+        fmt_num(e.ci95[0]),
+        fmt_num(e.ci95[1])
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_keep_sensible_digits() {
+        assert_eq!(fmt_num(12345.6), "12346");
+        assert_eq!(fmt_num(2.345), "2.35");
+        assert_eq!(fmt_num(f64::NAN), "-");
+    }
+
+    #[test]
+    fn nan_round_trips_as_null() {
+        let p = Point {
+            x: 1.0,
+            mean: f64::NAN,
+            ci95: [f64::NAN, 2.0],
+            n: 0,
+            not_completed: 3,
+        };
+        let text = serde_json::to_string(&p).unwrap();
+        assert!(text.contains("\"mean\":null"), "{text}");
+        let back: Point = serde_json::from_str(&text).unwrap();
+        assert!(back.mean.is_nan() && back.ci95[1] == 2.0);
+    }
+}
