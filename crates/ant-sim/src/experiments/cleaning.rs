@@ -62,37 +62,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         stall,
         trials,
     )?;
-    let n = part.trials.len();
-    // The first coverage starts on a clean terrain from the corner; the claim is about the
-    // coverages after it, once trails are laid and cleaned.
-    let later = slopes(&part, 1, coverages);
-    let overall = slopes(&part, 0, coverages);
-    let window = |p: &PhysicsPart| slopes(p, 0, plain_coverages);
-    let later_means: Vec<f64> = part
-        .trials
-        .iter()
-        .filter(|t| t.cover_times.len() >= 2)
-        .map(|t| mean(&t.cover_times[1..]))
-        .collect();
-    let later_over_first = bootstrap::paired_ratio(
-        &later_means,
-        &part
-            .trials
-            .iter()
-            .filter(|t| t.cover_times.len() >= 2)
-            .map(|t| t.cover_times[0])
-            .collect::<Vec<_>>(),
-        &mut bootstrap::rng(ctx.seed, 1),
-        "x",
-    );
-    let cost = bootstrap::ratio_of_means(
-        &later_means,
-        &plain.column(1),
-        &mut bootstrap::rng(ctx.seed, 2),
-        "x",
-    );
-    let share = terrain::trail_share(&part);
-    let plain_share = terrain::trail_share(&plain);
+    let m = Measured::of(&part, &plain, coverages, ctx.seed);
     let mut r = Report::new(
         spec,
         format!(
@@ -102,24 +72,94 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         ctx.settings(trials),
         Figure::bands(
             spec.name,
-            format!(
-                "Cover time of each successive coverage with the robot-mounted cleaning areas, \
-                 mean over the {n} trials with a shaded 95 % CI band, beside the first \
-                 {plain_coverages} coverages without cleaning.{}",
-                later
-                    .as_ref()
-                    .map(|e| format!(
-                        " With cleaning, change per coverage after the first: {} % of the mean \
-                         cover time.",
-                        fmt_ci(&percent(e))
-                    ))
-                    .unwrap_or_default()
-            ),
+            caption(&m, part.trials.len(), plain_coverages),
             "coverage index",
             "cover time (s)",
         ),
     );
-    r.parameters = vec![
+    r.parameters = parameters(ctx, coverages, plain_coverages);
+    r.rows = rows(&part, &plain, &m, coverages, plain_coverages);
+    r.checks = checks(&m);
+    r.series = vec![part.cover_time_series(), plain.cover_time_series()];
+    r.notes = notes(&part, &plain, &m, plain_coverages);
+    let mut missing: Vec<String> = part.missing().into_iter().collect();
+    missing.extend(plain.missing());
+    r.set_missing(missing);
+    Ok(r)
+}
+
+/// What the runs with and without cleaning measured.
+struct Measured {
+    /// Mean relative slope of the cover time over coverages 2 to the last, with cleaning.
+    later: Option<Estimate>,
+    /// The same over every coverage.
+    overall: Option<Estimate>,
+    /// Mean cover time of coverages 2- over the first, paired by trial.
+    later_over_first: Option<Estimate>,
+    /// Mean cover time of coverages 2- with cleaning over the first without.
+    cost: Option<Estimate>,
+    /// Share of the terrain that reads as trail at the end, with cleaning, %.
+    share: Option<Estimate>,
+    /// The same without cleaning.
+    plain_share: Option<Estimate>,
+}
+
+impl Measured {
+    fn of(part: &PhysicsPart, plain: &PhysicsPart, coverages: usize, seed: u64) -> Self {
+        // The first coverage starts on a clean terrain from the corner; the claim is about
+        // the coverages after it, once trails are laid and cleaned.
+        let later_means: Vec<f64> = part
+            .trials
+            .iter()
+            .filter(|t| t.cover_times.len() >= 2)
+            .map(|t| mean(&t.cover_times[1..]))
+            .collect();
+        let firsts: Vec<f64> = part
+            .trials
+            .iter()
+            .filter(|t| t.cover_times.len() >= 2)
+            .map(|t| t.cover_times[0])
+            .collect();
+        Self {
+            later: slopes(part, 1, coverages),
+            overall: slopes(part, 0, coverages),
+            later_over_first: bootstrap::paired_ratio(
+                &later_means,
+                &firsts,
+                &mut bootstrap::rng(seed, 1),
+                "x",
+            ),
+            cost: bootstrap::ratio_of_means(
+                &later_means,
+                &plain.column(1),
+                &mut bootstrap::rng(seed, 2),
+                "x",
+            ),
+            share: terrain::trail_share(part),
+            plain_share: terrain::trail_share(plain),
+        }
+    }
+}
+
+/// The figure's caption, with the measured slope after the first coverage.
+fn caption(m: &Measured, n: usize, plain_coverages: usize) -> String {
+    format!(
+        "Cover time of each successive coverage with the robot-mounted cleaning areas, \
+         mean over the {n} trials with a shaded 95 % CI band, beside the first \
+         {plain_coverages} coverages without cleaning.{}",
+        m.later
+            .as_ref()
+            .map(|e| format!(
+                " With cleaning, change per coverage after the first: {} % of the mean \
+                 cover time.",
+                fmt_ci(&percent(e))
+            ))
+            .unwrap_or_default()
+    )
+}
+
+fn parameters(ctx: &Context, coverages: usize, plain_coverages: usize) -> Vec<Parameter> {
+    vec![
         Parameter::new(
             "world",
             terrain::world_name(ctx),
@@ -146,27 +186,38 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             format!("{STALL_TIME} s"),
             "no new patch for this long ends a trial (as in saturation)",
         ),
-    ];
-    r.rows = vec![
+    ]
+}
+
+/// Slopes with and without cleaning, the cost of cleaning, trail shares, completion.
+fn rows(
+    part: &PhysicsPart,
+    plain: &PhysicsPart,
+    m: &Measured,
+    coverages: usize,
+    plain_coverages: usize,
+) -> Vec<Row> {
+    let n = part.trials.len();
+    vec![
         Row {
             quantity: format!(
                 "change of cover time per coverage / mean cover time, coverages 2-{coverages}"
             ),
             paper: "0 (\"remains a small constant\")".into(),
             paper_value: Some(0.0),
-            measured: later.as_ref().map(percent),
+            measured: m.later.as_ref().map(percent),
         },
         Row {
             quantity: format!("the same over coverages 1-{coverages}"),
             paper: "0".into(),
             paper_value: Some(0.0),
-            measured: overall.as_ref().map(percent),
+            measured: m.overall.as_ref().map(percent),
         },
         Row {
             quantity: "mean cover time of coverages 2- / first cover time".into(),
             paper: "about 1".into(),
             paper_value: Some(1.0),
-            measured: later_over_first,
+            measured: m.later_over_first.clone(),
         },
         Row {
             quantity: "first cover time".into(),
@@ -178,7 +229,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: "cover time with cleaning (coverages 2-) / first cover time without".into(),
             paper: "\"small\" (Fig. 10: near the first cover time)".into(),
             paper_value: None,
-            measured: cost.clone(),
+            measured: m.cost.clone(),
         },
         Row {
             quantity: format!(
@@ -186,7 +237,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             ),
             paper: "0".into(),
             paper_value: Some(0.0),
-            measured: window(&part).as_ref().map(percent),
+            measured: slopes(part, 0, plain_coverages).as_ref().map(percent),
         },
         Row {
             quantity: format!(
@@ -194,11 +245,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             ),
             paper: "grows (Fig. 9)".into(),
             paper_value: None,
-            measured: window(&plain).as_ref().map(percent),
+            measured: slopes(plain, 0, plain_coverages).as_ref().map(percent),
         },
-        terrain::trail_share_row(&part, "with cleaning", "stays low"),
+        terrain::trail_share_row(part, "with cleaning", "stays low"),
         terrain::trail_share_row(
-            &plain,
+            plain,
             &format!("without cleaning, after {plain_coverages} coverages"),
             "saturates over time",
         ),
@@ -208,29 +259,42 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             paper_value: Some(100.0),
             measured: bootstrap::proportion(n - part.not_completed(coverages), n),
         },
-        terrain::stuck_row(&part),
-    ];
-    r.checks = vec![
+        terrain::stuck_row(part),
+    ]
+}
+
+/// The cover time stays constant, and cleaning keeps the terrain from saturating.
+fn checks(m: &Measured) -> Vec<Check> {
+    vec![
         Check::on(
             &format!(
                 "the cover time stays constant: after the first coverage it changes by less \
                  than {} % per coverage",
                 FLAT_SLOPE * 100.0
             ),
-            later.as_ref(),
+            m.later.as_ref(),
             |e| -FLAT_SLOPE < e.ci95[0] && e.ci95[1] < FLAT_SLOPE,
             |e| format!("{} % per coverage", fmt_ci(&percent(e))),
         ),
         Check::on(
             "cleaning keeps the terrain from saturating: less of it reads as trail than \
              without cleaning",
-            share.as_ref().zip(plain_share.as_ref()),
+            m.share.as_ref().zip(m.plain_share.as_ref()),
             |(a, b)| a.ci95[1] < b.ci95[0],
             |(a, b)| format!("{} % with cleaning vs {} % without", fmt_ci(a), fmt_ci(b)),
         ),
-    ];
-    r.series = vec![part.cover_time_series(), plain.cover_time_series()];
-    r.notes = vec![
+    ]
+}
+
+/// How slopes are fitted, why the first coverage is left out, what the trail share is,
+/// stuck robots, and why the constant is not small, when it is not.
+fn notes(
+    part: &PhysicsPart,
+    plain: &PhysicsPart,
+    m: &Measured,
+    plain_coverages: usize,
+) -> Vec<String> {
+    let mut notes = vec![
         "Slopes are fitted per trial (least squares of cover time on coverage index, divided \
          by that trial's mean cover time over the same coverages) and averaged over trials, \
          so one trial's slow coverage does not weigh more than another's."
@@ -244,12 +308,12 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
          (darkness at or above the proximeters' threshold) at the end of a trial."
             .to_string(),
     ];
-    r.notes.extend(part.stuck_note());
-    r.notes.extend(plain.stuck_note());
-    if let (Some(c), Some(a), Some(b)) = (&cost, &share, &plain_share)
+    notes.extend(part.stuck_note());
+    notes.extend(plain.stuck_note());
+    if let (Some(c), Some(a), Some(b)) = (&m.cost, &m.share, &m.plain_share)
         && c.ci95[0] > 1.0
     {
-        r.notes.push(format!(
+        notes.push(format!(
             "Constant, but not small: with cleaning the coverages after the first take {}x \
              the first cover time without cleaning. The cleaning areas keep {} % of the \
              terrain reading as trail, against {} % after {plain_coverages} coverages without \
@@ -262,10 +326,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             fmt_num(c.value)
         ));
     }
-    let mut missing: Vec<String> = part.missing().into_iter().collect();
-    missing.extend(plain.missing());
-    r.set_missing(missing);
-    Ok(r)
+    notes
 }
 
 /// Mean over trials of the relative slope of cover times `from..to` (0-based, end

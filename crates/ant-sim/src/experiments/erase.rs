@@ -4,6 +4,7 @@
 //! sensed part of it and noticed that it did not contain trails".
 
 use crate::sim::Event;
+use crate::world::World;
 use crate::world::schema::{
     DEFAULT_ERASE_COUNT, DEFAULT_ERASE_HEIGHT, DEFAULT_ERASE_WIDTH, EraseOver, FaultSpec,
     TriggerSpec,
@@ -13,7 +14,7 @@ use super::arena::{self, MAX_TIME, QUICK_TRIALS, TRIALS, WORLD};
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup};
 use super::report::{
-    Check, Corner, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
+    Check, Corner, Estimate, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
 };
 use super::{Context, ExperimentError, spec};
 
@@ -38,7 +39,59 @@ fn recovery(events: &[Event]) -> Option<f64> {
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("erase")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
-    let world = arena::world(ctx, |w| {
+    let setup = PhysicsSetup {
+        world: erased_arena(ctx)?,
+        coverages: usize::MAX,
+        max_time: MAX_TIME,
+        sample: None,
+        stop_when: Some(|events| recovery(events).is_some()),
+    };
+    let part = PhysicsPart::run(ctx, "erased at 90 %", &setup, trials)?;
+    let m = Measured::of(&part);
+    let mut r = Report::new(
+        spec,
+        "Erased trails: time to re-cover three 15 x 20 cm areas".to_string(),
+        ctx.settings(trials),
+        figure(spec.name, &m),
+    );
+    r.parameters = parameters();
+    r.rows = vec![
+        Row {
+            quantity: "time from erase to all three areas swept again".into(),
+            paper: format!("{PAPER_RECOVERY} s"),
+            paper_value: Some(PAPER_RECOVERY),
+            measured: m.mean.clone(),
+        },
+        Row {
+            quantity: "trials in which the areas were re-covered".into(),
+            paper: "100 %".into(),
+            paper_value: Some(100.0),
+            measured: bootstrap::proportion(m.times.len(), m.n),
+        },
+    ];
+    let (n, skipped) = (m.n, m.skipped);
+    r.checks = vec![Check::on(
+        "the erased areas are re-covered in every trial",
+        (n > 0).then_some(m.times.len()),
+        |&k| k == n,
+        |k| format!("{k} of {n} trials ({skipped} erases skipped)"),
+    )];
+    r.series = vec![recovery_curve(&m)];
+    r.notes = vec![
+        "Each sheet is centred on a random patch already covered in the first coverage and \
+         turned by a random angle; it wipes the trail raster beneath it (ant_sim::fault). \
+         Re-covered means every coverable patch under the sheets has been swept by the body \
+         again; a trial runs until then or its cap."
+            .to_string(),
+    ];
+    r.set_missing(part.missing().into_iter().collect());
+    Ok(r)
+}
+
+/// The arena with three sheets laid on covered terrain at [`AT_COVERED`] of the first
+/// coverage.
+fn erased_arena(ctx: &Context) -> Result<World, ExperimentError> {
+    arena::world(ctx, |w| {
         w.faults.push(FaultSpec::Erase {
             at: TriggerSpec {
                 time: None,
@@ -50,35 +103,53 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             height: DEFAULT_ERASE_HEIGHT,
             over: EraseOver::Covered,
         })
-    })?;
-    let setup = PhysicsSetup {
-        world,
-        coverages: usize::MAX,
-        max_time: MAX_TIME,
-        sample: None,
-        stop_when: Some(|events| recovery(events).is_some()),
-    };
-    let part = PhysicsPart::run(ctx, "erased at 90 %", &setup, trials)?;
-    let times: Vec<f64> = part
-        .trials
-        .iter()
-        .filter_map(|t| recovery(&t.events))
-        .collect();
-    let n = part.trials.len();
-    let skipped = part
-        .trials
-        .iter()
-        .filter(|t| {
-            t.events
-                .iter()
-                .any(|e| matches!(e, Event::FaultSkipped { .. }))
-        })
-        .count();
-    let mean = bootstrap::mean(&times, "s");
-    // Share of trials re-covered by each second after the erase.
+    })
+}
+
+/// What the trials measured.
+struct Measured {
+    /// Trials that ran.
+    n: usize,
+    /// Seconds from the erase until every erased patch was swept again, per trial that
+    /// got there.
+    times: Vec<f64>,
+    /// Trials whose erase was skipped.
+    skipped: usize,
+    /// Mean of `times`.
+    mean: Option<Estimate>,
+}
+
+impl Measured {
+    fn of(part: &PhysicsPart) -> Self {
+        let times: Vec<f64> = part
+            .trials
+            .iter()
+            .filter_map(|t| recovery(&t.events))
+            .collect();
+        let skipped = part
+            .trials
+            .iter()
+            .filter(|t| {
+                t.events
+                    .iter()
+                    .any(|e| matches!(e, Event::FaultSkipped { .. }))
+            })
+            .count();
+        Self {
+            n: part.trials.len(),
+            mean: bootstrap::mean(&times, "s"),
+            times,
+            skipped,
+        }
+    }
+}
+
+/// Share of trials re-covered by each second after the erase.
+fn recovery_curve(m: &Measured) -> Series {
+    let n = m.n;
     let points = (0..=CURVE_UNTIL as usize)
         .map(|s| {
-            let k = times.iter().filter(|&&t| t <= s as f64).count();
+            let k = m.times.iter().filter(|&&t| t <= s as f64).count();
             let e = bootstrap::proportion(k, n);
             Point {
                 x: s as f64,
@@ -89,13 +160,23 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             }
         })
         .collect();
+    Series {
+        name: "erased areas re-covered".to_string(),
+        points,
+    }
+}
+
+/// The recovery curve with the paper's 103 s.
+fn figure(name: &str, m: &Measured) -> Figure {
     let mut figure = Figure::bands(
-        spec.name,
+        name,
         format!(
             "Share of trials whose three erased 15 x 20 cm areas have all been swept again, vs \
-             seconds since they were erased at 90 % of the first coverage, over {n} trials \
+             seconds since they were erased at 90 % of the first coverage, over {} trials \
              with a 95 % Wilson band; dashed: the paper's 103 s.{}",
-            mean.as_ref()
+            m.n,
+            m.mean
+                .as_ref()
                 .map(|e| format!(" Mean time to re-cover: {} s.", fmt_ci(e)))
                 .unwrap_or_default()
         ),
@@ -104,13 +185,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     );
     figure.references = vec![Reference::vertical(PAPER_RECOVERY, "paper: 103 s")];
     figure.legend = Corner::LowerRight;
-    let mut r = Report::new(
-        spec,
-        "Erased trails: time to re-cover three 15 x 20 cm areas".to_string(),
-        ctx.settings(trials),
-        figure,
-    );
-    r.parameters = vec![
+    figure
+}
+
+fn parameters() -> Vec<Parameter> {
+    vec![
         Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
         Parameter::new(
             "sheets",
@@ -125,38 +204,5 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             "paper: \"about 90 percent\"",
         ),
         Parameter::new("max_time", format!("{MAX_TIME} s"), "cap per trial"),
-    ];
-    r.rows = vec![
-        Row {
-            quantity: "time from erase to all three areas swept again".into(),
-            paper: format!("{PAPER_RECOVERY} s"),
-            paper_value: Some(PAPER_RECOVERY),
-            measured: mean.clone(),
-        },
-        Row {
-            quantity: "trials in which the areas were re-covered".into(),
-            paper: "100 %".into(),
-            paper_value: Some(100.0),
-            measured: bootstrap::proportion(times.len(), n),
-        },
-    ];
-    r.checks = vec![Check::on(
-        "the erased areas are re-covered in every trial",
-        (n > 0).then_some(times.len()),
-        |&k| k == n,
-        |k| format!("{k} of {n} trials ({skipped} erases skipped)"),
-    )];
-    r.series = vec![Series {
-        name: "erased areas re-covered".to_string(),
-        points,
-    }];
-    r.notes = vec![
-        "Each sheet is centred on a random patch already covered in the first coverage and \
-         turned by a random angle; it wipes the trail raster beneath it (ant_sim::fault). \
-         Re-covered means every coverable patch under the sheets has been swept by the body \
-         again; a trial runs until then or its cap."
-            .to_string(),
-    ];
-    r.set_missing(part.missing().into_iter().collect());
-    Ok(r)
+    ]
 }

@@ -58,26 +58,77 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         stop_when: None,
     };
     let part = PhysicsPart::run(ctx, "ten robots with cleaning", &setup, trials)?;
-    let n = part.trials.len();
-    let counts: Vec<f64> = part
-        .trials
-        .iter()
-        .map(|t| t.cover_times.len() as f64)
-        .collect();
-    let means: Vec<f64> = part
-        .trials
-        .iter()
-        .filter(|t| !t.cover_times.is_empty())
-        .map(|t| t.cover_times.iter().sum::<f64>() / t.cover_times.len() as f64 / 60.0)
-        .collect();
-    let stuck: Vec<f64> = part
-        .trials
-        .iter()
-        .map(|t| t.stuck_robots() as f64)
-        .collect();
-    let episodes: Vec<(usize, f64)> = part.trials.iter().map(|t| t.stuck_episodes()).collect();
-    let stuck_long = episodes.iter().filter(|e| e.1 > STUCK_LONG).count();
-    // Per trial: mean time to 95 % of the floor, and the share of the cover time after it.
+    let m = Measured::of(&part);
+    let hours = duration / 3600.0;
+    let mut r = Report::new(
+        spec,
+        format!("Factory floor: {robots} robots with cleaning for {hours} h"),
+        ctx.settings(trials),
+        figure(spec.name, robots, hours, part.trials.len()),
+    );
+    r.parameters = parameters(robots, hours);
+    r.rows = rows(&part, &m, hours, ctx.quick);
+    r.checks = checks(&m, part.trials.len(), part.trials_with_stuck(), ctx.quick);
+    r.series = vec![minutes(&part)];
+    r.notes = notes(&part);
+    r.set_missing(part.missing().into_iter().collect());
+    Ok(r)
+}
+
+/// What the trials measured, one value per trial.
+struct Measured {
+    /// Coverages completed.
+    counts: Vec<f64>,
+    /// Mean cover time, minutes (trials with a coverage).
+    means: Vec<f64>,
+    /// Robots ever reported stuck.
+    stuck: Vec<f64>,
+    /// Robots still stuck at the end, and the longest stuck episode, seconds.
+    episodes: Vec<(usize, f64)>,
+    /// Trials with a robot stuck for over [`STUCK_LONG`].
+    stuck_long: usize,
+    /// Mean time to [`TAIL_START`] of the floor, minutes.
+    to_95: Vec<f64>,
+    /// Share of the cover time spent after [`TAIL_START`], %.
+    tail_share: Vec<f64>,
+}
+
+impl Measured {
+    fn of(part: &PhysicsPart) -> Self {
+        let counts: Vec<f64> = part
+            .trials
+            .iter()
+            .map(|t| t.cover_times.len() as f64)
+            .collect();
+        let means: Vec<f64> = part
+            .trials
+            .iter()
+            .filter(|t| !t.cover_times.is_empty())
+            .map(|t| t.cover_times.iter().sum::<f64>() / t.cover_times.len() as f64 / 60.0)
+            .collect();
+        let stuck: Vec<f64> = part
+            .trials
+            .iter()
+            .map(|t| t.stuck_robots() as f64)
+            .collect();
+        let episodes: Vec<(usize, f64)> = part.trials.iter().map(|t| t.stuck_episodes()).collect();
+        let stuck_long = episodes.iter().filter(|e| e.1 > STUCK_LONG).count();
+        let (to_95, tail_share) = tails(part);
+        Self {
+            counts,
+            means,
+            stuck,
+            episodes,
+            stuck_long,
+            to_95,
+            tail_share,
+        }
+    }
+}
+
+/// Per trial with a coverage: the mean time to 95 % of the floor, minutes, and the share
+/// of the cover time after it, %.
+fn tails(part: &PhysicsPart) -> (Vec<f64>, Vec<f64>) {
     let (mut to_95, mut tail_share) = (Vec::new(), Vec::new());
     for t in part.trials.iter().filter(|t| !t.cover_times.is_empty()) {
         let k = t.cover_times.len();
@@ -86,24 +137,30 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         to_95.push(reach / 60.0);
         tail_share.push(100.0 * (1.0 - reach / cover));
     }
-    let hours = duration / 3600.0;
-    let minutes = {
-        let s = part.cover_time_series();
-        Series {
-            name: s.name,
-            points: s
-                .points
-                .into_iter()
-                .map(|p| Point {
-                    mean: p.mean / 60.0,
-                    ci95: [p.ci95[0] / 60.0, p.ci95[1] / 60.0],
-                    ..p
-                })
-                .collect(),
-        }
-    };
+    (to_95, tail_share)
+}
+
+/// The team cover time per coverage index, in minutes.
+fn minutes(part: &PhysicsPart) -> Series {
+    let s = part.cover_time_series();
+    Series {
+        name: s.name,
+        points: s
+            .points
+            .into_iter()
+            .map(|p| Point {
+                mean: p.mean / 60.0,
+                ci95: [p.ci95[0] / 60.0, p.ci95[1] / 60.0],
+                ..p
+            })
+            .collect(),
+    }
+}
+
+/// The team cover time per coverage, with the journal's 146.9 min.
+fn figure(name: &str, robots: usize, hours: f64, n: usize) -> Figure {
     let mut figure = Figure::bands(
-        spec.name,
+        name,
         format!(
             "Team cover time of each successive coverage of the 25 x 25 m factory floor by \
              {robots} robots with cleaning over {hours} simulated hours, mean over {n} trials \
@@ -116,13 +173,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         PAPER_MEAN_MINUTES,
         "journal: 146.9 min",
     )];
-    let mut r = Report::new(
-        spec,
-        format!("Factory floor: {robots} robots with cleaning for {hours} h"),
-        ctx.settings(trials),
-        figure,
-    );
-    r.parameters = vec![
+    figure
+}
+
+fn parameters(robots: usize, hours: f64) -> Vec<Parameter> {
+    vec![
         Parameter::new(
             "world",
             WORLD,
@@ -134,19 +189,24 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             format!("{hours} h"),
             "paper VIII: 85 hours (1 h in --quick)",
         ),
-    ];
-    r.rows = vec![
+    ]
+}
+
+/// Coverages in the time, cover times, the floor's tail, stuck robots.
+fn rows(part: &PhysicsPart, m: &Measured, hours: f64, quick: bool) -> Vec<Row> {
+    let n = part.trials.len();
+    vec![
         Row {
             quantity: format!("coverages completed in {hours} h"),
             paper: "35 (journal)".into(),
-            paper_value: (!ctx.quick).then_some(PAPER_COVERAGES),
-            measured: bootstrap::mean(&counts, "coverages"),
+            paper_value: (!quick).then_some(PAPER_COVERAGES),
+            measured: bootstrap::mean(&m.counts, "coverages"),
         },
         Row {
             quantity: "mean cover time".into(),
             paper: "146.9 min (journal)".into(),
             paper_value: Some(PAPER_MEAN_MINUTES),
-            measured: bootstrap::mean(&means, "min"),
+            measured: bootstrap::mean(&m.means, "min"),
         },
         Row {
             quantity: "first cover time".into(),
@@ -161,7 +221,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             ),
             paper: "not given".into(),
             paper_value: None,
-            measured: bootstrap::mean(&to_95, "min"),
+            measured: bootstrap::mean(&m.to_95, "min"),
         },
         Row {
             quantity: format!(
@@ -170,13 +230,13 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             ),
             paper: "not given".into(),
             paper_value: None,
-            measured: bootstrap::mean(&tail_share, "%"),
+            measured: bootstrap::mean(&m.tail_share, "%"),
         },
         Row {
             quantity: "robots that got stuck, per trial".into(),
             paper: "none".into(),
             paper_value: Some(0.0),
-            measured: bootstrap::mean(&stuck, "robots"),
+            measured: bootstrap::mean(&m.stuck, "robots"),
         },
         Row {
             quantity: "trials with a stuck robot".into(),
@@ -188,37 +248,42 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: format!("trials with a robot stuck for over {STUCK_LONG} s"),
             paper: "none".into(),
             paper_value: Some(0.0),
-            measured: bootstrap::proportion(stuck_long, n),
+            measured: bootstrap::proportion(m.stuck_long, n),
         },
         Row {
             quantity: "longest time a robot stayed stuck, per trial".into(),
             paper: "none stuck".into(),
             paper_value: None,
             measured: bootstrap::mean(
-                &episodes.iter().map(|e| e.1 / 60.0).collect::<Vec<_>>(),
+                &m.episodes.iter().map(|e| e.1 / 60.0).collect::<Vec<_>>(),
                 "min",
             ),
         },
-    ];
-    r.checks = vec![
+    ]
+}
+
+/// Nobody gets stuck, nobody stays stuck, and the floor is covered repeatedly (not in
+/// `--quick`, whose hour is less than one coverage).
+fn checks(m: &Measured, n: usize, with_stuck: usize, quick: bool) -> Vec<Check> {
+    vec![
         Check::on(
             "no robot gets stuck",
-            (n > 0).then(|| part.trials_with_stuck()),
+            (n > 0).then_some(with_stuck),
             |&k| k == 0,
             |k| format!("{k} of {n} trials had a stuck robot"),
         ),
         Check::on(
             &format!("no robot stays stuck: none for over {STUCK_LONG} s"),
-            (n > 0).then_some(stuck_long),
+            (n > 0).then_some(m.stuck_long),
             |&k| k == 0,
             |k| {
                 format!(
                     "{k} of {n} trials had a robot stuck for over {STUCK_LONG} s (longest {:.0} s)",
-                    episodes.iter().map(|e| e.1).fold(0.0, f64::max)
+                    m.episodes.iter().map(|e| e.1).fold(0.0, f64::max)
                 )
             },
         ),
-        if ctx.quick {
+        if quick {
             Check {
                 claim: "the floor is covered repeatedly".into(),
                 passed: None,
@@ -227,14 +292,18 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         } else {
             Check::on(
                 "the floor is covered repeatedly",
-                bootstrap::mean(&counts, "coverages"),
+                bootstrap::mean(&m.counts, "coverages"),
                 |e| e.value >= 2.0,
                 |e| format!("{} coverages", fmt_ci(e)),
             )
         },
-    ];
-    r.series = vec![minutes];
-    r.notes = vec![
+    ]
+}
+
+/// What stuck means, how far the minutes compare, where the last of the floor lay, and
+/// where robots got stuck.
+fn notes(part: &PhysicsPart) -> Vec<String> {
+    let mut notes = vec![
         format!(
             "Stuck: a robot whose net displacement over the world's stuck window stays below \
              the stuck distance (ant_sim::stuck); the count is of robots ever reported stuck, \
@@ -246,14 +315,13 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
          the number of coverages in 85 h scales with them."
             .to_string(),
     ];
-    if let Some(tail) = tail_note(&part) {
-        r.notes.push(tail);
+    if let Some(tail) = tail_note(part) {
+        notes.push(tail);
     }
     if let Some(stuck) = part.stuck_note() {
-        r.notes.push(stuck);
+        notes.push(stuck);
     }
-    r.set_missing(part.missing().into_iter().collect());
-    Ok(r)
+    notes
 }
 
 /// `e`, measured in seconds, in minutes.

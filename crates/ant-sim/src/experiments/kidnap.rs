@@ -66,24 +66,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             Reference::vertical(PAPER_KIDNAP, "paper: kidnapped 385 s"),
         ],
     );
-    r.parameters = vec![
-        Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
-        Parameter::new(
-            "distance",
-            format!("{DEFAULT_KIDNAP_DISTANCE} m, random direction"),
-            "paper: \"a couple of meters in a random direction\"",
-        ),
-        Parameter::new(
-            "at",
-            "1/3 and 2/3 of the first coverage covered",
-            "paper: \"in the middle of a run\"",
-        ),
-        Parameter::new(
-            "small_slowdown",
-            format!("{SMALL_SLOWDOWN}x"),
-            "the paper's 1.2x was not significant",
-        ),
-    ];
+    r.parameters = parameters();
     r.rows = cmp.rows(ctx.seed, PAPER_KIDNAP, MAX_TIME);
     r.checks = vec![
         cmp.completes("copes: every kidnapped trial completes the first coverage"),
@@ -103,4 +86,25 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         format!("Kidnaps skipped for want of a free pose: {skipped}."),
     ];
     Ok(r)
+}
+
+fn parameters() -> Vec<Parameter> {
+    vec![
+        Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
+        Parameter::new(
+            "distance",
+            format!("{DEFAULT_KIDNAP_DISTANCE} m, random direction"),
+            "paper: \"a couple of meters in a random direction\"",
+        ),
+        Parameter::new(
+            "at",
+            "1/3 and 2/3 of the first coverage covered",
+            "paper: \"in the middle of a run\"",
+        ),
+        Parameter::new(
+            "small_slowdown",
+            format!("{SMALL_SLOWDOWN}x"),
+            "the paper's 1.2x was not significant",
+        ),
+    ]
 }

@@ -7,7 +7,8 @@ use crate::world::schema::ControllerKind;
 
 use super::arena::{Comparison, PAPER_REGULAR, SAMPLING, WORLD};
 use super::bootstrap;
-use super::report::{Check, Parameter, Reference, Report, Row, fmt_ci};
+use super::physics_part::PhysicsPart;
+use super::report::{Check, Estimate, Parameter, Reference, Report, Row, fmt_ci};
 use super::{Context, ExperimentError, spec};
 
 /// When the paper measured the baseline's coverage, seconds.
@@ -29,24 +30,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         1,
         REASONABLE,
     )?;
-    // Sample i is taken at (i + 1) · every seconds.
-    let at = (PAPER_AT / SAMPLING.every).round() as usize - 1;
-    let covered_at = |p: &super::physics_part::PhysicsPart| -> Vec<f64> {
-        p.trials
-            .iter()
-            .filter_map(|t| t.fraction.get(at).map(|f| 100.0 * f))
-            .collect()
-    };
-    let (base, reg) = (covered_at(&cmp.variant), covered_at(&cmp.regular));
-    let base_est = bootstrap::mean(&base, "%");
-    let gap = bootstrap::difference(&reg, &base, "percentage points");
-    let n = cmp.variant.trials.len();
-    let completed_soon = cmp
-        .variant
-        .column(1)
-        .iter()
-        .filter(|&&t| t <= REASONABLE)
-        .count();
+    let m = Measured::of(&cmp);
     let mut r = cmp.report(
         spec,
         ctx,
@@ -54,7 +38,56 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         "the no-trail baseline",
         vec![Reference::vertical(PAPER_AT, "paper: 50-60 % at 451 s")],
     );
-    r.parameters = vec![
+    r.parameters = parameters();
+    r.rows = rows(&cmp, &m);
+    r.checks = checks(&m);
+    r.notes = notes(&m);
+    Ok(r)
+}
+
+/// What the two parts measured at the paper's 451 s and within a reasonable time.
+struct Measured {
+    /// Covered share at 451 s with trails, per trial, %.
+    regular: Vec<f64>,
+    /// Mean covered share at 451 s without trails, %.
+    base_est: Option<Estimate>,
+    /// With trails minus without, percentage points.
+    gap: Option<Estimate>,
+    /// No-trail trials that ran.
+    n: usize,
+    /// No-trail trials that completed a coverage within [`REASONABLE`].
+    completed_soon: usize,
+}
+
+impl Measured {
+    fn of(cmp: &Comparison) -> Self {
+        // Sample i is taken at (i + 1) · every seconds.
+        let at = (PAPER_AT / SAMPLING.every).round() as usize - 1;
+        let covered_at = |p: &PhysicsPart| -> Vec<f64> {
+            p.trials
+                .iter()
+                .filter_map(|t| t.fraction.get(at).map(|f| 100.0 * f))
+                .collect()
+        };
+        let (base, regular) = (covered_at(&cmp.variant), covered_at(&cmp.regular));
+        let completed_soon = cmp
+            .variant
+            .column(1)
+            .iter()
+            .filter(|&&t| t <= REASONABLE)
+            .count();
+        Self {
+            base_est: bootstrap::mean(&base, "%"),
+            gap: bootstrap::difference(&regular, &base, "percentage points"),
+            n: cmp.variant.trials.len(),
+            completed_soon,
+            regular,
+        }
+    }
+}
+
+fn parameters() -> Vec<Parameter> {
+    vec![
         Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
         Parameter::new(
             "controller",
@@ -71,25 +104,29 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             format!("{REASONABLE} s"),
             "cap per trial: past it a coverage is not reasonable",
         ),
-    ];
-    r.rows = vec![
+    ]
+}
+
+/// Covered at 451 s with and without trails, and how many no-trail trials complete.
+fn rows(cmp: &Comparison, m: &Measured) -> Vec<Row> {
+    vec![
         Row {
             quantity: "covered at 451 s, no trails".into(),
             paper: "50-60 %".into(),
             paper_value: Some(0.5 * (PAPER_COVERED[0] + PAPER_COVERED[1])),
-            measured: base_est.clone(),
+            measured: m.base_est.clone(),
         },
         Row {
             quantity: "covered at 451 s, with trails".into(),
             paper: "100 % (done at 320 s)".into(),
             paper_value: Some(100.0),
-            measured: bootstrap::mean(&reg, "%"),
+            measured: bootstrap::mean(&m.regular, "%"),
         },
         Row {
             quantity: format!("no-trail trials completing coverage 1 within {REASONABLE} s"),
             paper: "none (\"never ... in a reasonable amount of time\")".into(),
             paper_value: Some(0.0),
-            measured: bootstrap::proportion(completed_soon, n),
+            measured: bootstrap::proportion(m.completed_soon, m.n),
         },
         Row {
             quantity: "first cover time of those that complete, no trails".into(),
@@ -97,11 +134,16 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             paper_value: None,
             measured: bootstrap::mean(&cmp.variant.column(1), "s"),
         },
-    ];
-    r.checks = vec![
+    ]
+}
+
+/// Trails help, the baseline rarely completes, and the paper's 50-60 %.
+fn checks(m: &Measured) -> Vec<Check> {
+    let n = m.n;
+    vec![
         Check::on(
             "trails help: less covered at 451 s without them",
-            gap.as_ref(),
+            m.gap.as_ref(),
             |g| g.ci95[0] > 0.0,
             |g| {
                 format!(
@@ -112,24 +154,28 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         ),
         Check::on(
             &format!("without trails most trials do not complete within {REASONABLE} s"),
-            (n > 0).then_some(completed_soon),
+            (n > 0).then_some(m.completed_soon),
             |&k| 2 * k < n,
             |k| format!("{k} of {n} completed"),
         ),
         Check::on(
             "the paper's 50-60 % at 451 s",
-            base_est.as_ref(),
+            m.base_est.as_ref(),
             |e| PAPER_COVERED[0] <= e.value && e.value <= PAPER_COVERED[1],
             |e| format!("{} %", fmt_ci(e)),
         ),
-    ];
-    r.notes = vec![
+    ]
+}
+
+/// What the baseline is, and why it covers more than the paper's, when it does.
+fn notes(m: &Measured) -> Vec<String> {
+    let mut notes = vec![
         "The baseline is ant_core's Baseline controller: the same obstacle avoidance and \
          bump handling, no trail avoidance; the pen still draws but nothing reads it."
             .to_string(),
     ];
-    if let Some(e) = base_est.as_ref().filter(|e| e.value > PAPER_COVERED[1]) {
-        r.notes.push(format!(
+    if let Some(e) = m.base_est.as_ref().filter(|e| e.value > PAPER_COVERED[1]) {
+        notes.push(format!(
             "Why {:.0} % and not 50-60 %: the paper's robot \"moved along the walls\", and so \
              does ours: its side rangers look 45 degrees forward (a reading of the paper's \
              Figure 4), so they see a wall it turns towards rather than one it runs beside, \
@@ -145,5 +191,5 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             e.value
         ));
     }
-    Ok(r)
+    notes
 }

@@ -49,47 +49,118 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     } else {
         COVERAGES
     };
+    let runs = parts(ctx, trials, coverages)?;
+    let m = Measured::of(&runs, coverages, ctx.seed);
+    let mut figure = Figure::bands(
+        spec.name,
+        caption(&m, trials),
+        "coverage index",
+        "cover time (rounds)",
+    );
+    figure.log_y = true;
+    let mut r = grid_part::report(
+        spec,
+        format!("Modified node counting on a {SIDE} x {SIDE} grid over {coverages} coverages"),
+        ctx,
+        trials,
+        figure,
+        &runs,
+    );
+    r.parameters = parameters(coverages);
+    r.rows = rows(&m, coverages);
+    r.checks = checks(
+        m.peak.as_ref(),
+        m.first.as_ref(),
+        m.diff.as_ref(),
+        m.nc_late.as_ref(),
+        m.rw_level.as_ref(),
+        m.settle_from,
+    );
+    r.notes = notes(trials, runs.iter().map(|r| r.hit_cap).sum());
+    Ok(r)
+}
+
+/// The three rules on the open grid, `trials` trials of `coverages` coverages each:
+/// modified node counting, node counting and a random walk, in that order.
+fn parts(ctx: &Context, trials: u64, coverages: usize) -> Result<[GridPart; 3], ExperimentError> {
     let grid = Grid::open(SIDE, SIDE, Connectivity::Four)?;
     let k = DEFAULT_K;
-    let parts = [
-        (
-            format!("modified node counting (k = {k})"),
-            Rule::ModifiedNodeCounting { k },
-        ),
-        ("node counting".to_string(), Rule::NodeCounting),
-        ("random walk".to_string(), Rule::RandomWalk),
-    ];
-    let mut runs = Vec::new();
-    for (label, rule) in &parts {
-        let config = GridConfig::new(grid.clone(), *rule);
-        runs.push(GridPart::run(ctx, label, &config, trials, coverages)?);
-    }
-    let [mnc, nc, rw] = &runs[..] else {
-        unreachable!("three parts")
+    let part = |label: &str, rule| {
+        let config = GridConfig::new(grid.clone(), rule);
+        GridPart::run(ctx, label, &config, trials, coverages)
     };
+    Ok([
+        part(
+            &format!("modified node counting (k = {k})"),
+            Rule::ModifiedNodeCounting { k },
+        )?,
+        part("node counting", Rule::NodeCounting)?,
+        part("random walk", Rule::RandomWalk)?,
+    ])
+}
 
-    let settle_from = coverages + 1 - SETTLE_WINDOW;
-    let first = bootstrap::mean(&mnc.column(1), "rounds");
-    let settled = bootstrap::mean(&mnc.window_means(settle_from, coverages), "rounds");
-    // A random walk's coverages from the second on start wherever the previous one ended,
-    // like the late coverages of modified node counting; its first starts in the corner.
-    let rw_level_values = rw.window_means(2, coverages);
-    let rw_level = bootstrap::mean(&rw_level_values, "rounds");
-    let nc_late = bootstrap::mean(&nc.window_means(settle_from, coverages), "rounds");
-    let diff = bootstrap::difference(
-        &mnc.window_means(settle_from, coverages),
-        &rw_level_values,
-        "rounds",
-    );
-    // Only trials that completed every coverage, so every curve point is over the same trials.
-    let full: Vec<&[f64]> = mnc
-        .cover_times
-        .iter()
-        .filter(|t| t.len() == mnc.coverages)
-        .map(Vec::as_slice)
-        .collect();
-    let peak = Peak::of(&full, &rw_level_values, ctx.seed, "rounds");
-    let settled_over_first = bootstrap::paired_ratio(
+/// What the three rules measured: modified node counting's first coverage, peak and
+/// settled level against the random walk's level, and node counting's level.
+struct Measured {
+    /// First coverage of the settled window.
+    settle_from: usize,
+    /// Modified node counting's first cover time.
+    first: Option<Estimate>,
+    /// Its mean cover time over the settled window.
+    settled: Option<Estimate>,
+    /// The random walk's mean cover time over coverages 2 to the last.
+    rw_level: Option<Estimate>,
+    /// Node counting's mean cover time over the settled window.
+    nc_late: Option<Estimate>,
+    /// Settled level minus the random-walk level.
+    diff: Option<Estimate>,
+    /// Modified node counting's peak.
+    peak: Option<Peak>,
+    /// Its settled level over its first cover time, paired by trial.
+    settled_over_first: Option<Estimate>,
+}
+
+impl Measured {
+    fn of([mnc, nc, rw]: &[GridPart; 3], coverages: usize, seed: u64) -> Self {
+        let settle_from = coverages + 1 - SETTLE_WINDOW;
+        // A random walk's coverages from the second on start wherever the previous one
+        // ended, like the late coverages of modified node counting; its first starts in
+        // the corner.
+        let rw_level_values = rw.window_means(2, coverages);
+        // Only trials that completed every coverage, so every curve point is over the
+        // same trials.
+        let full: Vec<&[f64]> = mnc
+            .cover_times
+            .iter()
+            .filter(|t| t.len() == mnc.coverages)
+            .map(Vec::as_slice)
+            .collect();
+        Self {
+            settle_from,
+            first: bootstrap::mean(&mnc.column(1), "rounds"),
+            settled: bootstrap::mean(&mnc.window_means(settle_from, coverages), "rounds"),
+            rw_level: bootstrap::mean(&rw_level_values, "rounds"),
+            nc_late: bootstrap::mean(&nc.window_means(settle_from, coverages), "rounds"),
+            diff: bootstrap::difference(
+                &mnc.window_means(settle_from, coverages),
+                &rw_level_values,
+                "rounds",
+            ),
+            peak: Peak::of(&full, &rw_level_values, seed, "rounds"),
+            settled_over_first: settled_over_first(mnc, settle_from, coverages, seed),
+        }
+    }
+}
+
+/// Per trial that completed every coverage, its mean cover time over the settled window
+/// over its first cover time, as a paired ratio of means.
+fn settled_over_first(
+    mnc: &GridPart,
+    settle_from: usize,
+    coverages: usize,
+    seed: u64,
+) -> Option<Estimate> {
+    bootstrap::paired_ratio(
         &mnc.cover_times
             .iter()
             .filter(|t| t.len() == coverages)
@@ -100,11 +171,15 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             .filter(|t| t.len() == coverages)
             .map(|t| t[0])
             .collect::<Vec<_>>(),
-        &mut bootstrap::rng(ctx.seed, 3),
+        &mut bootstrap::rng(seed, 3),
         "x",
-    );
+    )
+}
 
-    let rows = vec![
+/// The peak, the first and settled levels, the random-walk and node-counting levels.
+fn rows(m: &Measured, coverages: usize) -> Vec<Row> {
+    let (peak, settle_from) = (&m.peak, m.settle_from);
+    vec![
         Row {
             quantity: "modified NC peak / random-walk level".into(),
             paper: "> 1 (peaks above the random walk)".into(),
@@ -133,53 +208,49 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: "modified NC first coverage".into(),
             paper: "not given".into(),
             paper_value: None,
-            measured: first.clone(),
+            measured: m.first.clone(),
         },
         Row {
             quantity: format!("modified NC settled level (coverages {settle_from}-{coverages})"),
             paper: "the random-walk level".into(),
             paper_value: None,
-            measured: settled.clone(),
+            measured: m.settled.clone(),
         },
         Row {
             quantity: "modified NC settled level / first coverage".into(),
             paper: "~40x for simulated Pebbles, 10 x 10 m (VII)".into(),
             paper_value: None,
-            measured: settled_over_first,
+            measured: m.settled_over_first.clone(),
         },
         Row {
             quantity: format!("random-walk level (coverages 2-{coverages})"),
             paper: "(reference)".into(),
             paper_value: None,
-            measured: rw_level.clone(),
+            measured: m.rw_level.clone(),
         },
         Row {
             quantity: "settled level - random-walk level".into(),
             paper: "0 (settles at the random-walk level)".into(),
             paper_value: Some(0.0),
-            measured: diff.clone(),
+            measured: m.diff.clone(),
         },
         Row {
             quantity: format!("node counting level (coverages {settle_from}-{coverages})"),
             paper: "remains small over time".into(),
             paper_value: None,
-            measured: nc_late.clone(),
+            measured: m.nc_late.clone(),
         },
-    ];
+    ]
+}
 
-    let checks = checks(
-        peak.as_ref(),
-        first.as_ref(),
-        diff.as_ref(),
-        nc_late.as_ref(),
-        rw_level.as_ref(),
-        settle_from,
-    );
-    let caption = format!(
+/// The figure's caption: what is drawn, and the peak and levels it shows.
+fn caption(m: &Measured, trials: u64) -> String {
+    let k = DEFAULT_K;
+    format!(
         "Cover time of each successive coverage of an open {SIDE} x {SIDE} grid by one robot \
          starting in a corner (4-neighbour moves), mean over {trials} trials per rule with \
          shaded 95 % CI bands, log scale.{}",
-        match (&peak, &settled, &rw_level) {
+        match (&m.peak, &m.settled, &m.rw_level) {
             (Some(p), Some(s), Some(r)) => format!(
                 " Modified node counting (k = {k}) rises to a peak of {} rounds at coverage {} \
                  ({}x the random-walk level) and settles at {} rounds, beside {} for the random \
@@ -192,8 +263,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             ),
             _ => String::new(),
         }
-    );
-    let hit_cap: usize = runs.iter().map(|r| r.hit_cap).sum();
+    )
+}
+
+/// How cover time is counted, how the peak is estimated, and the trials that hit the cap.
+fn notes(trials: u64, hit_cap: usize) -> Vec<String> {
     let mut notes = vec![
         "Cover time is counted in moves of the robot (rounds); coverage i completes when every \
          cell has been visited since coverage i-1 completed, so coverages of one trial are \
@@ -216,17 +290,12 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
              are counted as not completed."
         ));
     }
-    let mut figure = Figure::bands(spec.name, caption, "coverage index", "cover time (rounds)");
-    figure.log_y = true;
-    let mut r = grid_part::report(
-        spec,
-        format!("Modified node counting on a {SIDE} x {SIDE} grid over {coverages} coverages"),
-        ctx,
-        trials,
-        figure,
-        &runs,
-    );
-    r.parameters = vec![
+    notes
+}
+
+fn parameters(coverages: usize) -> Vec<Parameter> {
+    let k = DEFAULT_K;
+    vec![
         Parameter::new("grid", format!("{SIDE} x {SIDE}, open"), "paper VII"),
         Parameter::new("k", k, "paper VII: \"we use k = 170\""),
         Parameter::new(
@@ -255,11 +324,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             MAX_STEPS,
             "safety cap per trial, never reached",
         ),
-    ];
-    r.rows = rows;
-    r.checks = checks;
-    r.notes = notes;
-    Ok(r)
+    ]
 }
 
 fn checks(

@@ -212,6 +212,19 @@ impl Recorder for FractionRecorder {
     }
 }
 
+impl FractionRecorder {
+    /// A recorder taking `sample` at a physics step of `dt` seconds (none if `None`).
+    fn new(sample: Option<Sampling>, dt: f64) -> Self {
+        Self {
+            every_steps: sample.map_or(u64::MAX, |s| ((s.every / dt).round() as u64).max(1)),
+            last_step: 0,
+            samples: Vec::new(),
+            max_samples: sample.map_or(0, |s| (s.until / s.every).floor() as usize),
+            stuck: StuckLog::default(),
+        }
+    }
+}
+
 fn first_coverage_fraction(sim: &Simulation) -> f64 {
     if sim.coverage().completed() >= 1 {
         1.0
@@ -399,17 +412,7 @@ fn run_trial(
     let dt = sim.dt();
     let steps_per_second = (1.0 / dt).round().max(1.0) as u64;
     let max_steps = (setup.max_time / dt).round() as u64;
-    let mut rec = FractionRecorder {
-        every_steps: setup
-            .sample
-            .map_or(u64::MAX, |s| ((s.every / dt).round() as u64).max(1)),
-        last_step: 0,
-        samples: Vec::new(),
-        max_samples: setup
-            .sample
-            .map_or(0, |s| (s.until / s.every).floor() as usize),
-        stuck: StuckLog::default(),
-    };
+    let mut rec = FractionRecorder::new(setup.sample, dt);
     // Progress: (completed coverages, covered share) at the last simulated second.
     let mut progress = (0, sim.coverage().covered_fraction());
     let mut last_progress = 0.0;

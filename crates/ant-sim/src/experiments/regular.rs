@@ -9,9 +9,7 @@
 use super::arena::{MAX_TIME, SAMPLING, WORLD};
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::report::{
-    Check, Corner, Figure, FigureStyle, Parameter, Reference, Report, Row, SCHEMA, fmt_ci,
-};
+use super::report::{Check, Corner, Estimate, Figure, Parameter, Reference, Report, Row, fmt_ci};
 use super::{Context, ExperimentError, spec};
 
 /// The paper's cover times of coverages 1-3, seconds (VI-A).
@@ -30,23 +28,69 @@ pub const QUICK_MAX_TIME: f64 = 3000.0;
 /// Trials in `--quick`.
 pub const QUICK_TRIALS: u64 = 6;
 
+/// Coverages timed per trial (the paper times three).
+pub const COVERAGES: usize = 3;
+
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("regular")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
-    let coverages = 3;
     // A robot that gets stuck runs to the cap; the quick version caps sooner.
     let max_time = if ctx.quick { QUICK_MAX_TIME } else { MAX_TIME };
     let setup = PhysicsSetup {
         world: ctx.world(WORLD)?,
-        coverages,
+        coverages: COVERAGES,
         max_time,
         sample: Some(SAMPLING),
         stop_when: None,
     };
     let part = PhysicsPart::run(ctx, "simulated Pebbles", &setup, trials)?;
+    let m = Measured::of(&part, ctx.seed);
+    let mut r = Report::new(
+        spec,
+        "Regular coverage of the 2 x 2.5 m arena".to_string(),
+        ctx.settings(trials),
+        figure(spec.name, &part, m.first.as_ref()),
+    );
+    r.parameters = vec![
+        Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
+        Parameter::new(
+            "coverages",
+            COVERAGES,
+            "the paper times three (one in --quick)",
+        ),
+        Parameter::new("max_time", format!("{max_time} s"), "cap per trial"),
+    ];
+    r.rows = rows(&part, &m, max_time);
+    r.checks = checks(&part, &m);
+    r.series = vec![part.fraction_series()];
+    r.notes = notes(&part);
+    r.set_missing(part.missing().into_iter().collect());
+    Ok(r)
+}
+
+/// What the trials measured beyond their cover times.
+struct Measured {
+    /// Mean first cover time, seconds.
+    first: Option<Estimate>,
+    /// Coverage 3 over coverage 1, paired by trial.
+    ratio: Option<Estimate>,
+}
+
+impl Measured {
+    fn of(part: &PhysicsPart, seed: u64) -> Self {
+        Self {
+            first: bootstrap::mean(&part.column(1), "s"),
+            ratio: paired(part, 3, 1, seed),
+        }
+    }
+}
+
+/// The paper's cover times beside ours, the slowdown of coverage 3, stuck and unfinished
+/// trials.
+fn rows(part: &PhysicsPart, m: &Measured, max_time: f64) -> Vec<Row> {
     let mut rows = Vec::new();
-    for (i, paper) in PAPER_COVER_TIMES.iter().enumerate().take(coverages) {
+    for (i, paper) in PAPER_COVER_TIMES.iter().enumerate().take(COVERAGES) {
         rows.push(Row {
             quantity: format!("cover time, coverage {}", i + 1),
             paper: format!("{paper} s"),
@@ -54,35 +98,36 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             measured: bootstrap::mean(&part.column(i + 1), "s"),
         });
     }
-    let ratio = (coverages >= 3)
-        .then(|| paired(&part, 3, 1, ctx.seed))
-        .flatten();
-    if coverages >= 3 {
-        rows.push(Row {
+    let n = part.trials.len();
+    rows.extend([
+        Row {
             quantity: "coverage 3 / coverage 1".into(),
             paper: format!("{:.2}x", PAPER_COVER_TIMES[2] / PAPER_COVER_TIMES[0]),
             paper_value: Some(PAPER_COVER_TIMES[2] / PAPER_COVER_TIMES[0]),
-            measured: ratio.clone(),
-        });
-    }
-    let n = part.trials.len();
-    let stuck = part.trials_with_stuck();
-    rows.push(Row {
-        quantity: "trials in which the robot got stuck".into(),
-        paper: "none (it never got stuck)".into(),
-        paper_value: Some(0.0),
-        measured: bootstrap::proportion(stuck, n),
-    });
-    rows.push(Row {
-        quantity: format!("trials not completing coverage 1 in {max_time} s"),
-        paper: "none".into(),
-        paper_value: Some(0.0),
-        measured: bootstrap::proportion(part.not_completed(1), n),
-    });
-    let first = bootstrap::mean(&part.column(1), "s");
+            measured: m.ratio.clone(),
+        },
+        Row {
+            quantity: "trials in which the robot got stuck".into(),
+            paper: "none (it never got stuck)".into(),
+            paper_value: Some(0.0),
+            measured: bootstrap::proportion(part.trials_with_stuck(), n),
+        },
+        Row {
+            quantity: format!("trials not completing coverage 1 in {max_time} s"),
+            paper: "none".into(),
+            paper_value: Some(0.0),
+            measured: bootstrap::proportion(part.not_completed(1), n),
+        },
+    ]);
+    rows
+}
+
+/// Every trial completes, the first cover time is in the calibration band, and the
+/// third coverage is slower than the first.
+fn checks(part: &PhysicsPart, m: &Measured) -> Vec<Check> {
     let lo = PAPER_COVER_TIMES[0] * (1.0 - CALIBRATION_BAND);
     let hi = PAPER_COVER_TIMES[0] * (1.0 + CALIBRATION_BAND);
-    let mut checks = vec![
+    vec![
         Check::on(
             "every trial completes the first coverage",
             (!part.trials.is_empty()).then_some(part.not_completed(1)),
@@ -94,30 +139,38 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
                 "first cover time within ±{:.0} % of the paper's 320 s (calibration target)",
                 CALIBRATION_BAND * 100.0
             ),
-            first.as_ref(),
+            m.first.as_ref(),
             |e| lo <= e.value && e.value <= hi,
             |e| format!("{} s, band [{lo}, {hi}] s", fmt_ci(e)),
         ),
-    ];
-    if coverages >= 3 {
-        checks.push(Check::on(
+        Check::on(
             "trails saturate: coverage 3 slower than coverage 1",
-            ratio.as_ref(),
+            m.ratio.as_ref(),
             |r| r.ci95[0] > 1.0,
             |r| format!("coverage 3 / coverage 1 = {}", fmt_ci(r)),
-        ));
-    }
-    let missing: Vec<String> = part.missing().into_iter().collect();
+        ),
+    ]
+}
+
+/// The covered fraction of the first coverage against time, with the paper's 320 s.
+fn figure(name: &str, part: &PhysicsPart, first: Option<&Estimate>) -> Figure {
     let caption = format!(
         "Covered fraction of the 2 x 2.5 m arena during the first coverage vs time, mean over \
          {} trials of the simulated Pebbles with a shaded 95 % CI band (a finished trial \
          counts as 100 %); the dashed line is the paper's 320 s.{}",
         part.trials.len(),
         first
-            .as_ref()
             .map(|e| format!(" Measured first cover time: {} s.", fmt_ci(e)))
             .unwrap_or_default()
     );
+    let mut figure = Figure::bands(name, caption, "time (s)", "covered (%)");
+    figure.references = vec![Reference::vertical(PAPER_COVER_TIMES[0], "paper: 320 s")];
+    figure.legend = Corner::LowerRight;
+    figure
+}
+
+/// What coverage counts and whose seconds these are, and where robots got stuck.
+fn notes(part: &PhysicsPart) -> Vec<String> {
     let mut notes = vec![
         "Coverage counts the patches swept by the robot's body (5 cm patches), except those \
          within the world's wall margin of a wall (the paper: \"except for patches close to \
@@ -129,43 +182,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             .to_string(),
     ];
     notes.extend(part.stuck_note());
-    Ok(Report {
-        schema: SCHEMA,
-        experiment: spec.name.to_string(),
-        title: "Regular coverage of the 2 x 2.5 m arena".to_string(),
-        source: spec.source.to_string(),
-        claim: spec.claim.to_string(),
-        settings: ctx.settings(trials),
-        parameters: vec![
-            Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
-            Parameter::new(
-                "coverages",
-                coverages,
-                "the paper times three (one in --quick)",
-            ),
-            Parameter::new("max_time", format!("{max_time} s"), "cap per trial"),
-        ],
-        rows,
-        checks,
-        series: vec![part.fraction_series()],
-        figure: Figure {
-            file: format!("{}.png", spec.name),
-            caption,
-            x_label: "time (s)".to_string(),
-            y_label: "covered (%)".to_string(),
-            log_y: false,
-            style: FigureStyle::Bands,
-            references: vec![Reference::vertical(PAPER_COVER_TIMES[0], "paper: 320 s")],
-            legend: Corner::LowerRight,
-        },
-        complete: missing.is_empty(),
-        missing,
-        notes,
-    })
+    notes
 }
 
 /// Mean cover time of coverage `a` over that of coverage `b`, paired by trial.
-fn paired(part: &PhysicsPart, a: usize, b: usize, seed: u64) -> Option<super::report::Estimate> {
+fn paired(part: &PhysicsPart, a: usize, b: usize, seed: u64) -> Option<Estimate> {
     let both: Vec<&[f64]> = part
         .cover_times()
         .into_iter()

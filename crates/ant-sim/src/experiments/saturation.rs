@@ -51,97 +51,200 @@ pub const QUICK_COVERAGES: usize = 8;
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("saturation")?;
-    let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
-    let ref_trials = ctx.trials_or(REFERENCE_TRIALS, terrain::QUICK_TRIALS);
-    let (max_time, ref_max_time, stall_time, coverages) = if ctx.quick {
-        let t = terrain::QUICK_MAX_TIME;
-        (t, t, QUICK_STALL_TIME, QUICK_COVERAGES)
-    } else {
-        (MAX_TIME, REFERENCE_MAX_TIME, STALL_TIME, usize::MAX)
-    };
+    let budget = Budget::of(ctx);
     let stall = RunOptions {
-        stall_time: Some(stall_time),
+        stall_time: Some(budget.stall_time),
         ..RunOptions::default()
     };
     let part = PhysicsPart::run_with(
         ctx,
         "simulated Pebbles, no cleaning",
-        &terrain::setup(ctx, false, coverages, max_time)?,
+        &terrain::setup(ctx, false, budget.coverages, budget.max_time)?,
         stall,
-        trials,
+        budget.trials,
     )?;
     let reference = PhysicsPart::run_with(
         ctx,
         "terrain saturated from the start",
-        &terrain::setup(ctx, false, 1, ref_max_time)?,
+        &terrain::setup(ctx, false, 1, budget.ref_max_time)?,
         RunOptions {
             initial_darkness: Some(1.0),
             ..stall
         },
-        ref_trials,
+        budget.ref_trials,
     )?;
-    let growth = Growth::of(&part);
-    let n = part.trials.len();
-    let first = bootstrap::mean(&part.column(1), "s");
-    let completed: Vec<f64> = part
-        .trials
-        .iter()
-        .map(|t| t.cover_times.len() as f64)
-        .collect();
-    let per = |p: &PhysicsPart, f: fn(&PhysicsTrial) -> f64, unit: &str| {
-        bootstrap::mean(&p.trials.iter().map(f).collect::<Vec<_>>(), unit)
-    };
     let world = terrain::setup(ctx, false, 1, 1.0)?.world;
-    let place = Placement::of(world.patches());
-    let hole = place.hole_distances(&part);
-    let ref_completed = reference
-        .trials
-        .iter()
-        .filter(|t| !t.cover_times.is_empty())
-        .count();
-    let ref_cover = reference.column(1);
-    let ref_over_first = first
-        .as_ref()
-        .and_then(|_| {
-            bootstrap::ratio_of_means(
-                &ref_cover,
-                &part.column(1),
-                &mut bootstrap::rng(ctx.seed, 1),
+    let m = Measured::of(&part, &reference, Placement::of(world.patches()), ctx.seed);
+    let mut r = Report::new(
+        spec,
+        format!(
+            "Saturation without cleaning on the {}",
+            terrain::described(ctx)
+        ),
+        ctx.settings(budget.trials),
+        figure(spec.name, ctx, &m, part.trials.len(), budget.max_time),
+    );
+    r.parameters = parameters(ctx, &budget);
+    r.rows = growth_rows(&m, ctx.quick);
+    r.rows.extend(stall_rows(&part, &m, budget.stall_time));
+    r.rows
+        .extend(reference_rows(&reference, &m, budget.ref_max_time));
+    r.checks = checks(&m, &reference, budget.ref_max_time);
+    r.series = vec![part.cover_time_series()];
+    r.series.extend(unfinished_series(&part));
+    r.notes = notes(&part, &reference, &m.place, budget.stall_time);
+    if let Some(note) = level_note(
+        &m.growth,
+        m.ref_over_first.as_ref(),
+        world.spec().robot.track_slip,
+        world.spec().trail.proximeters.miss,
+    ) {
+        r.notes.push(note);
+    }
+    let mut missing: Vec<String> = part.missing().into_iter().collect();
+    missing.extend(reference.missing());
+    r.set_missing(missing);
+    Ok(r)
+}
+
+/// Trials, time caps, stall time and coverages of the two parts.
+struct Budget {
+    /// Trials from a clean terrain.
+    trials: u64,
+    /// Trials on a terrain saturated from the start.
+    ref_trials: u64,
+    /// Time cap of a trial from a clean terrain, seconds.
+    max_time: f64,
+    /// Time cap of a reference trial, seconds.
+    ref_max_time: f64,
+    /// A coverage without a new patch for this long has stalled, seconds.
+    stall_time: f64,
+    /// Coverages per trial from a clean terrain.
+    coverages: usize,
+}
+
+impl Budget {
+    fn of(ctx: &Context) -> Self {
+        let (max_time, ref_max_time, stall_time, coverages) = if ctx.quick {
+            let t = terrain::QUICK_MAX_TIME;
+            (t, t, QUICK_STALL_TIME, QUICK_COVERAGES)
+        } else {
+            (MAX_TIME, REFERENCE_MAX_TIME, STALL_TIME, usize::MAX)
+        };
+        Self {
+            trials: ctx.trials_or(TRIALS, terrain::QUICK_TRIALS),
+            ref_trials: ctx.trials_or(REFERENCE_TRIALS, terrain::QUICK_TRIALS),
+            max_time,
+            ref_max_time,
+            stall_time,
+            coverages,
+        }
+    }
+}
+
+/// What the two parts measured.
+struct Measured {
+    /// How each trial's cover time grew.
+    growth: Growth,
+    /// Mean first cover time from a clean terrain, seconds.
+    first: Option<Estimate>,
+    /// Coverages completed, per trial.
+    completed: Vec<f64>,
+    /// Where the patches lie.
+    place: Placement,
+    /// Per trial with patches left, their mean distance from the centre, metres.
+    hole: Vec<f64>,
+    /// Reference trials that completed a coverage.
+    ref_completed: usize,
+    /// Their cover times, seconds.
+    ref_cover: Vec<f64>,
+    /// The reference cover time over the first from a clean terrain (only if every
+    /// reference trial completed one).
+    ref_over_first: Option<Estimate>,
+    /// The peak of the mean cover-time curve.
+    peak: Option<Peak>,
+    /// Where the mean curve saturates (its peak if prominent, else where it reaches its
+    /// settled level), coverage index.
+    onset: Option<Estimate>,
+    /// The later half's mean cover time over the random-walk level.
+    late_over_rw: Option<Estimate>,
+}
+
+impl Measured {
+    fn of(part: &PhysicsPart, reference: &PhysicsPart, place: Placement, seed: u64) -> Self {
+        let first = bootstrap::mean(&part.column(1), "s");
+        let ref_completed = reference
+            .trials
+            .iter()
+            .filter(|t| !t.cover_times.is_empty())
+            .count();
+        let all_completed = ref_completed == reference.trials.len();
+        let ref_cover = reference.column(1);
+        let ref_over_first = first
+            .as_ref()
+            .and_then(|_| {
+                bootstrap::ratio_of_means(
+                    &ref_cover,
+                    &part.column(1),
+                    &mut bootstrap::rng(seed, 1),
+                    "x",
+                )
+            })
+            .filter(|_| all_completed);
+        // The random-walk level is the saturated-from-start cover time only if every
+        // reference trial finished one; otherwise the peak has nothing to stand above.
+        let rw_level: &[f64] = if all_completed { &ref_cover } else { &[] };
+        let curve: Vec<&[f64]> = part
+            .cover_times()
+            .into_iter()
+            .filter(|t| !t.is_empty())
+            .collect();
+        Self {
+            growth: Growth::of(part),
+            completed: part
+                .trials
+                .iter()
+                .map(|t| t.cover_times.len() as f64)
+                .collect(),
+            hole: place.hole_distances(part),
+            place,
+            ref_completed,
+            ref_over_first,
+            peak: Peak::of(&curve, rw_level, seed, "s"),
+            onset: super::peak::saturation_estimate(&curve, seed),
+            late_over_rw: bootstrap::ratio_of_means(
+                &later_half_means(&curve),
+                rw_level,
+                &mut bootstrap::rng(seed, 2),
                 "x",
-            )
-        })
-        .filter(|_| ref_completed == reference.trials.len());
-    // The random-walk level is the saturated-from-start cover time only if every reference
-    // trial finished one; otherwise the peak has nothing to stand above.
-    let rw_level: &[f64] = if ref_completed == reference.trials.len() {
-        &ref_cover
-    } else {
-        &[]
-    };
-    let curve: Vec<&[f64]> = part
-        .cover_times()
-        .into_iter()
-        .filter(|t| !t.is_empty())
-        .collect();
-    let peak = Peak::of(&curve, rw_level, ctx.seed, "s");
-    let onset = super::peak::saturation_estimate(&curve, ctx.seed);
-    // Per trial, the mean cover time of the later half of its completed coverages.
-    let late: Vec<f64> = curve
+            ),
+            first,
+            ref_cover,
+        }
+    }
+}
+
+/// Per trial with at least four coverages, the mean cover time of the later half of them.
+fn later_half_means(curve: &[&[f64]]) -> Vec<f64> {
+    curve
         .iter()
         .filter(|t| t.len() >= 4)
         .map(|t| {
             let half = &t[t.len() / 2..];
             half.iter().sum::<f64>() / half.len() as f64
         })
-        .collect();
-    let late_over_rw =
-        bootstrap::ratio_of_means(&late, rw_level, &mut bootstrap::rng(ctx.seed, 2), "x");
+        .collect()
+}
+
+/// The growth of the cover time, its peak and where it settles (without the last cover
+/// time in `--quick`, whose few coverages end anywhere).
+fn growth_rows(m: &Measured, quick: bool) -> Vec<Row> {
     let mut rows = vec![
         Row {
             quantity: "largest cover time / first cover time (per trial)".into(),
             paper: format!("~{PAPER_GROWTH}x (settled level / first)"),
             paper_value: Some(PAPER_GROWTH),
-            measured: bootstrap::mean(&growth.max_over_first, "x"),
+            measured: bootstrap::mean(&m.growth.max_over_first, "x"),
         },
         Row {
             quantity: "largest cover time / first, the unfinished coverage's time so far \
@@ -149,31 +252,35 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
                 .into(),
             paper: format!("~{PAPER_GROWTH}x"),
             paper_value: Some(PAPER_GROWTH),
-            measured: bootstrap::mean(&growth.bound_over_first, "x"),
+            measured: bootstrap::mean(&m.growth.bound_over_first, "x"),
         },
-        Row {
+    ];
+    if !quick {
+        rows.push(Row {
             quantity: "last cover time / first cover time (per trial)".into(),
             paper: format!("~{PAPER_GROWTH}x"),
             paper_value: Some(PAPER_GROWTH),
-            measured: bootstrap::mean(&growth.last_over_first, "x"),
-        },
+            measured: bootstrap::mean(&m.growth.last_over_first, "x"),
+        });
+    }
+    rows.extend([
         Row {
             quantity: "first cover time".into(),
             paper: "not comparable (TeamBots' own clock)".into(),
             paper_value: None,
-            measured: first.clone(),
+            measured: m.first.clone(),
         },
         Row {
             quantity: "coverage index of each trial's largest cover time".into(),
             paper: "a peak, then the random-walk level".into(),
             paper_value: None,
-            measured: bootstrap::mean(&growth.peak_index, "coverage index"),
+            measured: bootstrap::mean(&m.growth.peak_index, "coverage index"),
         },
         Row {
             quantity: PEAK_ROW.into(),
             paper: "the peak (modified node counting's comes there too)".into(),
             paper_value: None,
-            measured: onset,
+            measured: m.onset.clone(),
         },
         Row {
             quantity: "coverage index of the mean curve's peak (over the coverages every trial \
@@ -181,14 +288,14 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
                 .into(),
             paper: "a peak, then the random-walk level".into(),
             paper_value: None,
-            measured: peak.as_ref().map(|p| p.index.clone()),
+            measured: m.peak.as_ref().map(|p| p.index.clone()),
         },
         Row {
             quantity: "the mean curve's peak / cover time on a terrain saturated from the start"
                 .into(),
             paper: "> 1 (peaks above the random walk)".into(),
             paper_value: None,
-            measured: peak.as_ref().and_then(|p| p.ratio.clone()),
+            measured: m.peak.as_ref().and_then(|p| p.ratio.clone()),
         },
         Row {
             quantity: "mean cover time of the later half of the coverages / cover time on a \
@@ -196,13 +303,22 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
                 .into(),
             paper: "1 (settles at the random-walk level)".into(),
             paper_value: Some(1.0),
-            measured: late_over_rw.clone(),
+            measured: m.late_over_rw.clone(),
         },
+    ]);
+    rows
+}
+
+/// How far the trials got, why the unfinished coverage stopped, how saturated the
+/// terrain is, and stuck robots.
+fn stall_rows(part: &PhysicsPart, m: &Measured, stall_time: f64) -> Vec<Row> {
+    let n = part.trials.len();
+    vec![
         Row {
             quantity: "coverages completed per trial".into(),
             paper: "\"a large number\"".into(),
             paper_value: None,
-            measured: bootstrap::mean(&completed, "coverages"),
+            measured: bootstrap::mean(&m.completed, "coverages"),
         },
         Row {
             quantity: format!(
@@ -216,27 +332,27 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: "covered share of the unfinished coverage at the end".into(),
             paper: "(every coverage completes)".into(),
             paper_value: None,
-            measured: per(&part, |t| 100.0 * t.final_fraction, "%"),
+            measured: per(part, |t| 100.0 * t.final_fraction, "%"),
         },
         Row {
             quantity: "time since the unfinished coverage last gained a patch".into(),
             paper: "-".into(),
             paper_value: None,
-            measured: per(&part, |t| t.end_time - t.last_progress, "s"),
+            measured: per(part, |t| t.end_time - t.last_progress, "s"),
         },
         Row {
             quantity: "mean distance of its uncovered patches from the centre".into(),
             paper: "-".into(),
             paper_value: None,
-            measured: bootstrap::mean(&hole, "m"),
+            measured: bootstrap::mean(&m.hole, "m"),
         },
         Row {
             quantity: "mean distance of all coverable patches from the centre".into(),
             paper: "-".into(),
             paper_value: None,
             measured: Some(Estimate {
-                value: place.all,
-                ci95: [place.all, place.all],
+                value: m.place.all,
+                ci95: [m.place.all, m.place.all],
                 n: 1,
                 unit: "m".into(),
                 method: "exact, from the patch grid".into(),
@@ -256,22 +372,28 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
                 "%",
             ),
         },
-        terrain::trail_share_row(&part, "no cleaning", "saturates over time"),
-        terrain::stuck_row(&part),
+        terrain::trail_share_row(part, "no cleaning", "saturates over time"),
+        terrain::stuck_row(part),
+    ]
+}
+
+/// The reference run on a terrain saturated from the start.
+fn reference_rows(reference: &PhysicsPart, m: &Measured, ref_max_time: f64) -> Vec<Row> {
+    vec![
         Row {
             quantity: format!(
                 "saturated from the start: trials completing a coverage in {ref_max_time} s"
             ),
             paper: "all (the random walk's cover time)".into(),
             paper_value: Some(100.0),
-            measured: bootstrap::proportion(ref_completed, reference.trials.len()),
+            measured: bootstrap::proportion(m.ref_completed, reference.trials.len()),
         },
         Row {
             quantity: "saturated from the start: covered share at the end".into(),
             paper: "100 % (a coverage completes)".into(),
             paper_value: Some(100.0),
             measured: per(
-                &reference,
+                reference,
                 |t| {
                     if t.cover_times.is_empty() {
                         100.0 * t.final_fraction
@@ -286,24 +408,32 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: "saturated from the start: cover time / first cover time".into(),
             paper: format!("~{PAPER_GROWTH}x"),
             paper_value: Some(PAPER_GROWTH),
-            measured: ref_over_first.clone(),
+            measured: m.ref_over_first.clone(),
         },
-    ];
-    if ctx.quick {
-        rows.retain(|r| !r.quantity.starts_with("last cover time"));
-    }
-    let checks = vec![
+    ]
+}
+
+/// The mean over trials of `f` of each trial of `p`.
+fn per(p: &PhysicsPart, f: fn(&PhysicsTrial) -> f64, unit: &str) -> Option<Estimate> {
+    bootstrap::mean(&p.trials.iter().map(f).collect::<Vec<_>>(), unit)
+}
+
+/// Growth, a peak, the peak above the random-walk level, the settled level, and the
+/// reference completing.
+fn checks(m: &Measured, reference: &PhysicsPart, ref_max_time: f64) -> Vec<Check> {
+    let ref_completed = m.ref_completed;
+    vec![
         Check::on(
             "the cover time grows as trails saturate: largest over first above 1 (an \
              unfinished coverage's time so far counts as a lower bound)",
-            bootstrap::mean(&growth.bound_over_first, "x"),
+            bootstrap::mean(&m.growth.bound_over_first, "x"),
             |e| e.value > 1.0 && (e.n < 2 || e.ci95[0] > 1.0),
             |e| format!("{}x", fmt_ci(e)),
         ),
         Check::on(
             "it peaks before the end: a completed coverage after the largest, and the \
              unfinished one shorter so far",
-            (!growth.peak_index.is_empty()).then_some(&growth),
+            (!m.growth.peak_index.is_empty()).then_some(&m.growth),
             |g| g.peaked == g.peak_index.len(),
             |g| {
                 format!(
@@ -316,27 +446,27 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         Check::on(
             "the peak stands above the random-walk level: the mean curve's peak over the \
              cover time on a terrain saturated from the start, CI above 1",
-            peak.as_ref().and_then(|p| p.ratio.as_ref()),
+            m.peak.as_ref().and_then(|p| p.ratio.as_ref()),
             |e| e.ci95[0] > 1.0,
             |e| {
                 format!(
                     "{}x at coverage {}",
                     fmt_ci(e),
-                    peak.as_ref().map_or(String::new(), |p| fmt_ci(&p.index))
+                    m.peak.as_ref().map_or(String::new(), |p| fmt_ci(&p.index))
                 )
             },
         ),
         Check::on(
             "the later coverages settle there: their mean cover time over the saturated \
              terrain's, CI containing 1",
-            late_over_rw.as_ref(),
+            m.late_over_rw.as_ref(),
             |e| e.ci95[0] <= 1.0 && e.ci95[1] >= 1.0,
             |e| format!("{}x", fmt_ci(e)),
         ),
         Check::on(
             "it settles at the random-walk level: on a terrain saturated from the start \
              every trial completes a coverage",
-            (!reference.trials.is_empty()).then_some(&reference),
+            (!reference.trials.is_empty()).then_some(reference),
             |r| ref_completed == r.trials.len(),
             |r| {
                 format!(
@@ -347,9 +477,13 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
                 )
             },
         ),
-    ];
+    ]
+}
+
+/// The cover time per coverage on a log scale, with the paper's 40x and the reference.
+fn figure(name: &str, ctx: &Context, m: &Measured, n: usize, max_time: f64) -> Figure {
     let mut figure = Figure::bands(
-        spec.name,
+        name,
         format!(
             "Cover time of each successive coverage of the {} without cleaning, mean over the \
              {n} trials that reached each coverage (n shrinks where a trial stalled or ran \
@@ -358,7 +492,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
              unfinished line: how long the coverage in progress had run when its trial \
              ended, a lower bound of its cover time{}.",
             terrain::described(ctx),
-            match ref_cover.is_empty() {
+            match m.ref_cover.is_empty() {
                 true => String::new(),
                 false => "; dotted: the cover time on a terrain saturated from the start".into(),
             }
@@ -367,27 +501,29 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         "cover time (s)",
     );
     figure.log_y = true;
-    if let Some(f) = &first {
+    if let Some(f) = &m.first {
         figure.references = vec![Reference::horizontal(
             PAPER_GROWTH * f.value,
             "paper: 40x the first",
         )];
     }
-    if let Some(r) = bootstrap::mean(&ref_cover, "s") {
+    if let Some(r) = bootstrap::mean(&m.ref_cover, "s") {
         figure
             .references
             .push(Reference::horizontal(r.value, "saturated from the start"));
     }
-    let mut r = Report::new(
-        spec,
-        format!(
-            "Saturation without cleaning on the {}",
-            terrain::described(ctx)
-        ),
-        ctx.settings(trials),
-        figure,
-    );
-    r.parameters = vec![
+    figure
+}
+
+fn parameters(ctx: &Context, budget: &Budget) -> Vec<Parameter> {
+    let Budget {
+        max_time,
+        stall_time,
+        ref_trials,
+        ref_max_time,
+        ..
+    } = *budget;
+    vec![
         Parameter::new(
             "world",
             terrain::world_name(ctx),
@@ -410,24 +546,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             ),
             "paper VII: \"we verified the cover time of a random walk by saturating the terrain with trails\"",
         ),
-    ];
-    r.rows = rows;
-    r.checks = checks;
-    r.series = vec![part.cover_time_series()];
-    r.series.extend(unfinished_series(&part));
-    r.notes = notes(&part, &reference, &place, stall_time);
-    if let Some(note) = level_note(
-        &growth,
-        ref_over_first.as_ref(),
-        world.spec().robot.track_slip,
-        world.spec().trail.proximeters.miss,
-    ) {
-        r.notes.push(note);
-    }
-    let mut missing: Vec<String> = part.missing().into_iter().collect();
-    missing.extend(reference.missing());
-    r.set_missing(missing);
-    Ok(r)
+    ]
 }
 
 /// At the index of each trial's unfinished coverage, the time it had run when the trial

@@ -42,42 +42,93 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("team")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let coverages = COVERAGES;
-    let k = DEFAULT_K;
-    let rule = Rule::ModifiedNodeCounting { k };
+    let runs = parts(ctx, trials, coverages)?;
+    let floor = super::team_floor::run(ctx, PAPER_SPEEDUP)?;
+    let m = Measured::of(&runs, coverages, ctx.seed);
+    let mut figure = Figure::bands(
+        spec.name,
+        caption(&m, trials, coverages),
+        "coverage index",
+        "team cover time (rounds)",
+    );
+    figure.style = FigureStyle::ErrorBars;
+    let mut r = grid_part::report(
+        spec,
+        format!("{ROBOTS} robots on a {SIDE} x {SIDE} grid: shared vs private markings"),
+        ctx,
+        trials,
+        figure,
+        &runs,
+    );
+    let [shared, private] = &runs;
+    r.parameters = parameters(coverages);
+    r.parameters.extend(floor.parameters);
+    r.rows = rows(shared, private, &m, coverages);
+    r.rows.extend(floor.rows);
+    r.checks = checks(&m, coverages);
+    r.checks.extend(floor.checks);
+    r.notes = notes(shared, &m);
+    r.notes.extend(floor.notes);
+    let mut missing = std::mem::take(&mut r.missing);
+    missing.extend(floor.missing);
+    r.set_missing(missing);
+    Ok(r)
+}
+
+/// The team on the open grid with shared markings, then with private ones.
+fn parts(ctx: &Context, trials: u64, coverages: usize) -> Result<[GridPart; 2], ExperimentError> {
+    let rule = Rule::ModifiedNodeCounting { k: DEFAULT_K };
     let grid = Grid::open(SIDE, SIDE, Connectivity::Four)?;
-    let mut runs = Vec::new();
-    for (label, markings) in [
-        ("shared markings", Markings::Shared),
-        ("private markings", Markings::Private),
-    ] {
+    let part = |label: &str, markings| {
         let config = GridConfig {
             robots: ROBOTS,
             markings,
             start: Start::Corner,
             ..GridConfig::new(grid.clone(), rule)
         };
-        runs.push(GridPart::run(ctx, label, &config, trials, coverages)?);
-    }
-    let [shared, private] = &runs[..] else {
-        unreachable!("two parts")
+        GridPart::run(ctx, label, &config, trials, coverages)
     };
-    let floor = super::team_floor::run(ctx, PAPER_SPEEDUP)?;
+    Ok([
+        part("shared markings", Markings::Shared)?,
+        part("private markings", Markings::Private)?,
+    ])
+}
 
-    let mut rng = bootstrap::rng(ctx.seed, 2);
-    let first_ratio =
-        bootstrap::ratio_of_means(&private.column(1), &shared.column(1), &mut rng, "x");
-    let window_ratio = bootstrap::ratio_of_means(
-        &private.window_means(1, coverages),
-        &shared.window_means(1, coverages),
-        &mut rng,
-        "x",
-    );
-    let mut rows = vec![
+/// The speed-up of shared markings over private ones.
+struct Measured {
+    /// Private / shared, first cover time.
+    first_ratio: Option<Estimate>,
+    /// Private / shared, per-trial means over every coverage.
+    window_ratio: Option<Estimate>,
+}
+
+impl Measured {
+    fn of([shared, private]: &[GridPart; 2], coverages: usize, seed: u64) -> Self {
+        // One stream for both ratios, in this order.
+        let mut rng = bootstrap::rng(seed, 2);
+        let first_ratio =
+            bootstrap::ratio_of_means(&private.column(1), &shared.column(1), &mut rng, "x");
+        let window_ratio = bootstrap::ratio_of_means(
+            &private.window_means(1, coverages),
+            &shared.window_means(1, coverages),
+            &mut rng,
+            "x",
+        );
+        Self {
+            first_ratio,
+            window_ratio,
+        }
+    }
+}
+
+/// The speed-up beside the journal's, and both first cover times.
+fn rows(shared: &GridPart, private: &GridPart, m: &Measured, coverages: usize) -> Vec<Row> {
+    vec![
         Row {
             quantity: "speed-up: first cover time private / shared".into(),
             paper: format!("{PAPER_SPEEDUP}x"),
             paper_value: Some(PAPER_SPEEDUP),
-            measured: first_ratio.clone(),
+            measured: m.first_ratio.clone(),
         },
         Row {
             quantity: "first cover time, shared markings".into(),
@@ -95,25 +146,35 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: format!("speed-up over coverages 1-{coverages} (per-trial means)"),
             paper: "not given".into(),
             paper_value: None,
-            measured: window_ratio.clone(),
+            measured: m.window_ratio.clone(),
         },
-    ];
+    ]
+}
+
+/// Shared markings are faster, on the first coverage and over all.
+fn checks(m: &Measured, coverages: usize) -> Vec<Check> {
     let above_one = |r: &&Estimate| r.ci95[0] > 1.0;
     let detail = |r: &&Estimate| format!("private / shared = {}", fmt_ci(r));
-    let mut checks = vec![
+    vec![
         Check::on(
             "shared markings cover faster than private ones",
-            first_ratio.as_ref(),
+            m.first_ratio.as_ref(),
             above_one,
             detail,
         ),
         Check::on(
             &format!("the advantage lasts over coverages 1-{coverages}"),
-            window_ratio.as_ref(),
+            m.window_ratio.as_ref(),
             above_one,
             detail,
         ),
-    ];
+    ]
+}
+
+/// How the team is timed, which rule stands in for the journal's, what private means,
+/// the second coverage's spike, and how our speed-up compares with the journal's.
+fn notes(shared: &GridPart, m: &Measured) -> Vec<String> {
+    let k = DEFAULT_K;
     let mut notes = vec![
         "Cover time is the team's: coverage i completes when every cell has been visited by \
          some robot since coverage i-1 completed; time is in rounds (every robot moves once \
@@ -148,7 +209,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             fmt_num(s1.value)
         ));
     }
-    if let Some(r) = &first_ratio {
+    if let Some(r) = &m.first_ratio {
         let inside = r.ci95[0] <= PAPER_SPEEDUP && PAPER_SPEEDUP <= r.ci95[1];
         notes.push(if inside {
             format!("The journal's {PAPER_SPEEDUP}x lies inside our 95 % CI.")
@@ -163,37 +224,29 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             )
         });
     }
-    rows.extend(floor.rows);
-    checks.extend(floor.checks);
-    notes.extend(floor.notes);
-    let caption = format!(
+    notes
+}
+
+/// The figure's caption, with the measured speed-up.
+fn caption(m: &Measured, trials: u64, coverages: usize) -> String {
+    let k = DEFAULT_K;
+    format!(
         "Team cover time of {ROBOTS} robots (modified node counting, k = {k}) on an open \
          {SIDE} x {SIDE} grid, each of the first {coverages} coverages, mean over {trials} \
          trials with 95 % CI error bars, shared vs private markings.{}",
-        first_ratio
+        m.first_ratio
             .as_ref()
             .map(|r: &Estimate| format!(
                 " Private markings take {}x as long for the first coverage (journal: {PAPER_SPEEDUP}x).",
                 fmt_num(r.value)
             ))
             .unwrap_or_default()
-    );
-    let mut figure = Figure::bands(
-        spec.name,
-        caption,
-        "coverage index",
-        "team cover time (rounds)",
-    );
-    figure.style = FigureStyle::ErrorBars;
-    let mut r = grid_part::report(
-        spec,
-        format!("{ROBOTS} robots on a {SIDE} x {SIDE} grid: shared vs private markings"),
-        ctx,
-        trials,
-        figure,
-        &runs,
-    );
-    r.parameters = vec![
+    )
+}
+
+fn parameters(coverages: usize) -> Vec<Parameter> {
+    let k = DEFAULT_K;
+    vec![
         Parameter::new(
             "grid",
             format!("{SIDE} x {SIDE}, open"),
@@ -216,13 +269,5 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             coverages,
             "the first is the headline; four more show whether the advantage lasts",
         ),
-    ];
-    r.parameters.extend(floor.parameters);
-    r.rows = rows;
-    r.checks = checks;
-    r.notes = notes;
-    let mut missing = std::mem::take(&mut r.missing);
-    missing.extend(floor.missing);
-    r.set_missing(missing);
-    Ok(r)
+    ]
 }

@@ -233,10 +233,27 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentErr
         every,
         4,
     )?;
-    let pct = MOSTLY_COVERED * 100.0;
     let mut rows = cleaning.rows(robots, every, Some(paper_speedup));
     rows.extend(bare.rows(robots, every, None));
-    let checks = vec![
+    let missing = [&cleaning, &bare]
+        .into_iter()
+        .flat_map(|p| [p.shared.missing(), p.private.missing()])
+        .flatten()
+        .collect();
+    Ok(FloorTeam {
+        rows,
+        checks: checks(&cleaning, &bare),
+        parameters: parameters(name, robots, trials),
+        notes: notes(&cleaning, &bare, name, robots, trials),
+        missing,
+    })
+}
+
+/// Shared trails cover faster (with cleaning and without), and reach
+/// [`MOSTLY_COVERED`] sooner with cleaning.
+fn checks(cleaning: &Pair, bare: &Pair) -> Vec<Check> {
+    let pct = MOSTLY_COVERED * 100.0;
+    vec![
         cleaning.faster_check(),
         Check::on(
             &format!("floor: shared trails reach {pct} % covered sooner than private ones"),
@@ -245,7 +262,12 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentErr
             |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
         ),
         bare.faster_check(),
-    ];
+    ]
+}
+
+/// What the floor part runs, and what the two pairs' ratios say.
+fn notes(cleaning: &Pair, bare: &Pair, name: &str, robots: usize, trials: u64) -> Vec<String> {
+    let pct = MOSTLY_COVERED * 100.0;
     let mut notes = vec![format!(
         "Floor part: {robots} simulated Pebbles on {name} (its start poses), timed to the \
          team's first coverage, {trials} trials per trail mode with the same seeds, once \
@@ -282,7 +304,7 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentErr
             ),
         });
     }
-    for pair in [&cleaning, &bare] {
+    for pair in [cleaning, bare] {
         if let Some(m) = &pair.mostly_ratio {
             notes.push(format!(
                 "{}: to {pct} % covered, private / shared = {}: {}.",
@@ -297,35 +319,28 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentErr
             ));
         }
     }
-    let missing = [&cleaning, &bare]
-        .into_iter()
-        .flat_map(|p| [p.shared.missing(), p.private.missing()])
-        .flatten()
-        .collect();
-    Ok(FloorTeam {
-        rows,
-        checks,
-        parameters: vec![
-            Parameter::new("floor world", name, "the paper's factory floor (VIII)"),
-            Parameter::new("floor robots", robots, "the world file's team"),
-            Parameter::new(
-                "floor trials",
-                trials,
-                "per trail mode and cleaning setting; a ten-robot first coverage costs \
-                 ~10 s of CPU",
-            ),
-            Parameter::new(
-                "floor cleaning",
-                "on (default areas), then off",
-                "on: the paper's factory; off: trails stay, as the grid study's markings do",
-            ),
-            Parameter::new(
-                "floor max_time",
-                format!("{MAX_TIME} s"),
-                "cap per trial, several times the slowest first coverage seen",
-            ),
-        ],
-        notes,
-        missing,
-    })
+    notes
+}
+
+fn parameters(name: &str, robots: usize, trials: u64) -> Vec<Parameter> {
+    vec![
+        Parameter::new("floor world", name, "the paper's factory floor (VIII)"),
+        Parameter::new("floor robots", robots, "the world file's team"),
+        Parameter::new(
+            "floor trials",
+            trials,
+            "per trail mode and cleaning setting; a ten-robot first coverage costs \
+             ~10 s of CPU",
+        ),
+        Parameter::new(
+            "floor cleaning",
+            "on (default areas), then off",
+            "on: the paper's factory; off: trails stay, as the grid study's markings do",
+        ),
+        Parameter::new(
+            "floor max_time",
+            format!("{MAX_TIME} s"),
+            "cap per trial, several times the slowest first coverage seen",
+        ),
+    ]
 }
