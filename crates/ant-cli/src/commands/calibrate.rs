@@ -21,8 +21,9 @@ use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_sim::GridConfig;
 use ant_core::rules::Rule;
 use ant_sim::experiments::grid_part::GridPart;
-use ant_sim::experiments::report::{Estimate, Report, fmt_num};
-use ant_sim::experiments::{Context, node_counting, peak, saturation};
+use ant_sim::experiments::report::{Estimate, Findings, Report, fmt_num};
+use ant_sim::experiments::saturation::SaturationFindings;
+use ant_sim::experiments::{Context, node_counting, peak};
 use anyhow::Context as _;
 use serde::Serialize;
 
@@ -30,12 +31,6 @@ use crate::cli::CalibrateArgs;
 use crate::error::usage;
 use crate::experiments::output;
 use crate::experiments::progress::Bars;
-
-/// The row of `saturation.json` that holds the physics peak index.
-const PEAK_ROW: &str = saturation::PEAK_ROW;
-
-/// The start of the row of `saturation.json` that counts stalled trials.
-const STALL_ROW: &str = "trials whose coverage in progress stalled";
 
 /// k values tried, in order; the search stops at the first whose peak passes the target.
 const K_GRID: [u32; 15] = [2, 4, 8, 12, 16, 24, 32, 48, 64, 96, 128, 170, 256, 384, 512];
@@ -80,22 +75,20 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
             report.experiment
         ));
     }
-    let Some(target) = report
-        .rows
-        .iter()
-        .find(|r| r.quantity == PEAK_ROW)
-        .and_then(|r| r.measured.clone())
-    else {
+    let Some(Findings::Saturation(findings)) = &report.findings else {
         anyhow::bail!(
-            "{}: no measured {PEAK_ROW:?} (the run completed too few coverages)",
+            "{}: no saturation findings (written by an older antcov: rerun `antcov \
+             experiment saturation`)",
             args.from.display()
         );
     };
-    let physics_peaked = report
-        .checks
-        .iter()
-        .find(|c| c.claim.starts_with("it peaks before the end"))
-        .and_then(|c| c.passed);
+    let Some(target) = findings.saturation_index.clone() else {
+        anyhow::bail!(
+            "{}: no measured saturation index (the run completed too few coverages)",
+            args.from.display()
+        );
+    };
+    let physics_peaked = findings.peaked;
     let stop = AtomicBool::new(false);
     let bars = Bars::new(&stop, None);
     let ctx = Context {
@@ -127,7 +120,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
             .is_none()
             .then(|| "the physics peak index lies outside the measured k curve".to_string())
     } else {
-        Some(no_peak_reason(&report, &target))
+        Some(no_peak_reason(&report, findings, &target))
     };
     let fit = Fit {
         k: inv(target.value).filter(|_| peaked),
@@ -186,13 +179,11 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Why a saturation report whose trials did not peak cannot fix k, from its rows.
-fn no_peak_reason(report: &Report, target: &Estimate) -> String {
-    let stalled = report
-        .rows
-        .iter()
-        .find(|r| r.quantity.starts_with(STALL_ROW))
-        .and_then(|r| r.measured.as_ref())
+/// Why a saturation report whose trials did not peak cannot fix k.
+fn no_peak_reason(report: &Report, findings: &SaturationFindings, target: &Estimate) -> String {
+    let stalled = findings
+        .stalled
+        .as_ref()
         .filter(|e| e.value > 0.0)
         .map(|e| {
             format!(

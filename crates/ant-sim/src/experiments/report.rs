@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::Spec;
+pub use super::saturation::SaturationFindings;
 
 /// Version of the JSON layout; bumped when a field changes meaning.
 pub const SCHEMA: u32 = 1;
@@ -44,6 +45,9 @@ pub struct Report {
     pub missing: Vec<String>,
     /// Definitions, caveats and where the result differs from the paper and why.
     pub notes: Vec<String>,
+    /// Typed results for programs to read (none for most experiments).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub findings: Option<Findings>,
 }
 
 impl Report {
@@ -65,6 +69,7 @@ impl Report {
             complete: true,
             missing: Vec::new(),
             notes: Vec::new(),
+            findings: None,
         }
     }
 
@@ -90,6 +95,15 @@ impl Figure {
             legend: Corner::UpperLeft,
         }
     }
+}
+
+/// What an experiment measured as typed values, for programs: the rows and checks hold
+/// the same numbers for people, under labels that may change.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Findings {
+    /// The `saturation` experiment's (`antcov calibrate` fits k to them).
+    Saturation(SaturationFindings),
 }
 
 /// Run settings.
@@ -390,6 +404,32 @@ mod tests {
         assert_eq!(fmt_num(12345.6), "12346");
         assert_eq!(fmt_num(2.345), "2.35");
         assert_eq!(fmt_num(f64::NAN), "-");
+    }
+
+    #[test]
+    fn findings_are_written_only_when_there_are_some() {
+        let settings = Settings {
+            seed: 1,
+            trials: 2,
+            quick: true,
+            set: Vec::new(),
+        };
+        let figure = Figure::bands("t", String::new(), "x", "y");
+        let mut r = Report::new(&super::super::EXPERIMENTS[0], "t".into(), settings, figure);
+        let text = serde_json::to_string(&r).unwrap();
+        assert!(!text.contains("findings"), "{text}");
+        r.findings = Some(Findings::Saturation(SaturationFindings {
+            saturation_index: None,
+            peaked: Some(false),
+            stalled: None,
+        }));
+        let text = serde_json::to_string(&r).unwrap();
+        assert!(text.contains(r#""findings":{"saturation":{"#), "{text}");
+        let back: Report = serde_json::from_str(&text).unwrap();
+        let Some(Findings::Saturation(f)) = back.findings else {
+            panic!("findings lost: {text}")
+        };
+        assert_eq!(f.peaked, Some(false));
     }
 
     #[test]

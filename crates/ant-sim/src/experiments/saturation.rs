@@ -11,11 +11,13 @@
 //! for [`STALL_TIME`] stops early: that coverage has stalled, and where its remaining
 //! patches lie says why. `--quick` runs the same on the small arena.
 
+use serde::{Deserialize, Serialize};
+
 use super::bootstrap;
 use super::peak::Peak;
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
 use super::report::{
-    Check, Estimate, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
+    Check, Estimate, Figure, Findings, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
 };
 use super::{Context, ExperimentError, spec, terrain};
 
@@ -101,10 +103,30 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     ) {
         r.notes.push(note);
     }
+    r.findings = Some(Findings::Saturation(SaturationFindings {
+        saturation_index: m.onset.clone(),
+        peaked: m.growth.peaked_before_end(),
+        stalled: m.stalled.clone(),
+    }));
     let mut missing: Vec<String> = part.missing().into_iter().collect();
     missing.extend(reference.missing());
     r.set_missing(missing);
     Ok(r)
+}
+
+/// What `antcov calibrate` and other programs read of a saturation run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SaturationFindings {
+    /// The coverage index where the mean cover-time curve from a clean terrain saturates:
+    /// its peak if prominent, else where it first reaches 90 % of its settled level
+    /// ([`super::peak::saturation_estimate`]); `None` without a completed coverage.
+    pub saturation_index: Option<Estimate>,
+    /// Whether every trial with two coverages peaked before its last completed one (the
+    /// unfinished coverage shorter than the largest); `None` without such a trial. If not,
+    /// `saturation_index` is only a lower bound of the peak.
+    pub peaked: Option<bool>,
+    /// Trials from a clean terrain whose coverage in progress stalled, %.
+    pub stalled: Option<Estimate>,
 }
 
 /// Trials, time caps, stall time and coverages of the two parts.
@@ -168,6 +190,8 @@ struct Measured {
     onset: Option<Estimate>,
     /// The later half's mean cover time over the random-walk level.
     late_over_rw: Option<Estimate>,
+    /// Trials from a clean terrain whose coverage stalled, %.
+    stalled: Option<Estimate>,
 }
 
 impl Measured {
@@ -218,6 +242,7 @@ impl Measured {
                 &mut bootstrap::rng(seed, 2),
                 "x",
             ),
+            stalled: bootstrap::proportion(part.stalled(), part.trials.len()),
             first,
             ref_cover,
         }
@@ -312,7 +337,6 @@ fn growth_rows(m: &Measured, quick: bool) -> Vec<Row> {
 /// How far the trials got, why the unfinished coverage stopped, how saturated the
 /// terrain is, and stuck robots.
 fn stall_rows(part: &PhysicsPart, m: &Measured, stall_time: f64) -> Vec<Row> {
-    let n = part.trials.len();
     vec![
         Row {
             quantity: "coverages completed per trial".into(),
@@ -326,7 +350,7 @@ fn stall_rows(part: &PhysicsPart, m: &Measured, stall_time: f64) -> Vec<Row> {
             ),
             paper: "none (every coverage completes)".into(),
             paper_value: Some(0.0),
-            measured: bootstrap::proportion(part.stalled(), n),
+            measured: m.stalled.clone(),
         },
         Row {
             quantity: "covered share of the unfinished coverage at the end".into(),
@@ -433,9 +457,9 @@ fn checks(m: &Measured, reference: &PhysicsPart, ref_max_time: f64) -> Vec<Check
         Check::on(
             "it peaks before the end: a completed coverage after the largest, and the \
              unfinished one shorter so far",
-            (!m.growth.peak_index.is_empty()).then_some(&m.growth),
-            |g| g.peaked == g.peak_index.len(),
-            |g| {
+            m.growth.peaked_before_end().map(|all| (all, &m.growth)),
+            |&(all, _)| all,
+            |(_, g)| {
                 format!(
                     "{} of {} trials peaked before their last coverage",
                     g.peaked,
@@ -578,8 +602,8 @@ fn unfinished_series(part: &PhysicsPart) -> Option<Series> {
     })
 }
 
-/// The row of the physics peak index (`antcov calibrate` reads it).
-pub const PEAK_ROW: &str = "coverage index where the mean curve saturates (its peak if \
+/// The row of the physics peak index.
+const PEAK_ROW: &str = "coverage index where the mean curve saturates (its peak if \
                               prominent, else where it reaches 90 % of its settled level)";
 
 fn notes(
@@ -738,6 +762,12 @@ struct Growth {
 }
 
 impl Growth {
+    /// Whether every trial with two coverages peaked before its last one; `None` without
+    /// such a trial.
+    fn peaked_before_end(&self) -> Option<bool> {
+        (!self.peak_index.is_empty()).then_some(self.peaked == self.peak_index.len())
+    }
+
     fn of(part: &PhysicsPart) -> Self {
         let mut g = Growth {
             max_over_first: Vec::new(),
