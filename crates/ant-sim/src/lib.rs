@@ -5,6 +5,7 @@
 //! - [`command`]: every run-time change as plain data, applied by
 //!   [`sim::Simulation::apply`] and recorded as an event, so runs replay exactly.
 //! - [`field`]: the range checks shared by world files, scenarios and commands.
+//! - [`experiments`]: the paper's experiments by name, each returning a typed report.
 //! - [`geometry`]: points, poses, wall segments in metres (world frame).
 //! - [`monte_carlo`]: trials on rayon from per-trial seeds, identical for any thread
 //!   count, and the per-coverage summary every command prints.
@@ -22,6 +23,7 @@
 //!   no physics.
 
 pub mod command;
+pub mod experiments;
 pub mod fault;
 pub mod field;
 pub mod geometry;

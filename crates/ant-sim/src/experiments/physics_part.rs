@@ -6,16 +6,14 @@
 //! inside a trial (every simulated second): a trial cut short is dropped, not counted, so
 //! that every summarised trial ran under the same conditions.
 
-use ant_sim::command::Command;
-use ant_sim::monte_carlo::{self, Trial};
-use ant_sim::scenario::Scenario;
-use ant_sim::sim::{Event, EventKind, FractionSampler, Recorder, Simulation, StopReason, Until};
-use ant_sim::world::World;
+use crate::command::Command;
+use crate::monte_carlo::{self, Trial};
+use crate::scenario::Scenario;
+use crate::sim::{Event, EventKind, FractionSampler, Recorder, Simulation, StopReason, Until};
+use crate::world::World;
 
-use super::Context;
-use super::output::{Point, Series};
-use crate::error::Usage;
-use crate::progress;
+use super::report::{Point, Series};
+use super::{Context, ExperimentError, InvalidRun};
 
 /// Covered share at which a coverage's tail starts: [`PhysicsTrial::tail_start`] is the
 /// time a coverage took to get here. 95 %: the remaining patches are the hard-to-reach
@@ -202,6 +200,17 @@ struct Tails {
     placed: usize,
 }
 
+impl Tails {
+    fn new(dt: f64) -> Self {
+        Self {
+            per_second: (1.0 / dt).round().max(1.0) as u64,
+            start: Vec::new(),
+            patches: Vec::new(),
+            placed: 0,
+        }
+    }
+}
+
 impl Recorder for Tails {
     fn on_step(&mut self, sim: &Simulation) {
         if !sim.steps().is_multiple_of(self.per_second) {
@@ -226,6 +235,16 @@ impl Recorder for Tails {
     }
 }
 
+/// The covered fraction of the first coverage at `sample`'s times (none if `None`).
+fn first_coverage_sampler(sample: Option<Sampling>) -> FractionSampler {
+    match sample {
+        Some(s) => FractionSampler::new(s.every, (s.until / s.every).floor() as usize),
+        None => FractionSampler::new(1.0, 0),
+    }
+    .first_coverage()
+    .skip_start()
+}
+
 impl PhysicsPart {
     /// Runs the trials of `setup` (`trials` unless `--trials`).
     pub fn run(
@@ -233,7 +252,7 @@ impl PhysicsPart {
         label: &str,
         setup: &PhysicsSetup,
         trials: u64,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self, ExperimentError> {
         Self::run_with(ctx, label, setup, RunOptions::default(), trials)
     }
 
@@ -244,18 +263,21 @@ impl PhysicsPart {
         setup: &PhysicsSetup,
         options: RunOptions,
         trials: u64,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self, ExperimentError> {
         let plan = ctx.plan(trials);
         let scenario = Scenario::new(setup.world.clone(), plan.seed, 0);
         // Bad parameters show before any thread starts.
-        Simulation::new(&scenario).map_err(|e| Usage(e.to_string()))?;
-        let bar = progress::bar(plan.trials, label);
-        let outcomes = monte_carlo::run(&plan, Some(ctx.stop), &|| ctx.trial_done(&bar), |t| {
-            run_trial(ctx, &scenario, setup, options, t)
-        })?;
-        bar.finish_and_clear();
+        Simulation::new(&scenario).map_err(|e| ExperimentError::Invalid(InvalidRun::Physics(e)))?;
+        ctx.observer.part_started(label, plan.trials);
+        let outcomes = monte_carlo::run(
+            &plan,
+            Some(ctx.stop),
+            &|| ctx.observer.trial_finished(),
+            |t| run_trial(ctx, &scenario, setup, options, t),
+        );
+        ctx.observer.part_finished(label);
         let mut out = Vec::new();
-        for o in outcomes.into_iter().flatten() {
+        for o in outcomes?.into_iter().flatten() {
             if let Some(trial) = o? {
                 out.push(trial);
             }
@@ -395,24 +417,15 @@ fn run_trial(
     setup: &PhysicsSetup,
     options: RunOptions,
     trial: Trial,
-) -> anyhow::Result<Option<PhysicsTrial>> {
+) -> Result<Option<PhysicsTrial>, ExperimentError> {
     let mut sim = Simulation::new(&scenario.with_trial(trial.index))?;
     if let Some(d) = options.initial_darkness {
         sim.apply(Command::FillTrails {
             darkness: f64::from(d),
-        })?;
+        })
+        .map_err(|e| ExperimentError::Invalid(InvalidRun::Command(e)))?;
     }
-    let sampler = match setup.sample {
-        Some(s) => FractionSampler::new(s.every, (s.until / s.every).floor() as usize),
-        None => FractionSampler::new(1.0, 0),
-    };
-    let tails = Tails {
-        per_second: (1.0 / sim.dt()).round().max(1.0) as u64,
-        start: Vec::new(),
-        patches: Vec::new(),
-        placed: 0,
-    };
-    let mut rec = (sampler.first_coverage().skip_start(), tails);
+    let mut rec = (first_coverage_sampler(setup.sample), Tails::new(sim.dt()));
     let stop_when = setup.stop_when;
     let predicate = move |s: &Simulation| stop_when.is_some_and(|done| done(s.events()));
     let until = Until::time(setup.max_time)
@@ -481,7 +494,7 @@ fn trail_share(sim: &Simulation, at: &[[f64; 2]]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ant_sim::sim::RobotId;
+    use crate::sim::RobotId;
 
     fn trial(events: Vec<Event>, stuck: StuckLog, end_time: f64) -> PhysicsTrial {
         PhysicsTrial {
