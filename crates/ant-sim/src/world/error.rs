@@ -16,14 +16,14 @@ use toml::de::{DeTable, DeValue};
 /// `file:line:column:` where the position is known.
 #[derive(Debug, Error)]
 pub enum WorldError {
-    /// The file could not be read.
-    #[error("{file}: cannot read the world file: {source}")]
+    /// The file could not be read. The message includes what the OS said, so `source()` is
+    /// `None` and a chain of causes names it once.
+    #[error("{file}: cannot read the world file: {io}")]
     Read {
         /// The file as given.
         file: String,
         /// What the OS said.
-        #[source]
-        source: std::io::Error,
+        io: std::io::Error,
     },
     /// Malformed TOML, an unknown field, a missing field or a value of the wrong type.
     #[error("{}: {message}", at(file, *line, *column, path.as_deref(), message))]
@@ -102,7 +102,7 @@ impl WorldError {
     /// the settings: its line numbers would point into a file the user never saw.
     pub(crate) fn under_settings(self, file: &str, settings: String) -> Self {
         let (path, message) = match self {
-            Self::Read { source, .. } => (None, source.to_string()),
+            Self::Read { io, .. } => (None, io.to_string()),
             Self::Parse { path, message, .. } => (path, message),
             Self::Invalid { path, message, .. } => (Some(path), message),
             Self::Setting { path, message, .. } => (path, message),

@@ -93,9 +93,9 @@ pub fn load(path: impl AsRef<Path>) -> Result<World, WorldError> {
 pub fn load_with(path: impl AsRef<Path>, settings: &[Setting]) -> Result<World, WorldError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| WorldError::Read {
+    let text = std::fs::read_to_string(path).map_err(|io| WorldError::Read {
         file: file.clone(),
-        source,
+        io,
     })?;
     parse_with(&text, &file, settings)
 }
@@ -165,7 +165,7 @@ impl World {
             Some(text) => parse_with(text, &format!("<bundled {name}>"), settings),
             None => Err(WorldError::Read {
                 file: name.to_owned(),
-                source: std::io::Error::new(
+                io: std::io::Error::new(
                     std::io::ErrorKind::NotFound,
                     format!(
                         "no such file and no bundled world of that name: expected a path or one of {}",
