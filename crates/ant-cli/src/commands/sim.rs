@@ -3,11 +3,13 @@
 
 use std::io::Write;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
+use ant_sim::patches::PatchCounts;
 use ant_sim::sim::{Event, Recorder, Simulation, Stop, StopReason};
-use ant_sim::world::schema::{ControllerKind, TrailSharing};
+use ant_sim::world::schema::{ControllerKind, TrailSharing, WorldSpec};
 use ant_sim::world::{self, World};
 use anyhow::Context;
 use serde::Serialize;
@@ -33,15 +35,18 @@ impl Recorder for FractionSampler {
     }
 }
 
-/// The sampler, and the `--trace` file for the trial that writes one.
-struct Recorders {
+/// The sampler, the progress bar's share of the trial, and the `--trace` file for the
+/// trial that writes one.
+struct Recorders<'a> {
     sampler: FractionSampler,
+    progress: progress::SimTime<'a>,
     trace: Option<Tracer>,
 }
 
-impl Recorder for Recorders {
+impl Recorder for Recorders<'_> {
     fn on_step(&mut self, sim: &Simulation) {
         self.sampler.on_step(sim);
+        self.progress.at(sim.time());
         if let Some(t) = &mut self.trace {
             t.on_step(sim);
         }
@@ -66,7 +71,9 @@ struct StuckEvent {
 }
 
 #[derive(Serialize)]
-struct Report {
+struct Report<'a> {
+    /// The antcov release that made the report.
+    antcov_version: &'static str,
     world: String,
     controller: &'static str,
     /// `shared` or `private`.
@@ -76,12 +83,47 @@ struct Report {
     trials: u64,
     duration: f64,
     coverage_rule: String,
+    /// `coverage_rule` as fields.
+    coverage: CoverageInfo,
+    /// `--set` settings as given (`key=value`), applied in this order.
+    set: Vec<String>,
+    /// `--coverages`: each trial stops after this many (`None`: at `duration` only).
+    stop_after_coverages: Option<usize>,
+    sample_every: f64,
+    start: StartInfo,
+    /// The world as run: the file with every `--set` and flag applied, defaults filled in.
+    world_spec: &'a WorldSpec,
     coverages: Vec<CoverageSummary>,
     trials_hitting_time_cap: usize,
     covered_fraction: FractionSeries,
     stuck_events: Vec<StuckEvent>,
     sim_seconds: f64,
     timing: Timing,
+}
+
+/// Which patches count for coverage.
+#[derive(Serialize)]
+struct CoverageInfo {
+    /// Side of a square patch, metres.
+    patch_size: f64,
+    /// Patches whose centre is closer than this to a wall do not count, metres.
+    wall_margin: f64,
+    /// Whether patches the body cannot sweep from the start poses are excluded.
+    excludes_unreachable: bool,
+    /// The body's footprint, metres.
+    body_length: f64,
+    body_width: f64,
+    patches: PatchCounts,
+}
+
+/// Where the robots start: the world's listed poses, then `random` robots placed from
+/// each trial's seed at least `clearance` metres from walls and from each other.
+#[derive(Serialize)]
+struct StartInfo {
+    /// `[x, y, heading_deg]` of each listed robot.
+    listed: Vec<[f64; 3]>,
+    random: u32,
+    clearance: Option<f64>,
 }
 
 /// Covered fraction of the coverage in progress, across the trials still running, at
@@ -142,11 +184,15 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     };
     let tracer = Mutex::new(tracer);
 
-    let bar = progress::bar(plan.trials, "sim");
+    let bar = progress::sim_time_bar(plan.trials, stop.max_time);
+    let done = AtomicU64::new(0);
     let started = Instant::now();
     let results = monte_carlo::run_all(
         &plan,
-        &|| bar.inc(1),
+        &|| {
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            bar.set_message(format!("{n}/{} trials", plan.trials));
+        },
         |trial| -> anyhow::Result<TrialResult> {
             let mut sim = Simulation::new(&world, trial.seed)?;
             let trace = if trial.index == 0 {
@@ -160,10 +206,16 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                     next: 0.0,
                     samples: Vec::new(),
                 },
+                progress: progress::SimTime::new(&bar),
                 trace,
             };
             let reason = sim.run_until(stop, &mut recorders);
-            let Recorders { sampler, trace } = recorders;
+            let Recorders {
+                sampler,
+                progress,
+                trace,
+            } = recorders;
+            progress.finish(stop.max_time);
             if let Some(t) = trace {
                 t.finish()
                     .map_err(|e| anyhow::anyhow!("--trace: cannot write: {e}"))?;
@@ -200,6 +252,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let sim_seconds: f64 = results.iter().map(|r| r.sim_seconds).sum();
     let steps: u64 = results.iter().map(|r| r.steps).sum();
     let report = Report {
+        antcov_version: env!("CARGO_PKG_VERSION"),
         world: world.origin().to_string(),
         controller: controller_name(world.spec().run.controller),
         trails: match world.spec().run.trails {
@@ -211,6 +264,20 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         trials: plan.trials,
         duration: stop.max_time,
         coverage_rule: world.patches().rule(),
+        coverage: coverage_info(&world),
+        set: args.set.iter().map(ToString::to_string).collect(),
+        stop_after_coverages: args.coverages,
+        sample_every: args.sample_every,
+        start: StartInfo {
+            listed: world
+                .listed_starts()
+                .iter()
+                .map(|p| [p.x, p.y, p.heading.to_degrees()])
+                .collect(),
+            random: world.spec().random_robots.as_ref().map_or(0, |r| r.count),
+            clearance: world.spec().random_robots.as_ref().map(|r| r.clearance),
+        },
+        world_spec: world.spec(),
         coverages: monte_carlo::summarize_coverages(&cover_times, coverages),
         trials_hitting_time_cap: results
             .iter()
@@ -241,6 +308,19 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         print_table(&mut out, &report)?;
     }
     Ok(())
+}
+
+fn coverage_info(world: &World) -> CoverageInfo {
+    let patches = world.patches();
+    let body = world.body();
+    CoverageInfo {
+        patch_size: patches.patch_size(),
+        wall_margin: patches.wall_margin(),
+        excludes_unreachable: patches.excludes_unreachable(),
+        body_length: 2.0 * body.half_length,
+        body_width: 2.0 * body.half_width,
+        patches: patches.counts(),
+    }
 }
 
 fn controller_name(kind: ControllerKind) -> &'static str {
