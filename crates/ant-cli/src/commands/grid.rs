@@ -7,6 +7,7 @@ use std::time::Instant;
 use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_sim::{GridConfig, GridSim, Markings, Start};
 use ant_core::rules::Rule;
+use ant_core::stats::Summary;
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
 use anyhow::Context;
 use serde::Serialize;
@@ -20,6 +21,8 @@ use ant_core::grid::MAX_SIDE;
 /// What `--json` prints. Everything outside `timing` is a function of the inputs alone.
 #[derive(Serialize)]
 struct Report<'a> {
+    /// The antcov release that made the report.
+    antcov_version: &'static str,
     rule: &'a str,
     k: Option<u32>,
     seed: u64,
@@ -28,10 +31,52 @@ struct Report<'a> {
     markings: &'static str,
     connectivity: u8,
     grid: GridInfo,
+    /// The `--world` map file, or `None` for an open `--size` grid.
+    world: Option<String>,
+    start: StartInfo,
     max_steps: u64,
     coverages: Vec<CoverageSummary>,
     trials_hitting_step_cap: usize,
+    summary: RunSummary,
     timing: Timing,
+}
+
+/// Where the robots start: the rule as `--start` takes it, and the cells it resolved to
+/// (`None` for `random`, which draws each trial's own).
+#[derive(Serialize)]
+struct StartInfo {
+    rule: String,
+    cells: Option<Vec<[usize; 2]>>,
+}
+
+/// The shape of the cover-time curve, from this run's trials alone.
+#[derive(Serialize)]
+struct RunSummary {
+    /// Mean cover time of the first coverage.
+    first: f64,
+    /// The coverage index with the highest mean cover time, when it lies strictly between
+    /// the first and the last index (a curve that only rises or only falls has no peak).
+    peak: Option<Peak>,
+    /// The mean cover time of the last fifth of the coverages, per trial, summarised over
+    /// the trials that completed all of them; `None` when that window starts at or before
+    /// the peak, or no trial completed it.
+    settled: Option<Settled>,
+}
+
+#[derive(Serialize)]
+struct Peak {
+    index: usize,
+    mean: f64,
+    ci95: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct Settled {
+    /// First and last coverage index of the window.
+    from: usize,
+    to: usize,
+    #[serde(flatten)]
+    level: Summary,
 }
 
 #[derive(Serialize)]
@@ -69,6 +114,7 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
         .map(|&(x, y)| [x, y])
         .collect();
     let coverable_cells = probe.coverage().coverable_count();
+    let start_cells = probe.positions_xy();
     drop(probe);
 
     let bar = progress::bar(plan.trials, "grid");
@@ -88,7 +134,10 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
     } else {
         plan.threads
     };
+    let coverages = monte_carlo::summarize_coverages(&cover_times, args.coverages);
+    let summary = summarize(&coverages, &cover_times);
     let report = Report {
+        antcov_version: env!("CARGO_PKG_VERSION"),
         rule: &args.rule,
         k: matches!(config.rule, Rule::ModifiedNodeCounting { .. }).then_some(args.k),
         seed: plan.seed,
@@ -109,9 +158,16 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
             coverable_cells,
             excluded_cells: excluded,
         },
+        world: args.world.as_ref().map(|p| p.display().to_string()),
+        start: StartInfo {
+            rule: config.start.to_string(),
+            cells: (config.start != Start::Random)
+                .then(|| start_cells.iter().map(|&(x, y)| [x, y]).collect()),
+        },
         max_steps: args.max_steps,
-        coverages: monte_carlo::summarize_coverages(&cover_times, args.coverages),
+        coverages,
         trials_hitting_step_cap: outcomes.iter().filter(|o| o.hit_step_cap).count(),
+        summary,
         timing: Timing {
             wall_seconds,
             threads,
@@ -187,6 +243,119 @@ fn parse_size(size: &str) -> anyhow::Result<(usize, usize)> {
     }
 }
 
+/// The first cover time, the peak and the settled level of `coverages`, whose per-trial
+/// cover times are `cover_times`.
+fn summarize(coverages: &[CoverageSummary], cover_times: &[&[f64]]) -> RunSummary {
+    let last = coverages.len();
+    let peak = coverages
+        .iter()
+        .filter(|c| c.n > 0)
+        .max_by(|a, b| a.mean.total_cmp(&b.mean))
+        .filter(|c| c.index > 1 && c.index < last)
+        .map(|c| Peak {
+            index: c.index,
+            mean: c.mean,
+            ci95: c.ci95,
+        });
+    let from = last - last / 5 + 1;
+    let settled = (last >= 5 && peak.as_ref().is_none_or(|p| p.index < from))
+        .then(|| {
+            let levels: Vec<f64> = cover_times
+                .iter()
+                .filter_map(|t| t.get(from - 1..last))
+                .map(|w| w.iter().sum::<f64>() / w.len() as f64)
+                .collect();
+            (!levels.is_empty()).then(|| Settled {
+                from,
+                to: last,
+                level: Summary::of(&levels),
+            })
+        })
+        .flatten();
+    RunSummary {
+        first: coverages.first().map_or(f64::NAN, |c| c.mean),
+        peak,
+        settled,
+    }
+}
+
+/// The summary lines under the table: only what this run measured.
+fn print_summary(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
+    let s = &r.summary;
+    let Some(first) = r.coverages.first().filter(|c| c.n > 0) else {
+        return Ok(());
+    };
+    writeln!(out, "summary of the {} trials:", r.trials)?;
+    writeln!(
+        out,
+        "  first cover time: {:.0} rounds [{:.0}, {:.0}]",
+        first.mean, first.ci95[0], first.ci95[1]
+    )?;
+    match &s.peak {
+        Some(p) => writeln!(
+            out,
+            "  peak: coverage {} of {}, {:.0} rounds [{:.0}, {:.0}], {:.1}x the first",
+            p.index,
+            r.coverages.len(),
+            p.mean,
+            p.ci95[0],
+            p.ci95[1],
+            p.mean / s.first
+        )?,
+        None => {
+            if let Some(top) = r
+                .coverages
+                .iter()
+                .filter(|c| c.n > 0)
+                .max_by(|a, b| a.mean.total_cmp(&b.mean))
+                .filter(|_| r.coverages.len() > 2)
+            {
+                let end = if top.index == 1 { "first" } else { "last" };
+                writeln!(
+                    out,
+                    "  peak: none (the mean cover time is highest at coverage {}, the {end})",
+                    top.index
+                )?;
+            }
+        }
+    }
+    if let Some(l) = &s.settled {
+        let against_peak = s
+            .peak
+            .as_ref()
+            .map(|p| format!("; the peak is {:.1}x the level", p.mean / l.level.mean))
+            .unwrap_or_default();
+        let partial = if (l.level.n as u64) < r.trials {
+            format!(" over the {} trials that completed them", l.level.n)
+        } else {
+            String::new()
+        };
+        writeln!(
+            out,
+            "  {} (mean of coverages {}-{}{partial}): {:.0} rounds [{:.0}, {:.0}], {:.1}x the first{against_peak}",
+            // After a peak the curve has come down to it; without one it is only the end.
+            if s.peak.is_some() {
+                "settled level"
+            } else {
+                "level of the last fifth"
+            },
+            l.from,
+            l.to,
+            l.level.mean,
+            l.level.ci95[0],
+            l.level.ci95[1],
+            l.level.mean / s.first
+        )?;
+    }
+    if r.rule != "random-walk" {
+        writeln!(
+            out,
+            "  the random walk's level on this grid: the same command with --rule random-walk"
+        )?;
+    }
+    Ok(())
+}
+
 fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     let k = r.k.map(|k| format!(", k = {k}")).unwrap_or_default();
     writeln!(
@@ -214,6 +383,7 @@ fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         "cover time in rounds (every robot moves once per round):"
     )?;
     super::coverage_table::write(out, &r.coverages)?;
+    print_summary(out, r)?;
     writeln!(
         out,
         "{:.3} s wall, {:.0} million robot-steps/s on {} thread(s)",
