@@ -106,6 +106,8 @@ pub struct SimArgs {
     #[arg(long)]
     pub robots: Option<u32>,
     /// Controller: pebbles (obstacle + trail avoidance) or no-trails (the paper's baseline).
+    /// Default: the world file's run.controller, which is pebbles unless the file sets it
+    /// (no bundled world does).
     #[arg(long, value_enum)]
     pub controller: Option<ControllerArg>,
     /// Whether robots sense each other's trails (shared) or only their own (private);
