@@ -379,3 +379,254 @@ fn sim_trace_writes_the_first_trials_poses_and_never_overwrites() {
     let out = antcov(&["sim", "arena-3x4.5", "--trace-every", "0.5"]);
     assert_eq!(out.status.code(), Some(2), "--trace-every needs --trace");
 }
+
+#[test]
+fn grid_ends_with_a_summary_of_what_the_run_measured() {
+    // A small k saturates the counts early, so the curve rises, peaks and settles within
+    // a few dozen coverages of a 5 x 5 grid.
+    let args = [
+        "grid",
+        "--size",
+        "5x5",
+        "--k",
+        "20",
+        "--coverages",
+        "40",
+        "--trials",
+        "40",
+    ];
+    let v = json(&[&args[..], &["--json"]].concat());
+    let coverages = v["coverages"].as_array().expect("a list");
+    let means: Vec<f64> = coverages
+        .iter()
+        .map(|c| c["mean"].as_f64().expect("a mean"))
+        .collect();
+    let s = &v["summary"];
+    assert_eq!(s["first"].as_f64(), Some(means[0]));
+    let (peak_at, peak) = means
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .expect("coverages");
+    assert!(peak_at > 0 && peak_at < 39, "no interior peak: {means:?}");
+    assert_eq!(s["peak"]["index"], peak_at + 1);
+    assert_eq!(s["peak"]["mean"].as_f64(), Some(*peak));
+    // The settled window is the last fifth; every trial completed it, so the mean of the
+    // per-trial levels is the mean of the per-coverage means there.
+    assert_eq!(s["settled"]["from"], 33);
+    assert_eq!(s["settled"]["to"], 40);
+    assert_eq!(s["settled"]["n"], 40);
+    let level = s["settled"]["mean"].as_f64().expect("a level");
+    let window = means[32..].iter().sum::<f64>() / 8.0;
+    assert!(
+        (level - window).abs() < 1e-9 * window,
+        "{level} vs {window}"
+    );
+    assert!(level < *peak);
+
+    let out = antcov(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let summary: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("summary of the 40 trials:"))
+        .collect();
+    assert!(summary.len() >= 5, "no summary after the table:\n{text}");
+    assert!(
+        summary[1].starts_with(&format!("  first cover time: {:.0} rounds [", means[0])),
+        "{text}"
+    );
+    assert!(
+        summary[2].starts_with(&format!(
+            "  peak: coverage {} of 40, {peak:.0} rounds [",
+            peak_at + 1
+        )),
+        "{text}"
+    );
+    assert!(
+        summary[3].starts_with(&format!(
+            "  settled level (mean of coverages 33-40): {level:.0} rounds ["
+        )),
+        "{text}"
+    );
+    assert!(summary[4].contains("--rule random-walk"), "{text}");
+}
+
+#[test]
+fn grid_summary_says_so_when_the_highest_mean_is_at_an_end() {
+    // With seed 1, node counting's mean cover time on this grid is highest at the last of
+    // its 10 coverages: no peak inside the run.
+    let args = [
+        "grid",
+        "--rule",
+        "node-counting",
+        "--size",
+        "6x6",
+        "--coverages",
+        "10",
+        "--trials",
+        "20",
+    ];
+    let v = json(&[&args[..], &["--json"]].concat());
+    let means: Vec<f64> = v["coverages"]
+        .as_array()
+        .expect("a list")
+        .iter()
+        .map(|c| c["mean"].as_f64().expect("a mean"))
+        .collect();
+    assert!(means[..9].iter().all(|&m| m < means[9]), "{means:?}");
+    assert!(v["summary"]["peak"].is_null(), "{}", v["summary"]);
+    assert_eq!(v["summary"]["settled"]["from"], 9);
+    let text = String::from_utf8_lossy(&antcov(&args).stdout).into_owned();
+    assert!(
+        text.contains(
+            "\n  peak: none (the mean cover time is highest at coverage 10, the last)\n  \
+             level of the last fifth (mean of coverages 9-10): "
+        ),
+        "{text}"
+    );
+}
+
+#[test]
+fn reports_carry_the_version_and_every_input() {
+    let version = env!("CARGO_PKG_VERSION");
+    let grid = json(&[
+        "grid",
+        "--size",
+        "4x4",
+        "--trials",
+        "3",
+        "--coverages",
+        "2",
+        "--start",
+        "2,3",
+        "--json",
+    ]);
+    assert_eq!(grid["antcov_version"], version);
+    assert_eq!(grid["start"]["rule"], "2,3");
+    assert_eq!(grid["start"]["cells"], serde_json::json!([[2, 3]]));
+    assert!(grid["world"].is_null());
+    let random = json(&[
+        "grid",
+        "--size",
+        "4x4",
+        "--trials",
+        "3",
+        "--coverages",
+        "2",
+        "--start",
+        "random",
+        "--robots",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(random["start"]["rule"], "random");
+    assert!(random["start"]["cells"].is_null());
+    let corner = json(&[
+        "grid",
+        "--size",
+        "4x4",
+        "--trials",
+        "2",
+        "--coverages",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(corner["start"]["cells"], serde_json::json!([[0, 0]]));
+
+    let sim = json(&[
+        "sim",
+        "arena-2x2.5",
+        "--duration",
+        "5",
+        "--robots",
+        "2",
+        "--set",
+        "robot.track_slip=0.1",
+        "--set",
+        "run.seed=7",
+        "--json",
+    ]);
+    assert_eq!(sim["antcov_version"], version);
+    assert_eq!(
+        sim["set"],
+        serde_json::json!(["robot.track_slip=0.1", "run.seed=7"])
+    );
+    assert_eq!(sim["seed"], 7);
+    assert_eq!(sim["world_spec"]["robot"]["track_slip"], 0.1);
+    assert_eq!(sim["world_spec"]["run"]["seed"], 7);
+    assert_eq!(sim["world_spec"]["run"]["controller"], sim["controller"]);
+    assert!(sim["stop_after_coverages"].is_null());
+    assert_eq!(sim["sample_every"], 5.0);
+    // The arena lists one start pose; the second robot is placed from the trial's seed.
+    assert_eq!(sim["start"]["listed"].as_array().map(Vec::len), Some(1));
+    assert_eq!(sim["start"]["random"], 1);
+    // The prose coverage rule, as fields.
+    let c = &sim["coverage"];
+    assert_eq!(c["patch_size"], 0.05);
+    let rule = sim["coverage_rule"].as_str().expect("the rule as text");
+    let p = &c["patches"];
+    assert!(
+        rule.contains(&format!("{} coverable of", p["coverable"]))
+            && rule.contains(&format!("excluded: {} with the centre", p["margin"]))
+            && rule.contains(&format!(
+                "within {:.2} m of a wall",
+                c["wall_margin"].as_f64().unwrap()
+            )),
+        "{rule} vs {c}"
+    );
+}
+
+#[test]
+fn help_shows_the_controller_default_and_the_version() {
+    let out = antcov(&["sim", "--help"]);
+    assert!(out.status.success());
+    let help = String::from_utf8_lossy(&out.stdout);
+    let controller = help
+        .split("--controller")
+        .nth(1)
+        .expect("--controller is documented");
+    let controller = &controller[..controller.find("\n  -").unwrap_or(controller.len())];
+    assert!(
+        controller.contains("Default: the world file's run.controller")
+            && controller.contains("pebbles"),
+        "{controller}"
+    );
+    let out = antcov(&["--version"]);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).trim(),
+        format!("antcov {}", env!("CARGO_PKG_VERSION"))
+    );
+}
+
+#[test]
+fn a_missing_file_is_named_once_with_the_os_reason_once() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("missing");
+    let missing = dir.join("nope.toml");
+    let trace = dir.join("no-dir").join("t.csv");
+    for args in [
+        vec!["sim", missing.to_str().unwrap()],
+        vec!["sim", "no-such-world"],
+        vec!["check", missing.to_str().unwrap()],
+        vec![
+            "sim",
+            "arena-2x2.5",
+            "--duration",
+            "1",
+            "--trace",
+            trace.to_str().unwrap(),
+        ],
+        vec!["calibrate", "--from", missing.to_str().unwrap()],
+        vec!["grid", "--world", missing.to_str().unwrap()],
+    ] {
+        let out = antcov(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let err = stderr(&out);
+        let reason = if args[1] == "no-such-world" {
+            "no bundled world of that name"
+        } else {
+            "(os error 2)"
+        };
+        assert_eq!(err.matches(reason).count(), 1, "{args:?}: {err}");
+    }
+}
