@@ -438,14 +438,14 @@ fn grid_ends_with_a_summary_of_what_the_run_measured() {
     );
     assert!(
         summary[2].starts_with(&format!(
-            "  peak: coverage {} of 40, {peak:.0} rounds [",
+            "  peak (highest mean): coverage {} of 40, {peak:.0} rounds [",
             peak_at + 1
         )),
         "{text}"
     );
     assert!(
         summary[3].starts_with(&format!(
-            "  settled level (mean of coverages 33-40): {level:.0} rounds ["
+            "  level of the last fifth (mean of coverages 33-40): {level:.0} rounds ["
         )),
         "{text}"
     );
@@ -480,7 +480,8 @@ fn grid_summary_says_so_when_the_highest_mean_is_at_an_end() {
     let text = String::from_utf8_lossy(&antcov(&args).stdout).into_owned();
     assert!(
         text.contains(
-            "\n  peak: none (the mean cover time is highest at coverage 10, the last)\n  \
+            "\n  peak (highest mean): none inside the run (the mean is highest at coverage 10, the \
+             last)\n  \
              level of the last fifth (mean of coverages 9-10): "
         ),
         "{text}"

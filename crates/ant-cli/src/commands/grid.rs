@@ -243,7 +243,7 @@ fn parse_size(size: &str) -> anyhow::Result<(usize, usize)> {
     }
 }
 
-/// The first cover time, the peak and the settled level of `coverages`, whose per-trial
+/// The first cover time, the peak and the level of the last fifth of `coverages`, whose per-trial
 /// cover times are `cover_times`.
 fn summarize(coverages: &[CoverageSummary], cover_times: &[&[f64]]) -> RunSummary {
     let last = coverages.len();
@@ -294,7 +294,7 @@ fn print_summary(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     match &s.peak {
         Some(p) => writeln!(
             out,
-            "  peak: coverage {} of {}, {:.0} rounds [{:.0}, {:.0}], {:.1}x the first",
+            "  peak (highest mean): coverage {} of {}, {:.0} rounds [{:.0}, {:.0}], {:.1}x the first",
             p.index,
             r.coverages.len(),
             p.mean,
@@ -313,7 +313,7 @@ fn print_summary(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
                 let end = if top.index == 1 { "first" } else { "last" };
                 writeln!(
                     out,
-                    "  peak: none (the mean cover time is highest at coverage {}, the {end})",
+                    "  peak (highest mean): none inside the run (the mean is highest at coverage {}, the {end})",
                     top.index
                 )?;
             }
@@ -332,13 +332,7 @@ fn print_summary(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         };
         writeln!(
             out,
-            "  {} (mean of coverages {}-{}{partial}): {:.0} rounds [{:.0}, {:.0}], {:.1}x the first{against_peak}",
-            // After a peak the curve has come down to it; without one it is only the end.
-            if s.peak.is_some() {
-                "settled level"
-            } else {
-                "level of the last fifth"
-            },
+            "  level of the last fifth (mean of coverages {}-{}{partial}): {:.0} rounds [{:.0}, {:.0}], {:.1}x the first{against_peak}",
             l.from,
             l.to,
             l.level.mean,
