@@ -243,8 +243,8 @@ fn parse_size(size: &str) -> anyhow::Result<(usize, usize)> {
     }
 }
 
-/// The first cover time, the peak and the level of the last fifth of `coverages`, whose per-trial
-/// cover times are `cover_times`.
+/// The first cover time, the peak and the level of the last fifth of `coverages`, whose
+/// per-trial cover times are `cover_times`.
 fn summarize(coverages: &[CoverageSummary], cover_times: &[&[f64]]) -> RunSummary {
     let last = coverages.len();
     let peak = coverages
