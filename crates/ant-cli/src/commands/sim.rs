@@ -4,10 +4,11 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
+use ant_sim::patches::PatchCounts;
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::{EventKind, FractionSampler, Recorder, Simulation, StopReason, Until};
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
@@ -29,6 +30,15 @@ type TrialLog = (LogFile, McapLog<BufWriter<File>>);
 /// finished.
 static STOP: AtomicBool = AtomicBool::new(false);
 
+/// Moves the progress bar in simulated seconds.
+struct Progress<'a>(progress::SimTime<'a>);
+
+impl Recorder for Progress<'_> {
+    fn on_step(&mut self, sim: &Simulation) {
+        self.0.at(sim.time());
+    }
+}
+
 /// What one trial leaves behind.
 struct TrialResult {
     cover_times: Vec<f64>,
@@ -47,7 +57,9 @@ struct StuckEvent {
 }
 
 #[derive(Serialize)]
-struct Report {
+struct Report<'a> {
+    /// The antcov release that made the report.
+    antcov_version: &'static str,
     world: String,
     controller: &'static str,
     /// `shared` or `private`.
@@ -57,12 +69,51 @@ struct Report {
     trials: u64,
     duration: f64,
     coverage_rule: String,
+    /// `coverage_rule` as fields.
+    coverage: CoverageInfo,
+    /// `--set` settings as given (`key=value`), applied in this order.
+    set: Vec<String>,
+    /// `--coverages`: each trial stops after this many (`None`: at `duration` only).
+    stop_after_coverages: Option<usize>,
+    sample_every: f64,
+    start: StartInfo,
+    /// What trial 0 ran: the world with every `--set` and flag applied and defaults
+    /// filled in, the master seed and the trial index (trial `i` is the same with `i`);
+    /// `antcov replay`-able input for any result here.
+    scenario: &'a Scenario,
+    /// A short name of `scenario` (FNV-1a of its JSON).
+    scenario_hash: String,
     coverages: Vec<CoverageSummary>,
     trials_hitting_time_cap: usize,
     covered_fraction: FractionSeries,
     stuck_events: Vec<StuckEvent>,
     sim_seconds: f64,
     timing: Timing,
+}
+
+/// Which patches count for coverage.
+#[derive(Serialize)]
+struct CoverageInfo {
+    /// Side of a square patch, metres.
+    patch_size: f64,
+    /// Patches whose centre is closer than this to a wall do not count, metres.
+    wall_margin: f64,
+    /// Whether patches the body cannot sweep from the start poses are excluded.
+    excludes_unreachable: bool,
+    /// The body's footprint, metres.
+    body_length: f64,
+    body_width: f64,
+    patches: PatchCounts,
+}
+
+/// Where the robots start: the world's listed poses, then `random` robots placed from
+/// each trial's seed at least `clearance` metres from walls and from each other.
+#[derive(Serialize)]
+struct StartInfo {
+    /// `[x, y, heading_deg]` of each listed robot.
+    listed: Vec<[f64; 3]>,
+    random: u32,
+    clearance: Option<f64>,
 }
 
 /// Covered fraction of the coverage in progress, across the trials still running, at
@@ -135,11 +186,15 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let log: Mutex<Option<TrialLog>> = Mutex::new(log);
     let stop = if logging { stop.interrupt(&STOP) } else { stop };
 
-    let bar = progress::bar(plan.trials, "sim");
+    let bar = progress::sim_time_bar(plan.trials, stop.max_time);
+    let done = AtomicU64::new(0);
     let started = Instant::now();
     let results = monte_carlo::run_all(
         &plan,
-        &|| bar.inc(1),
+        &|| {
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            bar.set_message(format!("{n}/{} trials", plan.trials));
+        },
         |trial| -> anyhow::Result<TrialResult> {
             let mut sim = Simulation::new(&scenario.with_trial(trial.index))?;
             let (trace, log) = if trial.index == 0 {
@@ -153,11 +208,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             let (file, log) = log.unzip();
             let mut recorders = (
                 (FractionSampler::new(args.sample_every, usize::MAX), trace),
-                log,
+                (log, Progress(progress::SimTime::new(&bar))),
             );
             recorders.on_begin(&sim);
             let reason = sim.run(&stop, &mut recorders);
-            let ((sampler, trace), log) = recorders;
+            let ((sampler, trace), (log, progress)) = recorders;
+            progress.0.finish(stop.max_time);
             if let (Some(file), Some(log)) = (file, log) {
                 let interrupted = reason == StopReason::Interrupted;
                 let writer = log.finish(&sim, &crate::mcap_log::writer::end_reason(reason))?;
@@ -206,6 +262,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let sim_seconds: f64 = results.iter().map(|r| r.sim_seconds).sum();
     let steps: u64 = results.iter().map(|r| r.steps).sum();
     let report = Report {
+        antcov_version: env!("CARGO_PKG_VERSION"),
         world: world.origin().to_string(),
         controller: controller_name(world.spec().run.controller),
         trails: match world.spec().run.trails {
@@ -217,6 +274,21 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         trials: plan.trials,
         duration: stop.max_time,
         coverage_rule: world.patches().rule(),
+        coverage: coverage_info(world),
+        set: args.set.iter().map(ToString::to_string).collect(),
+        stop_after_coverages: args.coverages,
+        sample_every: args.sample_every,
+        start: StartInfo {
+            listed: world
+                .listed_starts()
+                .iter()
+                .map(|p| [p.x, p.y, p.heading.to_degrees()])
+                .collect(),
+            random: world.spec().random_robots.as_ref().map_or(0, |r| r.count),
+            clearance: world.spec().random_robots.as_ref().map(|r| r.clearance),
+        },
+        scenario: &scenario,
+        scenario_hash: format!("{:016x}", scenario.hash()?),
         coverages: monte_carlo::summarize_coverages(&cover_times, coverages),
         trials_hitting_time_cap: results
             .iter()
@@ -306,6 +378,19 @@ fn install_stop() {
     });
     if let Err(e) = installed {
         eprintln!("antcov: Ctrl-C will not stop cleanly: {e}");
+    }
+}
+
+fn coverage_info(world: &World) -> CoverageInfo {
+    let patches = world.patches();
+    let body = world.body();
+    CoverageInfo {
+        patch_size: patches.patch_size(),
+        wall_margin: patches.wall_margin(),
+        excludes_unreachable: patches.excludes_unreachable(),
+        body_length: 2.0 * body.half_length,
+        body_width: 2.0 * body.half_width,
+        patches: patches.counts(),
     }
 }
 
