@@ -6,13 +6,20 @@
 //! the long runs of repeated coverage the paper studies. The team bench is the paper's
 //! sharing experiment: 14 robots with shared markings on a 25 × 25 grid.
 //!
+//! The trials benches run whole Monte Carlo workloads on one thread — 64 trials of 10
+//! coverages each, from fixed seeds, so every iteration makes the same robot-steps — once
+//! trial by trial through `GridSim` and once through the batched runner
+//! (`ant_core::grid_batch`), which steps several trials interleaved.
+//!
 //! Set `ANTCOV_BENCH_CPU_TIME=1` to measure the benchmark thread's CPU time instead of
 //! wall-clock time: on a machine shared with other jobs, wall-clock throughput mostly
 //! measures their load.
 
 use ant_core::coverage::Coverage;
 use ant_core::grid::{Connectivity, Grid};
+use ant_core::grid_batch;
 use ant_core::grid_sim::{GridConfig, GridSim};
+use ant_core::rng::trial_seed;
 use ant_core::rules::Rule;
 use criterion::measurement::Measurement;
 use criterion::{BenchmarkGroup, Criterion, Throughput};
@@ -86,8 +93,51 @@ fn team<M: Measurement>(c: &mut Criterion<M>) {
     group.finish();
 }
 
+/// Whole workloads of many trials, one by one and batched (see the module docs).
+fn trials<M: Measurement>(c: &mut Criterion<M>) {
+    const TRIALS: u64 = 64;
+    const COVERAGES: usize = 10;
+    let seeds: Vec<u64> = (0..TRIALS).map(|i| trial_seed(7, i)).collect();
+    for size in [15, 50] {
+        let mut group = c.benchmark_group(format!("grid_trials_{size}x{size}"));
+        for rule in [Rule::NodeCounting, Rule::ModifiedNodeCounting { k: 170 }] {
+            let grid = Grid::open(size, size, Connectivity::Four).unwrap();
+            let config = GridConfig::new(grid, rule);
+            let one_by_one = || -> u64 {
+                seeds
+                    .iter()
+                    .map(|&s| {
+                        GridSim::new(&config, s)
+                            .unwrap()
+                            .run(COVERAGES, u64::MAX)
+                            .robot_steps
+                    })
+                    .sum()
+            };
+            let batched = || -> u64 {
+                grid_batch::run_trials(&config, seeds.iter().copied(), COVERAGES, u64::MAX, &|| {})
+                    .unwrap()
+                    .iter()
+                    .map(|o| o.robot_steps)
+                    .sum()
+            };
+            let steps = one_by_one();
+            assert_eq!(steps, batched());
+            group.throughput(Throughput::Elements(steps));
+            group.bench_function(format!("{}/one-by-one", rule.name()), |b| {
+                b.iter(|| black_box(one_by_one()))
+            });
+            group.bench_function(format!("{}/batched", rule.name()), |b| {
+                b.iter(|| black_box(batched()))
+            });
+        }
+        group.finish();
+    }
+}
+
 fn all<M: Measurement>(c: &mut Criterion<M>) {
     coverage_visit(c);
+    trials(c);
     rules(c);
     eight_connected(c);
     team(c);

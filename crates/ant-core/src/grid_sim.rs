@@ -633,12 +633,9 @@ impl GridSim {
             .collect()
     }
 
-    /// Whether `robot` is still working.
-    ///
-    /// # Panics
-    /// If `robot` is not below the number of robots.
-    pub fn is_alive(&self, robot: usize) -> bool {
-        self.alive[robot]
+    /// Whether `robot` is still working; `None` if there is no such robot.
+    pub fn is_alive(&self, robot: usize) -> Option<bool> {
+        self.alive.get(robot).copied()
     }
 
     /// Robots that have not failed.
@@ -649,28 +646,26 @@ impl GridSim {
     /// The marking array `robot` reads (the shared one with shared markings), in the
     /// grid's padded layout: entry `cell` for cell rules, `cell * D + d` for edge
     /// counting ([`crate::rules::edge_counting`]). Cells and edges that cannot be entered
-    /// read [`BLOCKED`]; random walk leaves every other entry 0.
-    ///
-    /// # Panics
-    /// If `robot` is not below the number of robots.
-    pub fn markings(&self, robot: usize) -> &[u32] {
-        assert!(robot < self.pos.len(), "robot {robot} out of range");
+    /// read [`BLOCKED`]; random walk leaves every other entry 0. `None` if there is no
+    /// such robot.
+    pub fn markings(&self, robot: usize) -> Option<&[u32]> {
+        if robot >= self.pos.len() {
+            return None;
+        }
         let array = match self.markings_mode {
             Markings::Shared => 0,
             Markings::Private => robot,
         };
-        &self.marks[array * self.per_array..(array + 1) * self.per_array]
+        self.marks
+            .get(array * self.per_array..(array + 1) * self.per_array)
     }
 
     /// The markings `robot` reads, one value per map cell in row-major order: the cell's
     /// count (node counting, modified node counting), u-value (LRTA*), time stamp (vertex
     /// ant walk) or the sum of its outgoing edge counts (edge counting); 0 for blocked
-    /// cells.
-    ///
-    /// # Panics
-    /// If `robot` is not below the number of robots.
-    pub fn marking_field(&self, robot: usize) -> Vec<u32> {
-        let m = self.markings(robot);
+    /// cells. `None` if there is no such robot.
+    pub fn marking_field(&self, robot: usize) -> Option<Vec<u32>> {
+        let m = self.markings(robot)?;
         let dirs = self.grid.connectivity().directions();
         let per_cell: Vec<u32> = if self.rule.marks_edges() {
             m.chunks_exact(dirs)
@@ -688,21 +683,20 @@ impl GridSim {
                 .map(|&x| if x == BLOCKED { 0 } else { x })
                 .collect()
         };
-        self.grid.to_row_major(&per_cell)
+        Some(self.grid.to_row_major(&per_cell))
     }
 
     /// Visits of each cell by `robot` since the start (padded layout), including its
-    /// start cell and kidnap landings.
-    ///
-    /// # Panics
-    /// If `robot` is not below the number of robots.
-    pub fn robot_visits(&self, robot: usize) -> &[u32] {
-        assert!(robot < self.pos.len(), "robot {robot} out of range");
+    /// start cell and kidnap landings. `None` if there is no such robot.
+    pub fn robot_visits(&self, robot: usize) -> Option<&[u32]> {
+        if robot >= self.pos.len() {
+            return None;
+        }
         if self.robot_visits.is_empty() {
-            self.coverage.visits()
+            Some(self.coverage.visits())
         } else {
             let len = self.grid.len();
-            &self.robot_visits[robot * len..(robot + 1) * len]
+            self.robot_visits.get(robot * len..(robot + 1) * len)
         }
     }
 
@@ -782,8 +776,11 @@ mod tests {
             out.steps + 1
         );
         // Counts: every visit of a cell but the last one incremented it.
-        let field = sim.marking_field(0);
+        let field = sim.marking_field(0).unwrap();
         assert_eq!(field.len(), 225);
+        assert!(sim.marking_field(1).is_none() && sim.markings(1).is_none());
+        assert!(sim.robot_visits(1).is_none() && sim.is_alive(1).is_none());
+        assert_eq!(sim.is_alive(0), Some(true));
         assert!(field.iter().all(|&c| c >= 1));
     }
 

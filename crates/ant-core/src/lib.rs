@@ -8,6 +8,7 @@
 //! - [`rules`]: the grid coverage rules (node counting, the paper's modified node counting,
 //!   random walk, LRTA*, edge counting, vertex ant walk).
 //! - [`grid_sim`]: a multi-robot grid run with shared or private markings.
+//! - [`grid_batch`]: many one-robot grid trials stepped together, results as one by one.
 //! - [`grid_fault`]: kidnapping, destroyed markings and failing robots in a grid run.
 //! - [`coverage`]: cover times of successive coverages, covered fraction, visits, idleness.
 //! - [`stats`]: per-coverage summaries of repeated trials (n, mean, std, median, 95 % CI).
@@ -24,6 +25,7 @@ pub mod controller;
 pub mod coverage;
 pub mod error;
 pub mod grid;
+pub mod grid_batch;
 pub mod grid_fault;
 pub mod grid_sim;
 pub mod rng;

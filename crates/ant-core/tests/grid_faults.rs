@@ -64,7 +64,7 @@ fn failed_robots_stop_and_a_run_without_robots_ends() {
     let parked = sim.positions()[1];
     sim.run(usize::MAX, 50);
     assert_eq!(sim.positions()[1], parked);
-    assert!(!sim.is_alive(1) && !sim.is_alive(0) && sim.is_alive(2));
+    assert!(!sim.is_alive(1).unwrap() && !sim.is_alive(0).unwrap() && sim.is_alive(2).unwrap());
     assert_eq!(sim.live_robots(), 1);
     assert_eq!(sim.robot_steps(), 3 * 4 + 2 * 6 + 40);
     sim.apply(&GridFault::FailRobot {
@@ -97,7 +97,7 @@ fn destroyed_markings_read_zero_in_every_array() {
     })
     .unwrap();
     for r in 0..2 {
-        let field = sim.marking_field(r);
+        let field = sim.marking_field(r).unwrap();
         for y in 0..3 {
             for x in 0..6 {
                 let inside = (1..4).contains(&x) && y < 2;
@@ -110,12 +110,16 @@ fn destroyed_markings_read_zero_in_every_array() {
             }
         }
         // The blocked cell stays blocked.
-        assert_eq!(sim.markings(r)[sim.grid().index(2, 1).unwrap()], BLOCKED);
+        assert_eq!(
+            sim.markings(r).unwrap()[sim.grid().index(2, 1).unwrap()],
+            BLOCKED
+        );
     }
     // Random cells: exactly `count` cells read 0 afterwards (all were visited before).
     sim.run(usize::MAX, 600);
     assert!(
         sim.marking_field(0)
+            .unwrap()
             .iter()
             .enumerate()
             .all(|(i, &v)| v > 0 || i == 8)
@@ -126,7 +130,12 @@ fn destroyed_markings_read_zero_in_every_array() {
     })
     .unwrap();
     for r in 0..2 {
-        let zeros = sim.marking_field(r).iter().filter(|&&v| v == 0).count();
+        let zeros = sim
+            .marking_field(r)
+            .unwrap()
+            .iter()
+            .filter(|&&v| v == 0)
+            .count();
         assert_eq!(
             zeros,
             4 + 1,
@@ -152,10 +161,10 @@ fn erased_edge_markings_keep_their_blocked_edges() {
     let corner = sim.grid().index(0, 0).unwrap();
     // North and west of the corner lead off the map.
     assert_eq!(
-        &sim.markings(0)[corner * 4..corner * 4 + 4],
+        &sim.markings(0).unwrap()[corner * 4..corner * 4 + 4],
         &[BLOCKED, 0, 0, BLOCKED]
     );
-    assert!(sim.marking_field(0).iter().all(|&v| v == 0));
+    assert!(sim.marking_field(0).unwrap().iter().all(|&v| v == 0));
 }
 
 /// Rounds until every cell of the 3 x 3 area at (5, 5) has been visited again, after
@@ -268,15 +277,25 @@ fn private_markings_are_private_and_shared_ones_shared() {
     sim.run(usize::MAX, 100);
     // Each robot's counts are its own departures.
     for r in 0..2 {
-        let total: u64 = sim.marking_field(r).iter().map(|&v| u64::from(v)).sum();
+        let total: u64 = sim
+            .marking_field(r)
+            .unwrap()
+            .iter()
+            .map(|&v| u64::from(v))
+            .sum();
         assert_eq!(total, 100);
     }
     config.markings = Markings::Shared;
     let mut sim = GridSim::new(&config, 11).unwrap();
     sim.run(usize::MAX, 100);
-    let total: u64 = sim.marking_field(0).iter().map(|&v| u64::from(v)).sum();
+    let total: u64 = sim
+        .marking_field(0)
+        .unwrap()
+        .iter()
+        .map(|&v| u64::from(v))
+        .sum();
     assert_eq!(total, 200);
-    assert_eq!(sim.markings(0), sim.markings(1));
+    assert_eq!(sim.markings(0).unwrap(), sim.markings(1).unwrap());
 }
 
 #[test]

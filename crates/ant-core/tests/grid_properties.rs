@@ -95,7 +95,7 @@ fn config_strategy() -> impl Strategy<Value = GridConfig> {
 
 fn all_markings(sim: &GridSim) -> Vec<Vec<u32>> {
     (0..sim.robots())
-        .map(|r| sim.markings(r).to_vec())
+        .map(|r| sim.markings(r).unwrap().to_vec())
         .collect()
 }
 
@@ -146,7 +146,7 @@ proptest! {
         prop_assert_eq!(out.robot_steps, steps * config.robots as u64);
         prop_assert_eq!(total, out.robot_steps + config.robots as u64);
         for r in 0..config.robots {
-            let own: u64 = sim.robot_visits(r).iter().map(|&v| u64::from(v)).sum();
+            let own: u64 = sim.robot_visits(r).unwrap().iter().map(|&v| u64::from(v)).sum();
             prop_assert_eq!(own, steps + 1);
         }
         // Visits of blocked cells: none.
@@ -225,7 +225,7 @@ proptest! {
                 1 => GridFault::FailRobot { robot, at_step: 0 },
                 _ => GridFault::DestroyMarkings { area: MarkingArea::RandomCells { count: 1 }, at_step: 0 },
             };
-            if kind == 0 && sim.is_alive(robot) {
+            if kind == 0 && sim.is_alive(robot).unwrap() {
                 landings += 1;
             }
             sim.apply(&fault).unwrap();
@@ -235,7 +235,7 @@ proptest! {
         }
         let total: u64 = sim.coverage().visits().iter().map(|&v| u64::from(v)).sum();
         prop_assert_eq!(total, sim.robot_steps() + robots as u64 + landings);
-        prop_assert_eq!(sim.live_robots(), (0..robots).filter(|&r| sim.is_alive(r)).count());
+        prop_assert_eq!(sim.live_robots(), (0..robots).filter(|&r| sim.is_alive(r).unwrap()).count());
     }
 
     #[test]
@@ -294,9 +294,9 @@ fn node_counts_are_departures() {
         for c in 0..sim.grid().len() {
             if sim.grid().is_free_cell(c) {
                 let visits = sim.coverage().visits()[c];
-                assert_eq!(sim.markings(0)[c], visits - u32::from(c == pos));
+                assert_eq!(sim.markings(0).unwrap()[c], visits - u32::from(c == pos));
             } else {
-                assert_eq!(sim.markings(0)[c], BLOCKED);
+                assert_eq!(sim.markings(0).unwrap()[c], BLOCKED);
             }
         }
     }
@@ -309,7 +309,7 @@ fn edge_counts_are_departures() {
     let grid = Grid::open(6, 5, Connectivity::Eight).unwrap();
     let mut sim = GridSim::new(&GridConfig::new(grid, Rule::EdgeCounting), 4).unwrap();
     sim.run(usize::MAX, 777);
-    let field = sim.marking_field(0);
+    let field = sim.marking_field(0).unwrap();
     let visits = sim.grid().to_row_major(sim.coverage().visits());
     let (x, y) = sim.positions_xy()[0];
     for (i, (&f, &v)) in field.iter().zip(&visits).enumerate() {
@@ -330,7 +330,7 @@ fn vertex_ant_walk_stamps_departure_times() {
         last_left[from] = t;
         for (c, &left) in last_left.iter().enumerate() {
             if sim.grid().is_free_cell(c) {
-                assert_eq!(sim.markings(0)[c], left, "round {t}");
+                assert_eq!(sim.markings(0).unwrap()[c], left, "round {t}");
             }
         }
     }
@@ -419,7 +419,7 @@ fn lrta_writes_one_plus_the_smallest_neighbour() {
     let mut sim = GridSim::new(&GridConfig::new(grid, Rule::Lrta), 3).unwrap();
     for _ in 0..200 {
         let from = sim.positions()[0];
-        let before = sim.markings(0).to_vec();
+        let before = sim.markings(0).unwrap().to_vec();
         sim.step();
         let min = sim
             .grid()
@@ -427,7 +427,7 @@ fn lrta_writes_one_plus_the_smallest_neighbour() {
             .map(|n| before[n])
             .min()
             .unwrap();
-        assert_eq!(sim.markings(0)[from], min + 1);
+        assert_eq!(sim.markings(0).unwrap()[from], min + 1);
         assert_eq!(before[sim.positions()[0]], min);
     }
 }

@@ -190,7 +190,12 @@ fn modified_node_counting_rises_peaks_and_settles_at_the_random_walk_level() {
     );
     // By the end every cell is saturated, so the rule *is* a random walk from then on.
     for sim in &sims {
-        assert!(sim.marking_field(0).iter().all(|&x| x == DEFAULT_K));
+        assert!(
+            sim.marking_field(0)
+                .unwrap()
+                .iter()
+                .all(|&x| x == DEFAULT_K)
+        );
     }
     // The random walk's repeated cover times (coverage 2 on: like the late coverages of
     // modified node counting, they start wherever the previous one ended).
