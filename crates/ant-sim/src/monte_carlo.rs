@@ -125,6 +125,46 @@ where
         .collect())
 }
 
+/// Runs every trial of `plan` in chunks of consecutive trials, one chunk per task:
+/// `chunk` gets the trials of a chunk in order and returns their results in that order
+/// (a batched runner that steps several trials together, such as
+/// `ant_core::grid_batch::run_trials`). Results come back in trial order, so they do not
+/// depend on the thread count or on how the trials were split; the first chunk error
+/// (in trial order) is returned instead.
+pub fn run_chunks<T, E, F>(plan: &Plan, chunk: F) -> Result<Result<Vec<T>, E>, MonteCarloError>
+where
+    T: Send,
+    E: Send,
+    F: Fn(&[Trial]) -> Result<Vec<T>, E> + Sync,
+{
+    if plan.trials == 0 {
+        return Err(MonteCarloError::NoTrials);
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(plan.threads)
+        .build()
+        .map_err(|e| MonteCarloError::ThreadPool {
+            threads: plan.threads,
+            message: e.to_string(),
+        })?;
+    let trials: Vec<Trial> = (0..plan.trials).map(|i| plan.trial(i)).collect();
+    // A few chunks per thread, for balance between uneven chunks.
+    let per_chunk = trials
+        .len()
+        .div_ceil(pool.current_num_threads() * 8)
+        .clamp(1, 4096);
+    let chunks: Vec<Result<Vec<T>, E>> =
+        pool.install(|| trials.par_chunks(per_chunk).map(&chunk).collect());
+    let mut out = Vec::with_capacity(trials.len());
+    for c in chunks {
+        match c {
+            Ok(v) => out.extend(v),
+            Err(e) => return Ok(Err(e)),
+        }
+    }
+    Ok(Ok(out))
+}
+
 /// A counter that worker threads can bump, for callers that want a count, not a bar.
 #[derive(Debug, Default)]
 pub struct DoneCounter(AtomicU64);
@@ -225,6 +265,33 @@ mod tests {
         let s1 = summarize_coverages(&runs[0], 3);
         let s2 = summarize_coverages(&runs[1], 3);
         assert_eq!(format!("{s1:?}"), format!("{s2:?}"));
+    }
+
+    #[test]
+    fn chunked_results_do_not_depend_on_thread_count() {
+        let plan = |threads| Plan {
+            trials: 203,
+            seed: 9,
+            threads,
+        };
+        let one = run_all(&plan(1), &|| {}, noisy_trial).unwrap();
+        for threads in [1, 2, 8] {
+            let chunked = run_chunks(&plan(threads), |ts| {
+                Ok::<_, ()>(ts.iter().map(|&t| noisy_trial(t)).collect())
+            })
+            .unwrap()
+            .unwrap();
+            assert_eq!(chunked, one);
+        }
+        let failing = run_chunks(&plan(2), |ts| {
+            if ts.iter().any(|t| t.index >= 100) {
+                Err(ts[0].index)
+            } else {
+                Ok(ts.to_vec())
+            }
+        })
+        .unwrap();
+        assert!(matches!(failing, Err(i) if i <= 100));
     }
 
     #[test]

@@ -5,6 +5,7 @@ use std::io::Write;
 use std::time::Instant;
 
 use ant_core::grid::{Connectivity, Grid};
+use ant_core::grid_batch;
 use ant_core::grid_sim::{GridConfig, GridSim, Markings, Start};
 use ant_core::rules::Rule;
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
@@ -73,13 +74,15 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
 
     let bar = progress::bar(plan.trials, "grid");
     let started = Instant::now();
-    let outcomes = monte_carlo::run_all(&plan, &|| bar.inc(1), |trial| {
-        // Parameters were validated by the probe above; a trial cannot fail differently.
-        GridSim::new(&config, trial.seed).map(|mut sim| sim.run(args.coverages, args.max_steps))
+    let outcomes = monte_carlo::run_chunks(&plan, |trials| {
+        let seeds = trials.iter().map(|t| t.seed);
+        grid_batch::run_trials(&config, seeds, args.coverages, args.max_steps, &|| {
+            bar.inc(1)
+        })
     })?;
     let wall_seconds = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let outcomes = outcomes.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let outcomes = outcomes?;
 
     let cover_times: Vec<&[f64]> = outcomes.iter().map(|o| o.cover_times.as_slice()).collect();
     let robot_steps: u64 = outcomes.iter().map(|o| o.robot_steps).sum();
