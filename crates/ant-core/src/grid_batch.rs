@@ -20,7 +20,7 @@ use crate::error::CoreError;
 use crate::grid::{Connectivity, Grid};
 use crate::grid_sim::{GridConfig, GridOutcome, GridSim, Start, uniform};
 use crate::rng::{self, Purpose, Rng};
-use crate::rules::{self, MARK_MAX, Rule, modified_node_counting};
+use crate::rules::{self, Rule, modified_node_counting};
 
 /// Trials stepped together on one thread.
 pub const LANES: usize = 4;
