@@ -93,16 +93,10 @@ pub const DEFAULT_IR_MIN_RANGE: f64 = 0.05;
 /// Default longest distance an infrared ranger senses, metres; beyond it the ranger
 /// reports nothing. Pebbles' "infrared proximeters" (paper IV) are short-range proximity
 /// sensors, and the range sets how close obstacle avoidance lets the body come to walls.
-/// Measured in the 2 × 2.5 m arena with the earlier controller (obstacle proportionality
-/// 1, turn gain 2; seeds 1-6, 2000 s): at 0.6 m the body is held 0.6-0.9 m off the walls
-/// and the first coverage never completed (77-80 % after 3000 s, seeds 1-3); at 0.3 m
-/// first cover times were 212-332 s. Calibrated with the controller's obstacle
-/// proportionality (0.3) and turn gain (0.75) to 0.2 m (seed 1, 100 trials, table in
-/// worlds/README.md): first cover time 339 s (paper 320 s), coverage 3 / coverage 1 =
-/// 1.43 (paper 1.53), no-trail coverage at 451 s 76 % (paper 50-60 %); 0.25 m gave
-/// 340 s, 1.32 and 75 %. The later calibration of the side rangers, slip and misses
-/// (worlds/README.md) kept 0.2 m: there 0.25 and 0.3 m slowed the first coverage to 389
-/// and 374 s (misses 0.1, turn gain 0.75).
+/// 0.2 m is a calibration, not a number of the paper: in the 2 × 2.5 m arena a longer
+/// range holds the body off the walls (at 0.6 m, 0.6-0.9 m off, and the first coverage
+/// does not complete) and slows the first coverage (0.25 and 0.3 m: 389 and 374 s against
+/// the paper's 320 s); the runs behind these numbers are tabled in worlds/README.md.
 pub const DEFAULT_IR_MAX_RANGE: f64 = 0.2;
 /// Default standard deviation of the ranging noise, metres (Gaussian, added to the true
 /// distance and clamped to the range limits): a centimetre, a few per cent of the range.

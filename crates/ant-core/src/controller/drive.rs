@@ -20,9 +20,9 @@ use serde::{Deserialize, Serialize};
 /// 0.2 m IR range, the forward-looking side rangers, track slip 0.03 and trail misses
 /// 0.05 (worlds/README.md, "Calibration: side rangers, slip and misses"): 0.75 gave a
 /// first cover time of 433 s, 1.0 gave 328 s (paper 320 s); with misses 0.1, 1.0 and 1.25
-/// gave 327 and 299 s. Earlier, with sideways rangers, 2.0 overshot a wall's direction by
-/// up to 23° per tick and the no-trail robot bounced across the arena, and 0.5 turned too
-/// slowly to steer by trails.
+/// gave 327 and 299 s. A gain of 2.0 overshoots a wall's direction by up to 23° per tick
+/// (the no-trail robot bounces across the arena) and 0.5 turns too slowly to steer by
+/// trails.
 pub const DEFAULT_TURN_GAIN: f64 = 1.0;
 /// Default largest turn rate, rad/s (about 115 degrees/s). To be calibrated.
 pub const DEFAULT_MAX_TURN_RATE: f64 = 2.0;

@@ -136,8 +136,10 @@ pub fn mean(values: &[f64], unit: &str) -> Option<Estimate> {
     })
 }
 
-/// Difference of the means of two independent samples, `a − b`, with a Welch 95 % CI
-/// (normal quantile: both samples are large in every experiment that uses it).
+/// Difference of the means of two independent samples, `a − b`, with a 95 % CI from the
+/// Welch standard error and Student's t quantile at the smaller sample's n − 1 degrees of
+/// freedom (conservative against Welch–Satterthwaite's, which lie between that and the
+/// pooled n − 2).
 pub fn difference(a: &[f64], b: &[f64], unit: &str) -> Option<Estimate> {
     if a.len() < 2 || b.len() < 2 {
         return None;
