@@ -1,8 +1,36 @@
-//! Python bindings of antcov.
+//! Python bindings of antcov: the native module `antcov._native` of the wheel `antcov`.
 //!
-//! This crate becomes the wheel `antcov` (pyo3 + numpy, built by maturin) in its own issue.
-//! Until then it only re-exports the engine so that the workspace shape is complete and
-//! `cargo build -p ant-py` checks that the engine's public surface is reachable from here.
+//! Thin wrappers over the engine: the grid and physics Monte Carlo runs
+//! ([`runs`]), worlds and scenarios ([`world`]), one steppable simulation with its
+//! numpy views and external controllers ([`simulation`]), and the Pebbles controller on
+//! its own ([`controller`]). Engine errors become the exception tree of [`errors`];
+//! plain data crosses the boundary as JSON-shaped dicts ([`convert`]). Long calls release
+//! the GIL and stop on Ctrl-C ([`interrupt`]).
+//!
+//! The Python package `antcov` (in `python/`) re-exports these with typing stubs.
 
-pub use ant_core;
-pub use ant_sim;
+pub mod controller;
+pub mod convert;
+pub mod errors;
+pub mod interrupt;
+pub mod runs;
+pub mod simulation;
+pub mod world;
+
+use pyo3::prelude::*;
+
+/// The native module.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    m.add_class::<world::PyWorld>()?;
+    m.add_class::<world::PyScenario>()?;
+    m.add_class::<simulation::PySimulation>()?;
+    m.add_class::<controller::PyController>()?;
+    m.add_function(wrap_pyfunction!(runs::grid, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::sim, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::summarize, m)?)?;
+    m.add_function(wrap_pyfunction!(world::bundled_worlds, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,558 @@
+//! One steppable trial: `antcov.Simulation`, its numpy views and its external
+//! controllers (a Python callable per robot, or actions set from Python each control
+//! period for the step API).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use ant_core::controller::{CONTROL_HZ, Command, Controller, Readings};
+use ant_sim::command::{Applied, Command as SimCommand};
+use ant_sim::sim::{RobotId, Simulation, StopReason, Until};
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::controller::{command_from, command_to, readings_to};
+use crate::convert::{from_py, to_py};
+use crate::errors::{Error, value_error};
+use crate::interrupt::interruptible_with;
+use crate::world::PyScenario;
+
+/// Steps above which `step` runs on a worker thread that Ctrl-C can stop.
+const INLINE_STEPS: u64 = 2_000;
+
+/// A controller that returns the last action Python set (zero before the first), for
+/// the step API; the readings it is given are kept by the simulation (`last_tick`).
+struct External {
+    action: Arc<Mutex<Command>>,
+}
+
+impl Controller for External {
+    fn tick(&mut self, _readings: &Readings) -> Command {
+        self.action.lock().map_or(Command::default(), |a| *a)
+    }
+    fn reset(&mut self) {}
+}
+
+/// A controller that calls a Python callable `policy(readings) -> command` at each tick.
+/// An exception is kept (the first one), the robot is given a stop command, and the run
+/// is asked to stop; the call that stepped raises it.
+struct Callback {
+    policy: Py<PyAny>,
+    error: Arc<Mutex<Option<PyErr>>>,
+    abort: Arc<AtomicBool>,
+}
+
+impl Controller for Callback {
+    fn tick(&mut self, readings: &Readings) -> Command {
+        let out = Python::attach(|py| -> PyResult<Command> {
+            let r = readings_to(py, readings)?;
+            let c = self.policy.bind(py).call1((r,))?;
+            command_from(&c)
+        });
+        match out {
+            Ok(c) => c,
+            Err(e) => {
+                if let Ok(mut slot) = self.error.lock()
+                    && slot.is_none()
+                {
+                    *slot = Some(e);
+                }
+                self.abort.store(true, Ordering::Relaxed);
+                Command::default()
+            }
+        }
+    }
+    fn reset(&mut self) {}
+}
+
+/// One trial of the simulated robots, stepped from Python.
+///
+/// Built from a `Scenario`; change it while it runs only with `apply(command)` (a dict
+/// shaped like the Rust `Command`'s JSON), so that the scenario plus the commands in
+/// `events()` rebuild the run — except for `set_controller` and `take_control`, which
+/// put controllers written in Python in place.
+#[pyclass(name = "Simulation", module = "antcov._native")]
+pub struct PySimulation {
+    inner: Mutex<Simulation>,
+    /// Robots driven by actions set from Python, in id order, with their action slots.
+    external: Vec<(RobotId, Arc<Mutex<Command>>)>,
+    error: Arc<Mutex<Option<PyErr>>>,
+    abort: Arc<AtomicBool>,
+}
+
+impl PySimulation {
+    fn sim(&self) -> PyResult<MutexGuard<'_, Simulation>> {
+        self.inner.try_lock().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err(
+                "the simulation is busy in another call (or a previous call panicked)",
+            )
+        })
+    }
+
+    /// Raises the error a Python controller raised while stepping, if any.
+    fn raise_callback_error(&self) -> PyResult<()> {
+        self.abort.store(false, Ordering::Relaxed);
+        match self.error.lock().ok().and_then(|mut e| e.take()) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    fn robot(&self, robot: i128) -> PyResult<RobotId> {
+        u32::try_from(robot).map(RobotId).map_err(|_| {
+            value_error(
+                "robot",
+                format!("{robot}: expected a robot id (0..=4294967295)"),
+            )
+        })
+    }
+
+    /// Physics steps per control period.
+    fn control_every(sim: &Simulation) -> u64 {
+        (1.0 / CONTROL_HZ / sim.dt()).round().max(1.0) as u64
+    }
+}
+
+/// `n` steps, stopping early once `abort` is set.
+fn step_n(sim: &mut Simulation, n: u64, abort: &AtomicBool) {
+    for _ in 0..n {
+        if abort.load(Ordering::Relaxed) {
+            return;
+        }
+        sim.step();
+    }
+}
+
+#[pymethods]
+impl PySimulation {
+    #[new]
+    fn new(scenario: &Bound<'_, PyScenario>) -> PyResult<Self> {
+        let sim = Simulation::new(&scenario.get().inner).map_err(Error::from)?;
+        Ok(Self {
+            inner: Mutex::new(sim),
+            external: Vec::new(),
+            error: Arc::new(Mutex::new(None)),
+            abort: Arc::new(AtomicBool::new(false)),
+        })
+    }
+
+    /// Takes `n` physics steps (`dt` each) without the GIL; Ctrl-C stops a long call and
+    /// raises KeyboardInterrupt.
+    #[pyo3(signature = (n = 1))]
+    fn step(&self, py: Python<'_>, n: i128) -> PyResult<()> {
+        let n = crate::runs::in_range("n", n, 0, i128::from(u64::MAX))?;
+        let mut guard = self.sim()?;
+        let sim: &mut Simulation = &mut guard;
+        self.abort.store(false, Ordering::Relaxed);
+        let abort = &*self.abort;
+        if n <= INLINE_STEPS {
+            py.detach(|| step_n(sim, n, abort));
+        } else {
+            interruptible_with(py, abort, |stop| step_n(sim, n, stop))?;
+        }
+        self.raise_callback_error()
+    }
+
+    /// Steps until simulated time `until` (default: the world's `run.duration`), or until
+    /// `coverages` coverages have completed, the coverage in progress has covered
+    /// `covered` (0 < f <= 1), or no patch was gained for `stall` seconds; returns why
+    /// it stopped (`"coverages"`, `"covered"`, `"time_cap"`, `"stalled"`). Ctrl-C raises
+    /// KeyboardInterrupt.
+    #[pyo3(signature = (until = None, coverages = None, covered = None, stall = None))]
+    fn run(
+        &self,
+        py: Python<'_>,
+        until: Option<f64>,
+        coverages: Option<i128>,
+        covered: Option<f64>,
+        stall: Option<f64>,
+    ) -> PyResult<String> {
+        let mut guard = self.sim()?;
+        let sim: &mut Simulation = &mut guard;
+        self.abort.store(false, Ordering::Relaxed);
+        let max_time = until.unwrap_or(sim.world().spec().run.duration);
+        if !(max_time.is_finite() && max_time >= 0.0) {
+            return Err(value_error(
+                "until",
+                format!("{max_time} is out of range: expected a finite time >= 0 seconds"),
+            ));
+        }
+        let mut u = Until::time(max_time);
+        if let Some(c) = coverages {
+            u = u.coverages(Some(
+                crate::runs::in_range("coverages", c, 1, 1_000_000)? as usize
+            ));
+        }
+        if let Some(f) = covered {
+            if !(f > 0.0 && f <= 1.0) {
+                return Err(value_error(
+                    "covered",
+                    format!("{f} is out of range: expected 0 < covered <= 1"),
+                ));
+            }
+            u = u.covered(f);
+        }
+        if let Some(s) = stall
+            && !(s.is_finite() && s > 0.0)
+        {
+            return Err(value_error(
+                "stall",
+                format!("{s} is out of range: expected > 0 seconds"),
+            ));
+        }
+        u = u.stall(stall);
+        let abort = &*self.abort;
+        let reason = interruptible_with(py, abort, |stop| sim.run(&u.interrupt(stop), &mut ()))?;
+        self.raise_callback_error()?;
+        Ok(match to_py(py, &reason)?.extract::<String>() {
+            Ok(s) => s,
+            Err(_) => format!("{reason:?}"),
+        })
+    }
+
+    /// Applies a command: a dict shaped like the Rust `Command`'s JSON, e.g.
+    /// `{"command": "set_speed_factor", "factor": 0.5}`. Returns what it did:
+    /// `{"done": True}`, `{"robot_added": id}`, `{"scheduled": True}` or
+    /// `{"fault_applied": True, "skipped": bool}`. Raises CommandError if refused
+    /// (nothing changed).
+    fn apply<'py>(
+        &mut self,
+        py: Python<'py>,
+        command: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let command: SimCommand = from_py(command, "command").map_err(|e| {
+            if e.is_instance_of::<pyo3::exceptions::PyValueError>(py) {
+                crate::errors::CommandError::new_err(e.to_string())
+            } else {
+                e
+            }
+        })?;
+        let applied = self.sim()?.apply(command).map_err(Error::from)?;
+        let d = PyDict::new(py);
+        match applied {
+            Applied::Done => d.set_item("done", true)?,
+            Applied::RobotAdded(id) => d.set_item("robot_added", id.0)?,
+            Applied::Scheduled => d.set_item("scheduled", true)?,
+            Applied::FaultApplied { skipped } => {
+                d.set_item("fault_applied", true)?;
+                d.set_item("skipped", skipped)?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// The events so far, from event number `start`: dicts shaped like the Rust
+    /// `Event`'s JSON (`{"step", "time", "kind", ...}`).
+    #[pyo3(signature = (start = 0))]
+    fn events<'py>(&self, py: Python<'py>, start: usize) -> PyResult<Bound<'py, PyAny>> {
+        let sim = self.sim()?;
+        let events = sim.events();
+        to_py(py, &events[start.min(events.len())..])
+    }
+
+    /// The shared trail raster's darkness (0..1) as a float32 array `(rows, cols)`, row
+    /// 0 at the lowest y: a copy, taken now.
+    #[getter]
+    fn trail<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let sim = self.sim()?;
+        let t = sim.trail();
+        Ok(Array2::from_shape_fn((t.rows(), t.cols()), |(r, c)| t.cell(r, c)).into_pyarray(py))
+    }
+
+    /// Visits per coverage patch as a uint32 array `(ny, nx)`, row 0 at the lowest y: a
+    /// copy, taken now.
+    #[getter]
+    fn coverage<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u32>>> {
+        let sim = self.sim()?;
+        let p = sim.world().patches();
+        let v = sim.coverage().visits().to_vec();
+        Array2::from_shape_vec((p.ny(), p.nx()), v)
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// Patches swept in the coverage in progress, a bool array `(ny, nx)` (a copy).
+    #[getter]
+    fn covered<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let sim = self.sim()?;
+        let p = sim.world().patches();
+        let c = sim.coverage();
+        Ok(Array2::from_shape_fn((p.ny(), p.nx()), |(j, i)| {
+            c.visited_in_current(j * p.nx() + i)
+        })
+        .into_pyarray(py))
+    }
+
+    /// Patches that count for coverage, a bool array `(ny, nx)` (a copy).
+    #[getter]
+    fn coverable<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let sim = self.sim()?;
+        let p = sim.world().patches();
+        Array2::from_shape_vec((p.ny(), p.nx()), p.coverable().to_vec())
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// Every robot's pose as a float64 array `(N, 3)`: x, y (metres), heading (radians),
+    /// in id order (see `robot_ids`).
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let sim = self.sim()?;
+        let v: Vec<f64> = sim
+            .poses()
+            .flat_map(|(_, p)| [p.x, p.y, p.heading])
+            .collect();
+        let n = v.len() / 3;
+        Array2::from_shape_vec((n, 3), v)
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// The ids of the robots in the run, in order.
+    #[getter]
+    fn robot_ids(&self) -> PyResult<Vec<u32>> {
+        Ok(self.sim()?.robot_ids().map(|r| r.0).collect())
+    }
+
+    /// What robot `robot`'s controller was given at the last control tick (a readings
+    /// dict), or None before the first tick.
+    fn readings<'py>(&self, py: Python<'py>, robot: i128) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let id = self.robot(robot)?;
+        let sim = self.sim()?;
+        if sim.pose(id).is_none() {
+            return Err(crate::errors::SimError::new_err(format!(
+                "no robot {}: expected the id of a robot in the run",
+                id.0
+            )));
+        }
+        sim.last_tick(id)
+            .map(|(r, _)| readings_to(py, &r))
+            .transpose()
+    }
+
+    /// The command robot `robot`'s controller gave at the last control tick, or None.
+    fn command<'py>(&self, py: Python<'py>, robot: i128) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let id = self.robot(robot)?;
+        let sim = self.sim()?;
+        sim.last_tick(id)
+            .map(|(_, c)| command_to(py, &c))
+            .transpose()
+    }
+
+    /// Gives robot `robot` a controller written in Python: `policy(readings) -> command`
+    /// is called at each control tick (readings and command dicts as for
+    /// `antcov.Controller.tick`). An exception in it stops the call that was stepping
+    /// and is raised from it.
+    fn set_controller(&self, robot: i128, policy: Py<PyAny>) -> PyResult<()> {
+        let id = self.robot(robot)?;
+        let c = Callback {
+            policy,
+            error: Arc::clone(&self.error),
+            abort: Arc::clone(&self.abort),
+        };
+        self.sim()?
+            .replace_controller(id, Box::new(c))
+            .map_err(Error::from)?;
+        Ok(())
+    }
+
+    /// Puts every robot now in the run under external control: from then on each robot
+    /// follows the last action given by `set_actions` (zero until then).
+    fn take_control(&mut self) -> PyResult<()> {
+        let mut slots = Vec::new();
+        {
+            let mut sim = self.sim()?;
+            let ids: Vec<RobotId> = sim.robot_ids().collect();
+            for id in ids {
+                let action = Arc::new(Mutex::new(Command::default()));
+                sim.replace_controller(
+                    id,
+                    Box::new(External {
+                        action: Arc::clone(&action),
+                    }),
+                )
+                .map_err(Error::from)?;
+                slots.push((id, action));
+            }
+        }
+        self.external = slots;
+        Ok(())
+    }
+
+    /// Sets the actions of the robots under external control: a float64 array `(N, 3)`
+    /// of heading (radians, relative to the robot), speed (m/s) and reverse (non-zero =
+    /// back off), in the order of `take_control`'s robots. They take effect at the next
+    /// control tick.
+    fn set_actions(&self, actions: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        let a = actions.as_array();
+        if a.nrows() != self.external.len() || a.ncols() != 3 {
+            return Err(value_error(
+                "actions",
+                format!(
+                    "shape {:?}: expected ({}, 3) (heading, speed, reverse per robot)",
+                    a.shape(),
+                    self.external.len()
+                ),
+            ));
+        }
+        for ((_, slot), row) in self.external.iter().zip(a.rows()) {
+            if let Ok(mut c) = slot.lock() {
+                *c = Command {
+                    heading: row[0],
+                    speed: row[1],
+                    reverse: row[2] != 0.0,
+                };
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps to the end of the next control tick (one control period, 0.2 s, once
+    /// aligned), without the GIL.
+    fn control_step(&self, py: Python<'_>) -> PyResult<()> {
+        let mut guard = self.sim()?;
+        let sim: &mut Simulation = &mut guard;
+        self.abort.store(false, Ordering::Relaxed);
+        let every = Self::control_every(sim);
+        let n = every - sim.steps() % every;
+        let abort = &*self.abort;
+        py.detach(|| step_n(sim, n, abort));
+        self.raise_callback_error()
+    }
+
+    /// The last readings of the robots under external control, as arrays: IR ranges
+    /// `(N, 6)` float64 (inf = nothing in range), trail counts `(N, 2)` int64 (left,
+    /// right), bump angle `(N,)` float64 (NaN = no bump); zeros and no bump before the
+    /// first tick; robots removed since read as nothing sensed.
+    #[allow(clippy::type_complexity)]
+    fn observations<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<i64>>,
+        Bound<'py, PyArray1<f64>>,
+    )> {
+        let sim = self.sim()?;
+        let n = self.external.len();
+        let mut ir = Array2::from_elem((n, 6), f64::INFINITY);
+        let mut trail = Array2::zeros((n, 2));
+        let mut bump = Array1::from_elem(n, f64::NAN);
+        for (i, (id, _)) in self.external.iter().enumerate() {
+            if let Some((r, _)) = sim.last_tick(*id) {
+                for (j, d) in r.ir.iter().enumerate() {
+                    ir[(i, j)] = d.unwrap_or(f64::INFINITY);
+                }
+                trail[(i, 0)] = i64::from(r.left_trail);
+                trail[(i, 1)] = i64::from(r.right_trail);
+                bump[i] = match r.bump {
+                    None => f64::NAN,
+                    Some(ant_core::controller::Bump::At(a)) => a,
+                    Some(ant_core::controller::Bump::Unknown) => 0.0,
+                };
+            }
+        }
+        Ok((
+            ir.into_pyarray(py),
+            trail.into_pyarray(py),
+            bump.into_pyarray(py),
+        ))
+    }
+
+    /// The robots under external control, in order.
+    #[getter]
+    fn controlled(&self) -> Vec<u32> {
+        self.external.iter().map(|(id, _)| id.0).collect()
+    }
+
+    /// Simulated time, seconds.
+    #[getter]
+    fn time(&self) -> PyResult<f64> {
+        Ok(self.sim()?.time())
+    }
+
+    /// Physics steps taken.
+    #[getter]
+    fn steps(&self) -> PyResult<u64> {
+        Ok(self.sim()?.steps())
+    }
+
+    /// The physics step, seconds.
+    #[getter]
+    fn dt(&self) -> PyResult<f64> {
+        Ok(self.sim()?.dt())
+    }
+
+    /// Physics steps per control period (0.2 s).
+    #[getter]
+    fn steps_per_tick(&self) -> PyResult<u64> {
+        Ok(Self::control_every(&*self.sim()?))
+    }
+
+    /// Cover time of each completed coverage, seconds.
+    #[getter]
+    fn cover_times(&self) -> PyResult<Vec<f64>> {
+        Ok(self.sim()?.coverage().cover_times())
+    }
+
+    /// Coverages completed.
+    #[getter]
+    fn completed(&self) -> PyResult<usize> {
+        Ok(self.sim()?.coverage().completed())
+    }
+
+    /// Covered fraction of the coverage in progress.
+    #[getter]
+    fn covered_fraction(&self) -> PyResult<f64> {
+        Ok(self.sim()?.coverage().covered_fraction())
+    }
+
+    /// Area swept so far over every coverage, square metres: completed coverages count
+    /// whole, the one in progress by its covered fraction.
+    #[getter]
+    fn covered_area(&self) -> PyResult<f64> {
+        let sim = self.sim()?;
+        let c = sim.coverage();
+        let patch = sim.world().patches().patch_size();
+        Ok((c.completed() as f64 + c.covered_fraction())
+            * c.coverable_count() as f64
+            * patch
+            * patch)
+    }
+
+    /// What the run was built from.
+    #[getter]
+    fn scenario(&self) -> PyResult<PyScenario> {
+        Ok(PyScenario {
+            inner: self.sim()?.scenario().clone(),
+        })
+    }
+
+    /// The world's spec as a dict.
+    fn world_spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, self.sim()?.world().spec())
+    }
+
+    /// The robot ids and why the last `run` stopped are plain data; this lists the
+    /// stop reasons `run` can return.
+    #[staticmethod]
+    fn stop_reasons<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let all = [
+            StopReason::Coverages,
+            StopReason::Covered,
+            StopReason::TimeCap,
+            StopReason::Stalled,
+        ];
+        let items = all
+            .iter()
+            .map(|r| to_py(py, r))
+            .collect::<PyResult<Vec<_>>>()?;
+        PyList::new(py, items)
+    }
+
+    fn __repr__(&self) -> PyResult<String> {
+        Ok(format!("{:?}", &*self.sim()?))
+    }
+}

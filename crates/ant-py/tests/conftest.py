@@ -1,0 +1,29 @@
+"""Shared fixtures: the CLI binary the results are compared with."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[3]
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.fixture(scope="session")
+def cli() -> Path:
+    """The ``antcov`` binary: $ANTCOV_BIN, or the workspace's release or debug build."""
+    env = os.environ.get("ANTCOV_BIN")
+    candidates = [Path(env)] if env else [ROOT / "target/release/antcov", ROOT / "target/debug/antcov"]
+    for c in candidates:
+        if c.is_file():
+            return c
+    pytest.fail(f"no antcov binary at {candidates}: build it with cargo build -p antcov (scripts/test-python does)")
+
+
+def run_cli(cli: Path, *args: str) -> dict:
+    out = subprocess.run([str(cli), *args, "--json"], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)

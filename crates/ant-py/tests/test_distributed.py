@@ -1,0 +1,39 @@
+"""antcov.distributed on a real local Ray: the same results as a local run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import antcov
+
+ray = pytest.importorskip("ray")
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def test_a_sweep_on_ray_equals_the_local_runs(local_ray) -> None:
+    from antcov import distributed
+
+    params = [{"rule": "node-counting"}, {"rule": "modified-node-counting", "k": 30}]
+    common = {"size": (9, 9), "coverages": 4, "trials": 23, "seed": 6}
+    remote = distributed.sweep(antcov.grid, params, chunk=5, **common)
+    for p, r in zip(params, remote):
+        local = antcov.grid(**common, **p)
+        np.testing.assert_array_equal(r.cover_times, local.cover_times)
+        assert r.coverages == local.coverages
+        assert r.info["trials_hitting_step_cap"] == local.info["trials_hitting_step_cap"]
+
+
+def test_sim_trials_on_ray_equal_the_local_run(local_ray) -> None:
+    from antcov import distributed
+
+    remote = distributed.sim("arena-2x2.5", trials=4, chunk=1, coverages=2, seed=3)
+    local = antcov.sim("arena-2x2.5", trials=4, coverages=2, seed=3)
+    np.testing.assert_array_equal(remote.cover_times, local.cover_times)
+    assert remote.coverages == local.coverages

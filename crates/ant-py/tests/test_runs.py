@@ -1,0 +1,132 @@
+"""grid() and sim(): shapes, NaN, the CLI's summary, argument errors, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import antcov
+from conftest import run_cli
+
+
+def same(a: object, b: object) -> bool:
+    """Equal, with NaN equal to None (JSON has no NaN) and floats compared exactly."""
+    if isinstance(a, float) and math.isnan(a):
+        return b is None or (isinstance(b, float) and math.isnan(b))
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    return a == b
+
+
+def test_grid_cover_times_shape_and_dtype() -> None:
+    r = antcov.grid(rule="node-counting", size=(15, 15), coverages=3, trials=50, seed=2)
+    assert r.cover_times.dtype == np.float64
+    assert r.cover_times.shape == (50, 3)
+    assert not np.isnan(r.cover_times).any()
+    assert (np.diff(r.cover_times, axis=1) > 0).all()
+
+
+def test_grid_marks_uncompleted_coverages_nan() -> None:
+    r = antcov.grid(rule="random-walk", size=(30, 30), coverages=2, trials=4, seed=3, max_steps=900)
+    assert np.isnan(r.cover_times).all()
+    assert r.info["trials_hitting_step_cap"] == 4
+    assert all(c["n"] == 0 and c["not_completed"] == 4 and c["mean"] is None for c in r.coverages)
+
+
+@pytest.mark.parametrize(
+    "kwargs, flags",
+    [
+        (dict(rule="node-counting", size=(15, 15), coverages=3, trials=50, seed=2),
+         ["--rule", "node-counting", "--size", "15x15", "--coverages", "3", "--trials", "50", "--seed", "2"]),
+        (dict(rule="modified-node-counting", size=(8, 6), robots=3, markings="private", connectivity=8,
+              start="random", k=20, coverages=4, trials=30, seed=9),
+         ["--rule", "modified-node-counting", "--size", "8x6", "--robots", "3", "--markings", "private",
+          "--connectivity", "8", "--start", "random", "--k", "20", "--coverages", "4", "--trials", "30", "--seed", "9"]),
+    ],
+)
+def test_grid_summary_equals_the_cli(cli, kwargs, flags) -> None:
+    r = antcov.grid(**kwargs)
+    report = run_cli(cli, "grid", *flags)
+    assert same(r.coverages, report["coverages"])
+    assert same(antcov.summarize(r.cover_times), report["coverages"])
+    for key in ("rule", "k", "seed", "trials", "robots", "markings", "connectivity", "grid", "trials_hitting_step_cap"):
+        assert same(r.info[key], report[key]), key
+
+
+def test_sim_summary_equals_the_cli(cli) -> None:
+    r = antcov.sim("arena-2x2.5", robots=1, coverages=3, trials=20, seed=2)
+    report = run_cli(cli, "sim", "arena-2x2.5", "--robots", "1", "--coverages", "3", "--trials", "20", "--seed", "2")
+    assert r.cover_times.shape == (20, 3)
+    assert same(r.coverages, report["coverages"])
+    for key in ("world", "controller", "trails", "robots", "seed", "trials", "duration", "coverage_rule",
+                "trials_hitting_time_cap", "sim_seconds"):
+        assert same(r.info[key], report[key]), key
+    stuck = [dict(e) for e in r.info["stuck_events"]]
+    assert same(stuck, report["stuck_events"])
+
+
+def test_sim_with_settings_equals_the_cli(cli) -> None:
+    r = antcov.sim("arena-2x2.5", coverages=1, trials=3, seed=4, duration=400.0,
+                   set={"robot.track_slip": 0.1, "run.trails": "private"}, controller="no-trails")
+    report = run_cli(cli, "sim", "arena-2x2.5", "--coverages", "1", "--trials", "3", "--seed", "4",
+                     "--duration", "400", "--set", "robot.track_slip=0.1", "--set", "run.trails=private",
+                     "--controller", "no-trails")
+    assert same(r.coverages, report["coverages"])
+    assert r.info["trails"] == "private" and r.info["controller"] == "no-trails"
+
+
+def test_results_do_not_depend_on_threads_or_blocks() -> None:
+    one = antcov.grid(rule="lrta", size=(10, 10), coverages=3, trials=12, seed=5, threads=1)
+    many = antcov.grid(rule="lrta", size=(10, 10), coverages=3, trials=12, seed=5, threads=2)
+    np.testing.assert_array_equal(one.cover_times, many.cover_times)
+    parts = [antcov.grid(rule="lrta", size=(10, 10), coverages=3, trials=4, seed=5, first_trial=f) for f in (0, 4, 8)]
+    np.testing.assert_array_equal(np.vstack([p.cover_times for p in parts]), one.cover_times)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(rule="nope"), "rule"),
+        (dict(size=(0, 5)), "size"),
+        (dict(size=(5, 100_000)), "size"),
+        (dict(trials=0), "trials"),
+        (dict(trials=-1), "trials"),
+        (dict(coverages=0), "coverages"),
+        (dict(connectivity=6), "connectivity"),
+        (dict(markings="both"), "markings"),
+        (dict(start="middle"), "start"),
+        (dict(seed=-3), "seed"),
+        (dict(robots=0), "robots"),
+    ],
+)
+def test_bad_grid_arguments_name_the_argument(kwargs, name) -> None:
+    with pytest.raises(ValueError, match=name):
+        antcov.grid(**{"trials": 2, "coverages": 1, **kwargs})
+
+
+def test_bad_types_raise_type_error() -> None:
+    with pytest.raises(TypeError):
+        antcov.grid(size="15x15")
+    with pytest.raises(TypeError):
+        antcov.grid(trials="many")
+    with pytest.raises(TypeError, match="world"):
+        antcov.sim(3.5)
+
+
+def test_bad_sim_arguments() -> None:
+    with pytest.raises(antcov.WorldError, match="nowhere"):
+        antcov.sim("nowhere-world")
+    with pytest.raises(ValueError, match="duration"):
+        antcov.sim("arena-2x2.5", duration=-1.0)
+    with pytest.raises(ValueError, match="robots"):
+        antcov.sim("arena-2x2.5", robots=0)
+    with pytest.raises(ValueError, match="controller"):
+        antcov.sim("arena-2x2.5", controller="smart")
+    with pytest.raises(antcov.WorldError, match="robot.track_slipp"):
+        antcov.sim("arena-2x2.5", set={"robot.track_slipp": 0.1})
+    with pytest.raises(ValueError, match="sample_every"):
+        antcov.sim("arena-2x2.5", sample_every=0.0)
