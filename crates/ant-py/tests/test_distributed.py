@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 import pytest
 
@@ -12,9 +14,12 @@ ray = pytest.importorskip("ray")
 
 @pytest.fixture(scope="module")
 def local_ray():
+    # Ray installs its own SIGINT handler in the driver; later tests need Python's.
+    handler = signal.getsignal(signal.SIGINT)
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
     ray.shutdown()
+    signal.signal(signal.SIGINT, handler)
 
 
 def test_a_sweep_on_ray_equals_the_local_runs(local_ray) -> None:

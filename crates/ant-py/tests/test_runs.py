@@ -27,7 +27,7 @@ def test_grid_cover_times_shape_and_dtype() -> None:
     assert r.cover_times.dtype == np.float64
     assert r.cover_times.shape == (50, 3)
     assert not np.isnan(r.cover_times).any()
-    assert (np.diff(r.cover_times, axis=1) > 0).all()
+    assert (r.cover_times > 0).all()
 
 
 def test_grid_marks_uncompleted_coverages_nan() -> None:

@@ -5,7 +5,9 @@ from __future__ import annotations
 import _thread
 import json
 import pickle
+import signal
 import threading
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -143,24 +145,32 @@ def test_bad_step_arguments(scenario) -> None:
         s.run(until=float("nan"))
 
 
-def test_ctrl_c_interrupts_a_long_run(scenario) -> None:
+@pytest.fixture()
+def python_sigint() -> Iterator[None]:
+    """Python's own SIGINT handler (raising KeyboardInterrupt) for the test."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_ctrl_c_interrupts_a_long_run(scenario, python_sigint) -> None:
     s = antcov.Simulation(scenario)
     timer = threading.Timer(0.3, _thread.interrupt_main)
     timer.start()
     with pytest.raises(KeyboardInterrupt):
-        s.run(until=1e9)
+        s.run(until=1e6)
     timer.join()
     t = s.time
-    assert 0 < t < 1e9
+    assert 0 < t < 1e6
     s.step(1)
     assert s.time > t, "the simulation is usable after the interrupt"
 
 
-def test_ctrl_c_interrupts_a_long_monte_carlo() -> None:
+def test_ctrl_c_interrupts_a_long_monte_carlo(python_sigint) -> None:
     timer = threading.Timer(0.3, _thread.interrupt_main)
     timer.start()
     with pytest.raises(KeyboardInterrupt):
-        antcov.sim("arena-2x2.5", trials=2, duration=1e7, threads=1)
+        antcov.sim("arena-2x2.5", trials=2, duration=1e6, threads=1)
     timer.join()
 
 
