@@ -5,13 +5,13 @@
 //! markings are never removed; this part asks whether shared trails help a physical team
 //! as much, and whether cleaning, which wipes team-mates' trails too, takes that away.
 
-use ant_sim::world::World;
-use ant_sim::world::schema::TrailSharing;
+use crate::world::World;
+use crate::world::schema::TrailSharing;
 
-use super::Context;
 use super::bootstrap;
-use super::output::{Check, Estimate, Parameter, Row, fmt_ci, fmt_num};
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
+use super::report::{Check, Estimate, Parameter, Row, fmt_ci, fmt_num};
+use super::{Context, ExperimentError};
 
 /// The floor: the bundled factory with its ten robots (run with its cleaning and without).
 pub const WORLD: &str = "factory-25x25";
@@ -65,7 +65,7 @@ pub struct FloorTeam {
 }
 
 /// `world` with its trails set to `sharing` and its robots cleaning or not.
-fn variant(world: &World, sharing: TrailSharing, cleaning: bool) -> anyhow::Result<World> {
+fn variant(world: &World, sharing: TrailSharing, cleaning: bool) -> Result<World, ExperimentError> {
     let mut spec = world.spec().clone();
     spec.run.trails = sharing;
     spec.trail.cleaning.enabled = cleaning;
@@ -109,12 +109,8 @@ impl Pair {
         trials: u64,
         every: f64,
         stream: u64,
-    ) -> anyhow::Result<Self> {
-        let mut parts = Vec::new();
-        for (mode, sharing) in [
-            ("shared trails", TrailSharing::Shared),
-            ("private trails", TrailSharing::Private),
-        ] {
+    ) -> Result<Self, ExperimentError> {
+        let part = |mode: &str, sharing| -> Result<PhysicsPart, ExperimentError> {
             let setup = PhysicsSetup {
                 world: variant(world, sharing, cleaning)?,
                 coverages: 1,
@@ -125,16 +121,10 @@ impl Pair {
                 }),
                 stop_when: None,
             };
-            parts.push(PhysicsPart::run(
-                ctx,
-                &format!("{name}, {mode}"),
-                &setup,
-                trials,
-            )?);
-        }
-        let [shared, private]: [PhysicsPart; 2] = parts
-            .try_into()
-            .map_err(|_| anyhow::anyhow!("two trail modes"))?;
+            PhysicsPart::run(ctx, &format!("{name}, {mode}"), &setup, trials)
+        };
+        let shared = part("shared trails", TrailSharing::Shared)?;
+        let private = part("private trails", TrailSharing::Private)?;
         let mut rng = bootstrap::rng(ctx.seed, stream);
         let ratio = bootstrap::ratio_of_means(&minutes(&private), &minutes(&shared), &mut rng, "x");
         let mostly_ratio = bootstrap::ratio_of_means(
@@ -217,7 +207,7 @@ impl Pair {
 
 /// Runs both trail modes on the floor (or the `--quick` arena), as the world file has it
 /// (with cleaning, the paper's factory) and with cleaning switched off.
-pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
+pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentError> {
     let (name, world) = if ctx.quick {
         let w = ctx.world(QUICK_WORLD)?.with_robot_count(QUICK_ROBOTS)?;
         (QUICK_WORLD, w)
@@ -243,10 +233,27 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
         every,
         4,
     )?;
-    let pct = MOSTLY_COVERED * 100.0;
     let mut rows = cleaning.rows(robots, every, Some(paper_speedup));
     rows.extend(bare.rows(robots, every, None));
-    let checks = vec![
+    let missing = [&cleaning, &bare]
+        .into_iter()
+        .flat_map(|p| [p.shared.missing(), p.private.missing()])
+        .flatten()
+        .collect();
+    Ok(FloorTeam {
+        rows,
+        checks: checks(&cleaning, &bare),
+        parameters: parameters(name, robots, trials),
+        notes: notes(&cleaning, &bare, name, robots, trials),
+        missing,
+    })
+}
+
+/// Shared trails cover faster (with cleaning and without), and reach
+/// [`MOSTLY_COVERED`] sooner with cleaning.
+fn checks(cleaning: &Pair, bare: &Pair) -> Vec<Check> {
+    let pct = MOSTLY_COVERED * 100.0;
+    vec![
         cleaning.faster_check(),
         Check::on(
             &format!("floor: shared trails reach {pct} % covered sooner than private ones"),
@@ -255,7 +262,12 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
         ),
         bare.faster_check(),
-    ];
+    ]
+}
+
+/// What the floor part runs, and what the two pairs' ratios say.
+fn notes(cleaning: &Pair, bare: &Pair, name: &str, robots: usize, trials: u64) -> Vec<String> {
+    let pct = MOSTLY_COVERED * 100.0;
     let mut notes = vec![format!(
         "Floor part: {robots} simulated Pebbles on {name} (its start poses), timed to the \
          team's first coverage, {trials} trials per trail mode with the same seeds, once \
@@ -292,7 +304,7 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             ),
         });
     }
-    for pair in [&cleaning, &bare] {
+    for pair in [cleaning, bare] {
         if let Some(m) = &pair.mostly_ratio {
             notes.push(format!(
                 "{}: to {pct} % covered, private / shared = {}: {}.",
@@ -307,35 +319,28 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> anyhow::Result<FloorTeam> {
             ));
         }
     }
-    let missing = [&cleaning, &bare]
-        .into_iter()
-        .flat_map(|p| [p.shared.missing(), p.private.missing()])
-        .flatten()
-        .collect();
-    Ok(FloorTeam {
-        rows,
-        checks,
-        parameters: vec![
-            Parameter::new("floor world", name, "the paper's factory floor (VIII)"),
-            Parameter::new("floor robots", robots, "the world file's team"),
-            Parameter::new(
-                "floor trials",
-                trials,
-                "per trail mode and cleaning setting; a ten-robot first coverage costs \
-                 ~10 s of CPU",
-            ),
-            Parameter::new(
-                "floor cleaning",
-                "on (default areas), then off",
-                "on: the paper's factory; off: trails stay, as the grid study's markings do",
-            ),
-            Parameter::new(
-                "floor max_time",
-                format!("{MAX_TIME} s"),
-                "cap per trial, several times the slowest first coverage seen",
-            ),
-        ],
-        notes,
-        missing,
-    })
+    notes
+}
+
+fn parameters(name: &str, robots: usize, trials: u64) -> Vec<Parameter> {
+    vec![
+        Parameter::new("floor world", name, "the paper's factory floor (VIII)"),
+        Parameter::new("floor robots", robots, "the world file's team"),
+        Parameter::new(
+            "floor trials",
+            trials,
+            "per trail mode and cleaning setting; a ten-robot first coverage costs \
+             ~10 s of CPU",
+        ),
+        Parameter::new(
+            "floor cleaning",
+            "on (default areas), then off",
+            "on: the paper's factory; off: trails stay, as the grid study's markings do",
+        ),
+        Parameter::new(
+            "floor max_time",
+            format!("{MAX_TIME} s"),
+            "cap per trial, several times the slowest first coverage seen",
+        ),
+    ]
 }
