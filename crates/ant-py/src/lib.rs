@@ -3,7 +3,7 @@
 //! Thin wrappers over the engine: the grid and physics Monte Carlo runs
 //! ([`runs`]), worlds and scenarios ([`world`]), one steppable simulation with its
 //! numpy views and external controllers ([`simulation`]), and the Pebbles controller on
-//! its own ([`controller`]). Engine errors become the exception tree of [`errors`];
+//! its own ([`controller`]), the paper's experiments by name ([`experiment`]). Engine errors become the exception tree of [`errors`];
 //! plain data crosses the boundary as JSON-shaped dicts ([`convert`]). Long calls release
 //! the GIL and stop on Ctrl-C ([`interrupt`]).
 //!
@@ -12,6 +12,7 @@
 pub mod controller;
 pub mod convert;
 pub mod errors;
+pub mod experiment;
 pub mod interrupt;
 pub mod runs;
 pub mod simulation;
@@ -32,5 +33,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::sim, m)?)?;
     m.add_function(wrap_pyfunction!(runs::summarize, m)?)?;
     m.add_function(wrap_pyfunction!(world::bundled_worlds, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::experiment, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::experiments, m)?)?;
     Ok(())
 }

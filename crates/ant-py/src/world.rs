@@ -14,7 +14,7 @@ use crate::runs::in_range;
 
 /// `set=`: a dict `{key: value}` (values as Python numbers, bools, strings, lists) or a
 /// list of `"key=value"` strings, as `--set` takes them.
-fn settings(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Setting>> {
+pub(crate) fn settings(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Setting>> {
     let Some(set) = set else {
         return Ok(Vec::new());
     };

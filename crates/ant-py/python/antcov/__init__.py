@@ -8,6 +8,7 @@ The same engine as the ``antcov`` command line:
   change it with commands, and read its trail, coverage and poses as arrays;
 - :class:`Controller` is the Pebbles controller on its own (readings in, command out);
 - :class:`ParallelEnv` is a step API shaped like PettingZoo's parallel API;
+- :func:`experiment` runs one of the paper's experiments and returns its report;
 - :mod:`antcov.distributed` runs trials and sweeps as Ray tasks (extra ``antcov[ray]``).
 
 Every error is an :class:`AntcovError`; bad arguments raise ValueError or TypeError
@@ -31,6 +32,7 @@ from ._native import (
     World,
     WorldError,
     bundled_worlds,
+    experiments,
 )
 from .env import ParallelEnv
 from .results import GridResult, RunResult, SimResult, summarize
@@ -53,6 +55,8 @@ __all__ = [
     "WorldError",
     "__version__",
     "bundled_worlds",
+    "experiment",
+    "experiments",
     "grid",
     "sim",
     "summarize",
@@ -145,3 +149,23 @@ def sim(
         first_trial=first_trial,
     )
     return SimResult._from_native(report)
+
+
+def experiment(
+    name: str,
+    *,
+    trials: int | None = None,
+    seed: int = 1,
+    quick: bool = False,
+    threads: int = 0,
+    set: Mapping[str, Any] | Sequence[str] | None = None,
+) -> dict[str, Any]:
+    """Runs one of the paper's experiments (:func:`experiments` lists them), like
+    ``antcov experiment NAME``, and returns its report as a dict: the same as the
+    ``NAME.json`` the CLI writes (settings, parameters, rows of paper value against
+    measured value with 95 % CIs, checks, series, figure, notes).
+
+    ``trials`` per part (default: the experiment's own), master ``seed``, ``quick`` for
+    the small version, ``set`` changes a field of every world it loads.
+    """
+    return _native.experiment(name, trials=trials, seed=seed, quick=quick, threads=threads, set=set)

@@ -28,6 +28,15 @@ class MotionCommand(TypedDict):
 Settings = Mapping[str, Any] | Sequence[str]
 
 def bundled_worlds() -> list[str]: ...
+def experiment(
+    name: str,
+    trials: int | None = ...,
+    seed: int = ...,
+    quick: bool = ...,
+    threads: int = ...,
+    set: Settings | None = ...,
+) -> dict[str, Any]: ...
+def experiments() -> list[dict[str, str]]: ...
 def grid(
     rule: str = ...,
     size: tuple[int, int] = ...,

@@ -1,0 +1,38 @@
+"""antcov.experiment: the paper's experiments, the same report as the CLI writes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+import antcov
+
+
+def test_experiments_are_listed() -> None:
+    names = [e["name"] for e in antcov.experiments()]
+    assert names[0] == "regular" and "kidnap" in names
+    assert all(e["claim"] and e["source"] for e in antcov.experiments())
+
+
+def test_regular_quick_equals_the_cli_report(cli, tmp_path) -> None:
+    report = antcov.experiment("regular", trials=2, seed=3, quick=True)
+    subprocess.run(
+        [str(cli), "experiment", "regular", "--trials", "2", "--seed", "3", "--quick", "--out", str(tmp_path)],
+        check=True, capture_output=True, text=True,
+    )
+    written = json.loads((tmp_path / "regular.json").read_text())
+    assert report == written
+    assert report["experiment"] == "regular" and report["complete"] is True
+    assert report["settings"]["trials"] == 2 and report["settings"]["seed"] == 3
+    assert report["rows"] and report["checks"]
+
+
+def test_bad_experiment_arguments() -> None:
+    with pytest.raises(ValueError, match="unknown experiment"):
+        antcov.experiment("nope")
+    with pytest.raises(ValueError, match="trials"):
+        antcov.experiment("regular", trials=0)
+    with pytest.raises(antcov.WorldError):
+        antcov.experiment("regular", quick=True, trials=1, set={"robot.track_slipp": 1})
