@@ -11,6 +11,8 @@ import subprocess
 import sys
 import time
 
+import numpy as np
+
 import antcov
 
 
@@ -30,7 +32,8 @@ def grid_overhead(cli: str, trials: int = 1000, repeats: int = 3) -> None:
     best = min(py)
     print(f"grid {trials} trials x 120 coverages, node counting 15x15: python {best:.3f} s, "
           f"cli process {min(cli_outer):.3f} s, cli monte carlo {min(cli_inner):.3f} s "
-          f"(best of {repeats}); python vs cli process: {100 * (best / min(cli_outer) - 1):+.1f} %")
+          f"(best of {repeats}); python vs cli process: {100 * (best / min(cli_outer) - 1):+.1f} %, "
+          f"vs the cli's own monte carlo time: {100 * (best / min(cli_inner) - 1):+.1f} %")
 
 
 def step_api(robots: int, seconds: float = 200.0) -> None:
@@ -47,6 +50,7 @@ def step_api(robots: int, seconds: float = 200.0) -> None:
     assert sim is not None
     raw = antcov.Simulation(antcov.Scenario(env.world, seed=1))
     raw.take_control()
+    raw.set_actions(np.tile(np.array(action), (robots, 1)))
     t = time.perf_counter()
     for _ in range(steps):
         raw.control_step()
