@@ -83,8 +83,8 @@ pub struct LogArgs {
     /// events (default: all; the event data replay needs is always logged).
     #[arg(long, value_delimiter = ',', requires = "log")]
     pub log_topics: Vec<String>,
-    /// Rates: `poses=HZ` (the /tf rate, default 5), `grids=SECONDS` (trail and coverage
-    /// grids, default 30), `scene=SECONDS` (walls and robot shapes, default 10); repeatable.
+    /// Rates: `poses=HZ` (the /tf rate, default 2), `grids=SECONDS` (trail and coverage
+    /// grids, default 60), `scene=SECONDS` (walls and robot shapes, default 10); repeatable.
     #[arg(long, value_name = "KEY=VALUE", requires = "log")]
     pub log_rate: Vec<String>,
     /// Overwrite the --log file if it exists.

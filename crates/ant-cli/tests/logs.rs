@@ -65,7 +65,7 @@ fn a_logged_run_is_summarised_and_replays_byte_for_byte() {
     let v: serde_json::Value =
         serde_json::from_str(&ok(&antcov(&["info", s(&path), "--json"]))).expect("JSON");
     assert_eq!(v["steps"], 1800);
-    assert_eq!(v["messages"]["/tf"], 301);
+    assert_eq!(v["messages"]["/tf"], 121);
     assert_eq!(v["faults"].as_array().map(Vec::len), Some(1));
 
     let verified = ok(&antcov(&["replay", s(&path), "--verify"]));
@@ -150,24 +150,29 @@ fn signal(child: &std::process::Child, name: &str) {
     assert!(status.success());
 }
 
+/// A long arena run logged into `path`, started in the background.
+fn long_logged_run(path: &Path, stderr: Stdio) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .args([
+            "sim",
+            "arena-2x2.5",
+            "--duration",
+            "360000",
+            "--log",
+            s(path),
+        ])
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .expect("antcov starts")
+}
+
 #[test]
 fn a_signal_finishes_the_log_and_a_kill_leaves_a_readable_prefix() {
     let d = dir("signals");
     for (sig, name) in [("-INT", "int.mcap"), ("-TERM", "term.mcap")] {
         let path = d.join(name);
-        let child = Command::new(env!("CARGO_BIN_EXE_antcov"))
-            .args([
-                "sim",
-                "arena-2x2.5",
-                "--duration",
-                "360000",
-                "--log",
-                s(&path),
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("antcov starts");
+        let child = long_logged_run(&path, Stdio::piped());
         std::thread::sleep(Duration::from_millis(1500));
         signal(&child, sig);
         let out = child.wait_with_output().expect("antcov ends");
@@ -181,19 +186,7 @@ fn a_signal_finishes_the_log_and_a_kill_leaves_a_readable_prefix() {
     }
     // SIGKILL: nothing under the final name; the chunks written so far read back.
     let path = d.join("killed.mcap");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
-        .args([
-            "sim",
-            "arena-2x2.5",
-            "--duration",
-            "360000",
-            "--log",
-            s(&path),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("antcov starts");
+    let mut child = long_logged_run(&path, Stdio::null());
     let start = Instant::now();
     let tmp = loop {
         if let Some(p) = partial(&d)

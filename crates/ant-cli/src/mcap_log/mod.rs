@@ -110,8 +110,8 @@ mod tests {
         for t in Topic::ALL {
             assert!(counts.get(t.name()).copied().unwrap_or(0) > 0, "{t:?}");
         }
-        // 5 Hz poses over 60 s, from time 0.
-        assert_eq!(counts["/tf"], 301);
+        // 2 Hz poses over 60 s, from time 0.
+        assert_eq!(counts["/tf"], 121);
         assert_eq!(log.commands().len(), 5);
         let mut last = std::collections::BTreeMap::new();
         for m in &log.messages {

@@ -3,9 +3,9 @@
 //! | topic | message | default rate | what |
 //! |---|---|---|---|
 //! | `/scene` | `foxglove.SceneUpdate` | every 10 s, and when robots join or leave | walls as a line list; each robot's body (cube), heading (arrow), id (text), pen and cleaning areas, in its own frame |
-//! | `/tf` | `foxglove.FrameTransforms` | 5 Hz | `world` → `robot_N` for every robot |
-//! | `/trail` | `foxglove.Grid` | every 30 s | the trail raster's darkness (0-255), downsampled to at most 256 cells a side (the darkest fine cell of each block) |
-//! | `/coverage` | `foxglove.Grid` | every 30 s | per block of patches: `covered` (share visited in the coverage in progress, 0-255) and `visits` (most visits of a patch, capped at 255) |
+//! | `/tf` | `foxglove.FrameTransforms` | 2 Hz | `world` → `robot_N` for every robot |
+//! | `/trail` | `foxglove.Grid` | every 60 s | the trail raster's darkness (0-255), downsampled to at most 256 cells a side (the darkest fine cell of each block) |
+//! | `/coverage` | `foxglove.Grid` | every 60 s | per block of patches: `covered` (share visited in the coverage in progress, 0-255) and `visits` (most visits of a patch, capped at 255) |
 //! | `/robots/readings` | JSON (schema) | 5 Hz (every control tick) | one message per robot: six IR ranges (null: nothing in range), proximeter counts, bump, the motion command |
 //! | `/coverage/fraction` | JSON (schema) | 1 Hz | covered fraction of the coverage in progress, coverages completed |
 //! | `/events` | `foxglove.Log` | as they happen | every event in words |
@@ -22,14 +22,17 @@ use foxglove::messages::{
 use serde::{Deserialize, Serialize};
 
 /// Largest side of a logged grid, cells: a 256 × 256 trail map is 64 KB before
-/// compression, small enough to log every 30 s for 85 hours.
+/// compression, small enough to log every minute for 85 hours.
 pub const GRID_MAX_SIDE: usize = 256;
 
-/// Default pose rate, Hz: the control rate, so every motion decision is visible.
-pub const DEFAULT_POSES_HZ: f64 = 5.0;
+/// Default pose rate, Hz: smooth enough to follow a robot moving at 0.2 m/s (10 cm per
+/// pose) and slow enough that 85 hours of 10 robots stay under 1 GiB; `--log-rate
+/// poses=5` gives every control tick.
+pub const DEFAULT_POSES_HZ: f64 = 2.0;
 
-/// Default interval of the trail and coverage grids, seconds.
-pub const DEFAULT_GRID_EVERY: f64 = 30.0;
+/// Default interval of the trail and coverage grids, seconds: downsampling the factory
+/// floor's 27 M-cell raster takes milliseconds, so a minute keeps its cost small.
+pub const DEFAULT_GRID_EVERY: f64 = 60.0;
 
 /// Default interval of the full scene (walls and robot shapes), seconds: it changes only
 /// when robots join or leave (then it is logged at once), so this only helps a viewer
@@ -425,18 +428,24 @@ pub fn coverage_grid(sim: &Simulation) -> Grid {
     )
 }
 
-/// One robot's last control tick.
+/// `v` to 0.1 mm (or 10^-4 rad, m/s): finer than any sensor or command resolves, and
+/// short in JSON, which keeps long logs small.
+fn tenth_mm(v: f64) -> f64 {
+    (v * 1e4).round() / 1e4
+}
+
+/// One robot's last control tick (values to 10^-4).
 pub fn readings(sim: &Simulation, id: RobotId) -> Option<ReadingsMsg> {
     let (r, c) = sim.last_tick(id)?;
     Some(ReadingsMsg {
-        time: sim.time(),
+        time: tenth_mm(sim.time()),
         robot: id.0,
-        ir: r.ir,
+        ir: r.ir.map(|d| d.map(tenth_mm)),
         left_trail: r.left_trail,
         right_trail: r.right_trail,
         bump: r.bump.is_some(),
-        heading: c.heading,
-        speed: c.speed,
+        heading: tenth_mm(c.heading),
+        speed: tenth_mm(c.speed),
         reverse: c.reverse,
     })
 }
