@@ -54,6 +54,17 @@ pub enum MonteCarloError {
     },
 }
 
+/// The worker pool of `plan` (0 threads: one per core).
+fn pool(plan: &Plan) -> Result<rayon::ThreadPool, MonteCarloError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(plan.threads)
+        .build()
+        .map_err(|e| MonteCarloError::ThreadPool {
+            threads: plan.threads,
+            message: e.to_string(),
+        })
+}
+
 impl Plan {
     /// The trials of this plan, in order.
     pub fn trial(&self, index: u64) -> Trial {
@@ -83,13 +94,7 @@ where
     if plan.trials == 0 {
         return Err(MonteCarloError::NoTrials);
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(plan.threads)
-        .build()
-        .map_err(|e| MonteCarloError::ThreadPool {
-            threads: plan.threads,
-            message: e.to_string(),
-        })?;
+    let pool = pool(plan)?;
     Ok(pool.install(|| {
         let trials = usize::try_from(plan.trials).unwrap_or(usize::MAX);
         (0..trials)
@@ -140,13 +145,7 @@ where
     if plan.trials == 0 {
         return Err(MonteCarloError::NoTrials);
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(plan.threads)
-        .build()
-        .map_err(|e| MonteCarloError::ThreadPool {
-            threads: plan.threads,
-            message: e.to_string(),
-        })?;
+    let pool = pool(plan)?;
     let trials: Vec<Trial> = (0..plan.trials).map(|i| plan.trial(i)).collect();
     // A few chunks per thread, for balance between uneven chunks.
     let per_chunk = trials
