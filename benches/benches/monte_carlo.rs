@@ -1,5 +1,5 @@
 //! Monte Carlo over trials on 1 and 2 threads: the speed-up is the ratio of the two
-//! throughputs (issue target ≥ 1.9× from 1 to 2 threads on an otherwise idle machine).
+//! throughputs (≥ 1.9× from 1 to 2 threads is expected on an otherwise idle machine).
 
 use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_sim::{GridConfig, GridSim};

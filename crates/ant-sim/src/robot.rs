@@ -5,7 +5,7 @@
 //! thick black pen under the front centre of the body — and gives almost no numbers. Every
 //! number here is therefore a parameter with its value and the reason for it next to it;
 //! the speed, the turn dynamics and the sensor range are the ones to calibrate against the
-//! paper's cover times (the experiments issue), not constants to trust.
+//! paper's cover times (`antcov experiment regular`), not constants to trust.
 //!
 //! Body frame: x forward, y left, origin at the centre of the footprint.
 //!

@@ -15,7 +15,7 @@ use super::{Context, ExperimentError, spec};
 /// The paper's cover times of coverages 1-3, seconds (VI-A).
 pub const PAPER_COVER_TIMES: [f64; 3] = [320.0, 329.0, 489.0];
 
-/// The calibration band around the paper's first cover time (issue 4: within ±25 %).
+/// The calibration band around the paper's first cover time (within ±25 %).
 pub const CALIBRATION_BAND: f64 = 0.25;
 
 /// Trials: each is one seeded robot run (sensor noise and ink vary between trials, the

@@ -21,7 +21,7 @@ use ant_core::rng::{self, Rng};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the pen. Every default is a value with its reason; the paper gives none
-/// of these numbers, so they are calibration targets (the experiments issue).
+/// of these numbers, so they are calibration targets (see worlds/README.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PenParams {
