@@ -10,7 +10,7 @@ use ant_core::rng::trial_seed;
 use ant_core::rules::{DEFAULT_K, Rule};
 use ant_sim::monte_carlo::{self, Plan};
 use ant_sim::scenario::Scenario;
-use ant_sim::sim::{EventKind, FractionSampler, Simulation, StopReason, Until};
+use ant_sim::sim::{Simulation, StopReason, Until};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -201,16 +201,6 @@ pub fn grid<'py>(
     Ok(d)
 }
 
-/// What one physics trial leaves behind.
-struct TrialResult {
-    cover_times: Vec<f64>,
-    fraction: Vec<f64>,
-    sim_seconds: f64,
-    steps: u64,
-    stop: StopReason,
-    stuck: Vec<(u64, u32, f64)>,
-}
-
 /// Runs trials of the simulated robots in a world (the Python side of `antcov sim`).
 #[pyfunction]
 #[pyo3(signature = (
@@ -265,26 +255,8 @@ pub fn sim<'py>(
     let results = interruptible(py, |stop: &AtomicBool| {
         let until = Until::time(max_time).coverages(coverages).interrupt(stop);
         monte_carlo::run(&p, Some(stop), &|| {}, |t| {
-            let index = first + t.index;
-            let mut sim = Simulation::new(&scenario.with_trial(index))?;
-            let mut sampler = FractionSampler::new(sample_every, usize::MAX);
-            let reason = sim.run(&until, &mut sampler);
-            let stuck = sim
-                .events()
-                .iter()
-                .filter_map(|e| match e.kind {
-                    EventKind::Stuck { robot, .. } => Some((index, robot.0, e.time)),
-                    _ => None,
-                })
-                .collect();
-            Ok::<_, ant_sim::sim::SimError>(TrialResult {
-                cover_times: sim.coverage().cover_times(),
-                fraction: sampler.into_samples(),
-                sim_seconds: sim.time(),
-                steps: sim.steps(),
-                stop: reason,
-                stuck,
-            })
+            let scenario = scenario.with_trial(first + t.index);
+            Simulation::trial(&scenario, &until, sample_every, &mut ()).map(|(outcome, _)| outcome)
         })
     })?
     .map_err(Error::from)?;
@@ -338,11 +310,11 @@ pub fn sim<'py>(
             .collect::<PyResult<Vec<_>>>()?,
     )?;
     let stuck = PyList::empty(py);
-    for r in &done {
-        for &(trial, robot, time) in &r.stuck {
+    for (i, r) in done.iter().enumerate() {
+        for &(time, robot) in &r.stuck {
             let e = PyDict::new(py);
-            e.set_item("trial", trial)?;
-            e.set_item("robot", robot)?;
+            e.set_item("trial", first + i as u64)?;
+            e.set_item("robot", robot.0)?;
             e.set_item("time", time)?;
             stuck.append(e)?;
         }

@@ -10,7 +10,7 @@ use std::time::Instant;
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
 use ant_sim::patches::PatchCounts;
 use ant_sim::scenario::Scenario;
-use ant_sim::sim::{EventKind, FractionSampler, Recorder, Simulation, StopReason, Until};
+use ant_sim::sim::{Recorder, Simulation, StopReason, TrialOutcome, Until};
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use ant_sim::world::{self, World};
 use anyhow::Context;
@@ -37,16 +37,6 @@ impl Recorder for Progress<'_> {
     fn on_step(&mut self, sim: &Simulation) {
         self.0.at(sim.time());
     }
-}
-
-/// What one trial leaves behind.
-struct TrialResult {
-    cover_times: Vec<f64>,
-    fraction: Vec<f64>,
-    sim_seconds: f64,
-    steps: u64,
-    stop: StopReason,
-    stuck: Vec<StuckEvent>,
 }
 
 #[derive(Serialize, Clone)]
@@ -195,8 +185,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             bar.set_message(format!("{n}/{} trials", plan.trials));
         },
-        |trial| -> anyhow::Result<TrialResult> {
-            let mut sim = Simulation::new(&scenario.with_trial(trial.index))?;
+        |trial| -> anyhow::Result<TrialOutcome> {
             let (trace, log) = if trial.index == 0 {
                 (
                     tracer.lock().map_or(None, |mut t| t.take()),
@@ -206,13 +195,15 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                 (None, None)
             };
             let (file, log) = log.unzip();
-            let mut recorders = (
-                (FractionSampler::new(args.sample_every, usize::MAX), trace),
-                (log, Progress(progress::SimTime::new(&bar))),
-            );
-            recorders.on_begin(&sim);
-            let reason = sim.run(&stop, &mut recorders);
-            let ((sampler, trace), (log, progress)) = recorders;
+            let mut recorders = (trace, (log, Progress(progress::SimTime::new(&bar))));
+            let (outcome, sim) = Simulation::trial(
+                &scenario.with_trial(trial.index),
+                &stop,
+                args.sample_every,
+                &mut recorders,
+            )?;
+            let (trace, (log, progress)) = recorders;
+            let reason = outcome.stop;
             progress.0.finish(stop.max_time);
             if let (Some(file), Some(log)) = (file, log) {
                 let interrupted = reason == StopReason::Interrupted;
@@ -230,26 +221,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                 t.finish()
                     .map_err(|e| anyhow::anyhow!("--trace: cannot write: {e}"))?;
             }
-            let stuck = sim
-                .events()
-                .iter()
-                .filter_map(|e| match e.kind {
-                    EventKind::Stuck { robot, .. } => Some(StuckEvent {
-                        trial: trial.index,
-                        robot: robot.0,
-                        time: e.time,
-                    }),
-                    _ => None,
-                })
-                .collect();
-            Ok(TrialResult {
-                cover_times: sim.coverage().cover_times(),
-                fraction: sampler.into_samples(),
-                sim_seconds: sim.time(),
-                steps: sim.steps(),
-                stop: reason,
-                stuck,
-            })
+            Ok(outcome)
         },
     )?;
     let wall_seconds = started.elapsed().as_secs_f64();
@@ -297,7 +269,14 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         covered_fraction: fraction_series(&results, args.sample_every),
         stuck_events: results
             .iter()
-            .flat_map(|r| r.stuck.iter().cloned())
+            .enumerate()
+            .flat_map(|(i, r)| {
+                r.stuck.iter().map(move |&(time, robot)| StuckEvent {
+                    trial: i as u64,
+                    robot: robot.0,
+                    time,
+                })
+            })
             .collect(),
         sim_seconds,
         timing: Timing {
@@ -432,7 +411,7 @@ fn configure(args: &SimArgs) -> anyhow::Result<World> {
     Ok(World::from_spec(spec, world.origin())?)
 }
 
-fn fraction_series(results: &[TrialResult], every: f64) -> FractionSeries {
+fn fraction_series(results: &[TrialOutcome], every: f64) -> FractionSeries {
     let len = results.iter().map(|r| r.fraction.len()).max().unwrap_or(0);
     let mut s = FractionSeries {
         interval: every,

@@ -80,6 +80,7 @@ mod faults;
 mod recorder;
 mod replay;
 mod run;
+mod trial;
 
 pub use error::SimError;
 pub use event::{Event, EventKind};
@@ -87,6 +88,7 @@ pub(crate) use event::{EventLog, fault_name};
 pub use recorder::{ChannelRecorder, FractionSampler, Recorder};
 pub use replay::{ReplayError, recorded_commands};
 pub use run::{StopReason, Until};
+pub use trial::TrialOutcome;
 
 /// Travel, in patches, after which a robot sweeps the patches it has moved onto.
 pub const SWEEP_DISTANCE: f64 = 1.0;
