@@ -76,7 +76,7 @@ impl Simulation {
         };
         match command {
             Command::InjectFault { fault } | Command::ScheduleFault { fault } => {
-                let limits = FaultLimits::of(self.world.terrain());
+                let limits = FaultLimits::of(self.scenario.world().terrain());
                 fault::check(fault, "fault", limits, &robot_in_run)?;
             }
             Command::AddRobot { at: Some(p) } => {

@@ -193,7 +193,7 @@ impl Simulation {
             let rng = &mut self.fault_rng;
             let p = candidates[rng::below(rng, candidates.len() as u32) as usize];
             let angle = PI * rng::unit(rng);
-            let c = self.world.patches().centre(p);
+            let c = self.scenario.world().patches().centre(p);
             sheets.push(Pose::new(c.x, c.y, angle));
         }
         let group = self.erased.open(time);
@@ -208,7 +208,8 @@ impl Simulation {
                 raster.erase_rect(&rect);
             }
             let erased = &mut self.erased;
-            self.world
+            self.scenario
+                .world()
                 .patches()
                 .for_each_under(s, 0.5 * width, 0.5 * height, |p| {
                     if coverable[p] {

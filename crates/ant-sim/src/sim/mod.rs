@@ -54,8 +54,6 @@
 //! placement (`Purpose::Faults`) and one for placing robots added at run time
 //! (`Purpose::Start`).
 
-use std::sync::Arc;
-
 use crate::fault::{self, FaultSchedule};
 use crate::geometry::{Point, Pose};
 use crate::physics::{BodyId, Physics};
@@ -165,8 +163,6 @@ struct RobotState {
 /// shared trail raster and the coverage bookkeeping.
 pub struct Simulation {
     scenario: Scenario,
-    /// The scenario's world (shared with it).
-    world: Arc<World>,
     /// The trial seed every stream derives from.
     seed: u64,
     models: Models,
@@ -206,7 +202,7 @@ pub struct Simulation {
 impl std::fmt::Debug for Simulation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
-            .field("world", &self.world.origin())
+            .field("world", &self.scenario.world().origin())
             .field("seed", &self.scenario.seed())
             .field("trial", &self.scenario.trial())
             .field("time", &self.time())
@@ -242,8 +238,8 @@ impl Simulation {
     /// The run `scenario` describes: its world with its models, its robots at their
     /// start poses for the trial's seed.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
-        let world = Arc::clone(scenario.world_arc());
-        let models = Models::of(&world);
+        let world = scenario.world();
+        let models = Models::of(world);
         let seed = scenario.trial_seed();
         models.robot.validate()?;
         models.controller.validate()?;
@@ -261,7 +257,7 @@ impl Simulation {
         }
         let walls = world.terrain().walls();
         let physics = Physics::new(walls, dt);
-        let first = new_raster(&world, &models.trail)?;
+        let first = new_raster(world, &models.trail)?;
         let coverage = world.patches().coverage()?;
         let layout = models.controller.layout.to_array();
         let rays = layout.map(|s| (Point::new(s.x, s.y), s.direction_degrees.to_radians()));
@@ -289,9 +285,8 @@ impl Simulation {
             progress: (0, 0.0),
             last_progress: 0.0,
             models,
-            world,
         };
-        for pose in sim.world.start_poses(seed)? {
+        for pose in sim.scenario.world().start_poses(seed)? {
             sim.spawn(pose)?;
         }
         // The start poses count as swept at time 0.
@@ -316,13 +311,13 @@ impl Simulation {
     /// Adds a robot at `pose` with the run's controller.
     fn spawn(&mut self, pose: Pose) -> Result<RobotId, SimError> {
         let id = RobotId(self.next_id);
-        let raster = match self.world.spec().run.trails {
+        let raster = match self.scenario.world().spec().run.trails {
             TrailSharing::Shared => 0,
             TrailSharing::Private => {
                 // Robot 0 draws on the raster made with the run; each later one gets its own.
                 if id.0 > 0 {
                     self.rasters
-                        .push(new_raster(&self.world, &self.models.trail)?);
+                        .push(new_raster(self.scenario.world(), &self.models.trail)?);
                 }
                 id.0 as usize
             }
@@ -333,12 +328,14 @@ impl Simulation {
             &self.models.trail,
             robot_stream(self.seed, id.0, Purpose::Ink),
         );
-        if self.world.spec().run.controller == ControllerKind::NoTrails {
+        if self.scenario.world().spec().run.controller == ControllerKind::NoTrails {
             // The paper's baseline moves "without laying trails" (VI-A).
             rig.pen.lift();
         }
-        let controller =
-            Self::new_controller(self.world.spec().run.controller, &self.models.controller)?;
+        let controller = Self::new_controller(
+            self.scenario.world().spec().run.controller,
+            &self.models.controller,
+        )?;
         self.robots.push(RobotState {
             id,
             body,
@@ -356,8 +353,8 @@ impl Simulation {
             dropout: self.models.robot.ir.dropout,
             noise_rng: robot_stream(self.seed, id.0, Purpose::SensorNoise),
             stuck: StuckDetector::new(
-                self.world.spec().run.stuck_window,
-                self.world.spec().run.stuck_distance,
+                self.scenario.world().spec().run.stuck_window,
+                self.scenario.world().spec().run.stuck_distance,
             ),
             last: None,
         });
@@ -391,7 +388,7 @@ impl Simulation {
 
     /// The world.
     pub fn world(&self) -> &World {
-        &self.world
+        self.scenario.world()
     }
 
     /// The models in use.
@@ -443,7 +440,7 @@ impl Simulation {
     /// The raster robot `id` draws on and senses: the shared one, or its own with
     /// private trails; `None` for an id never used.
     pub fn trail_of(&self, id: RobotId) -> Option<&TrailRaster> {
-        match self.world.spec().run.trails {
+        match self.scenario.world().spec().run.trails {
             TrailSharing::Shared => (id.0 < self.next_id).then(|| &self.rasters[0]),
             TrailSharing::Private => self.rasters.get(id.0 as usize),
         }
@@ -485,10 +482,6 @@ impl Simulation {
     /// the whole simulated second at which that was noticed.
     pub fn last_progress(&self) -> f64 {
         self.last_progress
-    }
-
-    fn steps_per_second(&self) -> u64 {
-        self.per_second
     }
 
     /// The speed factor applied to every robot's tracks (1 = as commanded).
@@ -534,7 +527,8 @@ impl Simulation {
             raster.set_time(now);
         }
         let full = std::mem::take(&mut self.full_sweep);
-        let sweep_distance2 = (SWEEP_DISTANCE * self.world.patches().patch_size()).powi(2);
+        let sweep_distance2 =
+            (SWEEP_DISTANCE * self.scenario.world().patches().patch_size()).powi(2);
         for i in 0..self.robots.len() {
             let r = &mut self.robots[i];
             if let Some(p) = self.physics.pose(r.body) {
@@ -601,7 +595,7 @@ impl Simulation {
             coverage.visit(p, now);
             erased.visit(p);
         };
-        let patches = self.world.patches();
+        let patches = self.scenario.world().patches();
         if full {
             patches.for_each_under(&r.pose, hl, hw, visit);
         } else {
@@ -740,8 +734,8 @@ impl Simulation {
             0.5 * self.models.robot.length,
             0.5 * self.models.robot.width,
         );
-        let terrain = self.world.terrain();
-        let patches = self.world.patches();
+        let terrain = self.scenario.world().terrain();
+        let patches = self.scenario.world().patches();
         let centre = Point::new(pose.x, pose.y);
         let finite = pose.x.is_finite() && pose.y.is_finite() && pose.heading.is_finite();
         if !finite
@@ -764,13 +758,13 @@ impl Simulation {
     }
 
     fn random_free_pose(&mut self) -> Result<Pose, SimError> {
-        let cells = self.world.patches().reachable_cells();
+        let cells = self.scenario.world().patches().reachable_cells();
         if cells.is_empty() {
             return Err(SimError::NoFreePose);
         }
         for _ in 0..PLACEMENT_ATTEMPTS {
             let p = cells[rng::below(&mut self.place_rng, cells.len() as u32) as usize] as usize;
-            let c = self.world.patches().centre(p);
+            let c = self.scenario.world().patches().centre(p);
             let heading =
                 std::f64::consts::TAU * rng::unit(&mut self.place_rng) - std::f64::consts::PI;
             let pose = Pose::new(c.x, c.y, heading);

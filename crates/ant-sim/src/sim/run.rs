@@ -56,12 +56,6 @@ impl<'a> Until<'a> {
         }
     }
 
-    /// The world file's `run.duration` and `run.coverages`.
-    pub fn from_world(world: &crate::world::World) -> Self {
-        let run = &world.spec().run;
-        Self::time(run.duration).coverages(run.coverages.map(|c| c as usize))
-    }
-
     /// Also once `n` coverages have completed.
     pub fn coverages(mut self, n: Option<usize>) -> Self {
         self.coverages = n;
@@ -116,7 +110,7 @@ impl Simulation {
     pub fn run<R: Recorder>(&mut self, until: &Until<'_>, recorder: &mut R) -> StopReason {
         // Compare step counts, not accumulated floats, so the cap is exact.
         let max_steps = (until.max_time / self.dt).round().max(0.0) as u64;
-        let per_second = self.steps_per_second();
+        let per_second = self.per_second;
         let covered = until.covered.unwrap_or(f64::INFINITY);
         loop {
             if until

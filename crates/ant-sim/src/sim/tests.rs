@@ -449,3 +449,30 @@ fn a_bad_dt_is_refused() {
     let e = Simulation::new(&scenario(&w, 1)).unwrap_err().to_string();
     assert!(e.contains("run.dt = 0.07"), "{e}");
 }
+
+#[test]
+fn a_channel_recorder_forwards_every_event_or_counts_what_a_full_channel_drops() {
+    let w = world("arena-2x2.5", None);
+    let run_with = |rec: &mut ChannelRecorder| {
+        let mut sim = Simulation::new(&scenario(&w, 1)).unwrap();
+        for factor in [0.5, 1.0, 0.8] {
+            sim.apply(RunCommand::SetSpeedFactor { factor }).unwrap();
+            sim.step_with(rec);
+        }
+        sim.events().to_vec()
+    };
+    let (tx, rx) = std::sync::mpsc::channel();
+    let mut all = ChannelRecorder::new(tx);
+    let events = run_with(&mut all);
+    assert_eq!(events.len(), 3);
+    assert_eq!(rx.try_iter().collect::<Vec<_>>(), events);
+    assert_eq!(all.dropped(), 0);
+    let (tx, rx) = std::sync::mpsc::sync_channel(1);
+    let mut bounded = ChannelRecorder::bounded(tx);
+    let events = run_with(&mut bounded);
+    assert_eq!(rx.try_iter().collect::<Vec<_>>(), events[..1]);
+    assert_eq!(bounded.dropped(), 2);
+    // A receiver that hung up stops nothing.
+    drop(rx);
+    run_with(&mut bounded);
+}
