@@ -99,24 +99,19 @@ pub(crate) fn configured(
     if controller.is_none() && trails.is_none() {
         return Ok(world);
     }
-    let mut spec = world.spec().clone();
-    if let Some(c) = controller {
-        spec.run.controller = controller_kind(c)?;
-    }
-    if let Some(t) = trails {
-        spec.run.trails = match t {
-            "shared" => TrailSharing::Shared,
-            "private" => TrailSharing::Private,
-            t => {
-                return Err(value_error(
-                    "trails",
-                    format!("{t:?}: expected \"shared\" or \"private\""),
-                ));
-            }
-        };
-    }
+    let controller = controller.map(controller_kind).transpose()?;
+    let trails = trails
+        .map(|t| match t {
+            "shared" => Ok(TrailSharing::Shared),
+            "private" => Ok(TrailSharing::Private),
+            t => Err(value_error(
+                "trails",
+                format!("{t:?}: expected \"shared\" or \"private\""),
+            )),
+        })
+        .transpose()?;
     Ok(Arc::new(
-        World::from_spec(spec, world.origin()).map_err(Error::from)?,
+        world.with_run(controller, trails).map_err(Error::from)?,
     ))
 }
 

@@ -392,23 +392,15 @@ fn configure(args: &SimArgs) -> anyhow::Result<World> {
             .with_robot_count(n)
             .map_err(|e| Usage(format!("--robots {n}: {e}")))?;
     }
-    if args.controller.is_none() && args.trails.is_none() {
-        return Ok(world);
-    }
-    let mut spec = world.spec().clone();
-    if let Some(c) = args.controller {
-        spec.run.controller = match c {
-            ControllerArg::Pebbles => ControllerKind::Pebbles,
-            ControllerArg::NoTrails => ControllerKind::NoTrails,
-        };
-    }
-    if let Some(t) = args.trails {
-        spec.run.trails = match t {
-            MarkingsArg::Shared => TrailSharing::Shared,
-            MarkingsArg::Private => TrailSharing::Private,
-        };
-    }
-    Ok(World::from_spec(spec, world.origin())?)
+    let controller = args.controller.map(|c| match c {
+        ControllerArg::Pebbles => ControllerKind::Pebbles,
+        ControllerArg::NoTrails => ControllerKind::NoTrails,
+    });
+    let trails = args.trails.map(|t| match t {
+        MarkingsArg::Shared => TrailSharing::Shared,
+        MarkingsArg::Private => TrailSharing::Private,
+    });
+    Ok(world.with_run(controller, trails)?)
 }
 
 fn fraction_series(results: &[TrialOutcome], every: f64) -> FractionSeries {

@@ -288,6 +288,26 @@ impl World {
         Self::from_spec(spec, &self.origin)
     }
 
+    /// The same world with another controller and/or trail sharing (`--controller`,
+    /// `--trails`); the world itself when both are `None`.
+    pub fn with_run(
+        &self,
+        controller: Option<schema::ControllerKind>,
+        trails: Option<schema::TrailSharing>,
+    ) -> Result<Self, WorldError> {
+        if controller.is_none() && trails.is_none() {
+            return Ok(self.clone());
+        }
+        let mut spec = self.spec.clone();
+        if let Some(c) = controller {
+            spec.run.controller = c;
+        }
+        if let Some(t) = trails {
+            spec.run.trails = t;
+        }
+        Self::from_spec(spec, &self.origin)
+    }
+
     /// Every robot's start pose for a trial whose seed is `seed`: the listed poses, then
     /// the random ones drawn from `seed`'s [`Purpose::Start`] stream among the reachable
     /// configurations (so the coverage rule does not depend on the draw), clear of walls
