@@ -3,7 +3,7 @@
 
 use std::io::Cursor;
 
-use ant_sim::sim::Simulation;
+use ant_sim::sim::{Recorder as _, Simulation};
 use anyhow::Context as _;
 
 use crate::cli::ReplayArgs;
@@ -42,10 +42,24 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The log of the run rebuilt from `log`'s scenario and commands, in memory.
+/// The log of the run rebuilt from `log`'s scenario and commands, in memory. A log that
+/// starts in the middle of its run is replayed unseen up to its first step.
 fn rebuild(log: &LogContents) -> anyhow::Result<Vec<u8>> {
-    let mut rec = McapLog::create(Cursor::new(Vec::new()), &log.scenario, &log.options)?;
-    let sim = Simulation::replay(&log.scenario, &log.commands(), log.last_step(), &mut rec)?;
+    let mut rec = McapLog::create_at(
+        Cursor::new(Vec::new()),
+        &log.scenario,
+        &log.options,
+        log.start.as_ref(),
+    )?;
+    let sim = match &log.start {
+        None => Simulation::replay(&log.scenario, &log.commands(), log.last_step(), &mut rec)?,
+        Some(start) => {
+            let mut sim = Simulation::replay(&log.scenario, &start.commands, start.step, &mut ())?;
+            rec.on_begin(&sim);
+            sim.replay_more(&log.commands(), log.last_step(), &mut rec)?;
+            sim
+        }
+    };
     let reason = log
         .end
         .as_ref()

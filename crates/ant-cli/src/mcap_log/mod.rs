@@ -10,10 +10,12 @@
 //! compresses on its own thread, so the same run gives the same bytes.
 //!
 //! - [`topics`]: the topics, their rates and the messages on them.
+//! - [`publisher`]: the topics published on a context at their rates, to any sink.
 //! - [`writer`]: the recorder and its file (written under a temporary name, renamed when
 //!   finished).
 //! - [`reader`]: what a log holds, read back with the `mcap` crate.
 
+pub mod publisher;
 pub mod reader;
 pub mod topics;
 pub mod writer;

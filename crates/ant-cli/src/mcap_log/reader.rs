@@ -11,6 +11,7 @@ use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
 
 use super::topics::{EVENTS, LogOptions};
+use super::writer::Start;
 use super::{META_END, META_RUN};
 
 /// How a logged run ended.
@@ -44,6 +45,8 @@ pub struct LogContents {
     pub scenario: Scenario,
     /// What was logged and how often.
     pub options: LogOptions,
+    /// Where the log starts in its run, if not at the run's start.
+    pub start: Option<Start>,
     /// How the run ended; `None` if the writer was stopped before it could say.
     pub end: Option<End>,
     /// The run's events, in order.
@@ -96,6 +99,10 @@ impl LogContents {
         };
         let scenario = Scenario::from_json(field("scenario")?)?;
         let options: LogOptions = serde_json::from_str(field("options")?)?;
+        let start = run
+            .get("start")
+            .map(|s| serde_json::from_str::<Start>(s))
+            .transpose()?;
         let mut events = Vec::new();
         for m in messages.iter().filter(|m| m.topic == EVENTS) {
             events.push(serde_json::from_slice::<Event>(&m.data)?);
@@ -104,6 +111,7 @@ impl LogContents {
             version: field("antcov")?.clone(),
             scenario,
             options,
+            start,
             end,
             events,
             messages,
@@ -111,7 +119,8 @@ impl LogContents {
         })
     }
 
-    /// The commands the run took, with their steps.
+    /// The commands the run took while the log was written, with their steps (those
+    /// before a log's [`Start`] are in it).
     pub fn commands(&self) -> Vec<(u64, Command)> {
         recorded_commands(&self.events)
     }

@@ -22,16 +22,16 @@ pub enum ReplayError {
     /// The scenario does not build.
     #[error(transparent)]
     Build(#[from] super::SimError),
-    /// A command is listed before the one ahead of it.
+    /// A command is listed before the one ahead of it, or before the step the replay is at.
     #[error(
-        "command {index} is at step {step}, before the step of the one ahead of it ({previous})"
+        "command {index} is at step {step}, before step {previous} (the one ahead of it, or where the replay is)"
     )]
     OutOfOrder {
         /// Its index in the list.
         index: usize,
         /// Its step.
         step: u64,
-        /// The step of the command before it.
+        /// The step of the command before it, or where the replay was.
         previous: u64,
     },
     /// A command the run took is refused now: the log does not belong to this scenario.
@@ -58,7 +58,22 @@ impl Simulation {
     ) -> Result<Self, ReplayError> {
         let mut sim = Self::new(scenario)?;
         recorder.on_begin(&sim);
-        let mut previous = 0;
+        sim.replay_more(commands, steps, recorder)?;
+        Ok(sim)
+    }
+
+    /// Goes on replaying from the current step: `commands` (none before the current
+    /// step) are applied at their steps, and the run is stepped to step `steps` (or to the
+    /// last command's step, if later). A log that starts in the middle of a run (a server's
+    /// rotated recording) is rebuilt this way: replayed unseen to its first step, then
+    /// shown to its recorder from there.
+    pub fn replay_more<R: Recorder>(
+        &mut self,
+        commands: &[(u64, Command)],
+        steps: u64,
+        recorder: &mut R,
+    ) -> Result<(), ReplayError> {
+        let mut previous = self.steps();
         for (index, (step, command)) in commands.iter().enumerate() {
             if *step < previous {
                 return Err(ReplayError::OutOfOrder {
@@ -68,20 +83,20 @@ impl Simulation {
                 });
             }
             previous = *step;
-            while sim.steps() < *step {
-                sim.step_with(recorder);
+            while self.steps() < *step {
+                self.step_with(recorder);
             }
-            sim.apply(command.clone())
+            self.apply(command.clone())
                 .map_err(|source| ReplayError::Refused {
                     index,
                     step: *step,
                     source,
                 })?;
         }
-        while sim.steps() < steps {
-            sim.step_with(recorder);
+        while self.steps() < steps {
+            self.step_with(recorder);
         }
-        sim.show_events(recorder);
-        Ok(sim)
+        self.show_events(recorder);
+        Ok(())
     }
 }

@@ -1,0 +1,231 @@
+//! [`Publisher`]: a run's topics on a Foxglove [`Context`], logged in simulated time at
+//! their rates. Every sink of the context gets them: an MCAP file ([`super::McapLog`]),
+//! the live server's WebSocket, or both at once. A message is built only when some sink
+//! listens to its channel, so a topic nobody watches costs nothing.
+
+use std::sync::Arc;
+
+use ant_core::controller::CONTROL_HZ;
+use ant_sim::sim::{Event, EventKind, Recorder, RobotId, Simulation};
+use foxglove::messages::{FrameTransforms, Grid, Log, SceneUpdate};
+use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
+
+use super::topics::{self, LogOptions, Topic};
+
+/// The channels of a run; `None` for a topic not published.
+struct Channels {
+    scene: Option<Channel<SceneUpdate>>,
+    tf: Option<Channel<FrameTransforms>>,
+    trail: Option<Channel<Grid>>,
+    coverage: Option<Channel<Grid>>,
+    readings: Option<Arc<RawChannel>>,
+    fraction: Option<Arc<RawChannel>>,
+    log: Option<Channel<Log>>,
+    events: Arc<RawChannel>,
+}
+
+/// Steps between messages of each periodic topic.
+#[derive(Debug, Clone, Copy)]
+struct Every {
+    poses: u64,
+    grids: u64,
+    scene: u64,
+    readings: u64,
+    fraction: u64,
+}
+
+/// Publishes a run's topics as it goes (see the module docs).
+pub struct Publisher {
+    ch: Channels,
+    every: Every,
+    started: bool,
+    scene_due: bool,
+    robots: Vec<RobotId>,
+    gone: Vec<RobotId>,
+    encode_error: Option<String>,
+}
+
+impl std::fmt::Debug for Publisher {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Publisher")
+            .field("started", &self.started)
+            .finish_non_exhaustive()
+    }
+}
+
+fn json_channel(
+    ctx: &Arc<Context>,
+    topic: &str,
+    schema_name: &str,
+    schema: &'static str,
+) -> anyhow::Result<Arc<RawChannel>> {
+    Ok(ctx
+        .channel_builder(topic)
+        .message_encoding("json")
+        .schema(Schema::new(schema_name, "jsonschema", schema.as_bytes()))
+        .build_raw()?)
+}
+
+impl Publisher {
+    /// The channels of `options`' topics on `ctx`, for a run stepping `dt` seconds.
+    /// [`Recorder::on_begin`] (or [`Self::publish_all`]) logs the state first.
+    pub fn new(ctx: &Arc<Context>, dt: f64, options: &LogOptions) -> anyhow::Result<Self> {
+        let steps = |seconds: f64| ((seconds / dt).round() as u64).max(1);
+        let has = |t| options.has(t);
+        let json = |t: Topic, name, schema| -> anyhow::Result<_> {
+            has(t)
+                .then(|| json_channel(ctx, t.name(), name, schema))
+                .transpose()
+        };
+        let ch = Channels {
+            scene: has(Topic::Scene).then(|| ctx.channel_builder(Topic::Scene.name()).build()),
+            tf: has(Topic::Tf).then(|| ctx.channel_builder(Topic::Tf.name()).build()),
+            trail: has(Topic::Trail).then(|| ctx.channel_builder(Topic::Trail.name()).build()),
+            coverage: has(Topic::Coverage)
+                .then(|| ctx.channel_builder(Topic::Coverage.name()).build()),
+            readings: json(Topic::Readings, "antcov.Readings", topics::READINGS_SCHEMA)?,
+            fraction: json(
+                Topic::Fraction,
+                "antcov.CoveredFraction",
+                topics::FRACTION_SCHEMA,
+            )?,
+            log: has(Topic::Events).then(|| ctx.channel_builder(Topic::Events.name()).build()),
+            events: json_channel(ctx, topics::EVENTS, "antcov.Event", topics::EVENT_SCHEMA)?,
+        };
+        Ok(Self {
+            ch,
+            every: Every {
+                poses: steps(1.0 / options.poses_hz),
+                grids: steps(options.grid_every),
+                scene: steps(options.scene_every),
+                readings: steps(1.0 / CONTROL_HZ),
+                fraction: steps(1.0),
+            },
+            started: false,
+            scene_due: true,
+            robots: Vec::new(),
+            gone: Vec::new(),
+            encode_error: None,
+        })
+    }
+
+    /// Publishes every periodic topic now, whatever its rate: what a file or a viewer
+    /// that starts in the middle of a run needs first.
+    pub fn publish_all(&mut self, sim: &Simulation) {
+        self.started = true;
+        self.periodic(sim, true);
+    }
+
+    /// The first message that could not be encoded, if one could not (it was not logged).
+    pub fn take_encode_error(&mut self) -> Option<String> {
+        self.encode_error.take()
+    }
+
+    fn json(&mut self, ch: &RawChannel, value: &impl serde::Serialize, time: f64) {
+        match serde_json::to_vec(value) {
+            Ok(bytes) => {
+                ch.log_with_meta(&bytes, PartialMetadata::with_log_time(topics::nanos(time)));
+            }
+            Err(e) => {
+                self.encode_error.get_or_insert(e.to_string());
+            }
+        }
+    }
+
+    fn event(&mut self, e: &Event) {
+        let events = Arc::clone(&self.ch.events);
+        if events.has_sinks() {
+            self.json(&events, e, e.time);
+        }
+        if let Some(log) = &self.ch.log
+            && log.has_sinks()
+        {
+            log.log_with_time(&topics::log_line(e), topics::nanos(e.time));
+        }
+        if self.ch.scene.is_some() {
+            match e.kind {
+                EventKind::RobotRemoved { robot } => {
+                    self.gone.push(robot);
+                    self.scene_due = true;
+                }
+                EventKind::RobotAdded { .. } => self.scene_due = true,
+                _ => {}
+            }
+        }
+    }
+
+    fn periodic(&mut self, sim: &Simulation, all: bool) {
+        let s = sim.steps();
+        let t = topics::nanos(sim.time());
+        let due = |every: u64| all || s.is_multiple_of(every);
+        if let Some(ch) = &self.ch.scene
+            && (self.scene_due || due(self.every.scene))
+        {
+            if ch.has_sinks() {
+                ch.log_with_time(&topics::scene(sim, &self.gone), t);
+            }
+            self.gone.clear();
+            self.scene_due = false;
+        }
+        if let Some(ch) = &self.ch.tf
+            && due(self.every.poses)
+            && ch.has_sinks()
+        {
+            ch.log_with_time(&topics::transforms(sim), t);
+        }
+        if due(self.every.grids) {
+            if let Some(ch) = &self.ch.trail
+                && ch.has_sinks()
+            {
+                ch.log_with_time(&topics::trail_grid(sim), t);
+            }
+            if let Some(ch) = &self.ch.coverage
+                && ch.has_sinks()
+            {
+                ch.log_with_time(&topics::coverage_grid(sim), t);
+            }
+        }
+        if let Some(ch) = self.ch.readings.clone()
+            && due(self.every.readings)
+            && ch.has_sinks()
+        {
+            self.robots.clear();
+            self.robots.extend(sim.robot_ids());
+            for i in 0..self.robots.len() {
+                if let Some(m) = topics::readings(sim, self.robots[i]) {
+                    self.json(&ch, &m, sim.time());
+                }
+            }
+        }
+        if let Some(ch) = self.ch.fraction.clone()
+            && due(self.every.fraction)
+            && ch.has_sinks()
+        {
+            let m = topics::FractionMsg {
+                time: sim.time(),
+                fraction: sim.coverage().covered_fraction(),
+                completed: sim.coverage().completed(),
+            };
+            self.json(&ch, &m, sim.time());
+        }
+    }
+}
+
+impl Recorder for Publisher {
+    fn on_begin(&mut self, sim: &Simulation) {
+        self.publish_all(sim);
+    }
+
+    fn on_step(&mut self, sim: &Simulation) {
+        if !self.started {
+            // Started without `on_begin`: the state published first is after one step.
+            self.publish_all(sim);
+            return;
+        }
+        self.periodic(sim, false);
+    }
+
+    fn on_event(&mut self, _sim: &Simulation, event: &Event) {
+        self.event(event);
+    }
+}
