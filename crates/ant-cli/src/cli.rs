@@ -40,6 +40,76 @@ pub enum Command {
     /// Rebuild a logged run from the scenario and commands its MCAP log embeds: check it is
     /// identical (--verify), or write the rebuilt run's log (--log).
     Replay(ReplayArgs),
+    /// Run a world continuously as a server: a live Foxglove view over WebSocket, an
+    /// HTTP/JSON control API (status, commands, pause and step, snapshots, events) and
+    /// continuous MCAP recording. Binds to 127.0.0.1 unless told otherwise.
+    Serve(ServeArgs),
+}
+
+/// `antcov serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// A world file (`worlds/factory-25x25.toml`) or a bundled world's name.
+    pub world: String,
+    /// Number of robots (overrides the world file; extra robots are placed at random).
+    #[arg(long)]
+    pub robots: Option<u32>,
+    /// Controller (default: the world file's run.controller).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// Shared or private trails (default: the world file's run.trails).
+    #[arg(long, value_enum)]
+    pub trails: Option<MarkingsArg>,
+    /// Change a field of the world file before running (as `antcov sim --set`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Setting>,
+    /// Seed (default: the world file's run.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Simulation rate: a multiple of real time (`1` = real time, `10`, `0.5`) or `max`
+    /// (as fast as possible); changeable at run time. Not the robots' own speed factor.
+    #[arg(long, default_value = "1")]
+    pub speed: String,
+    /// Start paused (resume or single-step through the API).
+    #[arg(long)]
+    pub paused: bool,
+    /// Stop after this many simulated seconds (default: run until stopped).
+    #[arg(long, value_name = "SECONDS")]
+    pub until: Option<f64>,
+    /// Address to bind the HTTP API and the WebSocket to. Anything but a loopback address
+    /// needs an access token (--token-file or ANTCOV_TOKEN).
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: String,
+    /// HTTP API port (0: any free port; the one chosen is printed).
+    #[arg(long, default_value_t = 8080)]
+    pub port: u16,
+    /// Foxglove WebSocket port (0: any free port; the one chosen is printed).
+    #[arg(long, default_value_t = 8765)]
+    pub ws_port: u16,
+    /// A file holding the access token that control requests must carry (`Authorization:
+    /// Bearer TOKEN`); the environment variable ANTCOV_TOKEN is read when this is not given.
+    #[arg(long, value_name = "FILE")]
+    pub token_file: Option<PathBuf>,
+    /// Record the run into MCAP files in this directory (created if missing), each
+    /// replayable with `antcov replay --verify`.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
+    /// Start a new recording file when the current one reaches this many MiB.
+    #[arg(long, default_value_t = 1024, value_name = "MIB", requires = "record",
+          value_parser = clap::value_parser!(u64).range(1..=1_048_576))]
+    pub rotate_size: u64,
+    /// Also start a new recording file every this many simulated seconds.
+    #[arg(long, value_name = "SECONDS", requires = "record")]
+    pub rotate_every: Option<f64>,
+    /// Overwrite recording files of an earlier run of the same world and seed.
+    #[arg(long, requires = "record")]
+    pub force: bool,
+    /// Topics to publish and record, comma-separated (as `antcov sim --log-topics`).
+    #[arg(long, value_delimiter = ',')]
+    pub log_topics: Vec<String>,
+    /// Topic rates (as `antcov sim --log-rate`): `poses=HZ`, `grids=SECONDS`, `scene=SECONDS`.
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub log_rate: Vec<String>,
 }
 
 /// `antcov info`.

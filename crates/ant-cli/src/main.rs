@@ -14,6 +14,7 @@ mod error;
 mod experiments;
 mod mcap_log;
 mod progress;
+mod serve;
 
 use std::process::ExitCode;
 

@@ -22,5 +22,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Info(args) => info::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Serve(args) => crate::serve::run(args),
     }
 }

@@ -12,7 +12,7 @@ use ant_sim::patches::PatchCounts;
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::{Recorder, Simulation, StopReason, TrialOutcome, Until};
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
-use ant_sim::world::{self, World};
+use ant_sim::world::{self, Setting, World};
 use anyhow::Context;
 use serde::Serialize;
 
@@ -20,7 +20,7 @@ use super::trace::Tracer;
 use crate::cli::{ControllerArg, LogArgs, MarkingsArg, SimArgs};
 use crate::error::Usage;
 use crate::mcap_log::writer::LogFile;
-use crate::mcap_log::{LogOptions, McapLog, Topic};
+use crate::mcap_log::{LogOptions, McapLog};
 use crate::progress;
 
 /// The `--log` file of the first trial, and its recorder.
@@ -302,49 +302,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
 
 /// The `--log-topics` and `--log-rate` flags as log options, checked.
 fn log_options(args: &LogArgs, dt: f64) -> anyhow::Result<LogOptions> {
-    let mut o = LogOptions::default();
-    if !args.log_topics.is_empty() {
-        o.topics = args
-            .log_topics
-            .iter()
-            .map(|t| {
-                Topic::parse(t.trim()).ok_or_else(|| {
-                    Usage(format!(
-                        "--log-topics {t}: unknown topic: expected some of {}",
-                        Topic::ALL.map(Topic::key).join(", ")
-                    ))
-                })
-            })
-            .collect::<Result<_, _>>()?;
-    }
-    for r in &args.log_rate {
-        let (key, value) = r
-            .split_once('=')
-            .ok_or_else(|| Usage(format!("--log-rate {r}: expected KEY=VALUE")))?;
-        let v: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| Usage(format!("--log-rate {r}: {value} is not a number")))?;
-        let (field, lo, hi) = match key.trim() {
-            "poses" => (&mut o.poses_hz, 1e-3, 1.0 / dt),
-            "grids" => (&mut o.grid_every, dt, 1e6),
-            "scene" => (&mut o.scene_every, dt, 1e6),
-            _ => {
-                return Err(Usage(format!(
-                    "--log-rate {r}: unknown rate {key}: expected poses, grids or scene"
-                ))
-                .into());
-            }
-        };
-        if !(v.is_finite() && v >= lo && v <= hi) {
-            return Err(Usage(format!(
-                "--log-rate {r}: {v} is out of range: expected {lo} to {hi}"
-            ))
-            .into());
-        }
-        *field = v;
-    }
-    Ok(o)
+    LogOptions::from_flags(&args.log_topics, &args.log_rate, dt)
 }
 
 /// Ctrl-C and SIGTERM set [`STOP`]; a second one quits at once.
@@ -382,9 +340,27 @@ fn controller_name(kind: ControllerKind) -> &'static str {
 
 /// The world with the command line's overrides applied.
 fn configure(args: &SimArgs) -> anyhow::Result<World> {
-    let mut world = world::resolve_with(&args.world, &args.set)
-        .with_context(|| "cannot load the world".to_string())?;
-    if let Some(n) = args.robots {
+    configure_world(
+        &args.world,
+        &args.set,
+        args.robots,
+        args.controller,
+        args.trails,
+    )
+}
+
+/// The world `name` with the `--set`, `--robots`, `--controller` and `--trails` flags
+/// applied, checked.
+pub(crate) fn configure_world(
+    name: &str,
+    set: &[Setting],
+    robots: Option<u32>,
+    controller: Option<ControllerArg>,
+    trails: Option<MarkingsArg>,
+) -> anyhow::Result<World> {
+    let mut world =
+        world::resolve_with(name, set).with_context(|| "cannot load the world".to_string())?;
+    if let Some(n) = robots {
         if n == 0 {
             return Err(Usage("--robots 0 is out of range: expected at least 1".into()).into());
         }
@@ -392,11 +368,11 @@ fn configure(args: &SimArgs) -> anyhow::Result<World> {
             .with_robot_count(n)
             .map_err(|e| Usage(format!("--robots {n}: {e}")))?;
     }
-    let controller = args.controller.map(|c| match c {
+    let controller = controller.map(|c| match c {
         ControllerArg::Pebbles => ControllerKind::Pebbles,
         ControllerArg::NoTrails => ControllerKind::NoTrails,
     });
-    let trails = args.trails.map(|t| match t {
+    let trails = trails.map(|t| match t {
         MarkingsArg::Shared => TrailSharing::Shared,
         MarkingsArg::Private => TrailSharing::Private,
     });

@@ -20,7 +20,7 @@ pub mod reader;
 pub mod topics;
 pub mod writer;
 
-pub use topics::{LogOptions, Topic};
+pub use topics::LogOptions;
 pub use writer::McapLog;
 
 /// Metadata record holding the version and the scenario.

@@ -192,6 +192,11 @@ impl LogFile {
         ))
     }
 
+    /// The name the file gets when finished.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
     /// Flushes `writer` to disk and renames the file into place.
     pub fn commit(self, writer: BufWriter<File>) -> anyhow::Result<PathBuf> {
         let file = writer

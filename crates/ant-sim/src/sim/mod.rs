@@ -563,9 +563,10 @@ impl Simulation {
         recorder.on_step(self);
     }
 
-    /// Shows `recorder` the events it has not seen (also those of commands applied
-    /// between steps).
-    fn show_events<R: Recorder>(&mut self, recorder: &mut R) {
+    /// Shows `recorder` the events it has not seen: those of commands applied since the
+    /// last step, which the next step would show first anyway. A server calls it after
+    /// applying commands so its clients see them at once, even while paused.
+    pub fn show_events<R: Recorder>(&mut self, recorder: &mut R) {
         let total = self.events.dropped() + self.events.len() as u64;
         // Events a tiny cap dropped before any recorder saw them are skipped.
         self.shown_events = self.shown_events.max(self.events.dropped());

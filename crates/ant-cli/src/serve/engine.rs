@@ -1,0 +1,501 @@
+//! The simulation thread: it owns the run, steps it at its rate, publishes its topics,
+//! records it, and carries out the requests the HTTP API passes it, between steps. Nothing
+//! a client does can slow it except through requests, which are bounded in number.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use ant_sim::command::{Applied, Command};
+use ant_sim::sim::Simulation;
+use foxglove::Context;
+use serde_json::json;
+use tokio::sync::oneshot;
+
+use super::pace::{Clock, Rate};
+use super::record::Recording;
+use super::snapshot;
+use super::state::{EventLog, Status};
+use crate::mcap_log::publisher::Publisher;
+
+/// Most physics steps one `POST /step` may ask for.
+pub const MAX_STEP_REQUEST: u64 = 100_000;
+
+/// Most commands one `POST /commands` may carry.
+pub const MAX_COMMANDS: usize = 100;
+
+/// Longest the thread steps before it looks at requests again: requests wait at most
+/// about this long, and the status is at most about this old.
+const BATCH: Duration = Duration::from_millis(20);
+
+/// How often the status is refreshed while the run goes on.
+const STATUS_EVERY: Duration = Duration::from_millis(100);
+
+/// Requests taken between two batches of steps, at most.
+const REQUESTS_PER_BATCH: usize = 64;
+
+/// What a client asks the simulation thread for.
+#[derive(Debug)]
+pub enum Request {
+    /// Apply commands in order, stopping at the first refused.
+    Commands(Vec<Command>),
+    /// Pause.
+    Pause,
+    /// Resume at the rate asked for.
+    Resume,
+    /// Take this many steps (paused runs only).
+    Step(u64),
+    /// Change the rate.
+    SetRate(Rate),
+    /// The trail raster as a PNG.
+    TrailPng,
+    /// The run's state: scenario, commands so far, status.
+    State,
+}
+
+/// The answer to a [`Request`].
+#[derive(Debug)]
+pub enum Reply {
+    /// The status after the request.
+    Status(Box<Status>),
+    /// Commands applied: one entry each.
+    Applied(Vec<serde_json::Value>),
+    /// Command `index` was refused (those before it were applied, listed in `applied`).
+    Refused {
+        /// Its index in the request.
+        index: usize,
+        /// Why.
+        error: String,
+        /// The commands applied before it.
+        applied: Vec<serde_json::Value>,
+    },
+    /// The request does not fit the run's state (stepping a running run).
+    Conflict(String),
+    /// A PNG image.
+    Png(Vec<u8>),
+    /// A JSON document.
+    Json(serde_json::Value),
+    /// The request failed on the server's side.
+    Failed(String),
+}
+
+/// A request and where its reply goes.
+#[derive(Debug)]
+pub struct Envelope {
+    /// The request.
+    pub request: Request,
+    /// Where the reply goes.
+    pub reply: oneshot::Sender<Reply>,
+}
+
+/// What the HTTP side reads without asking the simulation thread.
+#[derive(Debug)]
+pub struct Shared {
+    /// The latest status.
+    pub status: Mutex<Status>,
+    /// The recent events.
+    pub events: Mutex<EventLog>,
+    /// Requests refused because the queue to the simulation thread was full.
+    pub busy: AtomicU64,
+}
+
+/// The simulation thread's state (see the module docs).
+pub struct Engine {
+    sim: Simulation,
+    ctx: Arc<Context>,
+    publisher: Publisher,
+    recording: Option<Recording>,
+    shared: Arc<Shared>,
+    requests: Receiver<Envelope>,
+    clock: Clock,
+    paused: bool,
+    pending: u64,
+    waiting: Vec<(u64, oneshot::Sender<Reply>)>,
+    commands: Vec<(u64, Command)>,
+    until: Option<f64>,
+    started: Instant,
+    meter: (Instant, f64),
+    sim_speed: f64,
+    clients: Box<dyn Fn() -> usize + Send>,
+    status_at: Instant,
+}
+
+impl std::fmt::Debug for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Engine")
+            .field("steps", &self.sim.steps())
+            .field("paused", &self.paused)
+            .finish_non_exhaustive()
+    }
+}
+
+/// How an engine is set up.
+pub struct Setup {
+    /// The run, at its start.
+    pub sim: Simulation,
+    /// The context the topics are published on (the WebSocket server's, and the
+    /// recording's).
+    pub ctx: Arc<Context>,
+    /// The topics.
+    pub publisher: Publisher,
+    /// The recording, not started yet.
+    pub recording: Option<Recording>,
+    /// The rate to start at.
+    pub rate: Rate,
+    /// Whether to start paused.
+    pub paused: bool,
+    /// Simulated seconds to stop at.
+    pub until: Option<f64>,
+    /// WebSocket clients connected now.
+    pub clients: Box<dyn Fn() -> usize + Send>,
+}
+
+fn applied_json(step: u64, command: &Command, applied: Applied) -> serde_json::Value {
+    let what = match applied {
+        Applied::Done => json!({"result": "done"}),
+        Applied::RobotAdded(id) => json!({"result": "robot_added", "robot": id.0}),
+        Applied::Scheduled => json!({"result": "scheduled"}),
+        Applied::FaultApplied { skipped } => {
+            json!({"result": if skipped { "skipped" } else { "applied" }})
+        }
+    };
+    let mut v = json!({"step": step, "command": command});
+    if let (Some(v), serde_json::Value::Object(w)) = (v.as_object_mut(), what) {
+        v.extend(w);
+    }
+    v
+}
+
+impl Engine {
+    /// An engine and what its HTTP side shares with it; requests come in on `requests`.
+    pub fn new(setup: Setup, requests: Receiver<Envelope>) -> (Self, Arc<Shared>) {
+        let Setup {
+            mut sim,
+            ctx,
+            publisher,
+            recording,
+            rate,
+            paused,
+            until,
+            clients,
+        } = setup;
+        // The engine keeps its own bounded history; the run's own list stays empty.
+        sim.set_event_cap(Some(1024));
+        let shared = Arc::new(Shared {
+            status: Mutex::new(Status::of(&sim, 0, 0)),
+            events: Mutex::new(EventLog::default()),
+            busy: AtomicU64::new(0),
+        });
+        let now = Instant::now();
+        let engine = Self {
+            clock: Clock::new(rate, sim.dt(), sim.time()),
+            sim,
+            ctx,
+            publisher,
+            recording,
+            shared: Arc::clone(&shared),
+            requests,
+            paused,
+            pending: 0,
+            waiting: Vec::new(),
+            commands: Vec::new(),
+            until,
+            started: now,
+            meter: (now, 0.0),
+            sim_speed: 0.0,
+            clients,
+            status_at: now,
+        };
+        (engine, shared)
+    }
+
+    /// Runs until `stop` is set or the time asked for is reached; says why it stopped.
+    /// The recording is finished either way.
+    pub fn run(&mut self, stop: &AtomicBool) -> anyhow::Result<&'static str> {
+        if let Some(r) = &mut self.recording {
+            r.start(&self.ctx, &self.sim, &self.commands)?;
+        }
+        use ant_sim::sim::Recorder as _;
+        self.publisher.on_begin(&self.sim);
+        self.refresh_status();
+        let reason = loop {
+            if stop.load(Ordering::SeqCst) {
+                break "interrupted";
+            }
+            if self.remaining() == 0 {
+                break "time";
+            }
+            let (due, wait) = self.due();
+            if due == 0
+                && let Some(env) = self.wait_for_request(wait)
+            {
+                self.handle(env);
+            }
+            for _ in 0..REQUESTS_PER_BATCH {
+                match self.requests.try_recv() {
+                    Ok(env) => self.handle(env),
+                    Err(_) => break,
+                }
+            }
+            let (due, _) = self.due();
+            let taken = self.take_steps(due.min(self.remaining()));
+            self.after_steps(taken)?;
+        };
+        self.close(reason)?;
+        Ok(reason)
+    }
+
+    /// The run, for the final report.
+    pub fn sim(&self) -> &Simulation {
+        &self.sim
+    }
+
+    /// Files the recording finished.
+    pub fn recorded(&self) -> Vec<std::path::PathBuf> {
+        self.recording
+            .as_ref()
+            .map(|r| r.finished().to_vec())
+            .unwrap_or_default()
+    }
+
+    /// The WebSocket client count it reads, handed back (the engine reports none after).
+    pub fn take_clients(&mut self) -> Box<dyn Fn() -> usize + Send> {
+        std::mem::replace(&mut self.clients, Box::new(|| 0))
+    }
+
+    /// Wall-clock seconds since the engine was made.
+    pub fn wall_seconds(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    /// The next request, waiting for it at most `wait`.
+    fn wait_for_request(&self, wait: Duration) -> Option<Envelope> {
+        match self.requests.recv_timeout(wait) {
+            Ok(env) => Some(env),
+            Err(RecvTimeoutError::Timeout) => None,
+            Err(RecvTimeoutError::Disconnected) => {
+                // No HTTP side any more: wait all the same, to keep the rate.
+                std::thread::sleep(wait);
+                None
+            }
+        }
+    }
+
+    /// Steps left before `--until` (`u64::MAX` without it).
+    fn remaining(&self) -> u64 {
+        match self.until {
+            None => u64::MAX,
+            Some(u) => {
+                let left = (u - self.sim.time()) / self.sim.dt();
+                if left <= 1e-6 {
+                    0
+                } else {
+                    left.ceil() as u64
+                }
+            }
+        }
+    }
+
+    /// Steps due now, and how long to wait if none is.
+    fn due(&mut self) -> (u64, Duration) {
+        if self.paused {
+            let wait = if self.pending > 0 {
+                Duration::ZERO
+            } else {
+                STATUS_EVERY
+            };
+            (self.pending, wait)
+        } else {
+            self.clock.due(self.sim.time())
+        }
+    }
+
+    /// Takes up to `n` steps, for at most about [`BATCH`] of wall time.
+    fn take_steps(&mut self, n: u64) -> u64 {
+        let begun = Instant::now();
+        let mut taken = 0;
+        while taken < n {
+            self.sim.step_with(&mut self.publisher);
+            taken += 1;
+            if taken % 16 == 0 && begun.elapsed() >= BATCH {
+                break;
+            }
+        }
+        if self.paused {
+            self.pending -= taken.min(self.pending);
+        }
+        taken
+    }
+
+    fn after_steps(&mut self, taken: u64) -> anyhow::Result<()> {
+        self.collect_events();
+        if taken > 0
+            && let Some(r) = &mut self.recording
+            && r.is_due(&self.sim)
+        {
+            r.finish(&self.sim, "rotated")?;
+            r.start(&self.ctx, &self.sim, &self.commands)?;
+            self.publisher.publish_all(&self.sim);
+        }
+        if !self.waiting.is_empty() {
+            let now = self.sim.steps();
+            let (done, waiting): (Vec<_>, Vec<_>) =
+                self.waiting.drain(..).partition(|(at, _)| *at <= now);
+            self.waiting = waiting;
+            if !done.is_empty() {
+                self.refresh_status();
+                for (_, reply) in done {
+                    let _ = reply.send(Reply::Status(Box::new(self.status())));
+                }
+            }
+        }
+        if self.status_at.elapsed() >= STATUS_EVERY {
+            self.refresh_status();
+        }
+        Ok(())
+    }
+
+    fn collect_events(&mut self) {
+        let events = self.sim.drain_events();
+        if events.is_empty() {
+            return;
+        }
+        if let Ok(mut log) = self.shared.events.lock() {
+            for e in events {
+                log.push(e);
+            }
+        }
+    }
+
+    fn status(&self) -> Status {
+        self.shared
+            .status
+            .lock()
+            .map(|s| s.clone())
+            .unwrap_or_else(|e| e.into_inner().clone())
+    }
+
+    fn refresh_status(&mut self) {
+        let now = Instant::now();
+        let (at, time) = self.meter;
+        let span = now.duration_since(at).as_secs_f64();
+        if span >= 1.0 {
+            self.sim_speed = (self.sim.time() - time) / span;
+            self.meter = (now, self.sim.time());
+        }
+        let (stuck, total) = self
+            .shared
+            .events
+            .lock()
+            .map(|l| (l.stuck(), l.total()))
+            .unwrap_or((0, 0));
+        let mut s = Status::of(&self.sim, stuck, total);
+        s.paused = self.paused;
+        s.rate = self.clock.rate();
+        s.sim_speed = if self.paused { 0.0 } else { self.sim_speed };
+        s.clients = (self.clients)();
+        s.busy_refusals = self.shared.busy.load(Ordering::Relaxed);
+        s.recording = self.recording.as_ref().and_then(Recording::status);
+        s.wall_seconds = self.started.elapsed().as_secs_f64();
+        if let Ok(mut status) = self.shared.status.lock() {
+            *status = s;
+        }
+        self.status_at = now;
+    }
+
+    fn handle(&mut self, env: Envelope) {
+        let reply = match env.request {
+            Request::Commands(commands) => self.apply(commands),
+            Request::Pause => {
+                self.paused = true;
+                self.pending = 0;
+                self.status_reply()
+            }
+            Request::Resume => {
+                self.paused = false;
+                self.clock.restart(self.clock.rate(), self.sim.time());
+                self.status_reply()
+            }
+            Request::Step(n) => {
+                if !self.paused {
+                    Reply::Conflict("the run is not paused: POST /pause first".into())
+                } else {
+                    self.pending += n;
+                    self.waiting
+                        .push((self.sim.steps() + self.pending, env.reply));
+                    return;
+                }
+            }
+            Request::SetRate(rate) => {
+                self.clock.restart(rate, self.sim.time());
+                self.status_reply()
+            }
+            Request::TrailPng => match snapshot::trail_png(&self.sim) {
+                Ok(png) => Reply::Png(png),
+                Err(e) => Reply::Failed(format!("cannot draw the trail: {e}")),
+            },
+            Request::State => self.state(),
+        };
+        let _ = env.reply.send(reply);
+    }
+
+    fn status_reply(&mut self) -> Reply {
+        self.refresh_status();
+        Reply::Status(Box::new(self.status()))
+    }
+
+    fn apply(&mut self, commands: Vec<Command>) -> Reply {
+        let mut applied = Vec::with_capacity(commands.len());
+        let mut refused = None;
+        for (index, c) in commands.into_iter().enumerate() {
+            let step = self.sim.steps();
+            match self.sim.apply(c.clone()) {
+                Ok(a) => {
+                    applied.push(applied_json(step, &c, a));
+                    self.commands.push((step, c));
+                }
+                Err(e) => {
+                    refused = Some((index, e.to_string()));
+                    break;
+                }
+            }
+        }
+        // Clients see the commands' events now, even while paused.
+        self.sim.show_events(&mut self.publisher);
+        self.collect_events();
+        self.refresh_status();
+        match refused {
+            None => Reply::Applied(applied),
+            Some((index, error)) => Reply::Refused {
+                index,
+                error,
+                applied,
+            },
+        }
+    }
+
+    fn state(&mut self) -> Reply {
+        self.refresh_status();
+        let scenario = match self.sim.scenario().to_json() {
+            Ok(s) => serde_json::from_str::<serde_json::Value>(&s).unwrap_or_default(),
+            Err(e) => return Reply::Failed(format!("cannot write the scenario: {e}")),
+        };
+        Reply::Json(json!({
+            "antcov": env!("CARGO_PKG_VERSION"),
+            "scenario": scenario,
+            "commands": self.commands,
+            "status": self.status(),
+        }))
+    }
+
+    fn close(&mut self, reason: &str) -> anyhow::Result<()> {
+        self.sim.show_events(&mut self.publisher);
+        self.collect_events();
+        if let Some(r) = &mut self.recording {
+            r.finish(&self.sim, reason)?;
+        }
+        self.refresh_status();
+        Ok(())
+    }
+}

@@ -1,0 +1,245 @@
+//! `antcov serve WORLD`: a run that goes on until stopped, watched live in Foxglove over
+//! its WebSocket, steered through an HTTP/JSON API and recorded as MCAP files.
+//!
+//! Threads: the simulation runs on the main thread ([`engine`]); a small tokio runtime
+//! serves the Foxglove WebSocket (the SDK's server, a second sink of the same context
+//! the recording writes from) and the HTTP API ([`http`], axum). The two sides meet in a
+//! bounded request queue and a shared status; a slow client loses messages (the SDK
+//! drops its oldest) but never holds the simulation up.
+//!
+//! - [`pace`]: the simulation rate and its clock.
+//! - [`engine`]: the simulation thread and the requests it takes.
+//! - [`http`]: the API's routes, access token and errors.
+//! - [`record`]: the rotating recording.
+//! - [`snapshot`]: the trail picture.
+//! - [`state`]: the status and the event history.
+
+pub mod engine;
+pub mod http;
+pub mod pace;
+pub mod record;
+pub mod snapshot;
+pub mod state;
+
+use std::io::Write as _;
+use std::net::IpAddr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::Simulation;
+use anyhow::Context as _;
+use foxglove::{Context, WebSocketServer};
+
+use self::engine::{Engine, Setup};
+use self::pace::Rate;
+use self::record::Recording;
+use crate::cli::ServeArgs;
+use crate::error::Usage;
+use crate::mcap_log::LogOptions;
+use crate::mcap_log::publisher::Publisher;
+
+/// Requests queued for the simulation thread at most; more get 503 until it catches up.
+const QUEUE: usize = 64;
+
+/// Shortest access token accepted, characters.
+const MIN_TOKEN: usize = 16;
+
+/// Messages the WebSocket server queues per client before it drops the oldest: a few
+/// seconds of every topic at the default rates.
+const CLIENT_BACKLOG: usize = 1024;
+
+/// Set by Ctrl-C or SIGTERM: the server stops, finishing its recording.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// The access token: from `--token-file`, or from `ANTCOV_TOKEN`.
+fn token(args: &ServeArgs) -> anyhow::Result<Option<String>> {
+    let (token, from) = match &args.token_file {
+        Some(path) => (
+            std::fs::read_to_string(path)
+                .with_context(|| format!("--token-file {}: cannot read it", path.display()))?,
+            format!("--token-file {}", path.display()),
+        ),
+        None => match std::env::var("ANTCOV_TOKEN") {
+            Ok(t) => (t, "ANTCOV_TOKEN".to_owned()),
+            Err(_) => return Ok(None),
+        },
+    };
+    let token = token.trim().to_owned();
+    if token.len() < MIN_TOKEN || !token.chars().all(|c| c.is_ascii_graphic()) {
+        return Err(Usage(format!(
+            "{from}: the token must be at least {MIN_TOKEN} printable characters without spaces"
+        ))
+        .into());
+    }
+    Ok(Some(token))
+}
+
+/// Runs `antcov serve`.
+pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+    let world = crate::commands::sim::configure_world(
+        &args.world,
+        &args.set,
+        args.robots,
+        args.controller,
+        args.trails,
+    )?;
+    let rate = Rate::parse(&args.speed).map_err(|e| Usage(format!("--speed {e}")))?;
+    if let Some(u) = args.until
+        && !(u.is_finite() && u > 0.0)
+    {
+        return Err(Usage(format!(
+            "--until {u} is out of range: expected a positive number of seconds"
+        ))
+        .into());
+    }
+    let bind: IpAddr = args.bind.parse().map_err(|_| {
+        Usage(format!(
+            "--bind {}: not an IP address (127.0.0.1, ::1, 0.0.0.0, ...)",
+            args.bind
+        ))
+    })?;
+    let token = token(&args)?;
+    if !bind.is_loopback() && token.is_none() {
+        return Err(Usage(format!(
+            "--bind {bind}: not a loopback address: set an access token (--token-file FILE or \
+             ANTCOV_TOKEN) so that only you can control the run"
+        ))
+        .into());
+    }
+    let seed = args.seed.unwrap_or(world.spec().run.seed);
+    let scenario = Scenario::new(world, seed, 0);
+    let dt = scenario.world().spec().run.dt;
+    let options = LogOptions::from_flags(&args.log_topics, &args.log_rate, dt)?;
+    let sim = Simulation::new(&scenario)
+        .map_err(|e| Usage(format!("{}: {e}", scenario.world().origin())))?;
+    let name = scenario.world().spec().name.clone();
+    let recording = match &args.record {
+        Some(dir) => Some(Recording::new(
+            dir,
+            &format!("{name}-seed{seed}"),
+            args.rotate_size * 1024 * 1024,
+            args.rotate_every,
+            &scenario,
+            &options,
+            args.force,
+        )?),
+        None => None,
+    };
+
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .thread_name("antcov-serve")
+        .build()
+        .context("cannot start the server's runtime")?;
+    let ctx = Context::new();
+    let ws = runtime
+        .block_on(
+            WebSocketServer::new()
+                .name(format!("antcov {name}"))
+                .bind(bind.to_string(), args.ws_port)
+                .message_backlog_size(CLIENT_BACKLOG)
+                .context(&ctx)
+                .start(),
+        )
+        .with_context(|| format!("--ws-port {}: cannot listen on {bind}", args.ws_port))?;
+    let ws = Arc::new(ws);
+    let listener = runtime
+        .block_on(tokio::net::TcpListener::bind((bind, args.port)))
+        .with_context(|| format!("--port {}: cannot listen on {bind}", args.port))?;
+    let http_addr = listener.local_addr()?;
+
+    let publisher = Publisher::new(&ctx, dt, &options)?;
+    let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE);
+    let clients = {
+        let ws = Arc::clone(&ws);
+        Box::new(move || ws.client_count())
+    };
+    let (mut engine, shared) = Engine::new(
+        Setup {
+            sim,
+            ctx: Arc::clone(&ctx),
+            publisher,
+            recording,
+            rate,
+            paused: args.paused,
+            until: args.until,
+            clients,
+        },
+        rx,
+    );
+    let api = http::Api {
+        shared,
+        requests: tx,
+        token: token.map(Arc::from),
+    };
+    let (quit, quit_rx) = tokio::sync::oneshot::channel::<()>();
+    let server = runtime.spawn(async move {
+        axum::serve(listener, http::router(api))
+            .with_graceful_shutdown(async {
+                let _ = quit_rx.await;
+            })
+            .await
+    });
+
+    install_stop();
+    println!(
+        "antcov serve: {name}, {} robots, seed {seed}, rate {}",
+        engine.sim().robot_ids().count(),
+        serde_json::to_string(&rate).unwrap_or_default()
+    );
+    println!("listening http=http://{http_addr} ws=ws://{bind}:{}", ws.port());
+    let _ = std::io::stdout().flush();
+
+    let outcome = engine.run(&STOP);
+    let _ = quit.send(());
+    let _ = runtime.block_on(async {
+        tokio::time::timeout(std::time::Duration::from_secs(5), server).await
+    });
+    drop(engine_clients(&mut engine));
+    if let Ok(ws) = Arc::try_unwrap(ws) {
+        runtime.block_on(async { ws.stop().wait().await });
+    }
+    runtime.shutdown_timeout(std::time::Duration::from_secs(2));
+    let reason = outcome?;
+    let sim = engine.sim();
+    let times: Vec<String> = sim
+        .coverage()
+        .cover_times()
+        .iter()
+        .map(|t| format!("{t:.1}"))
+        .collect();
+    println!(
+        "antcov serve: stopped ({reason}) at {:.1} simulated s ({} steps) after {:.1} wall s; \
+         {} coverages [{}] s; covered {:.1} % of coverage {}",
+        sim.time(),
+        sim.steps(),
+        engine.wall_seconds(),
+        sim.coverage().completed(),
+        times.join(", "),
+        100.0 * sim.coverage().covered_fraction(),
+        sim.coverage().completed() + 1,
+    );
+    for f in engine.recorded() {
+        println!("recorded {}", f.display());
+    }
+    Ok(())
+}
+
+/// Drops the engine's hold on the WebSocket handle, so the server can be stopped.
+fn engine_clients(engine: &mut Engine) -> Box<dyn Fn() -> usize + Send> {
+    engine.take_clients()
+}
+
+/// Ctrl-C and SIGTERM set [`STOP`]; a second one quits at once.
+fn install_stop() {
+    let installed = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    if let Err(e) = installed {
+        eprintln!("antcov: Ctrl-C will not stop cleanly: {e}");
+    }
+}

@@ -1,0 +1,212 @@
+//! The server's continuous recording: MCAP files in a directory, one after another, each
+//! replayable on its own. A new file starts when the current one reaches its size limit
+//! or has covered its span of simulated time; it records where in the run it starts and
+//! the commands taken before, so `antcov replay --verify` can rebuild it.
+
+use std::fs::File;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use ant_sim::command::Command;
+use ant_sim::scenario::Scenario;
+use ant_sim::sim::Simulation;
+use anyhow::Context as _;
+use foxglove::{Context, McapWriterHandle};
+
+use super::state::RecordingStatus;
+use crate::error::Usage;
+use crate::mcap_log::LogOptions;
+use crate::mcap_log::writer::{LogFile, Start, finish_file, start_file};
+
+/// A writer that counts the bytes through it, where its owner can read them.
+#[derive(Debug)]
+pub struct Counting<W> {
+    inner: W,
+    bytes: Arc<AtomicU64>,
+}
+
+impl<W: Write> Write for Counting<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.bytes.fetch_add(n as u64, Ordering::Relaxed);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+impl<W: Write + Seek> Seek for Counting<W> {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+type Writer = Counting<BufWriter<File>>;
+
+/// The file being written.
+struct Open {
+    file: LogFile,
+    handle: McapWriterHandle<Writer>,
+    bytes: Arc<AtomicU64>,
+    started: f64,
+}
+
+/// The recording of a served run (see the module docs).
+pub struct Recording {
+    dir: PathBuf,
+    stem: String,
+    next: u32,
+    open: Option<Open>,
+    finished: Vec<PathBuf>,
+    max_bytes: u64,
+    every: Option<f64>,
+    scenario: Scenario,
+    options: LogOptions,
+    force: bool,
+}
+
+impl std::fmt::Debug for Recording {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recording")
+            .field("dir", &self.dir)
+            .field("next", &self.next)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Recording {
+    /// A recording into `dir` (created if missing) of files named `STEM-NNN.mcap`, each up
+    /// to `max_bytes` and `every` simulated seconds. Refuses, before anything runs, a
+    /// directory that cannot be written and (unless `force`) one holding files of an
+    /// earlier recording with the same stem.
+    pub fn new(
+        dir: &Path,
+        stem: &str,
+        max_bytes: u64,
+        every: Option<f64>,
+        scenario: &Scenario,
+        options: &LogOptions,
+        force: bool,
+    ) -> anyhow::Result<Self> {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--record {}: cannot create the directory", dir.display()))?;
+        if !force {
+            let earlier = std::fs::read_dir(dir)
+                .with_context(|| format!("--record {}: cannot read the directory", dir.display()))?
+                .filter_map(Result::ok)
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .find(|n| n.starts_with(&format!("{stem}-")) && n.ends_with(".mcap"));
+            if let Some(name) = earlier {
+                return Err(Usage(format!(
+                    "--record {}: {name} is from an earlier recording of this world and seed: \
+                     pass --force to overwrite, or record elsewhere",
+                    dir.display()
+                ))
+                .into());
+            }
+        }
+        if let Some(e) = every
+            && !(e.is_finite() && e > 0.0)
+        {
+            return Err(Usage(format!(
+                "--rotate-every {e} is out of range: expected a positive number of seconds"
+            ))
+            .into());
+        }
+        Ok(Self {
+            dir: dir.to_owned(),
+            stem: stem.to_owned(),
+            next: 0,
+            open: None,
+            finished: Vec::new(),
+            max_bytes,
+            every,
+            scenario: scenario.clone(),
+            options: options.clone(),
+            force,
+        })
+    }
+
+    fn path(&self, index: u32) -> PathBuf {
+        self.dir.join(format!("{}-{index:03}.mcap", self.stem))
+    }
+
+    /// Starts the next file on `ctx` at `sim`'s step; `commands` are those taken so far.
+    /// The caller publishes the full state next, so the file opens with it.
+    pub fn start(
+        &mut self,
+        ctx: &Arc<Context>,
+        sim: &Simulation,
+        commands: &[(u64, Command)],
+    ) -> anyhow::Result<()> {
+        let path = self.path(self.next);
+        let (file, writer) = LogFile::create(&path, self.force)?;
+        let start = (sim.steps() > 0).then(|| Start {
+            step: sim.steps(),
+            commands: commands.to_vec(),
+        });
+        let bytes = Arc::new(AtomicU64::new(0));
+        let writer = Counting {
+            inner: writer,
+            bytes: Arc::clone(&bytes),
+        };
+        let handle = start_file(ctx, writer, &self.scenario, &self.options, start.as_ref())?;
+        self.next += 1;
+        self.open = Some(Open {
+            file,
+            handle,
+            bytes,
+            started: sim.time(),
+        });
+        Ok(())
+    }
+
+    /// Whether the current file is full: at its size limit or its span of time.
+    pub fn is_due(&self, sim: &Simulation) -> bool {
+        self.open.as_ref().is_some_and(|o| {
+            self.bytes() >= self.max_bytes
+                || self.every.is_some_and(|e| sim.time() - o.started >= e)
+        })
+    }
+
+    /// Finishes the current file (`reason`: why, for its end record) and renames it into
+    /// place; its final name comes back.
+    pub fn finish(&mut self, sim: &Simulation, reason: &str) -> anyhow::Result<Option<PathBuf>> {
+        let Some(open) = self.open.take() else {
+            return Ok(None);
+        };
+        let writer = finish_file(open.handle, sim, reason)?;
+        let path = open.file.commit(writer.inner)?;
+        self.finished.push(path.clone());
+        Ok(Some(path))
+    }
+
+    /// Bytes written to the current file so far (buffered ones included).
+    pub fn bytes(&self) -> u64 {
+        self.open
+            .as_ref()
+            .map_or(0, |o| o.bytes.load(Ordering::Relaxed))
+    }
+
+    /// Files finished so far.
+    pub fn finished(&self) -> &[PathBuf] {
+        &self.finished
+    }
+
+    /// What `GET /status` shows.
+    pub fn status(&self) -> Option<RecordingStatus> {
+        Some(RecordingStatus {
+            file: self.open.as_ref()?.file.path().display().to_string(),
+            bytes: self.bytes(),
+            finished: self
+                .finished
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect(),
+        })
+    }
+}
