@@ -40,7 +40,7 @@ mod tests {
     use ant_sim::world::schema::{EraseOver, FaultSpec, TriggerSpec};
 
     use super::reader::LogContents;
-    use super::topics::{EVENTS, ReadingsMsg};
+    use super::topics::{EVENTS, ReadingsMsg, Topic};
     use super::*;
 
     fn scenario() -> Scenario {

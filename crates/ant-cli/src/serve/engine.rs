@@ -282,19 +282,18 @@ impl Engine {
         }
     }
 
-    /// Steps left before `--until` (`u64::MAX` without it).
+    /// Steps left before `--until` or the next rotation by time, whichever is first
+    /// (`u64::MAX` without either).
     fn remaining(&self) -> u64 {
-        match self.until {
-            None => u64::MAX,
-            Some(u) => {
-                let left = (u - self.sim.time()) / self.sim.dt();
-                if left <= 1e-6 {
-                    0
-                } else {
-                    left.ceil() as u64
-                }
-            }
-        }
+        let until = self.until.map_or(u64::MAX, |u| {
+            let last = (u / self.sim.dt()).round() as u64;
+            last.saturating_sub(self.sim.steps())
+        });
+        let rotation = self
+            .recording
+            .as_ref()
+            .map_or(u64::MAX, |r| r.steps_to_rotation(&self.sim));
+        until.min(rotation.max(1))
     }
 
     /// Steps due now, and how long to wait if none is.

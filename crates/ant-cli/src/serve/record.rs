@@ -167,10 +167,20 @@ impl Recording {
 
     /// Whether the current file is full: at its size limit or its span of time.
     pub fn is_due(&self, sim: &Simulation) -> bool {
-        self.open.as_ref().is_some_and(|o| {
-            self.bytes() >= self.max_bytes
-                || self.every.is_some_and(|e| sim.time() - o.started >= e)
-        })
+        self.open.is_some()
+            && (self.bytes() >= self.max_bytes || self.steps_to_rotation(sim) == 0)
+    }
+
+    /// Steps until the current file has covered its span of simulated time (`u64::MAX`
+    /// without one), so the file ends on that step.
+    pub fn steps_to_rotation(&self, sim: &Simulation) -> u64 {
+        match (&self.open, self.every) {
+            (Some(o), Some(every)) => {
+                let end = ((o.started + every) / sim.dt()).round() as u64;
+                end.saturating_sub(sim.steps())
+            }
+            _ => u64::MAX,
+        }
     }
 
     /// Finishes the current file (`reason`: why, for its end record) and renames it into

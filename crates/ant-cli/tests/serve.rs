@@ -1,0 +1,545 @@
+//! `antcov serve` as a real process on ephemeral loopback ports: the HTTP API, the
+//! access token, the Foxglove WebSocket stream, signals and the recording it leaves.
+//! Every wait is bounded by a deadline.
+
+use std::io::{BufRead, BufReader, Read};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use foxglove::Decode as _;
+use foxglove::messages::FrameTransforms;
+use serde_json::{Value, json};
+
+/// A running server, killed if the test ends without stopping it.
+struct Server {
+    child: Child,
+    http: String,
+    ws: String,
+    stdout: BufReader<std::process::ChildStdout>,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Starts `antcov serve` with `args` (ports are chosen by the system) and waits for the
+/// line that says where it listens.
+fn serve(args: &[&str], envs: &[(&str, &str)]) -> Server {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .arg("serve")
+        .args(args)
+        .args(["--port", "0", "--ws-port", "0"])
+        .env_remove("ANTCOV_TOKEN")
+        .envs(envs.iter().copied())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("antcov serve starts");
+    let mut stdout = BufReader::new(child.stdout.take().expect("stdout"));
+    let mut line = String::new();
+    for _ in 0..10 {
+        line.clear();
+        assert!(stdout.read_line(&mut line).expect("a line") > 0, "the server exited");
+        if line.starts_with("listening") {
+            break;
+        }
+    }
+    let field = |key: &str| {
+        line.split_whitespace()
+            .find_map(|w| w.strip_prefix(key))
+            .unwrap_or_else(|| panic!("no {key} in {line:?}"))
+            .to_owned()
+    };
+    Server {
+        http: field("http="),
+        ws: field("ws="),
+        child,
+        stdout,
+    }
+}
+
+fn agent() -> ureq::Agent {
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .timeout_global(Some(Duration::from_secs(60)))
+        .build()
+        .into()
+}
+
+/// The status code and JSON body of a request (`body` = `None`: a GET).
+fn call(server: &Server, path: &str, body: Option<&str>, token: Option<&str>) -> (u16, Value) {
+    let url = format!("{}{path}", server.http);
+    let a = agent();
+    let mut response = match body {
+        None => {
+            let mut r = a.get(&url);
+            if let Some(t) = token {
+                r = r.header("Authorization", &format!("Bearer {t}"));
+            }
+            r.call()
+        }
+        Some(b) => {
+            let mut r = a.post(&url).header("Content-Type", "application/json");
+            if let Some(t) = token {
+                r = r.header("Authorization", &format!("Bearer {t}"));
+            }
+            r.send(b)
+        }
+    }
+    .expect("the server answers");
+    let status = response.status().as_u16();
+    let text = response
+        .body_mut()
+        .read_to_string()
+        .expect("a readable body");
+    (
+        status,
+        serde_json::from_str(&text).unwrap_or(Value::String(text)),
+    )
+}
+
+fn get(server: &Server, path: &str) -> Value {
+    let (code, body) = call(server, path, None, None);
+    assert_eq!(code, 200, "GET {path}: {body}");
+    body
+}
+
+fn post(server: &Server, path: &str, body: &str) -> Value {
+    let (code, v) = call(server, path, Some(body), None);
+    assert_eq!(code, 200, "POST {path} {body}: {v}");
+    v
+}
+
+/// The status code and error of a request that must be refused.
+fn refused(server: &Server, path: &str, body: Option<&str>) -> (u16, String) {
+    let (code, v) = call(server, path, body, None);
+    assert!((400..500).contains(&code), "{path} {body:?}: {code} {v}");
+    (code, v["error"].as_str().unwrap_or_default().to_owned())
+}
+
+fn pose(status: &Value, robot: u64) -> (f64, f64) {
+    let r = status["robots"]
+        .as_array()
+        .expect("robots")
+        .iter()
+        .find(|r| r["id"] == robot)
+        .expect("the robot");
+    (r["x"].as_f64().unwrap(), r["y"].as_f64().unwrap())
+}
+
+fn kidnap(robot: u32, distance: f64) -> String {
+    json!({"command": "inject_fault",
+           "fault": {"kind": "kidnap", "robot": robot, "distance": distance}})
+    .to_string()
+}
+
+#[test]
+fn the_api_reports_applies_commands_and_refuses_bad_requests() {
+    let server = serve(&["arena-2x2.5", "--robots", "2", "--paused"], &[]);
+    let health = get(&server, "/health");
+    assert_eq!(health["ok"], true);
+    let before = get(&server, "/status");
+    assert_eq!(before["paused"], true);
+    assert_eq!(before["robots"].as_array().unwrap().len(), 2);
+
+    // A kidnap moves the robot by its distance, and the status shows it at once.
+    let applied = post(&server, "/commands", &kidnap(0, 0.5));
+    assert_eq!(applied["applied"][0]["result"], "applied", "{applied}");
+    let after = get(&server, "/status");
+    let ((x0, y0), (x1, y1)) = (pose(&before, 0), pose(&after, 0));
+    let moved = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt();
+    assert!((moved - 0.5).abs() < 1e-6, "moved {moved} m");
+
+    // Single steps while paused.
+    let stepped = post(&server, "/step", r#"{"steps": 30}"#);
+    assert_eq!(stepped["steps"], 30);
+
+    // Bad requests are refused with the field and range, and the server goes on.
+    let (code, e) = refused(&server, "/commands", Some("{not json"));
+    assert_eq!(code, 400);
+    assert!(e.contains("not JSON"), "{e}");
+    let (code, e) = refused(&server, "/commands", Some(r#"{"command": "teleport"}"#));
+    assert_eq!(code, 400);
+    assert!(e.contains("unknown variant `teleport`"), "{e}");
+    let (code, e) = refused(&server, "/commands", Some(&kidnap(0, 1e9)));
+    assert_eq!(code, 422);
+    assert!(e.contains("distance"), "{e}");
+    let (code, e) = refused(
+        &server,
+        "/commands",
+        Some(r#"{"command": "remove_robot", "robot": 99}"#),
+    );
+    assert_eq!(code, 422);
+    assert!(e.contains("robot = 99") && e.contains("0, 1"), "{e}");
+    let (code, e) = refused(
+        &server,
+        "/commands",
+        Some(r#"{"command": "set_speed_factor", "factor": -1}"#),
+    );
+    assert_eq!(code, 422);
+    assert!(e.contains("factor"), "{e}");
+    let big = format!("[{}]", vec![kidnap(0, 0.1); 2000].join(","));
+    assert_eq!(refused(&server, "/commands", Some(&big)).0, 413);
+    let many = format!("[{}]", vec![kidnap(0, 0.1); 101].join(","));
+    let (code, e) = refused(&server, "/commands", Some(&many));
+    assert_eq!(code, 400);
+    assert!(e.contains("1 to 100"), "{e}");
+    let (_, e) = refused(&server, "/step", Some(r#"{"steps": 0}"#));
+    assert!(e.contains("1 to 100000"), "{e}");
+    let (_, e) = refused(&server, "/step", Some(r#"{"stepz": 3}"#));
+    assert!(e.contains("stepz"), "{e}");
+    let (_, e) = refused(&server, "/speed", Some(r#"{"rate": 0}"#));
+    assert!(e.contains("0.001 to 100000"), "{e}");
+    let (_, e) = refused(&server, "/events?limit=0", None);
+    assert!(e.contains("1 to 1000"), "{e}");
+    let (_, e) = refused(&server, "/events?since=soon", None);
+    assert!(e.contains("since"), "{e}");
+    assert_eq!(refused(&server, "/nowhere", None).0, 404);
+    assert_eq!(call(&server, "/commands", None, None).0, 405);
+    // Only the kidnap was applied: the refused ones left nothing behind.
+    let events = get(&server, "/events?since=0&limit=1000");
+    let commands = events["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == "command")
+        .count();
+    assert_eq!(commands, 1, "{events}");
+    let later = get(&server, &format!("/events?since={}", events["next"]));
+    assert_eq!(later["events"].as_array().unwrap().len(), 0);
+
+    // Running again: stepping is refused, the rate can change.
+    post(&server, "/resume", "");
+    let (code, _) = refused(&server, "/step", Some(r#"{"steps": 1}"#));
+    assert_eq!(code, 409);
+    let fast = post(&server, "/speed", r#"{"rate": "max"}"#);
+    assert_eq!(fast["rate"], "max");
+
+    // Snapshots.
+    let url = format!("{}/snapshot/trail.png", server.http);
+    let mut png = Vec::new();
+    agent()
+        .get(&url)
+        .call()
+        .expect("a picture")
+        .body_mut()
+        .as_reader()
+        .read_to_end(&mut png)
+        .unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let state = get(&server, "/snapshot/state.json");
+    assert_eq!(state["scenario"]["schema"], 1);
+    assert_eq!(state["commands"].as_array().unwrap().len(), 1);
+    assert_eq!(get(&server, "/health")["ok"], true);
+}
+
+#[test]
+fn a_token_guards_control_and_an_open_bind_needs_one() {
+    let token = "a-token-of-twenty-chars";
+    let server = serve(
+        &["arena-2x2.5", "--paused"],
+        &[("ANTCOV_TOKEN", token)],
+    );
+    // The status stays open; control and the other reads need the token.
+    assert_eq!(call(&server, "/status", None, None).0, 200);
+    assert_eq!(call(&server, "/health", None, None).0, 200);
+    for (path, body) in [
+        ("/commands", Some(kidnap(0, 0.2))),
+        ("/pause", Some(String::new())),
+        ("/snapshot/state.json", None),
+        ("/events", None),
+    ] {
+        let (code, v) = call(&server, path, body.as_deref(), None);
+        assert_eq!(code, 401, "{path}: {v}");
+        let (code, _) = call(&server, path, body.as_deref(), Some("a-wrong-token-of-twenty"));
+        assert_eq!(code, 401, "{path} with a wrong token");
+        let (code, v) = call(&server, path, body.as_deref(), Some(token));
+        assert_eq!(code, 200, "{path} with the token: {v}");
+    }
+    drop(server);
+
+    // Any address but loopback is refused without a token, before anything listens.
+    let out = Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .args(["serve", "arena-2x2.5", "--bind", "0.0.0.0", "--port", "0"])
+        .env_remove("ANTCOV_TOKEN")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--bind 0.0.0.0") && err.contains("token"), "{err}");
+    let out = Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .args(["serve", "arena-2x2.5", "--port", "0"])
+        .env("ANTCOV_TOKEN", "short")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+/// A WebSocket client speaking the Foxglove protocol.
+type Ws = tungstenite::WebSocket<TcpStream>;
+
+fn connect(server: &Server) -> Ws {
+    use tungstenite::client::IntoClientRequest as _;
+    let addr = server.ws.trim_start_matches("ws://");
+    let stream = TcpStream::connect(addr).expect("the WebSocket port");
+    stream
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let mut request = server.ws.as_str().into_client_request().unwrap();
+    request.headers_mut().insert(
+        "Sec-WebSocket-Protocol",
+        "foxglove.sdk.v1".parse().unwrap(),
+    );
+    let (ws, response) = tungstenite::client(request, stream).expect("a handshake");
+    assert_eq!(
+        response.headers()["Sec-WebSocket-Protocol"],
+        "foxglove.sdk.v1"
+    );
+    ws
+}
+
+/// Reads text messages until the channels `topics` are advertised; their ids come back.
+fn advertised(ws: &mut Ws, topics: &[&str]) -> Vec<u64> {
+    let mut ids = vec![None; topics.len()];
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while ids.iter().any(Option::is_none) {
+        assert!(Instant::now() < deadline, "not all of {topics:?} advertised");
+        let msg = ws.read().expect("a message");
+        let Ok(text) = msg.to_text() else { continue };
+        let v: Value = serde_json::from_str(text).unwrap_or_default();
+        if v["op"] == "advertise" {
+            for c in v["channels"].as_array().unwrap() {
+                if let Some(i) = topics.iter().position(|t| c["topic"] == *t) {
+                    ids[i] = c["id"].as_u64();
+                }
+            }
+        }
+    }
+    ids.into_iter().map(Option::unwrap).collect()
+}
+
+#[test]
+fn the_websocket_streams_the_topics_and_clients_come_and_go() {
+    let server = serve(&["arena-2x2.5", "--robots", "2", "--speed", "5"], &[]);
+    let mut ws = connect(&server);
+    let ids = advertised(&mut ws, &["/tf", "/antcov/events"]);
+    let subscribe = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": ids[0]}, {"id": 2, "channelId": ids[1]}]});
+    ws.send(tungstenite::Message::text(subscribe.to_string()))
+        .unwrap();
+    post(&server, "/pause", "");
+    post(&server, "/commands", &kidnap(1, 0.4));
+    let status = get(&server, "/status");
+    let (kx, ky) = pose(&status, 1);
+    post(&server, "/resume", "");
+
+    // Binary frames: opcode 1, subscription id (u32), log time (u64), payload.
+    let (mut saw_kidnap, mut saw_pose) = (false, false);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !(saw_kidnap && saw_pose) {
+        assert!(Instant::now() < deadline, "kidnap {saw_kidnap}, pose {saw_pose}");
+        let msg = ws.read().expect("a message");
+        let tungstenite::Message::Binary(b) = msg else { continue };
+        if b.len() < 13 || b[0] != 1 {
+            continue;
+        }
+        let sub = u32::from_le_bytes(b[1..5].try_into().unwrap());
+        let payload = &b[13..];
+        if sub == 2 {
+            let e: Value = serde_json::from_slice(payload).unwrap();
+            if e["kind"] == "fault" && e["effect"]["effect"] == "kidnapped" {
+                assert_eq!(e["effect"]["robot"], 1);
+                let to = &e["effect"]["to"];
+                assert!((to["x"].as_f64().unwrap() - kx).abs() < 1e-9);
+                assert!((to["y"].as_f64().unwrap() - ky).abs() < 1e-9);
+                saw_kidnap = true;
+            }
+        } else if sub == 1 && saw_kidnap && !saw_pose {
+            // The first poses after the kidnap are near where it put the robot.
+            let tf = FrameTransforms::decode(payload).expect("FrameTransforms");
+            let t = tf
+                .transforms
+                .iter()
+                .find(|t| t.child_frame_id == "robot_1")
+                .expect("robot_1's transform");
+            let p = t.translation.as_ref().unwrap();
+            let off = ((p.x - kx).powi(2) + (p.y - ky).powi(2)).sqrt();
+            assert!(off < 0.2, "robot_1 at ({}, {}), kidnapped to ({kx}, {ky})", p.x, p.y);
+            saw_pose = true;
+        }
+    }
+    drop(ws);
+
+    // Clients connect and drop, over and over; the server stays up and counts them.
+    for _ in 0..20 {
+        let mut c = connect(&server);
+        let _ = c.read();
+        drop(c);
+    }
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while get(&server, "/status")["clients"] != 0 {
+        assert!(Instant::now() < deadline, "clients never left");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert_eq!(get(&server, "/health")["ok"], true);
+}
+
+fn antcov(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .args(args)
+        .output()
+        .expect("antcov runs")
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("antcov-serve-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("a temp dir");
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("a UTF-8 temp path")
+}
+
+#[test]
+fn sigint_closes_the_recording_and_every_file_replays() {
+    let d = dir("record");
+    let rec = d.join("rec");
+    let mut server = serve(
+        &[
+            "arena-2x2.5",
+            "--robots",
+            "2",
+            "--speed",
+            "max",
+            "--record",
+            s(&rec),
+            "--rotate-every",
+            "60",
+        ],
+        &[],
+    );
+    let wait_until = |server: &Server, t: f64| {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        while get(server, "/status")["time"].as_f64().unwrap() < t {
+            assert!(Instant::now() < deadline, "the run never reached {t} s");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    };
+    wait_until(&server, 30.0);
+    post(&server, "/commands", r#"{"command": "add_robot"}"#);
+    post(&server, "/commands", &kidnap(0, 0.3));
+    wait_until(&server, 100.0);
+    post(
+        &server,
+        "/commands",
+        r#"[{"command": "set_speed_factor", "factor": 0.6}, {"command": "remove_robot", "robot": 1}]"#,
+    );
+    post(
+        &server,
+        "/commands",
+        r#"{"command": "schedule_fault", "fault": {"kind": "erase", "at": {"time": 200}, "count": 2, "width": 0.5, "height": 0.5}}"#,
+    );
+    wait_until(&server, 260.0);
+    let status = Command::new("kill")
+        .args(["-INT", &server.child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let code = server.child.wait().expect("the server exits");
+    assert_eq!(code.code(), Some(0));
+    let mut rest = String::new();
+    server.stdout.read_to_string(&mut rest).unwrap();
+    assert!(rest.contains("stopped (interrupted)"), "{rest}");
+
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&rec)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(files.len() >= 4, "{files:?}");
+    assert!(
+        files.iter().all(|f| f.extension().is_some_and(|x| x == "mcap")),
+        "a temporary file is left: {files:?}"
+    );
+    for f in &files {
+        let out = antcov(&["replay", s(f), "--verify"]);
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            f.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // A second server refuses to overwrite the recording.
+    let out = antcov(&["serve", "arena-2x2.5", "--record", s(&rec), "--port", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+}
+
+fn rss_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0)
+}
+
+/// Memory stays flat over simulated hours with a client attached (scaled down: the full
+/// soak is the README's).
+#[test]
+fn memory_stays_flat_with_a_client_attached() {
+    let server = serve(&["arena-2x2.5", "--robots", "3", "--speed", "max"], &[]);
+    let mut ws = connect(&server);
+    let ids = advertised(&mut ws, &["/tf", "/trail", "/robots/readings"]);
+    let subs: Vec<Value> = ids
+        .iter()
+        .enumerate()
+        .map(|(i, id)| json!({"id": i, "channelId": id}))
+        .collect();
+    ws.send(tungstenite::Message::text(
+        json!({"op": "subscribe", "subscriptions": subs}).to_string(),
+    ))
+    .unwrap();
+    // The client reads slowly on its own thread: the server drops what it cannot take.
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let reader = {
+        let done = std::sync::Arc::clone(&done);
+        std::thread::spawn(move || {
+            let mut n = 0u64;
+            while !done.load(std::sync::atomic::Ordering::Relaxed) && ws.read().is_ok() {
+                n += 1;
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            n
+        })
+    };
+    let pid = server.child.id();
+    let sim_hours = |server: &Server| get(server, "/status")["time"].as_f64().unwrap() / 3600.0;
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while sim_hours(&server) < 0.5 {
+        assert!(Instant::now() < deadline);
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let early = rss_kib(pid);
+    while sim_hours(&server) < 3.0 {
+        assert!(Instant::now() < deadline, "3 simulated hours took too long");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let late = rss_kib(pid);
+    eprintln!("RSS {early} KiB at 0.5 simulated h, {late} KiB at 3 h");
+    assert!(
+        late <= early + early / 5 + 8 * 1024,
+        "memory grew from {early} KiB at 0.5 h to {late} KiB at 3 h"
+    );
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    drop(server);
+    assert!(reader.join().unwrap() > 0, "the client received nothing");
+}
