@@ -1,0 +1,321 @@
+openapi: 3.0.3
+info:
+  title: antcov serve
+  version: 0.1.0
+  description: |
+    The HTTP/JSON API of `antcov serve WORLD`: a coverage run that goes on until stopped,
+    streamed live to Foxglove over its WebSocket (the port printed at start) and steered
+    here. Every error is `{"error": "..."}` naming the field and its valid range, with a
+    4xx status for a bad request; the server keeps running after any request.
+
+    Access: the server binds to 127.0.0.1 unless `--bind` says otherwise, and any other
+    address needs an access token (`--token-file FILE` or `ANTCOV_TOKEN`, at least 16
+    printable characters). With a token set, every request but `GET /health` and
+    `GET /status` must carry `Authorization: Bearer TOKEN` (401 otherwise). The WebSocket
+    stream is read-only and needs no token.
+
+    Limits: bodies up to 64 KiB (413 beyond), at most 100 commands per request, at most
+    64 requests queued for the simulation thread (503 beyond, counted in
+    `busy_refusals`).
+servers:
+  - url: http://127.0.0.1:8080
+paths:
+  /health:
+    get:
+      summary: Liveness, for supervisors (always open).
+      responses:
+        "200":
+          description: The server runs.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [ok, time, steps]
+                properties:
+                  ok: {type: boolean}
+                  time: {type: number, description: simulated seconds}
+                  steps: {type: integer}
+  /status:
+    get:
+      summary: The run now (always open; refreshed every 0.1 s and after each request).
+      responses:
+        "200":
+          description: The status.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Status"}
+  /events:
+    get:
+      summary: The run's events from number `since` on, a page at a time.
+      description: |
+        Events are numbered from 0 in the order they happened. The last 10 000 are kept;
+        `dropped` says how many of those asked for are gone. Ask for `next` to go on.
+      security: [{token: []}]
+      parameters:
+        - {name: since, in: query, schema: {type: integer, minimum: 0, default: 0}}
+        - {name: limit, in: query, schema: {type: integer, minimum: 1, maximum: 1000, default: 100}}
+      responses:
+        "200":
+          description: A page.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [first, next, dropped, events]
+                properties:
+                  first: {type: integer}
+                  next: {type: integer}
+                  dropped: {type: integer}
+                  events:
+                    type: array
+                    items: {$ref: "#/components/schemas/Event"}
+        "400": {$ref: "#/components/responses/Bad"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+  /commands:
+    post:
+      summary: Apply commands now, in order (the library's `Command` values).
+      description: |
+        One command object or an array of 1 to 100. Each is checked with the world file's
+        ranges before anything changes; the first refused one stops the list (those
+        before it stay applied and are listed). Every applied command is an event and is
+        recorded, so the recording replays it.
+      security: [{token: []}]
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              oneOf:
+                - {$ref: "#/components/schemas/Command"}
+                - type: array
+                  minItems: 1
+                  maxItems: 100
+                  items: {$ref: "#/components/schemas/Command"}
+            examples:
+              kidnap: {value: {command: inject_fault, fault: {kind: kidnap, robot: 0, distance: 0.5}}}
+              erase: {value: {command: inject_fault, fault: {kind: erase, count: 5, width: 0.5, height: 0.5}}}
+              add: {value: {command: add_robot}}
+              remove: {value: {command: remove_robot, robot: 3}}
+              speed_factor: {value: {command: set_speed_factor, factor: 0.5}}
+              controller: {value: {command: set_controller, robot: 1, controller: no-trails}}
+      responses:
+        "200":
+          description: All applied.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [applied]
+                properties:
+                  applied: {type: array, items: {$ref: "#/components/schemas/Applied"}}
+        "400": {$ref: "#/components/responses/Bad"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "413": {description: The body is over 64 KiB.}
+        "422":
+          description: A command was refused (out of range, no such robot, no free pose).
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [error, index, applied]
+                properties:
+                  error: {type: string}
+                  index: {type: integer}
+                  applied: {type: array, items: {$ref: "#/components/schemas/Applied"}}
+        "503": {$ref: "#/components/responses/Busy"}
+  /pause:
+    post:
+      summary: Pause the run.
+      security: [{token: []}]
+      responses:
+        "200": {$ref: "#/components/responses/Status"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "503": {$ref: "#/components/responses/Busy"}
+  /resume:
+    post:
+      summary: Resume at the rate asked for.
+      security: [{token: []}]
+      responses:
+        "200": {$ref: "#/components/responses/Status"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "503": {$ref: "#/components/responses/Busy"}
+  /step:
+    post:
+      summary: Take physics steps while paused; answers when they are taken.
+      security: [{token: []}]
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [steps]
+              additionalProperties: false
+              properties:
+                steps: {type: integer, minimum: 1, maximum: 100000, description: "default 1 (empty body)"}
+      responses:
+        "200": {$ref: "#/components/responses/Status"}
+        "400": {$ref: "#/components/responses/Bad"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "409": {description: The run is not paused.}
+        "503": {$ref: "#/components/responses/Busy"}
+  /speed:
+    post:
+      summary: Set the simulation rate (not the robots' speed factor).
+      security: [{token: []}]
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [rate]
+              additionalProperties: false
+              properties:
+                rate: {$ref: "#/components/schemas/Rate"}
+      responses:
+        "200": {$ref: "#/components/responses/Status"}
+        "400": {$ref: "#/components/responses/Bad"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "503": {$ref: "#/components/responses/Busy"}
+  /snapshot/trail.png:
+    get:
+      summary: The trail raster as a grayscale PNG, north up, at most 1024 pixels a side.
+      security: [{token: []}]
+      responses:
+        "200":
+          description: The picture.
+          content:
+            image/png: {}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "503": {$ref: "#/components/responses/Busy"}
+  /snapshot/state.json:
+    get:
+      summary: What rebuilds the run up to now - the scenario, every command with its step - and the status.
+      security: [{token: []}]
+      responses:
+        "200":
+          description: The state.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [antcov, scenario, commands, status]
+                properties:
+                  antcov: {type: string}
+                  scenario: {type: object, description: "the Scenario (schema 1), as antcov sim --json embeds it"}
+                  commands:
+                    type: array
+                    items:
+                      type: array
+                      minItems: 2
+                      maxItems: 2
+                      items: {}
+                      description: "[step, Command]"
+                  status: {$ref: "#/components/schemas/Status"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "503": {$ref: "#/components/responses/Busy"}
+components:
+  securitySchemes:
+    token: {type: http, scheme: bearer}
+  responses:
+    Status:
+      description: The status after the request.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Status"}
+    Bad:
+      description: Malformed or out of range; the error names the field and the valid range.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+    Unauthorized:
+      description: A token is set and the request does not carry it.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+    Busy:
+      description: The simulation thread has too many requests queued, or the server is stopping.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+  schemas:
+    Error:
+      type: object
+      required: [error]
+      properties:
+        error: {type: string}
+    Rate:
+      description: A multiple of real time (0.001 to 100000) or "max" (as fast as possible).
+      oneOf:
+        - {type: number, minimum: 0.001, maximum: 100000}
+        - {type: string, enum: [max]}
+    Command:
+      type: object
+      required: [command]
+      description: |
+        `ant_sim::command::Command` as JSON, tagged by `command`: `inject_fault` and
+        `schedule_fault` ({fault}), `add_robot` ({at?: {x, y, heading}}), `remove_robot`
+        ({robot}), `set_speed_factor` ({factor: 0 to 10}), `set_controller`
+        ({robot?, controller, params?}), `fill_trails` ({darkness: 0 to 1}). A fault is
+        tagged by `kind` (kidnap, erase, faint_pen, fail, sensor_noise) with the
+        world file's fields and ranges.
+      properties:
+        command:
+          type: string
+          enum: [inject_fault, schedule_fault, add_robot, remove_robot, set_speed_factor, set_controller, fill_trails]
+    Applied:
+      type: object
+      required: [step, command, result]
+      properties:
+        step: {type: integer}
+        command: {$ref: "#/components/schemas/Command"}
+        result: {type: string, enum: [done, robot_added, scheduled, applied, skipped]}
+        robot: {type: integer, description: the new robot's id (robot_added)}
+    Event:
+      type: object
+      required: [step, time, kind]
+      description: An `ant_sim::sim::Event` (fields beyond these depend on `kind`).
+      properties:
+        step: {type: integer}
+        time: {type: number}
+        kind: {type: string}
+    Status:
+      type: object
+      required: [time, steps, paused, rate, sim_speed, speed_factor, coverages, cover_times,
+                 covered_fraction, robots, stuck_events, events, clients, busy_refusals, wall_seconds]
+      properties:
+        time: {type: number, description: simulated seconds}
+        steps: {type: integer}
+        paused: {type: boolean}
+        rate: {$ref: "#/components/schemas/Rate"}
+        sim_speed: {type: number, description: simulated seconds per wall second over the last second}
+        speed_factor: {type: number}
+        coverages: {type: integer, description: coverages completed}
+        cover_times: {type: array, items: {type: number}}
+        covered_fraction: {type: number}
+        robots:
+          type: array
+          items:
+            type: object
+            required: [id, x, y, heading_deg, failed, stuck]
+            properties:
+              id: {type: integer}
+              x: {type: number}
+              y: {type: number}
+              heading_deg: {type: number}
+              failed: {type: boolean}
+              stuck: {type: boolean}
+        stuck_events: {type: integer}
+        events: {type: integer}
+        clients: {type: integer, description: Foxglove WebSocket clients connected}
+        busy_refusals: {type: integer}
+        recording:
+          nullable: true
+          type: object
+          required: [file, bytes, finished]
+          properties:
+            file: {type: string}
+            bytes: {type: integer}
+            finished: {type: array, items: {type: string}}
+        wall_seconds: {type: number}
