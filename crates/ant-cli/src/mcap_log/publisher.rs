@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use ant_core::controller::CONTROL_HZ;
 use ant_sim::sim::{Event, EventKind, Recorder, RobotId, Simulation};
+use ant_sim::trail::TrailView;
 use foxglove::messages::{FrameTransforms, Grid, Log, SceneUpdate};
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
 
@@ -42,6 +43,8 @@ pub struct Publisher {
     scene_due: bool,
     robots: Vec<RobotId>,
     gone: Vec<RobotId>,
+    /// The trail grid, updated where the raster was written since the last one.
+    trail_view: TrailView,
     encode_error: Option<String>,
 }
 
@@ -105,6 +108,7 @@ impl Publisher {
             scene_due: true,
             robots: Vec::new(),
             gone: Vec::new(),
+            trail_view: TrailView::default(),
             encode_error: None,
         })
     }
@@ -177,7 +181,7 @@ impl Publisher {
             if let Some(ch) = &self.ch.trail
                 && ch.has_sinks()
             {
-                ch.log_with_time(&topics::trail_grid(sim), t);
+                ch.log_with_time(&topics::trail_grid(sim, &mut self.trail_view), t);
             }
             if let Some(ch) = &self.ch.coverage
                 && ch.has_sinks()

@@ -14,6 +14,7 @@
 //! An 85-hour factory log at these rates stays under 1 GiB (see the README's measurement).
 
 use ant_sim::sim::{Event, RobotId, Simulation};
+use ant_sim::trail::TrailView;
 use foxglove::messages::{
     ArrowPrimitive, Color, CubePrimitive, FrameTransform, FrameTransforms, Grid, LinePrimitive,
     Log, PackedElementField, Point3, Pose, Quaternion, SceneEntity, SceneEntityDeletion,
@@ -425,17 +426,17 @@ fn grid_message(
 }
 
 /// The shared trail raster's darkness, downsampled to at most [`GRID_MAX_SIDE`] a side.
-pub fn trail_grid(sim: &Simulation) -> Grid {
+pub fn trail_grid(sim: &Simulation, view: &mut TrailView) -> Grid {
     let t = sim.trail();
     let factor = t.cols().max(t.rows()).div_ceil(GRID_MAX_SIDE).max(1);
-    let v = t.downsampled(factor);
+    let v = t.update_view(view, factor);
     grid_message(
         sim.time(),
         [f64::from(v.origin[0]), f64::from(v.origin[1])],
         f64::from(v.cell_size_m),
         v.cols,
         &["darkness"],
-        v.data,
+        v.data.clone(),
     )
 }
 

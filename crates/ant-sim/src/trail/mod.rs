@@ -13,6 +13,8 @@
 //! - [`cleaning`]: [`Cleaner`], trail removal under areas of the body.
 //! - [`pose`]: [`RobotPose`] and the robot frame.
 //! - [`rig`]: [`TrailRig`], one robot's pen, sensors and cleaner stepped together.
+//! - [`view`]: [`TrailView`], a downsampled view updated only where the raster was
+//!   written since.
 //! - `occupancy` (internal): which small blocks of the raster hold ink, so sensors and
 //!   cleaning areas over white floor read nothing.
 //!
@@ -46,6 +48,7 @@ pub mod proximeter;
 pub mod raster;
 pub mod rig;
 mod scan;
+pub mod view;
 
 pub use cleaning::{Cleaner, CleaningArea, CleaningParams};
 pub use error::TrailError;
@@ -56,6 +59,7 @@ pub use proximeter::{
 };
 pub use raster::{Bounds, DownsampledView, TrailRaster, WorldRect};
 pub use rig::{FLUSH_DISTANCE_M, TrailRig};
+pub use view::TrailView;
 
 use error::check_range;
 use serde::{Deserialize, Serialize};

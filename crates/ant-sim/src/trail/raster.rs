@@ -37,6 +37,7 @@
 use super::error::{TrailError, check_range, wide};
 use super::occupancy::{BLOCK_CELLS, Occupancy};
 use super::scan::{Grid, Shape};
+use super::view::Written;
 
 /// Default cell size: 5 mm (see the module docs for the reason).
 pub const DEFAULT_CELL_SIZE_M: f32 = 0.005;
@@ -116,7 +117,7 @@ impl WorldRect {
 }
 
 /// A coarser copy of the raster as bytes, for plots and Foxglove grids.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct DownsampledView {
     /// Cells along `x`.
     pub cols: usize,
@@ -138,6 +139,8 @@ pub struct TrailRaster {
     cells: Vec<u16>,
     /// Which blocks of cells hold ink; kept by [`Self::write_span`], the one writer.
     occupancy: Occupancy,
+    /// Where the cells were last written, for views kept up to date.
+    written: Written,
     time_s: f64,
     half_life_s: Option<f64>,
     /// Start of the current half-life epoch (when every cell was last halved).
@@ -163,6 +166,7 @@ impl TrailRaster {
             },
             cells: vec![0; cols * rows],
             occupancy: Occupancy::new(cols, rows),
+            written: Written::new(cols, rows),
             time_s: 0.0,
             half_life_s: None,
             epoch_s: 0.0,
@@ -269,6 +273,7 @@ impl TrailRaster {
                 *v = v.checked_shr(k).unwrap_or(0);
             }
             self.occupancy.rebuild(&self.cells, self.grid.cols);
+            self.written.all();
             self.epoch_s += halvings * h;
         }
         self.gain = (-(t_s - self.epoch_s) / h).exp2() as f32;
@@ -328,6 +333,7 @@ impl TrailRaster {
         let (cols, rows) = (self.grid.cols, self.grid.rows);
         let row = &mut self.cells[r * cols..(r + 1) * cols];
         let mut cleared = false;
+        self.written.span(r, c0, c1);
         for (k, v) in row[c0..=c1].iter_mut().enumerate() {
             let old = *v;
             *v = f(c0 + k, old);
@@ -462,6 +468,7 @@ impl TrailRaster {
         let (s, _) = self.to_stored(d.clamp(0.0, 1.0));
         self.cells.fill(s);
         self.occupancy.rebuild(&self.cells, self.grid.cols);
+        self.written.all();
     }
 
     /// Total ink on the terrain: the sum of darkness times cell area, m² of full black.
@@ -491,8 +498,24 @@ impl TrailRaster {
 
     /// A copy coarsened by `factor` (≥ 1) in both directions, each view cell holding the
     /// darkest of its `factor × factor` block (edge blocks may be partial).
+    /// [`Self::update_view`] gives the same, reading only what changed since last time.
     pub fn downsampled(&self, factor: usize) -> DownsampledView {
         let f = factor.max(1);
+        DownsampledView {
+            cols: self.grid.cols.div_ceil(f),
+            rows: self.grid.rows.div_ceil(f),
+            cell_size_m: self.grid.cell * f as f32,
+            origin: self.origin(),
+            data: self
+                .block_max(f)
+                .into_iter()
+                .map(|s| self.darkness_byte(s))
+                .collect(),
+        }
+    }
+
+    /// The darkest stored value of each `f × f` block, row-major from the bottom.
+    pub(crate) fn block_max(&self, f: usize) -> Vec<u16> {
         let (cols, rows) = (self.grid.cols.div_ceil(f), self.grid.rows.div_ceil(f));
         let mut max = vec![0u16; cols * rows];
         for (r, row) in self.cells.chunks_exact(self.grid.cols).enumerate() {
@@ -501,16 +524,31 @@ impl TrailRaster {
                 *o = block.iter().copied().fold(*o, u16::max);
             }
         }
-        DownsampledView {
-            cols,
-            rows,
-            cell_size_m: self.grid.cell * f as f32,
-            origin: self.origin(),
-            data: max
-                .into_iter()
-                .map(|s| (self.to_darkness(s).min(1.0) * 255.0).round() as u8)
-                .collect(),
-        }
+        max
+    }
+
+    /// The darkest stored value of block (`br`, `bc`) of `f × f` cells.
+    pub(crate) fn max_in_block(&self, br: usize, bc: usize, f: usize) -> u16 {
+        let cols = self.grid.cols;
+        let (c0, c1) = (bc * f, ((bc + 1) * f).min(cols));
+        (br * f..((br + 1) * f).min(self.grid.rows))
+            .map(|r| {
+                self.cells[r * cols + c0..r * cols + c1]
+                    .iter()
+                    .copied()
+                    .fold(0, u16::max)
+            })
+            .fold(0, u16::max)
+    }
+
+    /// A stored value as a view byte: darkness 0 to 1 as 0 to 255.
+    pub(crate) fn darkness_byte(&self, s: u16) -> u8 {
+        (self.to_darkness(s).min(1.0) * 255.0).round() as u8
+    }
+
+    /// Where the cells were last written.
+    pub(crate) fn written(&self) -> &Written {
+        &self.written
     }
 }
 
