@@ -196,6 +196,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             };
             let (file, log) = log.unzip();
             let mut recorders = (trace, (log, Progress(progress::SimTime::new(&bar))));
+            let begun = Instant::now();
             let (outcome, sim) = Simulation::trial(
                 &scenario.with_trial(trial.index),
                 &stop,
@@ -207,8 +208,20 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             progress.0.finish(stop.max_time);
             if let (Some(file), Some(log)) = (file, log) {
                 let interrupted = reason == StopReason::Interrupted;
+                let spent = log.spent();
+                let finishing = Instant::now();
                 let writer = log.finish(&sim, &crate::mcap_log::writer::end_reason(reason))?;
                 let path = file.commit(writer)?;
+                let logging = (spent + finishing.elapsed()).as_secs_f64();
+                let own = (begun.elapsed().as_secs_f64() - logging).max(1e-9);
+                let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+                eprintln!(
+                    "log {}: {:.1} MB; logging took {logging:.2} s on top of the simulation's \
+                     own {own:.2} s (+{:.0} %)",
+                    path.display(),
+                    bytes as f64 / 1e6,
+                    100.0 * logging / own
+                );
                 if interrupted {
                     anyhow::bail!(crate::error::Interrupted(format!(
                         "stopped at {:.1} simulated s; the log {} is complete up to there",

@@ -4,6 +4,7 @@
 //! listens to its channel, so a topic nobody watches costs nothing.
 
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use ant_core::controller::CONTROL_HZ;
 use ant_sim::sim::{Event, EventKind, Recorder, RobotId, Simulation};
@@ -45,6 +46,9 @@ pub struct Publisher {
     gone: Vec<RobotId>,
     /// The trail grid, updated where the raster was written since the last one.
     trail_view: TrailView,
+    /// The JSON of the message being logged (reused: no allocation per message).
+    buf: Vec<u8>,
+    spent: Duration,
     encode_error: Option<String>,
 }
 
@@ -109,6 +113,8 @@ impl Publisher {
             robots: Vec::new(),
             gone: Vec::new(),
             trail_view: TrailView::default(),
+            buf: Vec::with_capacity(512),
+            spent: Duration::ZERO,
             encode_error: None,
         })
     }
@@ -120,15 +126,22 @@ impl Publisher {
         self.periodic(sim, true);
     }
 
+    /// Wall time spent building and logging messages so far (the sinks' work included:
+    /// an MCAP file's encoding, compression and writing happen on this thread).
+    pub fn spent(&self) -> Duration {
+        self.spent
+    }
+
     /// The first message that could not be encoded, if one could not (it was not logged).
     pub fn take_encode_error(&mut self) -> Option<String> {
         self.encode_error.take()
     }
 
     fn json(&mut self, ch: &RawChannel, value: &impl serde::Serialize, time: f64) {
-        match serde_json::to_vec(value) {
-            Ok(bytes) => {
-                ch.log_with_meta(&bytes, PartialMetadata::with_log_time(topics::nanos(time)));
+        self.buf.clear();
+        match serde_json::to_writer(&mut self.buf, value) {
+            Ok(()) => {
+                ch.log_with_meta(&self.buf, PartialMetadata::with_log_time(topics::nanos(time)));
             }
             Err(e) => {
                 self.encode_error.get_or_insert(e.to_string());
@@ -137,6 +150,12 @@ impl Publisher {
     }
 
     fn event(&mut self, e: &Event) {
+        let begun = Instant::now();
+        self.log_event(e);
+        self.spent += begun.elapsed();
+    }
+
+    fn log_event(&mut self, e: &Event) {
         let events = Arc::clone(&self.ch.events);
         if events.has_sinks() {
             self.json(&events, e, e.time);
@@ -158,53 +177,99 @@ impl Publisher {
         }
     }
 
+    /// Logs what is due at `sim`'s step (everything when `all`). Runs every step, so it
+    /// only decides; each topic is built in a function of its own, out of line, which
+    /// keeps this one's stack frame small (a frame holding every message would be probed
+    /// page by page on every call).
     fn periodic(&mut self, sim: &Simulation, all: bool) {
         let s = sim.steps();
-        let t = topics::nanos(sim.time());
         let due = |every: u64| all || s.is_multiple_of(every);
+        let scene = self.ch.scene.is_some() && (self.scene_due || due(self.every.scene));
+        let tf = self.ch.tf.is_some() && due(self.every.poses);
+        let grids =
+            due(self.every.grids) && (self.ch.trail.is_some() || self.ch.coverage.is_some());
+        let readings = self.ch.readings.is_some() && due(self.every.readings);
+        let fraction = self.ch.fraction.is_some() && due(self.every.fraction);
+        if !(scene || tf || grids || readings || fraction) {
+            return;
+        }
+        let begun = Instant::now();
+        if scene {
+            self.log_scene(sim);
+        }
+        if tf {
+            self.log_tf(sim);
+        }
+        if grids {
+            self.log_grids(sim);
+        }
+        if readings {
+            self.log_readings(sim);
+        }
+        if fraction {
+            self.log_fraction(sim);
+        }
+        self.spent += begun.elapsed();
+    }
+
+    #[inline(never)]
+    fn log_scene(&mut self, sim: &Simulation) {
         if let Some(ch) = &self.ch.scene
-            && (self.scene_due || due(self.every.scene))
+            && ch.has_sinks()
         {
-            if ch.has_sinks() {
-                ch.log_with_time(&topics::scene(sim, &self.gone), t);
-            }
-            self.gone.clear();
-            self.scene_due = false;
+            ch.log_with_time(&topics::scene(sim, &self.gone), topics::nanos(sim.time()));
         }
+        self.gone.clear();
+        self.scene_due = false;
+    }
+
+    #[inline(never)]
+    fn log_tf(&mut self, sim: &Simulation) {
         if let Some(ch) = &self.ch.tf
-            && due(self.every.poses)
             && ch.has_sinks()
         {
-            ch.log_with_time(&topics::transforms(sim), t);
+            ch.log_with_time(&topics::transforms(sim), topics::nanos(sim.time()));
         }
-        if due(self.every.grids) {
-            if let Some(ch) = &self.ch.trail
-                && ch.has_sinks()
-            {
-                ch.log_with_time(&topics::trail_grid(sim, &mut self.trail_view), t);
-            }
-            if let Some(ch) = &self.ch.coverage
-                && ch.has_sinks()
-            {
-                ch.log_with_time(&topics::coverage_grid(sim), t);
-            }
-        }
-        if let Some(ch) = self.ch.readings.clone()
-            && due(self.every.readings)
+    }
+
+    #[inline(never)]
+    fn log_grids(&mut self, sim: &Simulation) {
+        let t = topics::nanos(sim.time());
+        if let Some(ch) = &self.ch.trail
             && ch.has_sinks()
         {
-            self.robots.clear();
-            self.robots.extend(sim.robot_ids());
-            for i in 0..self.robots.len() {
-                if let Some(m) = topics::readings(sim, self.robots[i]) {
-                    self.json(&ch, &m, sim.time());
-                }
-            }
+            ch.log_with_time(&topics::trail_grid(sim, &mut self.trail_view), t);
         }
-        if let Some(ch) = self.ch.fraction.clone()
-            && due(self.every.fraction)
+        if let Some(ch) = &self.ch.coverage
             && ch.has_sinks()
         {
+            ch.log_with_time(&topics::coverage_grid(sim), t);
+        }
+    }
+
+    #[inline(never)]
+    fn log_readings(&mut self, sim: &Simulation) {
+        let Some(ch) = self.ch.readings.clone() else {
+            return;
+        };
+        if !ch.has_sinks() {
+            return;
+        }
+        self.robots.clear();
+        self.robots.extend(sim.robot_ids());
+        for i in 0..self.robots.len() {
+            if let Some(m) = topics::readings(sim, self.robots[i]) {
+                self.json(&ch, &m, sim.time());
+            }
+        }
+    }
+
+    #[inline(never)]
+    fn log_fraction(&mut self, sim: &Simulation) {
+        let Some(ch) = self.ch.fraction.clone() else {
+            return;
+        };
+        if ch.has_sinks() {
             let m = topics::FractionMsg {
                 time: sim.time(),
                 fraction: sim.coverage().covered_fraction(),

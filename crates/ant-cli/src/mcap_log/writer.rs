@@ -6,6 +6,7 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::Duration;
 
 use ant_sim::command::Command;
 use ant_sim::scenario::Scenario;
@@ -45,11 +46,17 @@ pub struct Start {
     pub commands: Vec<(u64, Command)>,
 }
 
+/// zstd level of the chunks: 1, zstd's fastest, since compression is most of what a
+/// log costs; level 3 (zstd's default) makes files about N % smaller at about M % more
+/// logging time.
+pub const ZSTD_LEVEL: u32 = 1;
+
 /// The writer options every log uses: zstd chunks compressed on the writing thread, so the
 /// same messages give the same bytes.
 pub fn write_options() -> McapWriteOptions {
     McapWriteOptions::new()
         .compression(Some(McapCompression::Zstd))
+        .compression_level(ZSTD_LEVEL)
         .chunk_size(Some(1 << 20))
         .compression_threads(0)
         .profile("")
@@ -116,6 +123,11 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
             handle: Some(handle),
             publisher,
         })
+    }
+
+    /// Wall time spent logging so far: what logging adds to the run's own time.
+    pub fn spent(&self) -> Duration {
+        self.publisher.spent()
     }
 
     /// Writes the end record (`reason`: why the run stopped, as [`end_reason`] spells it)

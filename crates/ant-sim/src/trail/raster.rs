@@ -546,6 +546,12 @@ impl TrailRaster {
         (self.to_darkness(s).min(1.0) * 255.0).round() as u8
     }
 
+    /// The evaporation gain: true darkness = stored · gain / scale (1 without
+    /// evaporation).
+    pub(crate) fn gain(&self) -> f32 {
+        self.gain
+    }
+
     /// Where the cells were last written.
     pub(crate) fn written(&self) -> &Written {
         &self.written

@@ -63,6 +63,8 @@ pub struct TrailView {
     /// The darkest stored value of each block.
     max: Vec<u16>,
     dirty: Vec<bool>,
+    /// The raster's evaporation gain when the bytes were last made from `max`.
+    gain: f32,
     view: DownsampledView,
 }
 
@@ -80,6 +82,10 @@ impl TrailRaster {
             None => true,
             Some(seen) => view.factor != f || view.max.len() != vc * vr || w.whole > seen,
         };
+        // Bytes follow the stored values through the gain, so a new gain (evaporation)
+        // remakes them all; otherwise only the blocks recomputed change.
+        let gain = self.gain();
+        let all_bytes = stale || gain != view.gain || view.view.data.len() != vc * vr;
         if stale {
             view.factor = f;
             view.max = self.block_max(f);
@@ -102,19 +108,25 @@ impl TrailRaster {
                 for (b, d) in view.dirty.iter_mut().enumerate() {
                     if std::mem::take(d) {
                         view.max[b] = self.max_in_block(b / vc, b % vc, f);
+                        if !all_bytes {
+                            view.view.data[b] = self.darkness_byte(view.max[b]);
+                        }
                     }
                 }
             }
         }
         view.seen = Some(w.latest);
+        view.gain = gain;
         view.view.cols = vc;
         view.view.rows = vr;
         view.view.cell_size_m = self.cell_size() * f as f32;
         view.view.origin = self.origin();
-        view.view.data.clear();
-        view.view
-            .data
-            .extend(view.max.iter().map(|&s| self.darkness_byte(s)));
+        if all_bytes {
+            view.view.data.clear();
+            view.view
+                .data
+                .extend(view.max.iter().map(|&s| self.darkness_byte(s)));
+        }
         &view.view
     }
 }
