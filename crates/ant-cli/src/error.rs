@@ -62,6 +62,13 @@ pub fn one_line(e: &anyhow::Error) -> String {
         .join(": ")
 }
 
+/// Prints `message` and a newline on stderr, ignoring errors: a closed or full stderr
+/// must not turn into a panic (`eprintln!` panics) nor change the exit code.
+pub fn warn(message: impl fmt::Display) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "{message}");
+}
+
 /// Whether `e` is a write to a closed pipe, which a pipeline like `| head` causes.
 pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {

@@ -13,7 +13,9 @@ mod commands;
 mod error;
 mod experiments;
 mod mcap_log;
+mod output_file;
 mod progress;
+mod signals;
 
 use std::process::ExitCode;
 
@@ -27,7 +29,7 @@ fn main() -> ExitCode {
             if error::is_broken_pipe(&e) {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("antcov: {}", error::one_line(&e));
+            error::warn(format_args!("antcov: {}", error::one_line(&e)));
             ExitCode::from(error::exit_code(&e))
         }
     }

@@ -107,7 +107,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         let config = GridConfig::new(grid.clone(), Rule::ModifiedNodeCounting { k });
         let part = GridPart::run(&ctx, &format!("k = {k}"), &config, args.trials, coverages)?;
         let peak = peak_index(&part);
-        eprintln!("k = {k}: peak at coverage {peak}");
+        crate::error::warn(format_args!("k = {k}: peak at coverage {peak}"));
         curve.push((k, peak));
         if peak > goal {
             break;

@@ -26,7 +26,7 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
         for r in &results {
             match r {
                 Ok(summary) => writeln!(out, "{summary}")?,
-                Err(e) => eprintln!("{e}"),
+                Err(e) => crate::error::warn(e),
             }
         }
     }

@@ -8,13 +8,13 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use ant_sim::experiments::{self, Context, EXPERIMENTS, Spec};
 use anyhow::Context as _;
 
 use crate::cli::ExperimentArgs;
-use crate::error::{Interrupted, Usage, usage};
+use crate::error::{Interrupted, Usage, usage, warn};
 use crate::experiments::progress::Bars;
 use crate::experiments::{output, plot};
 
@@ -30,20 +30,21 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         replot(&args.out)?;
     }
     let specs = selected(args.name.as_deref())?;
-    let mut paths: Vec<PathBuf> = specs
+    let paths: Vec<PathBuf> = specs
         .iter()
         .flat_map(|s| output::files(&args.out, s.name))
         .collect();
     if !specs.is_empty() {
-        if let Some(md) = &args.markdown {
-            paths.push(md.clone());
-        }
         output::prepare(&args.out, &paths, args.force)?;
-    } else if let Some(md) = &args.markdown {
+    }
+    if let Some(md) = &args.markdown {
         prepare_markdown(md, args.force)?;
     }
     if !specs.is_empty() {
-        install_ctrl_c();
+        crate::signals::install(
+            &STOP,
+            "after the running trials; finished parts will be written",
+        );
     }
     let bars = Bars::new(&STOP, args.interrupt_after_trials);
     let ctx = Context {
@@ -70,19 +71,19 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         plot::draw(&report, &png)?;
         output::print_table(&mut stdout, &report)?;
         writeln!(stdout)?;
-        eprintln!(
+        warn(format_args!(
             "wrote {}, {}, {}",
             json.display(),
             csv.display(),
             png.display()
-        );
+        ));
         if !report.complete {
             incomplete.push(format!("{} ({})", spec.name, report.missing.join("; ")));
         }
     }
     if let Some(md) = &args.markdown {
         write_markdown(md, &args.out)?;
-        eprintln!("wrote {}", md.display());
+        warn(format_args!("wrote {}", md.display()));
     }
     if ctx.stopped() {
         let mut msg = String::from("interrupted");
@@ -112,26 +113,6 @@ fn selected(name: Option<&str>) -> anyhow::Result<Vec<&'static Spec>> {
     }
 }
 
-fn install_ctrl_c() {
-    static PRESSES: AtomicU64 = AtomicU64::new(0);
-    // Without a handler Ctrl-C would kill the process and lose every finished trial; the
-    // handler only sets a flag that the Monte Carlo runner checks between trials.
-    let installed = ctrlc::set_handler(|| {
-        if PRESSES.fetch_add(1, Ordering::SeqCst) == 0 {
-            STOP.store(true, Ordering::SeqCst);
-            eprintln!(
-                "\nantcov: stopping after the running trials; finished parts will be written \
-                 (Ctrl-C again to quit at once)"
-            );
-        } else {
-            std::process::exit(130);
-        }
-    });
-    if let Err(e) = installed {
-        eprintln!("antcov: Ctrl-C will not stop cleanly: {e}");
-    }
-}
-
 fn print_list(out: &mut impl Write) -> std::io::Result<()> {
     let w = EXPERIMENTS.iter().map(|s| s.name.len()).max().unwrap_or(4);
     writeln!(out, "{:<w$}  claim (source) / what is checked", "name")?;
@@ -150,11 +131,12 @@ fn prepare_markdown(md: &Path, force: bool) -> anyhow::Result<()> {
         ))
         .into());
     }
-    match md.parent().filter(|p| !p.as_os_str().is_empty()) {
-        Some(dir) => std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create directory {}", dir.display())),
-        None => Ok(()),
+    if let Some(dir) = md.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create directory {}", dir.display()))?;
     }
+    crate::output_file::check_writable(md)
+        .with_context(|| format!("--markdown {}: cannot write there", md.display()))
 }
 
 /// Redraws the figure of every report in `out`.
@@ -163,7 +145,7 @@ fn replot(out: &Path) -> anyhow::Result<()> {
         let [json, _, png] = output::files(out, s.name);
         if json.exists() {
             plot::draw(&output::read_json(&json)?, &png)?;
-            eprintln!("redrew {}", png.display());
+            warn(format_args!("redrew {}", png.display()));
         }
     }
     Ok(())
@@ -190,6 +172,6 @@ fn write_markdown(md: &Path, out: &Path) -> anyhow::Result<()> {
         out.display(),
         md.display()
     );
-    std::fs::write(md, output::markdown(&entries, base, &command))
+    crate::output_file::write(md, output::markdown(&entries, base, &command).as_bytes())
         .with_context(|| format!("cannot write {}", md.display()))
 }

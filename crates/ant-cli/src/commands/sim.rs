@@ -26,8 +26,8 @@ use crate::progress;
 /// The `--log` file of the first trial, and its recorder.
 type TrialLog = (LogFile, McapLog<BufWriter<File>>);
 
-/// Set by Ctrl-C or SIGTERM while a `--log` is written: the run stops and the log is
-/// finished.
+/// Set by Ctrl-C or SIGTERM: the trials stop, the finished ones are reported and
+/// `--trace` and `--log` are closed.
 static STOP: AtomicBool = AtomicBool::new(false);
 
 /// Moves the progress bar in simulated seconds.
@@ -78,7 +78,22 @@ struct Report<'a> {
     covered_fraction: FractionSeries,
     stuck_events: Vec<StuckEvent>,
     sim_seconds: f64,
+    /// Present only when Ctrl-C or SIGTERM stopped the run: the summaries above are of
+    /// the finished trials only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    incomplete: Option<Incomplete>,
     timing: Timing,
+}
+
+/// What an interrupted run did not finish.
+#[derive(Serialize)]
+struct Incomplete {
+    /// Trials that ran to their end (the ones summarised).
+    finished: usize,
+    /// Trials stopped part-way (not summarised).
+    cut_short: Vec<u64>,
+    /// Trials that never started.
+    not_started: u64,
 }
 
 /// Which patches count for coverage.
@@ -167,20 +182,27 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         Some(path) => {
             let options = log_options(&args.log, scenario.world().spec().run.dt)?;
             let (file, writer) = LogFile::create(path, args.log.force)?;
-            install_stop();
             Some((file, McapLog::create(writer, &scenario, &options)?))
         }
         None => None,
     };
-    let logging = log.is_some();
     let log: Mutex<Option<TrialLog>> = Mutex::new(log);
-    let stop = if logging { stop.interrupt(&STOP) } else { stop };
+    crate::signals::install(
+        &STOP,
+        "the finished trials will be printed, --trace and --log closed",
+    );
+    let stop = stop.interrupt(&STOP);
+    // Failed side outputs (--trace, --log) and where an interrupted log ends: reported
+    // after the results, which they do not stop.
+    let side_errors: Mutex<Vec<anyhow::Error>> = Mutex::new(Vec::new());
+    let log_note: Mutex<Option<String>> = Mutex::new(None);
 
     let bar = progress::sim_time_bar(plan.trials, stop.max_time);
     let done = AtomicU64::new(0);
     let started = Instant::now();
-    let results = monte_carlo::run_all(
+    let results = monte_carlo::run(
         &plan,
+        Some(&STOP),
         &|| {
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             bar.set_message(format!("{n}/{} trials", plan.trials));
@@ -205,28 +227,60 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             let (trace, (log, progress)) = recorders;
             let reason = outcome.stop;
             progress.0.finish(stop.max_time);
+            let mut failed = Vec::new();
             if let (Some(file), Some(log)) = (file, log) {
-                let interrupted = reason == StopReason::Interrupted;
-                let writer = log.finish(&sim, &crate::mcap_log::writer::end_reason(reason))?;
-                let path = file.commit(writer)?;
-                if interrupted {
-                    anyhow::bail!(crate::error::Interrupted(format!(
-                        "stopped at {:.1} simulated s; the log {} is complete up to there",
-                        sim.time(),
-                        path.display()
-                    )));
+                let committed = log
+                    .finish(&sim, &crate::mcap_log::writer::end_reason(reason))
+                    .and_then(|writer| file.commit(writer));
+                match committed {
+                    Ok(path) if reason == StopReason::Interrupted => {
+                        if let Ok(mut note) = log_note.lock() {
+                            *note = Some(format!(
+                                "the log {} is complete up to there",
+                                path.display()
+                            ));
+                        }
+                    }
+                    Ok(_) => {}
+                    Err(e) => failed.push(e),
                 }
             }
-            if let Some(t) = trace {
-                t.finish()
-                    .map_err(|e| anyhow::anyhow!("--trace: cannot write: {e}"))?;
+            if let Some(t) = trace
+                && let Err(e) = t.finish()
+            {
+                failed.push(e);
+            }
+            if let Ok(mut errors) = side_errors.lock() {
+                errors.extend(failed);
             }
             Ok(outcome)
         },
     )?;
     let wall_seconds = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let results = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
+    // Trials that ran to their end, with their index; those Ctrl-C cut short or kept from
+    // starting are only counted.
+    let mut finished = Vec::with_capacity(results.len());
+    let (mut cut_short, mut not_started) = (Vec::new(), 0u64);
+    for (i, r) in results.into_iter().enumerate() {
+        match r {
+            None => not_started += 1,
+            Some(r) => {
+                let outcome = r?;
+                if outcome.stop == StopReason::Interrupted {
+                    cut_short.push((i as u64, outcome.sim_seconds));
+                } else {
+                    finished.push((i as u64, outcome));
+                }
+            }
+        }
+    }
+    let incomplete = STOP.load(Ordering::SeqCst).then(|| Incomplete {
+        finished: finished.len(),
+        cut_short: cut_short.iter().map(|&(i, _)| i).collect(),
+        not_started,
+    });
+    let (indices, results): (Vec<u64>, Vec<TrialOutcome>) = finished.into_iter().unzip();
 
     let cover_times: Vec<&[f64]> = results.iter().map(|r| r.cover_times.as_slice()).collect();
     let max_completed = cover_times.iter().map(|c| c.len()).max().unwrap_or(0);
@@ -271,14 +325,16 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             .iter()
             .enumerate()
             .flat_map(|(i, r)| {
+                let trial = indices[i];
                 r.stuck.iter().map(move |&(time, robot)| StuckEvent {
-                    trial: i as u64,
+                    trial,
                     robot: robot.0,
                     time,
                 })
             })
             .collect(),
         sim_seconds,
+        incomplete,
         timing: Timing {
             wall_seconds,
             threads: if plan.threads == 0 {
@@ -297,7 +353,34 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     } else {
         print_table(&mut out, &report)?;
     }
-    Ok(())
+    drop(out);
+    let side_errors = side_errors.into_inner().unwrap_or_default();
+    if let Some(i) = &report.incomplete {
+        let mut msg = format!(
+            "interrupted: {} of {} trial(s) finished and reported",
+            i.finished, plan.trials
+        );
+        if let Some(&(trial, t)) = cut_short.first() {
+            msg += &format!("; trial {trial} stopped at {t:.1} simulated s");
+        }
+        if let Some(note) = log_note.into_inner().ok().flatten() {
+            msg += &format!("; {note}");
+        }
+        for e in &side_errors {
+            crate::error::warn(format_args!("antcov: {}", crate::error::one_line(e)));
+        }
+        return Err(crate::error::Interrupted(msg).into());
+    }
+    let mut side_errors = side_errors.into_iter();
+    match side_errors.next() {
+        None => Ok(()),
+        Some(first) => {
+            for e in side_errors {
+                crate::error::warn(format_args!("antcov: {}", crate::error::one_line(&e)));
+            }
+            Err(first.context("the results above are complete"))
+        }
+    }
 }
 
 /// The `--log-topics` and `--log-rate` flags as log options, checked.
@@ -345,19 +428,6 @@ fn log_options(args: &LogArgs, dt: f64) -> anyhow::Result<LogOptions> {
         *field = v;
     }
     Ok(o)
-}
-
-/// Ctrl-C and SIGTERM set [`STOP`]; a second one quits at once.
-fn install_stop() {
-    let installed = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("\nantcov: stopping; the log will be finished (again to quit at once)");
-    });
-    if let Err(e) = installed {
-        eprintln!("antcov: Ctrl-C will not stop cleanly: {e}");
-    }
 }
 
 fn coverage_info(world: &World) -> CoverageInfo {
@@ -448,6 +518,16 @@ fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         )?;
     }
     writeln!(out, "stuck events: {}", r.stuck_events.len())?;
+    if let Some(i) = &r.incomplete {
+        writeln!(
+            out,
+            "INTERRUPTED: {} of {} trial(s) finished (summarised above), {} cut short, {} not started",
+            i.finished,
+            r.trials,
+            i.cut_short.len(),
+            i.not_started
+        )?;
+    }
     writeln!(
         out,
         "{:.1} s wall for {:.0} simulated s: {:.0}x real time on {} thread(s)",

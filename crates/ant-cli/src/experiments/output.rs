@@ -29,11 +29,8 @@ pub fn files(out: &Path, name: &str) -> [PathBuf; 3] {
 pub fn prepare(out: &Path, paths: &[PathBuf], force: bool) -> anyhow::Result<()> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
-    let probe = out.join(".antcov-write-test");
-    std::fs::write(&probe, b"")
+    crate::output_file::check_writable(&out.join("probe"))
         .with_context(|| format!("cannot write to output directory {}", out.display()))?;
-    // A probe that cannot be removed is harmless; the write above is what mattered.
-    let _ = std::fs::remove_file(&probe);
     if let Some(p) = paths.iter().find(|p| !force && p.exists()) {
         return Err(Usage(format!(
             "{} exists: pass --force to overwrite it, or choose another --out",
@@ -48,7 +45,8 @@ pub fn prepare(out: &Path, paths: &[PathBuf], force: bool) -> anyhow::Result<()>
 pub fn write_json(path: &Path, report: &Report) -> anyhow::Result<()> {
     let mut text = serde_json::to_string_pretty(report)?;
     text.push('\n');
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    crate::output_file::write(path, text.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Reads a report written by [`write_json`].
@@ -93,7 +91,8 @@ pub fn write_csv(path: &Path, report: &Report) -> anyhow::Result<()> {
             );
         }
     }
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    crate::output_file::write(path, text.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn csv_field(s: &str) -> String {

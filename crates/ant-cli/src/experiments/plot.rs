@@ -15,6 +15,8 @@ use plotters::prelude::*;
 
 use ant_sim::experiments::report::{Axis, Corner, FigureStyle, Report, Series, fmt_num};
 
+use crate::output_file::OutputFile;
+
 /// Figure size in pixels.
 pub const SIZE: (u32, u32) = (1000, 640);
 
@@ -46,9 +48,13 @@ fn register_fonts() {
 /// Draws the figure of `report` into the PNG file `path`.
 pub fn draw(report: &Report, path: &Path) -> anyhow::Result<()> {
     register_fonts();
-    draw_png(report, path)
+    let file =
+        OutputFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    draw_png(report, file.tmp_path())
         .map_err(|e| anyhow::anyhow!("{e}"))
-        .with_context(|| format!("cannot draw {}", path.display()))
+        .with_context(|| format!("cannot draw {}", path.display()))?;
+    file.commit()
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// An axis tick label: whole numbers without decimals.
