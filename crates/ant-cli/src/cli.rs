@@ -85,7 +85,12 @@ pub struct LogArgs {
     pub log_topics: Vec<String>,
     /// Rates: `poses=HZ` (the /tf rate, default 2), `grids=SECONDS` (trail and coverage
     /// grids, default 60), `scene=SECONDS` (walls and robot shapes, default 10); repeatable.
-    #[arg(long, value_name = "KEY=VALUE", requires = "log")]
+    #[arg(
+        long,
+        value_name = "KEY=VALUE",
+        requires = "log",
+        allow_hyphen_values = true
+    )]
     pub log_rate: Vec<String>,
     /// Overwrite the --log file if it exists.
     #[arg(long, requires = "log")]
@@ -99,7 +104,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value = "results/saturation.json")]
     pub from: PathBuf,
     /// Grid trials per k value.
-    #[arg(long, default_value_t = 48, value_parser = clap::value_parser!(u64).range(2..))]
+    #[arg(long, default_value_t = 48, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(2..))]
     pub trials: u64,
     #[command(flatten)]
     pub run: RunFlags,
@@ -115,13 +120,13 @@ pub struct ExperimentArgs {
     #[arg(long, conflicts_with_all = ["name", "markdown"])]
     pub list: bool,
     /// Trials per part (each rule or variant is a part); default: the experiment's own.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub trials: Option<u64>,
     /// Master seed; trial i draws from streams derived from (seed, i).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     pub seed: u64,
-    /// Worker threads (0 = one per core). Results do not depend on it.
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = threads)]
     pub threads: usize,
     /// A small version that finishes in seconds (what CI runs); noisier numbers.
     #[arg(long)]
@@ -157,28 +162,28 @@ pub struct ExperimentArgs {
 #[derive(Debug, Args)]
 pub struct SimArgs {
     /// A world file (`worlds/arena-2x2.5.toml`) or a bundled world's name (`arena-2x2.5`).
-    pub world: String,
+    pub world: PathBuf,
     /// Number of robots (overrides the world file; extra robots are placed at random).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub robots: Option<u32>,
     /// Controller: pebbles (obstacle + trail avoidance) or no-trails (the paper's baseline).
     /// Default: the world file's run.controller, which is pebbles unless the file sets it
     /// (no bundled world does).
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum, allow_hyphen_values = true)]
     pub controller: Option<ControllerArg>,
     /// Whether robots sense each other's trails (shared) or only their own (private);
     /// the physics counterpart of `antcov grid --markings`. Default: the world file's
     /// run.trails.
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum, allow_hyphen_values = true)]
     pub trails: Option<MarkingsArg>,
     /// Stop each trial after this many coverages (default: the world file's run.coverages).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000).map(|v| v as usize))]
+    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..=1_000_000).map(|v| v as usize))]
     pub coverages: Option<usize>,
     /// Simulated seconds per trial at most (default: the world file's run.duration).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// Interval of the covered-fraction time series, simulated seconds.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     pub sample_every: f64,
     /// Also write the first trial's robot poses to this CSV file as it runs (columns
     /// time, robot, x, y, heading_deg, covered, coverages); an existing file is never
@@ -186,7 +191,12 @@ pub struct SimArgs {
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
     /// Interval of the --trace rows, simulated seconds (default: one control tick).
-    #[arg(long, default_value_t = 0.2, requires = "trace")]
+    #[arg(
+        long,
+        default_value_t = 0.2,
+        requires = "trace",
+        allow_hyphen_values = true
+    )]
     pub trace_every: f64,
     /// Change a field of the world file before running: `key=value`, the key as the
     /// file's tables spell it and the value as TOML (`--set robot.track_slip=0.1 --set
@@ -212,13 +222,13 @@ pub enum ControllerArg {
 #[derive(Debug, Args, Clone)]
 pub struct SimTrialArgs {
     /// Number of independent trials.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub trials: u64,
     /// Master seed (default: the world file's run.seed).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seed: Option<u64>,
-    /// Worker threads (0 = one per core). Results do not depend on it.
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = threads)]
     pub threads: usize,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
@@ -240,7 +250,7 @@ pub struct CheckArgs {
 #[derive(Debug, Args, Clone)]
 pub struct TrialArgs {
     /// Number of independent trials (each from its own seed stream).
-    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub trials: u64,
     #[command(flatten)]
     pub run: RunFlags,
@@ -250,10 +260,10 @@ pub struct TrialArgs {
 #[derive(Debug, Args, Clone)]
 pub struct RunFlags {
     /// Master seed; trial i draws from streams derived from (seed, i).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     pub seed: u64,
-    /// Worker threads (0 = one per core). Results do not depend on it.
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = threads)]
     pub threads: usize,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
@@ -265,35 +275,44 @@ pub struct RunFlags {
 pub struct GridArgs {
     /// Coverage rule: node-counting, modified-node-counting, random-walk, lrta,
     /// edge-counting or vertex-ant-walk.
-    #[arg(long, default_value = "modified-node-counting")]
+    #[arg(
+        long,
+        default_value = "modified-node-counting",
+        allow_hyphen_values = true
+    )]
     pub rule: String,
     /// Open grid size WIDTHxHEIGHT (ignored with --world).
-    #[arg(long, default_value = "15x15", conflicts_with = "world")]
+    #[arg(
+        long,
+        default_value = "15x15",
+        conflicts_with = "world",
+        allow_hyphen_values = true
+    )]
     pub size: String,
     /// ASCII map file: '.' free, '#' blocked, one line per row.
     #[arg(long)]
     pub world: Option<PathBuf>,
     /// Number of robots.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     pub robots: usize,
     /// Whether robots share one set of markings or each keeps its own.
-    #[arg(long, value_enum, default_value_t = MarkingsArg::Shared)]
+    #[arg(long, value_enum, default_value_t = MarkingsArg::Shared, allow_hyphen_values = true)]
     pub markings: MarkingsArg,
     /// Neighbourhood: 4 (up, down, left, right) or 8 (with diagonals).
-    #[arg(long, value_enum, default_value_t = ConnectivityArg::Four)]
+    #[arg(long, value_enum, default_value_t = ConnectivityArg::Four, allow_hyphen_values = true)]
     pub connectivity: ConnectivityArg,
     /// Start: "corner" (the first free cell from the top left), "random", or "X,Y".
-    #[arg(long, default_value = "corner")]
+    #[arg(long, default_value = "corner", allow_hyphen_values = true)]
     pub start: String,
     /// k of modified node counting: a cell's count rises with probability (k − x)/k.
-    #[arg(long, default_value_t = ant_core::rules::DEFAULT_K)]
+    #[arg(long, default_value_t = ant_core::rules::DEFAULT_K, allow_hyphen_values = true)]
     pub k: u32,
     /// Number of successive coverages to time.
-    #[arg(long, default_value_t = 120, value_parser = clap::value_parser!(u64).range(1..=100_000).map(|v| v as usize))]
+    #[arg(long, default_value_t = 120, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..=100_000).map(|v| v as usize))]
     pub coverages: usize,
     /// Step cap per trial (rounds of all robots); trials that hit it are reported as not
     /// completing the remaining coverages.
-    #[arg(long, default_value_t = 50_000_000, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 50_000_000, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_steps: u64,
     #[command(flatten)]
     pub trials: TrialArgs,
@@ -317,6 +336,23 @@ pub enum MarkingsArg {
     Shared,
     /// Every robot reads and writes only its own markings.
     Private,
+}
+
+/// The most worker threads a run may ask for.
+pub const MAX_THREADS: usize = 256;
+
+/// `--threads`: 0 (one per core) to [`MAX_THREADS`]; each thread reserves its stack, and
+/// past the cores more threads only cost memory.
+fn threads(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .parse()
+        .map_err(|_| format!("expected a whole number from 0 (one per core) to {MAX_THREADS}"))?;
+    if n > MAX_THREADS {
+        return Err(format!(
+            "{n} is out of range: expected 0 (one per core) to {MAX_THREADS}"
+        ));
+    }
+    Ok(n)
 }
 
 #[cfg(test)]

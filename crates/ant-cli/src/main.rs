@@ -8,6 +8,7 @@
 //! finished is written). A closed stdout (`antcov grid --json | head`) is not
 //! an error.
 
+mod budget;
 mod cli;
 mod commands;
 mod error;

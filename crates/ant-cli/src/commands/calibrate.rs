@@ -35,6 +35,12 @@ use crate::experiments::progress::Bars;
 /// k values tried, in order; the search stops at the first whose peak passes the target.
 const K_GRID: [u32; 15] = [2, 4, 8, 12, 16, 24, 32, 48, 64, 96, 128, 170, 256, 384, 512];
 
+/// Coverages timed for `k`: the peak comes near 0.4 k coverages (68 at k = 170); time well
+/// past it, with ten settled coverages after.
+fn coverages(k: u32) -> usize {
+    k as usize * 6 / 10 + 20
+}
+
 /// What `--json` prints.
 #[derive(Serialize)]
 struct Fit {
@@ -62,6 +68,14 @@ struct Fit {
 
 /// Runs `antcov calibrate`.
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
+    let most = K_GRID.iter().map(|&k| coverages(k)).max().unwrap_or(0);
+    crate::budget::Estimate::default()
+        .add(
+            format!("cover times of {} trial(s) × {most} coverages", args.trials),
+            args.trials as f64 * (most as f64 * 8.0 + 256.0),
+        )
+        .check()
+        .map_err(|e| e.context(format!("--trials {}", args.trials)))?;
     let report = output::read_json(&args.from).with_context(|| {
         format!(
             "run `antcov experiment saturation` first (it writes {})",
@@ -101,9 +115,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let mut curve = Vec::new();
     let goal = target.ci95[1].max(target.value);
     for k in K_GRID {
-        // The peak comes near 0.4 k coverages (68 at k = 170); time well past it, with ten
-        // settled coverages after.
-        let coverages = k as usize * 6 / 10 + 20;
+        let coverages = coverages(k);
         let config = GridConfig::new(grid.clone(), Rule::ModifiedNodeCounting { k });
         let part = GridPart::run(&ctx, &format!("k = {k}"), &config, args.trials, coverages)?;
         let peak = peak_index(&part);

@@ -30,6 +30,16 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         replot(&args.out)?;
     }
     let specs = selected(args.name.as_deref())?;
+    if let Some(trials) = args.trials {
+        // An experiment keeps every trial's series (cover times, covered fractions).
+        crate::budget::Estimate::default()
+            .add(
+                format!("results of {trials} trial(s) per part"),
+                trials as f64 * 16.0 * 1024.0,
+            )
+            .check()
+            .map_err(|e| e.context(format!("--trials {trials}")))?;
+    }
     let paths: Vec<PathBuf> = specs
         .iter()
         .flat_map(|s| output::files(&args.out, s.name))
@@ -132,8 +142,13 @@ fn prepare_markdown(md: &Path, force: bool) -> anyhow::Result<()> {
         .into());
     }
     if let Some(dir) = md.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create directory {}", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| {
+            format!(
+                "--markdown {}: cannot create directory {}",
+                md.display(),
+                dir.display()
+            )
+        })?;
     }
     crate::output_file::check_writable(md)
         .with_context(|| format!("--markdown {}: cannot write there", md.display()))

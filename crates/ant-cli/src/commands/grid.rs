@@ -107,8 +107,21 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
         threads: args.trials.run.threads,
     };
     // Building one simulation up front reports bad parameters before any thread starts.
-    let probe = GridSim::new(&config, plan.trial(0).seed)
-        .map_err(|e| crate::error::Usage(e.to_string()))?;
+    let probe = GridSim::new(&config, plan.trial(0).seed).map_err(|e| {
+        // Name the flag the message is about: --start, --robots, --k, else the grid
+        // (the map file or the --size one).
+        let message = e.to_string();
+        let flag = match message.split([' ', '=']).next() {
+            Some("start") => format!("--start {}", args.start),
+            Some("robots") => format!("--robots {}", args.robots),
+            Some("k") => format!("--k {}", args.k),
+            _ => match &args.world {
+                Some(path) => format!("--world {}", path.display()),
+                None => format!("--size {}", args.size),
+            },
+        };
+        crate::error::Usage(format!("{flag}: {message}"))
+    })?;
     let excluded: Vec<[usize; 2]> = probe
         .excluded_cells()
         .iter()
@@ -118,6 +131,25 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
     let start_cells = probe.positions_xy();
     drop(probe);
 
+    let flight = crate::budget::in_flight(plan.threads, plan.trials);
+    let cells = config.grid.width() as f64 * config.grid.height() as f64;
+    let markings = match config.markings {
+        Markings::Shared => 1.0,
+        Markings::Private => args.robots as f64,
+    };
+    crate::budget::Estimate::default()
+        .add(
+            format!(
+                "cover times of {} trial(s) × {} coverage(s)",
+                plan.trials, args.coverages
+            ),
+            plan.trials as f64 * (args.coverages as f64 * 8.0 + 256.0),
+        )
+        .add(
+            format!("markings of {cells:.0} cells, {flight:.0} trial(s) at once"),
+            cells * markings * 8.0 * flight,
+        )
+        .check()?;
     let bar = progress::bar(plan.trials, "grid");
     let started = Instant::now();
     let outcomes = monte_carlo::run_chunks(&plan, |trials| {
@@ -204,7 +236,7 @@ fn config(args: &GridArgs) -> anyhow::Result<GridConfig> {
     };
     let grid = match &args.world {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
+            let text = ant_sim::world::read_text(path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
             Grid::from_ascii(&text, connectivity).with_context(|| format!("{}", path.display()))?
         }

@@ -153,13 +153,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    if !(args.sample_every.is_finite() && args.sample_every > 0.0) {
-        return Err(Usage(format!(
-            "--sample-every {} is out of range: expected > 0 seconds",
-            args.sample_every
-        ))
-        .into());
+    let dt = world.spec().run.dt;
+    interval("--sample-every", args.sample_every, dt)?;
+    if args.trace.is_some() {
+        interval("--trace-every", args.trace_every, dt)?;
     }
+    estimate(&world, &args, stop.max_time).check()?;
     let seed = args.trials.seed.unwrap_or(world.spec().run.seed);
     let plan = Plan {
         trials: args.trials.trials,
@@ -383,6 +382,54 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     }
 }
 
+/// Refuses an interval `flag` shorter than the physics step `dt` (nothing happens between
+/// two steps) or not finite.
+fn interval(flag: &str, every: f64, dt: f64) -> anyhow::Result<()> {
+    if every.is_finite() && every >= dt * (1.0 - 1e-9) {
+        return Ok(());
+    }
+    Err(Usage(format!(
+        "{flag} {every} is out of range: expected at least the physics step run.dt = {dt:.6} s"
+    ))
+    .into())
+}
+
+/// What the run will allocate: every trial's results, and the trail rasters, coverage
+/// patches and robots of the trials running at once.
+fn estimate(world: &World, args: &SimArgs, duration: f64) -> crate::budget::Estimate {
+    let spec = world.spec();
+    let trials = args.trials.trials;
+    let flight = crate::budget::in_flight(args.trials.threads, trials);
+    let samples = (duration / args.sample_every).floor() + 2.0;
+    let b = world.terrain().bounds();
+    let cell = f64::from(spec.trail.cell_size_m);
+    let raster = (b.width() / cell).ceil() * (b.height() / cell).ceil() * 2.0;
+    let robots = world.robot_count() as f64;
+    let rasters = match spec.run.trails {
+        TrailSharing::Shared => 1.0,
+        TrailSharing::Private => robots,
+    };
+    let patches = world.patches().counts().total as f64;
+    let mut e = crate::budget::Estimate::default();
+    e.add(
+        format!("results of {trials} trial(s) of {samples:.0} samples"),
+        trials as f64 * (samples * 8.0 + 4096.0) + samples * 48.0,
+    )
+    .add(
+        format!("trail rasters: {rasters:.0} per trial, {flight:.0} trial(s) at once"),
+        raster * rasters * flight,
+    )
+    .add(
+        format!("coverage of {patches:.0} patches"),
+        patches * 16.0 * (flight + 1.0),
+    )
+    .add(
+        format!("{robots:.0} robot(s)"),
+        robots * 64.0 * 1024.0 * flight,
+    );
+    e
+}
+
 /// The `--log-topics` and `--log-rate` flags as log options, checked.
 fn log_options(args: &LogArgs, dt: f64) -> anyhow::Result<LogOptions> {
     let mut o = LogOptions::default();
@@ -452,11 +499,26 @@ fn controller_name(kind: ControllerKind) -> &'static str {
 
 /// The world with the command line's overrides applied.
 fn configure(args: &SimArgs) -> anyhow::Result<World> {
-    let mut world = world::resolve_with(&args.world, &args.set)
+    let mut world = world::resolve_path(&args.world, &args.set)
         .with_context(|| "cannot load the world".to_string())?;
     if let Some(n) = args.robots {
         if n == 0 {
             return Err(Usage("--robots 0 is out of range: expected at least 1".into()).into());
+        }
+        // Refused before any placement is tried: more bodies than the terrain's area holds.
+        let b = world.terrain().bounds();
+        let body = world.body();
+        let fit = b.width() * b.height() / (4.0 * body.half_length * body.half_width);
+        if f64::from(n) > fit {
+            return Err(Usage(format!(
+                "--robots {n} is out of range: at most {:.0} bodies of {} × {} m fit in the \
+                 terrain's {:.1} m²",
+                fit.floor(),
+                2.0 * body.half_length,
+                2.0 * body.half_width,
+                b.width() * b.height()
+            ))
+            .into());
         }
         world = world
             .with_robot_count(n)

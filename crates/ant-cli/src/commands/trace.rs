@@ -38,14 +38,9 @@ pub struct Tracer {
 }
 
 impl Tracer {
-    /// Starts writing `path` (an error if it exists or cannot be created there).
+    /// Starts writing `path` (an error if it exists or cannot be created there), a row
+    /// per robot every `every` (> 0) seconds.
     pub fn create(path: &Path, every: f64) -> anyhow::Result<Self> {
-        if !(every.is_finite() && every > 0.0) {
-            return Err(Usage(format!(
-                "--trace-every {every} is out of range: expected > 0 seconds"
-            ))
-            .into());
-        }
         if path.symlink_metadata().is_ok() {
             return Err(exists(path));
         }

@@ -28,9 +28,9 @@ pub fn files(out: &Path, name: &str) -> [PathBuf; 3] {
 /// Done before any experiment runs, so a long run never ends in a refusal.
 pub fn prepare(out: &Path, paths: &[PathBuf], force: bool) -> anyhow::Result<()> {
     std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create output directory {}", out.display()))?;
+        .with_context(|| format!("--out: cannot create output directory {}", out.display()))?;
     crate::output_file::check_writable(&out.join("probe"))
-        .with_context(|| format!("cannot write to output directory {}", out.display()))?;
+        .with_context(|| format!("--out: cannot write to output directory {}", out.display()))?;
     if let Some(p) = paths.iter().find(|p| !force && p.exists()) {
         return Err(Usage(format!(
             "{} exists: pass --force to overwrite it, or choose another --out",
@@ -51,8 +51,8 @@ pub fn write_json(path: &Path, report: &Report) -> anyhow::Result<()> {
 
 /// Reads a report written by [`write_json`].
 pub fn read_json(path: &Path) -> anyhow::Result<Report> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = ant_sim::world::read_text(path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
     let report: Report =
         serde_json::from_str(&text).with_context(|| format!("{}: not a report", path.display()))?;
     if report.schema != SCHEMA {

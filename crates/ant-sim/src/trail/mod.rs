@@ -99,14 +99,20 @@ pub struct TrailParams {
     pub cleaning: CleaningParams,
 }
 
+/// The smallest `cell_size_m` a trail model accepts, metres.
+pub const MIN_CELL_SIZE_M: f64 = 0.001;
+
+/// The largest `cell_size_m` a trail model accepts, metres.
+pub const MAX_CELL_SIZE_M: f64 = 0.05;
+
 impl TrailParams {
     /// Checks every range that does not depend on the robot's body.
     pub fn validate(&self) -> Result<(), TrailError> {
         check_range(
             "cell_size_m",
             error::wide(self.cell_size_m),
-            0.001,
-            0.05,
+            MIN_CELL_SIZE_M,
+            MAX_CELL_SIZE_M,
             "metres",
         )?;
         raster::check_half_life(self.evaporation_half_life_s)?;

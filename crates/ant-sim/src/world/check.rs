@@ -85,7 +85,7 @@ pub fn check<P: AsRef<Path>>(paths: &[P]) -> Vec<Result<WorldSummary, WorldError
         .iter()
         .map(|p| {
             let name = p.as_ref().display().to_string();
-            super::resolve(&name).map(|w| summarize(&w, &name))
+            super::resolve_path(p.as_ref(), &[]).map(|w| summarize(&w, &name))
         })
         .collect()
 }

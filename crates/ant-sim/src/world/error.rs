@@ -290,6 +290,15 @@ impl<'t> SourceMap<'t> {
             {
                 path = Some(kp);
                 span = Some(key_span);
+            } else if let Some(kind) = wrong_type(&message)
+                && let Some((kp, value_span)) = self
+                    .node_of(&p)
+                    .and_then(|(np, n)| find_value(n, &kind, np))
+            {
+                // A value of the wrong type inside a buffered table: the first value of
+                // the type serde names, which is the one it choked on.
+                path = Some(kp);
+                span = Some(value_span);
             } else {
                 path = Some(p);
             }
@@ -327,6 +336,75 @@ impl<'t> SourceMap<'t> {
         let root = self.root.as_ref()?;
         find_key(root.get_ref(), Some(span), key, "")
     }
+}
+
+/// The value a serde "invalid type: ..., expected ..." message names.
+#[derive(Debug, PartialEq)]
+enum ValueKind {
+    String(String),
+    Boolean(bool),
+    Integer,
+    Float,
+    Array,
+    Table,
+    Datetime,
+}
+
+fn wrong_type(message: &str) -> Option<ValueKind> {
+    let rest = message.strip_prefix("invalid type: ")?;
+    let (what, _) = rest.rsplit_once(", expected")?;
+    Some(if let Some(s) = what.strip_prefix("string ") {
+        ValueKind::String(serde_json::from_str(s).ok()?)
+    } else if let Some(b) = what.strip_prefix("boolean `") {
+        ValueKind::Boolean(b.starts_with("true"))
+    } else if what.starts_with("integer") {
+        ValueKind::Integer
+    } else if what.starts_with("floating point") {
+        ValueKind::Float
+    } else if what.starts_with("sequence") {
+        ValueKind::Array
+    } else if what.starts_with("map") {
+        ValueKind::Table
+    } else if what.contains("datetime") {
+        ValueKind::Datetime
+    } else {
+        return None;
+    })
+}
+
+/// The first value in `v` (below its top) of `kind`, with its path and span.
+fn find_value(v: &Spanned<DeValue<'_>>, kind: &ValueKind, path: String) -> Found {
+    let children: Vec<(String, &Spanned<DeValue<'_>>)> = match v.get_ref() {
+        DeValue::Table(t) => t
+            .iter()
+            .map(|(k, v)| (join(&path, k.get_ref()), v))
+            .collect(),
+        DeValue::Array(a) => a
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (format!("{path}[{i}]"), v))
+            .collect(),
+        _ => return None,
+    };
+    for (p, child) in children {
+        let hit = match (child.get_ref(), kind) {
+            (DeValue::String(s), ValueKind::String(want)) => s.as_ref() == want,
+            (DeValue::Boolean(b), ValueKind::Boolean(want)) => b == want,
+            (DeValue::Integer(_), ValueKind::Integer)
+            | (DeValue::Float(_), ValueKind::Float)
+            | (DeValue::Array(_), ValueKind::Array)
+            | (DeValue::Table(_), ValueKind::Table)
+            | (DeValue::Datetime(_), ValueKind::Datetime) => true,
+            _ => false,
+        };
+        if hit {
+            return Some((p, child.span()));
+        }
+        if let Some(found) = find_value(child, kind, p) {
+            return Some(found);
+        }
+    }
+    None
 }
 
 /// The field name of serde's "unknown field `x`, expected ..." message.

@@ -93,11 +93,30 @@ pub fn load(path: impl AsRef<Path>) -> Result<World, WorldError> {
 pub fn load_with(path: impl AsRef<Path>, settings: &[Setting]) -> Result<World, WorldError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|io| WorldError::Read {
+    let text = read_text(path).map_err(|io| WorldError::Read {
         file: file.clone(),
         io,
     })?;
     parse_with(&text, &file, settings)
+}
+
+/// The text of the regular file at `path` (following links). Anything else is refused
+/// before it is opened: a directory, and above all a named pipe or a device, whose read
+/// would wait for a writer for ever.
+pub fn read_text(path: &Path) -> std::io::Result<String> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "a named pipe, socket or device"
+        };
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("not a regular file but {what}"),
+        ));
+    }
+    std::fs::read_to_string(path)
 }
 
 /// Parses and validates a world file's text; `origin` names it in errors (a path, or
@@ -141,11 +160,18 @@ pub fn resolve(name_or_path: &str) -> Result<World, WorldError> {
 
 /// [`resolve`] with `settings` applied ([`parse_with`]).
 pub fn resolve_with(name_or_path: &str, settings: &[Setting]) -> Result<World, WorldError> {
-    let path = Path::new(name_or_path);
-    if path.exists() || name_or_path.contains('/') {
-        return load_with(path, settings);
+    resolve_path(Path::new(name_or_path), settings)
+}
+
+/// [`resolve_with`] for a path that need not be UTF-8 (only a UTF-8 one can name a
+/// bundled world).
+pub fn resolve_path(path: &Path, settings: &[Setting]) -> Result<World, WorldError> {
+    match path.to_str().filter(|n| !n.contains('/')) {
+        Some(name) if path.symlink_metadata().is_err() => {
+            World::bundled_with(name.trim_end_matches(".toml"), settings)
+        }
+        _ => load_with(path, settings),
     }
-    World::bundled_with(name_or_path.trim_end_matches(".toml"), settings)
 }
 
 impl World {

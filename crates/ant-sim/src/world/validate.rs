@@ -9,7 +9,8 @@ use super::terrain::{Terrain, WallSource};
 use crate::fault::{self, FaultLimits};
 use crate::field::{self, FieldError};
 use crate::geometry::{OrientedRect, Point, Pose, Segment, polygon_signed_area2};
-use crate::trail::{Bounds, TrailError, TrailRaster};
+use crate::trail::raster::{DEFAULT_CELL_SIZE_M, MAX_CELLS};
+use crate::trail::{Bounds, MAX_CELL_SIZE_M, TrailError, TrailRaster};
 
 /// Distance within which a wall end counts as lying on the boundary, metres.
 const ON_BOUNDARY: f64 = 1e-9;
@@ -436,6 +437,36 @@ pub(crate) fn embedded(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrain)
         .validate_for_body(spec.robot.length as f32, spec.robot.width as f32)
         .map_err(|e| trail_error(map, e))?;
     let b = terrain.bounds();
+    let far = [b.min.x, b.min.y, b.max.x, b.max.y]
+        .iter()
+        .any(|v| v.abs() > MAX_COORDINATE_M);
+    if far || b.width().min(b.height()) < f64::from(spec.trail.cell_size_m) {
+        let (path, field) = match &spec.boundary {
+            Boundary::Rectangle(_) if far => ("boundary.min", "boundary.min"),
+            Boundary::Rectangle(_) if b.width() <= b.height() => {
+                ("boundary.width", "boundary.width")
+            }
+            Boundary::Rectangle(_) => ("boundary.height", "boundary.height"),
+            Boundary::Polygon { .. } => ("boundary.points", "boundary.points"),
+        };
+        let message = if far {
+            format!(
+                "{field}: the terrain spans x {}..{}, y {}..{}: expected coordinates within \
+                 ±{MAX_COORDINATE_M} m (the trail raster works in single precision)",
+                b.min.x, b.max.x, b.min.y, b.max.y
+            )
+        } else {
+            format!(
+                "{field}: a terrain of {} × {} m is narrower than one trail cell: expected both \
+                 sides ≥ trail.cell_size_m = {} m",
+                b.width(),
+                b.height(),
+                spec.trail.cell_size_m
+            )
+        };
+        return Err(map.invalid(path, message));
+    }
+    raster_fits(map, spec, b.width(), b.height())?;
     let bounds = Bounds::new(
         [b.min.x as f32, b.min.y as f32],
         [b.max.x as f32, b.max.y as f32],
@@ -443,6 +474,86 @@ pub(crate) fn embedded(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrain)
     TrailRaster::memory_bytes_for(bounds, spec.trail.cell_size_m)
         .map_err(|e| trail_error(map, e))?;
     Ok(())
+}
+
+/// Refuses a terrain of `width` × `height` metres whose trail raster would exceed
+/// [`MAX_CELLS`] cells, at the field the user wrote: `trail.cell_size_m` if it was set
+/// below the default and the default would fit, else the boundary's size. The advice is
+/// one that can be followed (a cell size within its range, or a smaller terrain).
+fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -> Result<()> {
+    let shown = spec.trail.cell_size_m;
+    let cell = f64::from(shown);
+    if !(cell.is_finite() && cell > 0.0) {
+        return Ok(()); // the trail model's own range check reports it
+    }
+    let cells = |c: f64| (width / c).ceil() * (height / c).ceil();
+    let max = MAX_CELLS as f64;
+    if cells(cell) <= max {
+        return Ok(());
+    }
+    let default = f64::from(DEFAULT_CELL_SIZE_M);
+    let needed = (width * height / max).sqrt();
+    if cell < default && cells(default) <= max {
+        return Err(map.invalid(
+            "trail.cell_size_m",
+            format!(
+                "trail.cell_size_m = {shown} gives a trail raster of {} cells over {} × {} m: \
+                 expected at most {MAX_CELLS} (a cell ≥ {} m)",
+                fmt_count(cells(cell)),
+                fmt_len(width),
+                fmt_len(height),
+                fmt_len(needed * 1.0001),
+            ),
+        ));
+    }
+    let path = match &spec.boundary {
+        Boundary::Rectangle(_) if width >= height => "boundary.width",
+        Boundary::Rectangle(_) => "boundary.height",
+        Boundary::Polygon { .. } => "boundary.points",
+    };
+    let advice = if needed <= MAX_CELL_SIZE_M {
+        format!(
+            "a smaller terrain, or trail.cell_size_m ≥ {} m",
+            fmt_len(needed * 1.0001)
+        )
+    } else {
+        format!(
+            "a terrain of at most {} m² (with the largest cell, {MAX_CELL_SIZE_M} m)",
+            fmt_count(max * MAX_CELL_SIZE_M * MAX_CELL_SIZE_M)
+        )
+    };
+    Err(map.invalid(
+        path,
+        format!(
+            "{path}: a terrain of {} × {} m needs a trail raster of {} cells at {shown} m: \
+             expected at most {MAX_CELLS}: {advice}",
+            fmt_len(width),
+            fmt_len(height),
+            fmt_count(cells(cell)),
+        ),
+    ))
+}
+
+/// The farthest a terrain may lie from the origin, metres: the trail raster's `f32`
+/// coordinates still resolve a millimetre there.
+const MAX_COORDINATE_M: f64 = 1e4;
+
+/// A length for a message: plain up to a million, then in short form (`1e9`).
+fn fmt_len(v: f64) -> String {
+    if v.abs() < 1e6 {
+        format!("{}", (v * 1e4).round() / 1e4)
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// A count for a message: whole up to a trillion, then in short form (`2e11`).
+fn fmt_count(v: f64) -> String {
+    if v < 1e12 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3e}")
+    }
 }
 
 /// Checks the fault schedule against the number of robots.

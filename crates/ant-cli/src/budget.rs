@@ -1,0 +1,158 @@
+//! Resource guards: what a run will allocate, estimated before it starts (results of
+//! every trial, trail rasters and coverage patches of the trials in flight, robots), and
+//! refused with the estimate and the cap when it would not fit the machine.
+//!
+//! The cap is `ANTCOV_MAX_MEMORY` (bytes, or with a `K`, `M`, `G` or `T` suffix) or, by
+//! default, half the physical memory.
+
+use std::fmt::Write as _;
+
+use crate::error::Usage;
+
+/// The environment variable that sets the cap.
+pub const ENV: &str = "ANTCOV_MAX_MEMORY";
+
+/// What a run will allocate, part by part, in bytes (as `f64`, so that no product of
+/// counts overflows).
+#[derive(Debug, Default)]
+pub struct Estimate {
+    parts: Vec<(String, f64)>,
+}
+
+impl Estimate {
+    /// Adds `bytes` for `what` (`"results of 200 trials"`).
+    pub fn add(&mut self, what: impl Into<String>, bytes: f64) -> &mut Self {
+        self.parts.push((what.into(), bytes));
+        self
+    }
+
+    /// The sum of the parts.
+    pub fn total(&self) -> f64 {
+        self.parts.iter().map(|p| p.1).sum()
+    }
+
+    /// Refuses (a usage error) when the total exceeds the cap, naming the estimate, its
+    /// largest parts and the cap.
+    pub fn check(&self) -> anyhow::Result<()> {
+        let (cap, source) = cap()?;
+        let total = self.total();
+        if total <= cap as f64 {
+            return Ok(());
+        }
+        let mut parts: Vec<&(String, f64)> = self.parts.iter().filter(|p| p.1 > 0.0).collect();
+        parts.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let mut msg = format!("this run would need about {} of memory (", bytes(total));
+        for (i, (what, b)) in parts.iter().take(3).enumerate() {
+            let _ = write!(
+                msg,
+                "{}{what}: {}",
+                if i > 0 { ", " } else { "" },
+                bytes(*b)
+            );
+        }
+        let _ = write!(
+            msg,
+            "), more than the cap of {} ({source}): ask for fewer trials, robots or a \
+             coarser raster, or raise {ENV}",
+            bytes(cap as f64)
+        );
+        Err(Usage(msg).into())
+    }
+}
+
+/// The cap in bytes and where it came from.
+fn cap() -> anyhow::Result<(u64, String)> {
+    if let Some(v) = std::env::var_os(ENV) {
+        let text = v.to_string_lossy();
+        return match parse_bytes(&text) {
+            Some(b) => Ok((b, format!("{ENV}={text}"))),
+            None => Err(Usage(format!(
+                "{ENV}={text}: expected a number of bytes, optionally with K, M, G or T (e.g. 8G)"
+            ))
+            .into()),
+        };
+    }
+    Ok(match physical_memory() {
+        Some(total) => (total / 2, "half the physical memory".into()),
+        None => (4 << 30, "the physical memory is unknown".into()),
+    })
+}
+
+/// `12345`, `512M`, `8G`, `1.5T`.
+fn parse_bytes(s: &str) -> Option<u64> {
+    let s = s.trim();
+    let (num, unit) = match s.char_indices().find(|(_, c)| c.is_ascii_alphabetic()) {
+        Some((i, _)) => s.split_at(i),
+        None => (s, ""),
+    };
+    let scale: f64 = match unit
+        .trim()
+        .to_ascii_uppercase()
+        .trim_end_matches(['B', 'I'])
+    {
+        "" => 1.0,
+        "K" => 1024.0,
+        "M" => 1024.0 * 1024.0,
+        "G" => 1024.0 * 1024.0 * 1024.0,
+        "T" => 1024.0 * 1024.0 * 1024.0 * 1024.0,
+        _ => return None,
+    };
+    let v: f64 = num.trim().parse().ok()?;
+    let b = v * scale;
+    (b.is_finite() && b >= 1.0 && b < u64::MAX as f64).then_some(b as u64)
+}
+
+/// `MemTotal` of `/proc/meminfo`, in bytes.
+fn physical_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
+}
+
+/// `1.5 GiB`, `12 MiB`, `3.0e6 TiB`: short, whatever the size.
+pub fn bytes(b: f64) -> String {
+    const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = b;
+    let mut unit = 0;
+    while v >= 1024.0 && unit < UNITS.len() - 1 {
+        v /= 1024.0;
+        unit += 1;
+    }
+    if v >= 1e4 {
+        format!("{v:.1e} {}", UNITS[unit])
+    } else if v >= 100.0 || unit == 0 {
+        format!("{v:.0} {}", UNITS[unit])
+    } else {
+        format!("{v:.1} {}", UNITS[unit])
+    }
+}
+
+/// The worker threads a run with `threads` (0: one per core) starts, and so the trials in
+/// flight at once.
+pub fn in_flight(threads: usize, trials: u64) -> f64 {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    (threads as f64).min(trials as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_and_print_short() {
+        assert_eq!(parse_bytes("512M"), Some(512 << 20));
+        assert_eq!(parse_bytes("8G"), Some(8 << 30));
+        assert_eq!(parse_bytes("8GiB"), Some(8 << 30));
+        assert_eq!(parse_bytes("1000"), Some(1000));
+        assert_eq!(parse_bytes("-1G"), None);
+        assert_eq!(parse_bytes("x"), None);
+        assert_eq!(bytes(1536.0 * 1024.0 * 1024.0), "1.5 GiB");
+        assert_eq!(bytes(2e30), "1.8e18 TiB");
+        assert_eq!(bytes(12.0), "12 B");
+    }
+}

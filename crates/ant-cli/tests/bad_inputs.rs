@@ -1,0 +1,808 @@
+//! Bad inputs, generated: flags with values out of range, of the wrong type, extreme or not
+//! finite; world files truncated, with fields of the wrong type, missing or unknown, with
+//! extreme numbers, huge counts and robots in walls; binary garbage, directories, missing
+//! and oddly named files, a named pipe. Each case runs the real binary under an address-
+//! space limit (`prlimit --as`) and a timeout and is classified:
+//!
+//! - **rejected**: exit 1 or 2, no panic, a short message (one line; `antcov check` adds
+//!   its count line, clap its usage lines) that names the flag or the file, and for a
+//!   world file that parses as text, the line;
+//! - **accepted**: exit 0;
+//! - **vague**: exit 1 or 2 with a message that does not name what the user wrote;
+//! - **failure**: a panic, a signal (abort, segfault, the memory limit), a timeout or any
+//!   other exit code.
+//!
+//! The cases come from a seeded xoshiro256++ (the generator the engine uses), so a run is
+//! repeatable and a case is named by its index. CI runs 300 cases (under a minute on two
+//! cores with the debug build) and fails on any failure or vague rejection; for more, and
+//! a count of each class on stderr:
+//!
+//! ```sh
+//! ANTCOV_BAD_INPUTS=1000 cargo test -p ant-cli --test bad_inputs -- --nocapture
+//! ```
+//!
+//! (`ANTCOV_BAD_INPUTS_SEED` picks another seed; `ANTCOV_BAD_INPUTS_SHOW=1` also lists the
+//! accepted cases.)
+
+use std::ffi::OsString;
+use std::os::unix::ffi::OsStringExt as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use rand_core::{Rng as _, SeedableRng as _};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Address space each case may use: well above what any accepted case needs, well below
+/// the machine, so an allocation the guards miss fails here instead of swapping.
+const ADDRESS_SPACE: u64 = 3 << 30;
+/// The guards' cap for the cases (`ANTCOV_MAX_MEMORY`), under [`ADDRESS_SPACE`].
+const MEMORY_CAP: &str = "1G";
+/// Longest a case may run.
+const TIMEOUT: Duration = Duration::from_secs(30);
+
+/// World files the mutations start from: small bundled ones and one with every kind of
+/// field.
+const BASES: [(&str, &str); 4] = [
+    ("arena", include_str!("../../../worlds/arena-2x2.5.toml")),
+    ("l-room", include_str!("../../../worlds/l-room.toml")),
+    ("u-room", include_str!("../../../worlds/u-room.toml")),
+    ("every-field", include_str!("data/every-field.toml")),
+];
+
+/// Numbers no flag or field should be given, as text.
+const NUMBERS: &[&str] = &[
+    "-1",
+    "0",
+    "-0",
+    "-0.0",
+    "0.0",
+    "1e400",
+    "-1e400",
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "1e300",
+    "-1e300",
+    "1e-300",
+    "5e-324",
+    "1e9",
+    "-1e9",
+    "1e-9",
+    "4294967295",
+    "4294967296",
+    "9223372036854775807",
+    "9223372036854775808",
+    "18446744073709551615",
+    "18446744073709551616",
+    "-9223372036854775808",
+    "1.5",
+    "0x10",
+    "",
+    " ",
+    "abc",
+    "1,2",
+    "１",
+];
+
+/// TOML values of the wrong type for most fields.
+const WRONG_TYPES: &[&str] = &[
+    "\"2.0\"",
+    "\"\"",
+    "true",
+    "[]",
+    "[1.0, 2.0]",
+    "[[1.0]]",
+    "{}",
+    "{ a = 1 }",
+    "1979-05-27T07:32:00Z",
+    "'x'",
+];
+
+/// TOML numbers for fields, including the non-finite ones TOML spells.
+const TOML_NUMBERS: &[&str] = &[
+    "0",
+    "-1",
+    "-0.0",
+    "1e9",
+    "-1e9",
+    "1e300",
+    "-1e300",
+    "1e-300",
+    "1e-9",
+    "nan",
+    "inf",
+    "-inf",
+    "4294967295",
+    "4294967296",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "0.000001",
+    "100000",
+];
+
+/// `--set` keys: fields of every table, and some that do not exist.
+const SET_KEYS: &[&str] = &[
+    "schema",
+    "name",
+    "boundary.width",
+    "boundary.height",
+    "boundary.min",
+    "boundary.rotation",
+    "boundary.kind",
+    "robots",
+    "random_robots.count",
+    "random_robots.clearance",
+    "coverage.patch",
+    "coverage.wall_margin",
+    "coverage.exclude_unreachable",
+    "robot.length",
+    "robot.width",
+    "robot.mass",
+    "robot.track_slip",
+    "robot.track_bias",
+    "robot.max_track_speed",
+    "robot.ir.max_range",
+    "robot.ir.min_range",
+    "robot.ir.dropout",
+    "controller.tick_hz",
+    "controller.max_speed",
+    "trail.cell_size_m",
+    "trail.pen.width_m",
+    "trail.pen.deposit",
+    "trail.evaporation_half_life_s",
+    "trail.proximeters.threshold",
+    "trail.cleaning.enabled",
+    "run.dt",
+    "run.duration",
+    "run.seed",
+    "run.coverages",
+    "run.stuck_window",
+    "run.stuck_distance",
+    "run.trails",
+    "faults",
+    "bogus",
+    "robot.bogus",
+    "run.dt.x",
+    "",
+    ".",
+    "a..b",
+];
+
+/// One generated case: the arguments, and what a clean rejection must name.
+struct Case {
+    label: String,
+    args: Vec<OsString>,
+    /// A clean rejection's message contains one of these.
+    names: Vec<String>,
+    /// A rejection of this world file must also give a line (`:LINE:`).
+    needs_line: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Class {
+    Rejected,
+    Accepted,
+    Vague,
+    Failure,
+}
+
+struct Gen {
+    rng: Xoshiro256PlusPlus,
+    dir: PathBuf,
+}
+
+impl Gen {
+    fn below(&mut self, n: usize) -> usize {
+        (self.rng.next_u64() % n as u64) as usize
+    }
+
+    fn pick<'a, T: ?Sized>(&mut self, items: &[&'a T]) -> &'a T {
+        items[self.below(items.len())]
+    }
+
+    fn chance(&mut self, percent: usize) -> bool {
+        self.below(100) < percent
+    }
+
+    fn case(&mut self, i: usize) -> Case {
+        let dir = self.dir.join(format!("case-{i}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        match self.below(100) {
+            0..=17 => self.grid_flag(&dir),
+            18..=37 => self.sim_flag(&dir),
+            38..=45 => self.experiment_flag(&dir),
+            46..=49 => self.calibrate(&dir),
+            _ => self.world(&dir),
+        }
+    }
+
+    fn number(&mut self) -> String {
+        self.pick(NUMBERS).to_string()
+    }
+
+    fn grid_flag(&mut self, dir: &Path) -> Case {
+        let mut args: Vec<String> = ["grid", "--size", "5x5", "--trials", "2", "--coverages", "2"]
+            .map(String::from)
+            .to_vec();
+        let flags = [
+            "--trials",
+            "--coverages",
+            "--max-steps",
+            "--robots",
+            "--k",
+            "--seed",
+            "--threads",
+            "--size",
+            "--start",
+            "--rule",
+            "--connectivity",
+            "--markings",
+            "--world",
+        ];
+        let flag = self.pick(&flags);
+        let value = match flag {
+            "--size" => {
+                let (a, b) = (self.number(), self.number());
+                self.pick(&[&*format!("{a}x{b}"), &*format!("{a}x5"), "0x0", "x", "5x"])
+                    .to_string()
+            }
+            "--start" => {
+                let (a, b) = (self.number(), self.number());
+                self.pick(&[&*format!("{a},{b}"), &*format!("{a},0"), "5,5", "-1,0", "x"])
+                    .to_string()
+            }
+            "--world" => {
+                let path = dir.join("map.txt");
+                let text = self.pick(&[
+                    "",
+                    "#####\n",
+                    ".\n",
+                    "..#\n.\n",
+                    "\u{0}\u{1}",
+                    "...\n...\n",
+                    "..x..\n",
+                ]);
+                std::fs::write(&path, text).unwrap();
+                args.drain(1..3);
+                path.to_string_lossy().into_owned()
+            }
+            _ => self.number(),
+        };
+        let names = vec![flag.to_string(), value.clone()];
+        args.push(flag.to_string());
+        args.push(value);
+        case(format!("grid {flag}"), args, names, false)
+    }
+
+    fn sim_flag(&mut self, dir: &Path) -> Case {
+        let world = self.pick(&["arena-2x2.5", "l-room", "u-room"]);
+        let mut args: Vec<String> = ["sim", world, "--duration", "1"].map(String::from).to_vec();
+        let flags = [
+            "--robots",
+            "--coverages",
+            "--duration",
+            "--sample-every",
+            "--trials",
+            "--seed",
+            "--threads",
+            "--trace-every",
+            "--controller",
+            "--trails",
+            "--set",
+            "--set",
+            "--set",
+            "--trace",
+            "--log-rate",
+        ];
+        let flag = self.pick(&flags);
+        let mut names = vec![flag.to_string()];
+        let value = match flag {
+            "--set" => {
+                let key = self.pick(SET_KEYS);
+                let value = if self.chance(60) {
+                    self.pick(TOML_NUMBERS)
+                } else {
+                    self.pick(WRONG_TYPES)
+                };
+                names.push(key.to_string());
+                format!("{key}={value}")
+            }
+            "--trace-every" => {
+                args.extend(["--trace".into(), dir.join("t.csv").to_string_lossy().into()]);
+                self.number()
+            }
+            "--trace" => {
+                let target = self.pick(&[
+                    "missing-dir/t.csv",
+                    "",
+                    ".",
+                    "/",
+                    "/proc/version",
+                    "exists.csv",
+                    "dir-target",
+                ]);
+                std::fs::write(dir.join("exists.csv"), "keep me").unwrap();
+                std::fs::create_dir_all(dir.join("dir-target")).unwrap();
+                if target.is_empty() || target.starts_with('/') {
+                    target.to_string()
+                } else {
+                    dir.join(target).to_string_lossy().into_owned()
+                }
+            }
+            "--log-rate" => {
+                args.extend(["--log".into(), dir.join("l.mcap").to_string_lossy().into()]);
+                let key = self.pick(&["poses", "grids", "scene", "x", ""]);
+                format!("{key}={}", self.number())
+            }
+            _ => self.number(),
+        };
+        names.push(value.clone());
+        args.push(flag.to_string());
+        args.push(value);
+        case(format!("sim {flag}"), args, names, false)
+    }
+
+    fn experiment_flag(&mut self, dir: &Path) -> Case {
+        let name = self.pick(&["regular", "node-counting"]);
+        let out = dir.join("out").to_string_lossy().into_owned();
+        let mut args: Vec<String> = ["experiment", name, "--quick", "--trials", "1", "--out"]
+            .map(String::from)
+            .to_vec();
+        args.push(out);
+        let flags = [
+            "--trials",
+            "--seed",
+            "--threads",
+            "--set",
+            "--markdown",
+            "--out",
+        ];
+        let flag = self.pick(&flags);
+        let mut names = vec![flag.to_string()];
+        let value = match flag {
+            "--set" => {
+                let key = self.pick(SET_KEYS);
+                names.push(key.to_string());
+                format!("{key}={}", self.pick(TOML_NUMBERS))
+            }
+            "--markdown" | "--out" => {
+                std::fs::write(dir.join("a-file"), "x").unwrap();
+                let target = self.pick(&["a-file/x", "", "/proc/x", "a-file"]);
+                if target.is_empty() || target.starts_with('/') {
+                    target.to_string()
+                } else {
+                    dir.join(target).to_string_lossy().into_owned()
+                }
+            }
+            _ => self.number(),
+        };
+        names.push(value.clone());
+        args.push(flag.to_string());
+        args.push(value);
+        case(format!("experiment {flag}"), args, names, false)
+    }
+
+    fn calibrate(&mut self, dir: &Path) -> Case {
+        let path = dir.join("saturation.json");
+        let text = self.pick(&[
+            "",
+            "{",
+            "[]",
+            "null",
+            "{\"schema\": 1}",
+            "{\"experiment\": \"saturation\"}",
+            "\u{0}\u{ff}garbage",
+        ]);
+        std::fs::write(&path, text).unwrap();
+        let mut args: Vec<String> = vec!["calibrate".into(), "--trials".into()];
+        args.push(if self.chance(30) {
+            self.number()
+        } else {
+            "2".into()
+        });
+        args.push("--from".into());
+        let from = if self.chance(20) {
+            dir.to_string_lossy().into_owned()
+        } else {
+            path.to_string_lossy().into_owned()
+        };
+        args.push(from.clone());
+        case(
+            "calibrate".into(),
+            args,
+            vec![from, "--trials".into()],
+            false,
+        )
+    }
+
+    /// A mutated world file, checked or run.
+    fn world(&mut self, dir: &Path) -> Case {
+        let (base, text) = BASES[self.below(BASES.len())];
+        let path = dir.join(format!("{base}.toml"));
+        let mut needs_line = true;
+        let (label, bytes): (&str, Vec<u8>) = match self.below(14) {
+            0 => {
+                let cut = self.below(text.len());
+                needs_line = false;
+                ("truncated", text.as_bytes()[..cut].to_vec())
+            }
+            1 => (
+                "line removed",
+                self.edit_lines(text, |g, lines| {
+                    let i = g.below(lines.len());
+                    lines.remove(i);
+                }),
+            ),
+            2 => (
+                "line repeated",
+                self.edit_lines(text, |g, lines| {
+                    let i = g.below(lines.len());
+                    let l = lines[i].clone();
+                    lines.insert(i, l);
+                }),
+            ),
+            3 => (
+                "unknown field",
+                self.edit_lines(text, |g, lines| {
+                    let headers: Vec<usize> = (0..lines.len())
+                        .filter(|&i| lines[i].starts_with('['))
+                        .collect();
+                    let at = if headers.is_empty() || g.chance(20) {
+                        0
+                    } else {
+                        headers[g.below(headers.len())] + 1
+                    };
+                    lines.insert(at, "bogus_field = 1".into());
+                }),
+            ),
+            4 | 5 | 6 => ("extreme number", self.replace_value(text, TOML_NUMBERS)),
+            7 | 8 => ("wrong type", self.replace_value(text, WRONG_TYPES)),
+            9 => ("robot in a wall", {
+                let (x, y) = *self.pick(&[
+                    &(0.0, 0.0),
+                    &(-1.0, -1.0),
+                    &(2.0, 1.3),
+                    &(1e9, 1e9),
+                    &(0.05, 0.05),
+                    &(3.2, 2.2),
+                ]);
+                format!("{text}\n[[robots]]\nx = {x:?}\ny = {y:?}\n").into_bytes()
+            }),
+            10 => ("huge count", {
+                let n = self.pick(&["4294967295", "1000000", "100000", "0", "-1"]);
+                let extras = [
+                    format!("[random_robots]\ncount = {n}\n"),
+                    format!("[[faults]]\nkind = \"erase\"\ncount = {n}\nat = {{ time = 0.5 }}\n"),
+                    format!("[[faults]]\nkind = \"kidnap\"\nrobot = {n}\nat = {{ time = 0.5 }}\n"),
+                    format!(
+                        "[[faults]]\nkind = \"fail\"\nrobot = 0\nat = {{ coverage = {n}, covered = 0.5 }}\n"
+                    ),
+                    format!(
+                        "[[walls]]\nkind = \"polyline\"\npoints = [{}]\n",
+                        (0..2000)
+                            .map(|i| format!("[{:.4}, 1.0]", 0.1 + f64::from(i) * 0.0009))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ];
+                let extra = &extras[self.below(extras.len())];
+                format!("{text}\n{extra}").into_bytes()
+            }),
+            11 => {
+                needs_line = false;
+                let n = 1 + self.below(4096);
+                let bytes: Vec<u8> = (0..n).map(|_| self.rng.next_u64() as u8).collect();
+                let keep = if self.chance(50) {
+                    self.below(text.len())
+                } else {
+                    0
+                };
+                let mut v = text.as_bytes()[..keep].to_vec();
+                v.extend(bytes);
+                ("binary garbage", v)
+            }
+            12 => {
+                // Not a regular file: a directory, a named pipe, a dangling link, a path
+                // through a file, a missing file, an odd name.
+                let kind = self.below(6);
+                let odd: PathBuf = match kind {
+                    0 => {
+                        std::fs::create_dir_all(dir.join("a-dir.toml")).unwrap();
+                        dir.join("a-dir.toml")
+                    }
+                    1 => {
+                        let p = dir.join("pipe.toml");
+                        let made = Command::new("mkfifo").arg(&p).status();
+                        assert!(made.is_ok_and(|s| s.success()), "mkfifo");
+                        p
+                    }
+                    2 => {
+                        let p = dir.join("dangling.toml");
+                        std::os::unix::fs::symlink(dir.join("nowhere"), &p).unwrap();
+                        p
+                    }
+                    3 => {
+                        std::fs::write(dir.join("plain"), text).unwrap();
+                        dir.join("plain").join("x.toml")
+                    }
+                    4 => dir.join("missing.toml"),
+                    _ => {
+                        // A name that is not UTF-8, holding a valid world.
+                        let mut name = b"caf\xe9-".to_vec();
+                        name.extend(b"world.toml");
+                        let p = dir.join(OsString::from_vec(name));
+                        std::fs::write(&p, text).unwrap();
+                        p
+                    }
+                };
+                let shown = odd.to_string_lossy().into_owned();
+                let name = odd
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or(shown);
+                let mut args = vec![OsString::from("check"), odd.clone().into()];
+                if self.chance(40) {
+                    args = ["sim".into(), odd.into(), "--duration".into(), "0.5".into()].to_vec();
+                }
+                return Case {
+                    label: "not a regular file".into(),
+                    args,
+                    names: vec![name],
+                    needs_line: false,
+                };
+            }
+            _ => ("empty or blank", {
+                needs_line = false;
+                self.pick(&["", "\n", "   ", "# only a comment\n", "\u{feff}"])
+                    .as_bytes()
+                    .to_vec()
+            }),
+        };
+        std::fs::write(&path, bytes).unwrap();
+        let p = path.to_string_lossy().into_owned();
+        let args: Vec<String> = if self.chance(70) {
+            vec!["check".into(), p.clone()]
+        } else {
+            ["sim", &p, "--duration", "1", "--trials", "1"]
+                .map(String::from)
+                .to_vec()
+        };
+        let mut c = case(
+            format!("world: {label}"),
+            args,
+            vec![format!("{base}.toml")],
+            needs_line,
+        );
+        c.needs_line = needs_line;
+        c
+    }
+
+    /// `text` with its lines edited by `f` (which sees at least one line).
+    fn edit_lines(&mut self, text: &str, f: impl FnOnce(&mut Self, &mut Vec<String>)) -> Vec<u8> {
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        f(self, &mut lines);
+        (lines.join("\n") + "\n").into_bytes()
+    }
+
+    /// `text` with the value of one `key = value` line replaced by one of `values`.
+    fn replace_value(&mut self, text: &str, values: &[&str]) -> Vec<u8> {
+        let value = self.pick(values);
+        self.edit_lines(text, |g, lines| {
+            let fields: Vec<usize> = (0..lines.len())
+                .filter(|&i| !lines[i].starts_with('#') && lines[i].contains(" = "))
+                .collect();
+            let i = fields[g.below(fields.len())];
+            let (key, old) = lines[i].split_once(" = ").unwrap();
+            // Inside an array or inline table, replace one number; else the whole value.
+            let new = if old.starts_with(['[', '{']) && g.chance(70) {
+                let nums: Vec<(usize, usize)> = number_spans(old);
+                if nums.is_empty() {
+                    value.to_string()
+                } else {
+                    let (a, b) = nums[g.below(nums.len())];
+                    format!("{}{value}{}", &old[..a], &old[b..])
+                }
+            } else {
+                value.to_string()
+            };
+            lines[i] = format!("{key} = {new}");
+        })
+    }
+}
+
+/// Byte ranges of the numbers in `s`.
+fn number_spans(s: &str) -> Vec<(usize, usize)> {
+    let b = s.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i].is_ascii_digit() || (b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit)) {
+            let start = i;
+            i += 1;
+            while i < b.len() && (b[i].is_ascii_digit() || b".eE-+".contains(&b[i])) {
+                i += 1;
+            }
+            out.push((start, i));
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+fn case(label: String, args: Vec<String>, names: Vec<String>, needs_line: bool) -> Case {
+    Case {
+        label,
+        args: args.into_iter().map(OsString::from).collect(),
+        names: names.into_iter().filter(|n| !n.trim().is_empty()).collect(),
+        needs_line,
+    }
+}
+
+/// What one run did.
+struct Run {
+    class: Class,
+    detail: String,
+}
+
+fn run(case: &Case, dir: &Path) -> Run {
+    let out = dir.join("stdout");
+    let err = dir.join("stderr");
+    let mut child = Command::new("prlimit")
+        .arg(format!("--as={ADDRESS_SPACE}"))
+        .arg("--")
+        .arg(env!("CARGO_BIN_EXE_antcov"))
+        .args(&case.args)
+        .env("ANTCOV_MAX_MEMORY", MEMORY_CAP)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&out).unwrap())
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .expect("prlimit runs antcov");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if start.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let stderr = String::from_utf8_lossy(&std::fs::read(&err).unwrap_or_default()).into_owned();
+    let first = stderr
+        .lines()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("")
+        .to_string();
+    let Some(status) = status else {
+        return Run {
+            class: Class::Failure,
+            detail: format!("timeout after {TIMEOUT:?}"),
+        };
+    };
+    let code = status.code();
+    if stderr.contains("panicked") || stderr.contains("memory allocation") {
+        return Run {
+            class: Class::Failure,
+            detail: format!("exit {code:?}: {}", stderr.trim()),
+        };
+    }
+    match code {
+        Some(0) => Run {
+            class: Class::Accepted,
+            detail: String::new(),
+        },
+        Some(1 | 2) => {
+            let lines = stderr.lines().filter(|l| !l.trim().is_empty()).count();
+            let clap = first.starts_with("error:");
+            let check = case.args[0] == "check";
+            let short = clap || lines <= 1 || (check && lines <= 2);
+            let named = case.names.iter().any(|n| stderr.contains(n.as_str()));
+            // A missing field has no line; its message names it.
+            let line = !case.needs_line || has_line(&stderr) || stderr.contains("missing field");
+            if short && named && line {
+                Run {
+                    class: Class::Rejected,
+                    detail: first,
+                }
+            } else {
+                Run {
+                    class: Class::Vague,
+                    detail: format!(
+                        "exit {code:?}, {} (short {short}, named {named}, line {line})",
+                        stderr.trim()
+                    ),
+                }
+            }
+        }
+        _ => Run {
+            class: Class::Failure,
+            detail: format!("exit {code:?} ({status}): {}", stderr.trim()),
+        },
+    }
+}
+
+/// Whether `s` gives a line: `file:LINE:COL:` or `line N`.
+fn has_line(s: &str) -> bool {
+    s.split(':').collect::<Vec<_>>().windows(2).any(|w| {
+        !w[0].is_empty()
+            && w[0].bytes().all(|b| b.is_ascii_digit())
+            && w[1].chars().all(|c| c.is_ascii_digit())
+            && !w[1].is_empty()
+    }) || s.contains("line ")
+}
+
+#[test]
+fn generated_bad_inputs_are_rejected_cleanly_or_run() {
+    let count: usize = std::env::var("ANTCOV_BAD_INPUTS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    let seed: u64 = std::env::var("ANTCOV_BAD_INPUTS_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(17);
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-inputs");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut g = Gen {
+        rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+        dir: dir.clone(),
+    };
+    let cases: Vec<Case> = (0..count).map(|i| g.case(i)).collect();
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<(usize, Class, String)>> = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(case) = cases.get(i) else { break };
+                    let r = run(case, &dir.join(format!("case-{i}")));
+                    results.lock().unwrap().push((i, r.class, r.detail));
+                }
+            });
+        }
+    });
+    let mut results = results.into_inner().unwrap();
+    results.sort_by_key(|r| r.0);
+    let tally = |c: Class| results.iter().filter(|r| r.1 == c).count();
+    let (rejected, accepted, vague, failed) = (
+        tally(Class::Rejected),
+        tally(Class::Accepted),
+        tally(Class::Vague),
+        tally(Class::Failure),
+    );
+    // `ANTCOV_BAD_INPUTS_SHOW=1` lists the accepted cases too.
+    let show_accepted = std::env::var_os("ANTCOV_BAD_INPUTS_SHOW").is_some();
+    let mut report = String::new();
+    for (i, class, detail) in &results {
+        if matches!(class, Class::Vague | Class::Failure)
+            || (show_accepted && *class == Class::Accepted)
+        {
+            let c = &cases[*i];
+            report += &format!(
+                "\ncase {i} ({}) {class:?}: antcov {}\n  {detail}",
+                c.label,
+                c.args
+                    .iter()
+                    .map(|a| format!("{:?}", a))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            );
+        }
+    }
+    eprintln!(
+        "bad inputs (seed {seed}): {count} cases: {rejected} rejected cleanly, {accepted} \
+         accepted and finished, {vague} vague rejections, {failed} failures{report}"
+    );
+    assert_eq!(vague + failed, 0, "{report}");
+}
