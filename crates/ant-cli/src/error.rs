@@ -4,6 +4,7 @@
 use std::fmt;
 
 use ant_sim::experiments::ExperimentError;
+use ant_sim::world::WorldError;
 
 /// A mistake in how antcov was called: a flag value or a parameter outside its range.
 /// Wrapping an error in it makes `main` exit with 2 instead of 1.
@@ -36,14 +37,18 @@ pub fn usage<T>(message: impl fmt::Display) -> anyhow::Result<T> {
     Err(Usage(message.to_string()).into())
 }
 
-/// The exit code for `e`: 130 if interrupted, 2 if any cause is a usage error (ours, or
-/// an experiment refusing the run its parameters describe), 1 otherwise.
+/// The exit code for `e`: 130 if interrupted, 2 if any cause is a usage error (ours, an
+/// experiment refusing the run its parameters describe, or a `--set` setting that does
+/// not fit the world, like the flags it mirrors), 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
+    let setting = |w: &WorldError| matches!(w, WorldError::Setting { .. });
     let refused = |c: &(dyn std::error::Error + 'static)| {
-        matches!(
-            c.downcast_ref::<ExperimentError>(),
-            Some(ExperimentError::Invalid(_))
-        )
+        c.downcast_ref::<WorldError>().is_some_and(setting)
+            || match c.downcast_ref::<ExperimentError>() {
+                Some(ExperimentError::Invalid(_)) => true,
+                Some(ExperimentError::World(w)) => setting(w),
+                _ => false,
+            }
     };
     if e.chain().any(|c| c.is::<Interrupted>()) {
         130

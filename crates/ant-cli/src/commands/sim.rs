@@ -7,6 +7,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
+use ant_sim::field::short;
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
 use ant_sim::patches::PatchCounts;
 use ant_sim::scenario::Scenario;
@@ -149,7 +150,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     if !(stop.max_time.is_finite() && stop.max_time > 0.0) {
         return Err(Usage(format!(
             "--duration {} is out of range: expected a positive number of seconds",
-            stop.max_time
+            short(stop.max_time)
         ))
         .into());
     }
@@ -389,7 +390,8 @@ fn interval(flag: &str, every: f64, dt: f64) -> anyhow::Result<()> {
         return Ok(());
     }
     Err(Usage(format!(
-        "{flag} {every} is out of range: expected at least the physics step run.dt = {dt:.6} s"
+        "{flag} {} is out of range: expected at least the physics step run.dt = {dt:.6} s",
+        short(every)
     ))
     .into())
 }
@@ -468,7 +470,10 @@ fn log_options(args: &LogArgs, dt: f64) -> anyhow::Result<LogOptions> {
         };
         if !(v.is_finite() && v >= lo && v <= hi) {
             return Err(Usage(format!(
-                "--log-rate {r}: {v} is out of range: expected {lo} to {hi}"
+                "--log-rate {r}: {} is out of range: expected {} to {}",
+                short(v),
+                short(lo),
+                short(hi)
             ))
             .into());
         }

@@ -19,6 +19,16 @@ const ON_BOUNDARY: f64 = 1e-9;
 /// 250 000); a limit keeps a typo (`patch = 0.00005`) from allocating gigabytes.
 pub(crate) const MAX_PATCHES: u64 = 50_000_000;
 
+/// Largest `patches × footprint patches` (see [`parameters`]): the 25 × 25 m factory may
+/// go down to about 2 cm patches, the 2 × 2.5 m arena to about 6 mm.
+pub(crate) const MAX_PATCH_WORK: f64 = 1e9;
+
+/// Most corners of one polygon: the self-intersection check compares every pair.
+pub(crate) const MAX_POLYGON_CORNERS: usize = 4096;
+
+/// Most wall segments of a terrain (boundary, obstacle edges and thin walls).
+pub(crate) const MAX_WALL_SEGMENTS: usize = 100_000;
+
 type Result<T> = std::result::Result<T, WorldError>;
 
 fn finite(map: &SourceMap<'_>, path: &str, v: f64) -> Result<f64> {
@@ -59,6 +69,16 @@ fn rect_corners(map: &SourceMap<'_>, path: &str, r: &Rect) -> Result<Vec<Point>>
 /// A simple polygon: ≥ 3 corners, no zero-length edge, no two edges crossing, non-zero area.
 fn simple_polygon(map: &SourceMap<'_>, path: &str, pts: &[[f64; 2]]) -> Result<Vec<Point>> {
     let points_path = format!("{path}.points");
+    if pts.len() > MAX_POLYGON_CORNERS {
+        return Err(map.invalid(
+            &points_path,
+            format!(
+                "{points_path} has {} corners: expected at most {MAX_POLYGON_CORNERS} (the \
+                 check that no two edges cross compares every pair)",
+                pts.len()
+            ),
+        ));
+    }
     if pts.len() < 3 {
         return Err(map.invalid(
             &points_path,
@@ -250,6 +270,17 @@ pub(crate) fn terrain(map: &SourceMap<'_>, spec: &WorldSpec) -> Result<Terrain> 
             }
         }
     }
+    let segments =
+        boundary.len() + obstacles.iter().map(|(p, _)| p.len()).sum::<usize>() + thin.len();
+    if segments > MAX_WALL_SEGMENTS {
+        return Err(map.invalid(
+            "walls",
+            format!(
+                "walls: the terrain has {segments} wall segments: expected at most \
+                 {MAX_WALL_SEGMENTS}"
+            ),
+        ));
+    }
     Ok(Terrain::new(boundary, obstacles, thin))
 }
 
@@ -362,11 +393,32 @@ pub(crate) fn parameters(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrai
         return Err(map.invalid(
             "coverage.patch",
             format!(
-                "coverage.patch = {patch} gives {count:.0} patches over {} × {} m: expected at \
+                "coverage.patch = {patch} gives {} patches over {} × {} m: expected at \
                  most {MAX_PATCHES} (a patch ≥ {:.4} m)",
+                fmt_count(count),
+                field::short(b.width()),
+                field::short(b.height()),
+                (b.width() * b.height() / MAX_PATCHES as f64).sqrt()
+            ),
+        ));
+    }
+    // Classifying a patch near a wall sweeps the body's footprint over the patches
+    // around it, so the work grows with patches × footprint patches.
+    let reach = spec.robot.length.hypot(spec.robot.width);
+    let footprint = (reach / patch).powi(2).max(1.0);
+    if count * footprint > MAX_PATCH_WORK {
+        let finest = (b.width() * b.height() * reach * reach / MAX_PATCH_WORK).powf(0.25);
+        return Err(map.invalid(
+            "coverage.patch",
+            format!(
+                "coverage.patch = {patch} is too fine for a {} × {} m terrain and a {} × {} m \
+                 body: expected a patch ≥ {:.4} m (classifying finer patches would take \
+                 minutes)",
                 b.width(),
                 b.height(),
-                (b.width() * b.height() / MAX_PATCHES as f64).sqrt()
+                spec.robot.length,
+                spec.robot.width,
+                finest * 1.01
             ),
         ));
     }
@@ -441,26 +493,33 @@ pub(crate) fn embedded(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrain)
         .iter()
         .any(|v| v.abs() > MAX_COORDINATE_M);
     if far || b.width().min(b.height()) < f64::from(spec.trail.cell_size_m) {
-        let (path, field) = match &spec.boundary {
-            Boundary::Rectangle(_) if far => ("boundary.min", "boundary.min"),
-            Boundary::Rectangle(_) if b.width() <= b.height() => {
-                ("boundary.width", "boundary.width")
+        let field = match &spec.boundary {
+            Boundary::Rectangle(r)
+                if far && r.min[0].abs().max(r.min[1].abs()) > MAX_COORDINATE_M =>
+            {
+                "boundary.min"
             }
-            Boundary::Rectangle(_) => ("boundary.height", "boundary.height"),
-            Boundary::Polygon { .. } => ("boundary.points", "boundary.points"),
+            // Too far because too long, or too narrow: the side that is.
+            Boundary::Rectangle(r) if (r.width >= r.height) == far => "boundary.width",
+            Boundary::Rectangle(_) => "boundary.height",
+            Boundary::Polygon { .. } => "boundary.points",
         };
+        let path = field;
         let message = if far {
             format!(
                 "{field}: the terrain spans x {}..{}, y {}..{}: expected coordinates within \
                  ±{MAX_COORDINATE_M} m (the trail raster works in single precision)",
-                b.min.x, b.max.x, b.min.y, b.max.y
+                field::short(b.min.x),
+                field::short(b.max.x),
+                field::short(b.min.y),
+                field::short(b.max.y)
             )
         } else {
             format!(
                 "{field}: a terrain of {} × {} m is narrower than one trail cell: expected both \
                  sides ≥ trail.cell_size_m = {} m",
-                b.width(),
-                b.height(),
+                field::short(b.width()),
+                field::short(b.height()),
                 spec.trail.cell_size_m
             )
         };
@@ -500,9 +559,9 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
                 "trail.cell_size_m = {shown} gives a trail raster of {} cells over {} × {} m: \
                  expected at most {MAX_CELLS} (a cell ≥ {} m)",
                 fmt_count(cells(cell)),
-                fmt_len(width),
-                fmt_len(height),
-                fmt_len(needed * 1.0001),
+                field::short(width),
+                field::short(height),
+                field::short(needed * 1.0001),
             ),
         ));
     }
@@ -514,7 +573,7 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
     let advice = if needed <= MAX_CELL_SIZE_M {
         format!(
             "a smaller terrain, or trail.cell_size_m ≥ {} m",
-            fmt_len(needed * 1.0001)
+            field::short(needed * 1.0001)
         )
     } else {
         format!(
@@ -527,8 +586,8 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
         format!(
             "{path}: a terrain of {} × {} m needs a trail raster of {} cells at {shown} m: \
              expected at most {MAX_CELLS}: {advice}",
-            fmt_len(width),
-            fmt_len(height),
+            field::short(width),
+            field::short(height),
             fmt_count(cells(cell)),
         ),
     ))
@@ -538,21 +597,12 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
 /// coordinates still resolve a millimetre there.
 const MAX_COORDINATE_M: f64 = 1e4;
 
-/// A length for a message: plain up to a million, then in short form (`1e9`).
-fn fmt_len(v: f64) -> String {
-    if v.abs() < 1e6 {
-        format!("{}", (v * 1e4).round() / 1e4)
-    } else {
-        format!("{v:.3e}")
-    }
-}
-
 /// A count for a message: whole up to a trillion, then in short form (`2e11`).
 fn fmt_count(v: f64) -> String {
     if v < 1e12 {
         format!("{v:.0}")
     } else {
-        format!("{v:.3e}")
+        field::short(v)
     }
 }
 
