@@ -637,3 +637,70 @@ fn a_missing_file_is_named_once_with_the_os_reason_once() {
         assert_eq!(err.matches(reason).count(), 1, "{args:?}: {err}");
     }
 }
+
+#[test]
+fn a_fault_skipped_at_run_time_is_reported_in_the_table_and_the_json() {
+    // A kidnap across a 0.7 m corridor by 9.9 m finds no free pose.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("skipped-fault");
+    std::fs::create_dir_all(&dir).unwrap();
+    let world = dir.join("corridor.toml");
+    std::fs::write(
+        &world,
+        "schema = 1\nname = \"corridor\"\n[boundary]\nkind = \"rectangle\"\nmin = [0.0, 0.0]\n\
+         width = 10.0\nheight = 0.7\n[[robots]]\nx = 0.5\ny = 0.35\n[coverage]\n\
+         wall_margin = 0.1\n[[faults]]\nkind = \"kidnap\"\nrobot = 0\ndistance = 9.9\n\
+         direction = 90.0\nat = { time = 0.2 }\n",
+    )
+    .unwrap();
+    let w = world.to_str().unwrap();
+    let v = json(&["sim", w, "--duration", "1", "--json"]);
+    let skipped = v["faults_skipped"].as_array().expect("faults_skipped");
+    assert_eq!(skipped.len(), 1, "{v}");
+    assert!(
+        skipped[0]["what"]
+            .as_str()
+            .unwrap()
+            .contains("kidnap skipped")
+    );
+    let out = antcov(&["sim", w, "--duration", "1"]);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("faults skipped: 1"), "{table}");
+    // Without a skip the JSON has no such key (its shape for valid runs is unchanged).
+    let v = json(&["sim", "arena-2x2.5", "--duration", "1", "--json"]);
+    assert!(v.get("faults_skipped").is_none() && v.get("incomplete").is_none());
+}
+
+#[test]
+fn closed_pipes_and_streams_are_quiet() {
+    use std::io::Read as _;
+    use std::process::Stdio;
+    // `antcov … --json | head -c 10`: stdout closes early; exit 0, nothing on stderr.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .args(["sim", "arena-2x2.5", "--duration", "30", "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut head = [0u8; 10];
+    child.stdout.take().unwrap().read_exact(&mut head).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(out.stderr.is_empty(), "{}", stderr(&out));
+    // A closed stderr does not turn an error into a panic: the exit code stays its own.
+    let out = Command::new("sh")
+        .args([
+            "-c",
+            &format!("{} sim no-such-world 2>&-", env!("CARGO_BIN_EXE_antcov")),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let out = Command::new("sh")
+        .args([
+            "-c",
+            &format!("{} grid --trials -1 2>&-", env!("CARGO_BIN_EXE_antcov")),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}

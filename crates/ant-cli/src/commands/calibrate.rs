@@ -76,12 +76,17 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         )
         .check()
         .map_err(|e| e.context(format!("--trials {}", args.trials)))?;
-    let report = output::read_json(&args.from).with_context(|| {
-        format!(
-            "run `antcov experiment saturation` first (it writes {})",
-            args.from.display()
-        )
-    })?;
+    let from = &args.from;
+    let report = if from.symlink_metadata().is_err() {
+        output::read_json(from).with_context(|| {
+            format!(
+                "run `antcov experiment saturation` first (it writes {})",
+                from.display()
+            )
+        })?
+    } else {
+        output::read_json(from).context("--from")?
+    };
     if report.experiment != "saturation" {
         return usage(format!(
             "--from {}: a report of {:?}, expected one of saturation",
@@ -91,17 +96,35 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     }
     let Some(Findings::Saturation(findings)) = &report.findings else {
         anyhow::bail!(
-            "{}: no saturation findings (written by an older antcov: rerun `antcov \
+            "--from {}: no saturation findings (written by an older antcov: rerun `antcov \
              experiment saturation`)",
             args.from.display()
         );
     };
     let Some(target) = findings.saturation_index.clone() else {
         anyhow::bail!(
-            "{}: no measured saturation index (the run completed too few coverages)",
+            "--from {}: no measured saturation index (the run completed too few coverages)",
             args.from.display()
         );
     };
+    // The fit searches k up to the grid's end for the peak's upper CI end; a value a
+    // saturation run cannot have produced is a damaged file.
+    let e = &target;
+    let plausible = |v: f64| v.is_finite() && (1.0..=1e6).contains(&v);
+    if !(plausible(e.value)
+        && plausible(e.ci95[1])
+        && e.ci95[0].is_finite()
+        && e.ci95[0] <= e.ci95[1])
+    {
+        anyhow::bail!(
+            "--from {}: saturation_index = {} [{}, {}] is not a coverage index: expected a \
+             finite index ≥ 1 with its CI around it (rerun `antcov experiment saturation`)",
+            from.display(),
+            ant_sim::field::short(e.value),
+            ant_sim::field::short(e.ci95[0]),
+            ant_sim::field::short(e.ci95[1])
+        );
+    }
     let physics_peaked = findings.peaked;
     let stop = AtomicBool::new(false);
     let bars = Bars::new(&stop, None);

@@ -154,14 +154,24 @@ fn prepare_markdown(md: &Path, force: bool) -> anyhow::Result<()> {
         .with_context(|| format!("--markdown {}: cannot write there", md.display()))
 }
 
-/// Redraws the figure of every report in `out`.
+/// Redraws the figure of every report in `out`; an error if there is none.
 fn replot(out: &Path) -> anyhow::Result<()> {
+    let mut redrawn = 0;
     for s in EXPERIMENTS {
         let [json, _, png] = output::files(out, s.name);
         if json.exists() {
             plot::draw(&output::read_json(&json)?, &png)?;
             warn(format_args!("redrew {}", png.display()));
+            redrawn += 1;
         }
+    }
+    if redrawn == 0 {
+        anyhow::bail!(
+            "--out {}: nothing to replot: no NAME.json of an experiment there (expected one \
+             of {})",
+            out.display(),
+            experiments::names()
+        );
     }
     Ok(())
 }

@@ -11,7 +11,7 @@ use ant_sim::field::short;
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
 use ant_sim::patches::PatchCounts;
 use ant_sim::scenario::Scenario;
-use ant_sim::sim::{Recorder, Simulation, StopReason, TrialOutcome, Until};
+use ant_sim::sim::{Event, EventKind, Recorder, Simulation, StopReason, TrialOutcome, Until};
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use ant_sim::world::{self, World};
 use anyhow::Context;
@@ -38,6 +38,27 @@ impl Recorder for Progress<'_> {
     fn on_step(&mut self, sim: &Simulation) {
         self.0.at(sim.time());
     }
+}
+
+/// Collects the faults that could not be applied, so that none is skipped silently.
+#[derive(Default)]
+struct SkippedFaults(Vec<(f64, String)>);
+
+impl Recorder for SkippedFaults {
+    fn on_event(&mut self, _sim: &Simulation, event: &Event) {
+        if let EventKind::FaultSkipped { .. } = &event.kind {
+            self.0.push((event.time, event.kind.to_string()));
+        }
+    }
+}
+
+/// A fault that could not be applied when it came due.
+#[derive(Serialize)]
+struct SkippedFault {
+    trial: u64,
+    time: f64,
+    /// The fault and why it was skipped.
+    what: String,
 }
 
 #[derive(Serialize, Clone)]
@@ -78,6 +99,9 @@ struct Report<'a> {
     trials_hitting_time_cap: usize,
     covered_fraction: FractionSeries,
     stuck_events: Vec<StuckEvent>,
+    /// Faults that came due but could not be applied (present only if there were any).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    faults_skipped: Vec<SkippedFault>,
     sim_seconds: f64,
     /// Present only when Ctrl-C or SIGTERM stopped the run: the summaries above are of
     /// the finished trials only.
@@ -207,7 +231,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             bar.set_message(format!("{n}/{} trials", plan.trials));
         },
-        |trial| -> anyhow::Result<TrialOutcome> {
+        |trial| -> anyhow::Result<(TrialOutcome, SkippedFaults)> {
             let (trace, log) = if trial.index == 0 {
                 (
                     tracer.lock().map_or(None, |mut t| t.take()),
@@ -217,14 +241,23 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                 (None, None)
             };
             let (file, log) = log.unzip();
-            let mut recorders = (trace, (log, Progress(progress::SimTime::new(&bar))));
+            let mut recorders = (
+                trace,
+                (
+                    log,
+                    (
+                        Progress(progress::SimTime::new(&bar)),
+                        SkippedFaults::default(),
+                    ),
+                ),
+            );
             let (outcome, sim) = Simulation::trial(
                 &scenario.with_trial(trial.index),
                 &stop,
                 args.sample_every,
                 &mut recorders,
             )?;
-            let (trace, (log, progress)) = recorders;
+            let (trace, (log, (progress, skipped))) = recorders;
             let reason = outcome.stop;
             progress.0.finish(stop.max_time);
             let mut failed = Vec::new();
@@ -253,7 +286,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             if let Ok(mut errors) = side_errors.lock() {
                 errors.extend(failed);
             }
-            Ok(outcome)
+            Ok((outcome, skipped))
         },
     )?;
     let wall_seconds = started.elapsed().as_secs_f64();
@@ -262,11 +295,17 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     // starting are only counted.
     let mut finished = Vec::with_capacity(results.len());
     let (mut cut_short, mut not_started) = (Vec::new(), 0u64);
+    let mut faults_skipped = Vec::new();
     for (i, r) in results.into_iter().enumerate() {
         match r {
             None => not_started += 1,
             Some(r) => {
-                let outcome = r?;
+                let (outcome, skipped) = r?;
+                faults_skipped.extend(skipped.0.into_iter().map(|(time, what)| SkippedFault {
+                    trial: i as u64,
+                    time,
+                    what,
+                }));
                 if outcome.stop == StopReason::Interrupted {
                     cut_short.push((i as u64, outcome.sim_seconds));
                 } else {
@@ -333,6 +372,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                 })
             })
             .collect(),
+        faults_skipped,
         sim_seconds,
         incomplete,
         timing: Timing {
@@ -585,6 +625,16 @@ fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         )?;
     }
     writeln!(out, "stuck events: {}", r.stuck_events.len())?;
+    if let Some(first) = r.faults_skipped.first() {
+        writeln!(
+            out,
+            "faults skipped: {} (the first in trial {} at {:.1} s: {})",
+            r.faults_skipped.len(),
+            first.trial,
+            first.time,
+            first.what
+        )?;
+    }
     if let Some(i) = &r.incomplete {
         writeln!(
             out,
