@@ -214,8 +214,9 @@ impl Gen {
         match self.below(100) {
             0..=17 => self.grid_flag(&dir),
             18..=37 => self.sim_flag(&dir),
-            38..=45 => self.experiment_flag(&dir),
-            46..=49 => self.calibrate(&dir),
+            38..=43 => self.experiment_flag(&dir),
+            44..=45 => self.calibrate(&dir),
+            46..=53 => self.resources(),
             _ => self.world(&dir),
         }
     }
@@ -344,6 +345,71 @@ impl Gen {
         args.push(flag.to_string());
         args.push(value);
         case(format!("sim {flag}"), args, names, false)
+    }
+
+    /// Runs that ask for much: many trials, robots, private rasters, fine cells and
+    /// patches, big grids. Each is refused up front or small enough to finish.
+    fn resources(&mut self) -> Case {
+        if self.chance(30) {
+            let mut args: Vec<String> = ["grid", "--trials", "2", "--coverages", "2"]
+                .map(String::from)
+                .to_vec();
+            let size = self.pick(&[
+                "65535x65535",
+                "20000x20000",
+                "5000x5000",
+                "100x100",
+                "1x100000",
+            ]);
+            let robots = self.pick(&["1", "1000", "100000", "4294967296"]);
+            args.extend([
+                "--size".into(),
+                size.into(),
+                "--robots".into(),
+                robots.into(),
+            ]);
+            if self.chance(50) {
+                args.extend(["--markings".into(), "private".into()]);
+            }
+            let trials = self.pick(&["2", "1000000000", "18446744073709551615"]);
+            args[2] = trials.into();
+            return case("grid resources".into(), args, vec!["--".into()], false);
+        }
+        let world = self.pick(&["arena-2x2.5", "terrain-10x10", "offices", "u-room"]);
+        let mut args: Vec<String> = ["sim", world, "--duration", "0.5"]
+            .map(String::from)
+            .to_vec();
+        let mut names = vec![world.to_string()];
+        for _ in 0..1 + self.below(3) {
+            let extra: Vec<String> = match self.below(6) {
+                0 => vec!["--trails".into(), "private".into()],
+                1 => {
+                    let n = self.pick(&["20", "200", "100000", "4294967295"]);
+                    vec!["--robots".into(), n.into()]
+                }
+                2 => {
+                    let n = self.pick(&["1000000000", "4294967295", "18446744073709551615"]);
+                    vec!["--trials".into(), n.into()]
+                }
+                3 => {
+                    let c = self.pick(&["0.001", "0.0011", "0.002"]);
+                    vec!["--set".into(), format!("trail.cell_size_m={c}")]
+                }
+                4 => {
+                    let p = self.pick(&["0.001", "0.004", "0.006", "0.01"]);
+                    vec!["--set".into(), format!("coverage.patch={p}")]
+                }
+                _ => {
+                    let d = self.pick(&["1e9", "1e12", "4294967296"]);
+                    args[3] = d.to_string();
+                    vec!["--sample-every".into(), "0.034".into()]
+                }
+            };
+            names.extend(extra.iter().filter(|a| a.starts_with("--")).cloned());
+            args.extend(extra);
+        }
+        names.push("memory".into());
+        case("sim resources".into(), args, names, false)
     }
 
     fn experiment_flag(&mut self, dir: &Path) -> Case {
@@ -481,6 +547,17 @@ impl Gen {
                     format!(
                         "[[faults]]\nkind = \"fail\"\nrobot = 0\nat = {{ coverage = {n}, covered = 0.5 }}\n"
                     ),
+                    format!(
+                        "[[walls]]\nkind = \"polygon\"\npoints = [{}]\n",
+                        (0..5000)
+                            .map(|i| {
+                                let a = f64::from(i) * std::f64::consts::TAU / 5000.0;
+                                format!("[{:.6}, {:.6}]", 1.0 + 0.2 * a.cos(), 1.2 + 0.2 * a.sin())
+                            })
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                    format!("[coverage]\npatch = {}\n", n.trim_start_matches('-')),
                     format!(
                         "[[walls]]\nkind = \"polyline\"\npoints = [{}]\n",
                         (0..2000)

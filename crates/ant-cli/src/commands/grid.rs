@@ -137,16 +137,20 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
         Markings::Shared => 1.0,
         Markings::Private => args.robots as f64,
     };
+    let marking_sets = match config.markings {
+        Markings::Shared => String::new(),
+        Markings::Private => format!(" × --robots {} (private)", args.robots),
+    };
     crate::budget::Estimate::default()
         .add(
             format!(
-                "cover times of {} trial(s) × {} coverage(s)",
+                "cover times of --trials {} × --coverages {}",
                 plan.trials, args.coverages
             ),
             plan.trials as f64 * (args.coverages as f64 * 8.0 + 256.0),
         )
         .add(
-            format!("markings of {cells:.0} cells, {flight:.0} trial(s) at once"),
+            format!("markings of {cells:.0} cells{marking_sets} × {flight:.0} trial(s) at once"),
             cells * markings * 8.0 * flight,
         )
         .check()?;

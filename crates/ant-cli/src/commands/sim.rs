@@ -452,21 +452,30 @@ fn estimate(world: &World, args: &SimArgs, duration: f64) -> crate::budget::Esti
         TrailSharing::Private => robots,
     };
     let patches = world.patches().counts().total as f64;
+    let private = match spec.run.trails {
+        TrailSharing::Shared => String::new(),
+        TrailSharing::Private => format!(" × {robots:.0} robots (private trails)"),
+    };
     let mut e = crate::budget::Estimate::default();
     e.add(
-        format!("results of {trials} trial(s) of {samples:.0} samples"),
+        format!(
+            "results of --trials {trials} × {samples:.0} samples (--duration / --sample-every)"
+        ),
         trials as f64 * (samples * 8.0 + 4096.0) + samples * 48.0,
     )
     .add(
-        format!("trail rasters: {rasters:.0} per trial, {flight:.0} trial(s) at once"),
+        format!(
+            "trail rasters at trail.cell_size_m = {}{private} × {flight:.0} trial(s) at once",
+            spec.trail.cell_size_m
+        ),
         raster * rasters * flight,
     )
     .add(
-        format!("coverage of {patches:.0} patches"),
+        format!("coverage of {patches:.0} patches (coverage.patch)"),
         patches * 16.0 * (flight + 1.0),
     )
     .add(
-        format!("{robots:.0} robot(s)"),
+        format!("{robots:.0} robots (--robots)"),
         robots * 64.0 * 1024.0 * flight,
     );
     e
