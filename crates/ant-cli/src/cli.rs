@@ -104,7 +104,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value = "results/saturation.json")]
     pub from: PathBuf,
     /// Grid trials per k value.
-    #[arg(long, default_value_t = 48, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(2..))]
+    #[arg(long, default_value_t = 48, allow_hyphen_values = true, value_parser = whole(2, u64::MAX))]
     pub trials: u64,
     #[command(flatten)]
     pub run: RunFlags,
@@ -120,10 +120,10 @@ pub struct ExperimentArgs {
     #[arg(long, conflicts_with_all = ["name", "markdown"])]
     pub list: bool,
     /// Trials per part (each rule or variant is a part); default: the experiment's own.
-    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
     pub trials: Option<u64>,
     /// Master seed; trial i draws from streams derived from (seed, i).
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
     pub seed: u64,
     /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
     #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = threads)]
@@ -164,7 +164,7 @@ pub struct SimArgs {
     /// A world file (`worlds/arena-2x2.5.toml`) or a bundled world's name (`arena-2x2.5`).
     pub world: PathBuf,
     /// Number of robots (overrides the world file; extra robots are placed at random).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = whole(1, u32::MAX.into()).map(|v| v as u32))]
     pub robots: Option<u32>,
     /// Controller: pebbles (obstacle + trail avoidance) or no-trails (the paper's baseline).
     /// Default: the world file's run.controller, which is pebbles unless the file sets it
@@ -177,7 +177,7 @@ pub struct SimArgs {
     #[arg(long, value_enum, allow_hyphen_values = true)]
     pub trails: Option<MarkingsArg>,
     /// Stop each trial after this many coverages (default: the world file's run.coverages).
-    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..=1_000_000).map(|v| v as usize))]
+    #[arg(long, allow_hyphen_values = true, value_parser = whole(1, 1_000_000).map(|v| v as usize))]
     pub coverages: Option<usize>,
     /// Simulated seconds per trial at most (default: the world file's run.duration).
     #[arg(long, allow_hyphen_values = true)]
@@ -222,10 +222,10 @@ pub enum ControllerArg {
 #[derive(Debug, Args, Clone)]
 pub struct SimTrialArgs {
     /// Number of independent trials.
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
     pub trials: u64,
     /// Master seed (default: the world file's run.seed).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
     pub seed: Option<u64>,
     /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
     #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = threads)]
@@ -250,7 +250,7 @@ pub struct CheckArgs {
 #[derive(Debug, Args, Clone)]
 pub struct TrialArgs {
     /// Number of independent trials (each from its own seed stream).
-    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
     pub trials: u64,
     #[command(flatten)]
     pub run: RunFlags,
@@ -260,7 +260,7 @@ pub struct TrialArgs {
 #[derive(Debug, Args, Clone)]
 pub struct RunFlags {
     /// Master seed; trial i draws from streams derived from (seed, i).
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
     pub seed: u64,
     /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
     #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = threads)]
@@ -293,7 +293,7 @@ pub struct GridArgs {
     #[arg(long)]
     pub world: Option<PathBuf>,
     /// Number of robots.
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole(1, u32::MAX.into()).map(|v| v as usize))]
     pub robots: usize,
     /// Whether robots share one set of markings or each keeps its own.
     #[arg(long, value_enum, default_value_t = MarkingsArg::Shared, allow_hyphen_values = true)]
@@ -305,14 +305,14 @@ pub struct GridArgs {
     #[arg(long, default_value = "corner", allow_hyphen_values = true)]
     pub start: String,
     /// k of modified node counting: a cell's count rises with probability (k − x)/k.
-    #[arg(long, default_value_t = ant_core::rules::DEFAULT_K, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = ant_core::rules::DEFAULT_K, allow_hyphen_values = true, value_parser = whole(1, u32::MAX.into()).map(|v| v as u32))]
     pub k: u32,
     /// Number of successive coverages to time.
-    #[arg(long, default_value_t = 120, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..=100_000).map(|v| v as usize))]
+    #[arg(long, default_value_t = 120, allow_hyphen_values = true, value_parser = whole(1, 100_000).map(|v| v as usize))]
     pub coverages: usize,
     /// Step cap per trial (rounds of all robots); trials that hit it are reported as not
     /// completing the remaining coverages.
-    #[arg(long, default_value_t = 50_000_000, allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 50_000_000, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
     pub max_steps: u64,
     #[command(flatten)]
     pub trials: TrialArgs,
@@ -336,6 +336,23 @@ pub enum MarkingsArg {
     Shared,
     /// Every robot reads and writes only its own markings.
     Private,
+}
+
+/// A parser of whole numbers in `lo..=hi` whose errors give the range, also for negative
+/// and non-numeric values (clap's own says only "invalid digit found in string").
+fn whole(lo: u64, hi: u64) -> impl Fn(&str) -> Result<u64, String> + Clone + Send + Sync {
+    move |s: &str| {
+        let range = if hi == u64::MAX {
+            format!("a whole number ≥ {lo}")
+        } else {
+            format!("a whole number in {lo}..={hi}")
+        };
+        match s.trim().parse::<i128>() {
+            Ok(v) if v >= i128::from(lo) && v <= i128::from(hi) => Ok(v as u64),
+            Ok(v) => Err(format!("{v} is out of range: expected {range}")),
+            Err(_) => Err(format!("expected {range}")),
+        }
+    }
 }
 
 /// The most worker threads a run may ask for.
