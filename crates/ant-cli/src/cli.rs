@@ -185,9 +185,9 @@ pub struct SimArgs {
     /// Interval of the covered-fraction time series, simulated seconds.
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     pub sample_every: f64,
-    /// Also write the first trial's robot poses to this CSV file as it runs (columns
-    /// time, robot, x, y, heading_deg, covered, coverages); an existing file is never
-    /// overwritten.
+    /// Also write the first trial's robot poses to this CSV file (columns time, robot, x,
+    /// y, heading_deg, covered, coverages), in whole rows under a temporary name beside it,
+    /// renamed into place when the trial ends; an existing file is never overwritten.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
     /// Interval of the --trace rows, simulated seconds (default: one control tick).

@@ -687,20 +687,22 @@ fn closed_pipes_and_streams_are_quiet() {
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert!(out.stderr.is_empty(), "{}", stderr(&out));
     // A closed stderr does not turn an error into a panic: the exit code stays its own.
-    let out = Command::new("sh")
-        .args([
-            "-c",
-            &format!("{} sim no-such-world 2>&-", env!("CARGO_BIN_EXE_antcov")),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let out = Command::new("sh")
-        .args([
-            "-c",
-            &format!("{} grid --trials -1 2>&-", env!("CARGO_BIN_EXE_antcov")),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+    for (args, code) in [("sim no-such-world", 1), ("grid --trials -1", 2)] {
+        let out = Command::new("sh")
+            .args([
+                "-c",
+                &format!("{} {args} 2>&-", env!("CARGO_BIN_EXE_antcov")),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(code), "{args}");
+        // A stderr whose reader has gone: writes fail with EPIPE.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
+            .args(args.split(' '))
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stderr.take());
+        assert_eq!(child.wait().unwrap().code(), Some(code), "{args}");
+    }
 }

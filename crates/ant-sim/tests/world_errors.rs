@@ -325,11 +325,29 @@ fn a_trail_raster_too_large_for_the_terrain() {
     let text = ARENA
         .replace("width = 2.0", "width = 400.0")
         .replace("height = 2.5", "height = 400.0");
+    // Reported at the field the user wrote (the boundary's width, at its line), with
+    // advice that can be followed: a cell size inside its range.
     let m = err(&text).to_string();
     assert!(
-        m.contains("trail.cell_size_m") && m.contains("too large"),
+        m.contains(":8:9: boundary.width") && m.contains("trail.cell_size_m ≥ 0.0245 m"),
         "{m}"
     );
+    let text = ARENA
+        .replace("width = 2.0", "width = 5000.0")
+        .replace("height = 2.5", "height = 5000.0");
+    let m = err(&text).to_string();
+    assert!(
+        m.contains("boundary.width") && m.contains("a terrain of at most 671089 m²"),
+        "{m}"
+    );
+    let text = format!("{ARENA}\n[trail]\ncell_size_m = 0.001\n")
+        .replace("width = 2.0", "width = 20.0")
+        .replace("height = 2.5", "height = 20.0");
+    let m = err(&text).to_string();
+    assert!(m.contains("trail.cell_size_m = 0.001 gives"), "{m}");
+    let text = ARENA.replace("width = 2.0", "width = \"2.0\"");
+    let m = err(&text).to_string();
+    assert!(m.contains(":8:9: boundary.width: invalid type"), "{m}");
 }
 
 #[test]

@@ -23,6 +23,9 @@ pub(crate) const MAX_PATCHES: u64 = 50_000_000;
 /// go down to about 2 cm patches, the 2 × 2.5 m arena to about 6 mm.
 pub(crate) const MAX_PATCH_WORK: f64 = 1e9;
 
+/// Most coverages a run may stop after (`run.coverages`, like `antcov sim --coverages`).
+pub(crate) const MAX_COVERAGES: u32 = 1_000_000;
+
 /// Most corners of one polygon: the self-intersection check compares every pair.
 pub(crate) const MAX_POLYGON_CORNERS: usize = 4096;
 
@@ -432,10 +435,15 @@ pub(crate) fn parameters(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrai
         ));
     }
     positive(map, "run.duration", r.duration, "seconds")?;
-    if r.coverages == Some(0) {
+    if let Some(n) = r.coverages
+        && !(1..=MAX_COVERAGES).contains(&n)
+    {
         return Err(map.invalid(
             "run.coverages",
-            "run.coverages = 0 is out of range: expected ≥ 1 (or leave it out)",
+            format!(
+                "run.coverages = {n} is out of range: expected 1..={MAX_COVERAGES} (or leave it \
+                 out), as for antcov sim --coverages"
+            ),
         ));
     }
     positive(map, "run.stuck_distance", r.stuck_distance, "metres")?;
@@ -561,7 +569,7 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
                 fmt_count(cells(cell)),
                 field::short(width),
                 field::short(height),
-                field::short(needed * 1.0001),
+                format!("{:.4}", (needed * 1.0001 * 1e4).ceil() / 1e4),
             ),
         ));
     }
@@ -573,7 +581,7 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
     let advice = if needed <= MAX_CELL_SIZE_M {
         format!(
             "a smaller terrain, or trail.cell_size_m ≥ {} m",
-            field::short(needed * 1.0001)
+            format!("{:.4}", (needed * 1.0001 * 1e4).ceil() / 1e4)
         )
     } else {
         format!(
