@@ -525,8 +525,8 @@ impl Gen {
                     lines.insert(at, "bogus_field = 1".into());
                 }),
             ),
-            4 | 5 | 6 => ("extreme number", self.replace_value(text, TOML_NUMBERS)),
-            7 | 8 => ("wrong type", self.replace_value(text, WRONG_TYPES)),
+            4..=6 => ("extreme number", self.replace_value(text, TOML_NUMBERS)),
+            7..=8 => ("wrong type", self.replace_value(text, WRONG_TYPES)),
             9 => ("robot in a wall", {
                 let (x, y) = *self.pick(&[
                     &(0.0, 0.0),

@@ -459,7 +459,8 @@ fn estimate(world: &World, args: &SimArgs, duration: f64) -> crate::budget::Esti
     let mut e = crate::budget::Estimate::default();
     e.add(
         format!(
-            "results of --trials {trials} × {samples:.0} samples (--duration / --sample-every)"
+            "results of --trials {trials} × {} samples (--duration / --sample-every)",
+            short(samples)
         ),
         trials as f64 * (samples * 8.0 + 4096.0) + samples * 48.0,
     )

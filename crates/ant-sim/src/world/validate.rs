@@ -333,10 +333,15 @@ pub(crate) fn robots(
             return Err(map.invalid(
                 fpath,
                 format!(
-                    "{path} at ({x}, {y}) is outside the terrain or inside an obstacle: expected \
+                    "{path} at ({}, {}) is outside the terrain or inside an obstacle: expected \
                      a centre in free space (the terrain spans x {}..{}, y {}..{}) with the \
                      whole {size} body clear of walls",
-                    b.min.x, b.max.x, b.min.y, b.max.y
+                    field::short(x),
+                    field::short(y),
+                    b.min.x,
+                    b.max.x,
+                    b.min.y,
+                    b.max.y
                 ),
             ));
         }
@@ -565,11 +570,11 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
             "trail.cell_size_m",
             format!(
                 "trail.cell_size_m = {shown} gives a trail raster of {} cells over {} × {} m: \
-                 expected at most {MAX_CELLS} (a cell ≥ {} m)",
+                 expected at most {MAX_CELLS} (a cell ≥ {:.4} m)",
                 fmt_count(cells(cell)),
                 field::short(width),
                 field::short(height),
-                format!("{:.4}", (needed * 1.0001 * 1e4).ceil() / 1e4),
+                (needed * 1.0001 * 1e4).ceil() / 1e4,
             ),
         ));
     }
@@ -580,8 +585,8 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
     };
     let advice = if needed <= MAX_CELL_SIZE_M {
         format!(
-            "a smaller terrain, or trail.cell_size_m ≥ {} m",
-            format!("{:.4}", (needed * 1.0001 * 1e4).ceil() / 1e4)
+            "a smaller terrain, or trail.cell_size_m ≥ {:.4} m",
+            (needed * 1.0001 * 1e4).ceil() / 1e4
         )
     } else {
         format!(
