@@ -4,17 +4,20 @@
 //! This file is the one place that turns an outcome into an exit code:
 //! 0 success, 1 runtime error (a file that cannot be read or is malformed, a run that
 //! failed), 2 usage error (a flag or parameter outside its valid range; clap's own
-//! parse errors exit 2 as well), 130 after Ctrl-C stopped an experiment (what had
-//! finished is written). A closed stdout (`antcov grid --json | head`) is not
-//! an error.
+//! parse errors exit 2 as well), 130 after Ctrl-C or SIGTERM stopped an experiment or a
+//! simulation (what had finished is written). A closed stdout (`antcov grid --json |
+//! head`) is not an error, and a closed stderr does not change the exit code.
 
+mod budget;
 mod cli;
 mod commands;
 mod error;
 mod experiments;
 mod mcap_log;
+mod output_file;
 mod progress;
 mod serve;
+mod signals;
 
 use std::process::ExitCode;
 
@@ -28,7 +31,7 @@ fn main() -> ExitCode {
             if error::is_broken_pipe(&e) {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("antcov: {}", error::one_line(&e));
+            error::warn(format_args!("antcov: {}", error::one_line(&e)));
             ExitCode::from(error::exit_code(&e))
         }
     }

@@ -35,6 +35,12 @@ use crate::experiments::progress::Bars;
 /// k values tried, in order; the search stops at the first whose peak passes the target.
 const K_GRID: [u32; 15] = [2, 4, 8, 12, 16, 24, 32, 48, 64, 96, 128, 170, 256, 384, 512];
 
+/// Coverages timed for `k`: the peak comes near 0.4 k coverages (68 at k = 170); time well
+/// past it, with ten settled coverages after.
+fn coverages(k: u32) -> usize {
+    k as usize * 6 / 10 + 20
+}
+
 /// What `--json` prints.
 #[derive(Serialize)]
 struct Fit {
@@ -62,12 +68,25 @@ struct Fit {
 
 /// Runs `antcov calibrate`.
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
-    let report = output::read_json(&args.from).with_context(|| {
-        format!(
-            "run `antcov experiment saturation` first (it writes {})",
-            args.from.display()
+    let most = K_GRID.iter().map(|&k| coverages(k)).max().unwrap_or(0);
+    crate::budget::Estimate::default()
+        .add(
+            format!("cover times of {} trial(s) × {most} coverages", args.trials),
+            args.trials as f64 * (most as f64 * 8.0 + 256.0),
         )
-    })?;
+        .check()
+        .map_err(|e| e.context(format!("--trials {}", args.trials)))?;
+    let from = &args.from;
+    let report = if from.symlink_metadata().is_err() {
+        output::read_json(from).with_context(|| {
+            format!(
+                "run `antcov experiment saturation` first (it writes {})",
+                from.display()
+            )
+        })?
+    } else {
+        output::read_json(from).context("--from")?
+    };
     if report.experiment != "saturation" {
         return usage(format!(
             "--from {}: a report of {:?}, expected one of saturation",
@@ -77,17 +96,35 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     }
     let Some(Findings::Saturation(findings)) = &report.findings else {
         anyhow::bail!(
-            "{}: no saturation findings (written by an older antcov: rerun `antcov \
+            "--from {}: no saturation findings (written by an older antcov: rerun `antcov \
              experiment saturation`)",
             args.from.display()
         );
     };
     let Some(target) = findings.saturation_index.clone() else {
         anyhow::bail!(
-            "{}: no measured saturation index (the run completed too few coverages)",
+            "--from {}: no measured saturation index (the run completed too few coverages)",
             args.from.display()
         );
     };
+    // The fit searches k up to the grid's end for the peak's upper CI end; a value a
+    // saturation run cannot have produced is a damaged file.
+    let e = &target;
+    let plausible = |v: f64| v.is_finite() && (1.0..=1e6).contains(&v);
+    if !(plausible(e.value)
+        && plausible(e.ci95[1])
+        && e.ci95[0].is_finite()
+        && e.ci95[0] <= e.ci95[1])
+    {
+        anyhow::bail!(
+            "--from {}: saturation_index = {} [{}, {}] is not a coverage index: expected a \
+             finite index ≥ 1 with its CI around it (rerun `antcov experiment saturation`)",
+            from.display(),
+            ant_sim::field::short(e.value),
+            ant_sim::field::short(e.ci95[0]),
+            ant_sim::field::short(e.ci95[1])
+        );
+    }
     let physics_peaked = findings.peaked;
     let stop = AtomicBool::new(false);
     let bars = Bars::new(&stop, None);
@@ -101,13 +138,11 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let mut curve = Vec::new();
     let goal = target.ci95[1].max(target.value);
     for k in K_GRID {
-        // The peak comes near 0.4 k coverages (68 at k = 170); time well past it, with ten
-        // settled coverages after.
-        let coverages = k as usize * 6 / 10 + 20;
+        let coverages = coverages(k);
         let config = GridConfig::new(grid.clone(), Rule::ModifiedNodeCounting { k });
         let part = GridPart::run(&ctx, &format!("k = {k}"), &config, args.trials, coverages)?;
         let peak = peak_index(&part);
-        eprintln!("k = {k}: peak at coverage {peak}");
+        crate::error::warn(format_args!("k = {k}: peak at coverage {peak}"));
         curve.push((k, peak));
         if peak > goal {
             break;

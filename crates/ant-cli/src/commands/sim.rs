@@ -3,14 +3,16 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
+use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
+use ant_sim::field::short;
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
 use ant_sim::patches::PatchCounts;
 use ant_sim::scenario::Scenario;
-use ant_sim::sim::{Recorder, Simulation, StopReason, TrialOutcome, Until};
+use ant_sim::sim::{Event, EventKind, Recorder, Simulation, StopReason, TrialOutcome, Until};
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use ant_sim::world::{self, Setting, World};
 use anyhow::Context;
@@ -26,8 +28,8 @@ use crate::progress;
 /// The `--log` file of the first trial, and its recorder.
 type TrialLog = (LogFile, McapLog<BufWriter<File>>);
 
-/// Set by Ctrl-C or SIGTERM while a `--log` is written: the run stops and the log is
-/// finished.
+/// Set by Ctrl-C or SIGTERM: the trials stop, the finished ones are reported and
+/// `--trace` and `--log` are closed.
 static STOP: AtomicBool = AtomicBool::new(false);
 
 /// Moves the progress bar in simulated seconds.
@@ -37,6 +39,27 @@ impl Recorder for Progress<'_> {
     fn on_step(&mut self, sim: &Simulation) {
         self.0.at(sim.time());
     }
+}
+
+/// Collects the faults that could not be applied, so that none is skipped silently.
+#[derive(Default)]
+struct SkippedFaults(Vec<(f64, String)>);
+
+impl Recorder for SkippedFaults {
+    fn on_event(&mut self, _sim: &Simulation, event: &Event) {
+        if let EventKind::FaultSkipped { .. } = &event.kind {
+            self.0.push((event.time, event.kind.to_string()));
+        }
+    }
+}
+
+/// A fault that could not be applied when it came due.
+#[derive(Serialize)]
+struct SkippedFault {
+    trial: u64,
+    time: f64,
+    /// The fault and why it was skipped.
+    what: String,
 }
 
 #[derive(Serialize, Clone)]
@@ -77,8 +100,26 @@ struct Report<'a> {
     trials_hitting_time_cap: usize,
     covered_fraction: FractionSeries,
     stuck_events: Vec<StuckEvent>,
+    /// Faults that came due but could not be applied (present only if there were any).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    faults_skipped: Vec<SkippedFault>,
     sim_seconds: f64,
+    /// Present only when Ctrl-C or SIGTERM stopped the run: the summaries above are of
+    /// the finished trials only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    incomplete: Option<Incomplete>,
     timing: Timing,
+}
+
+/// What an interrupted run did not finish.
+#[derive(Serialize)]
+struct Incomplete {
+    /// Trials that ran to their end (the ones summarised).
+    finished: usize,
+    /// Trials stopped part-way (not summarised).
+    cut_short: Vec<u64>,
+    /// Trials that never started.
+    not_started: u64,
 }
 
 /// Which patches count for coverage.
@@ -134,17 +175,16 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     if !(stop.max_time.is_finite() && stop.max_time > 0.0) {
         return Err(Usage(format!(
             "--duration {} is out of range: expected a positive number of seconds",
-            stop.max_time
+            short(stop.max_time)
         ))
         .into());
     }
-    if !(args.sample_every.is_finite() && args.sample_every > 0.0) {
-        return Err(Usage(format!(
-            "--sample-every {} is out of range: expected > 0 seconds",
-            args.sample_every
-        ))
-        .into());
+    let dt = world.spec().run.dt;
+    interval("--sample-every", args.sample_every, dt)?;
+    if args.trace.is_some() {
+        interval("--trace-every", args.trace_every, dt)?;
     }
+    estimate(&world, &args, stop.max_time).check()?;
     let seed = args.trials.seed.unwrap_or(world.spec().run.seed);
     let plan = Plan {
         trials: args.trials.trials,
@@ -167,25 +207,32 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         Some(path) => {
             let options = log_options(&args.log, scenario.world().spec().run.dt)?;
             let (file, writer) = LogFile::create(path, args.log.force)?;
-            install_stop();
             Some((file, McapLog::create(writer, &scenario, &options)?))
         }
         None => None,
     };
-    let logging = log.is_some();
     let log: Mutex<Option<TrialLog>> = Mutex::new(log);
-    let stop = if logging { stop.interrupt(&STOP) } else { stop };
+    crate::signals::install(
+        &STOP,
+        "the finished trials will be printed, --trace and --log closed",
+    );
+    let stop = stop.interrupt(&STOP);
+    // Failed side outputs (--trace, --log) and where an interrupted log ends: reported
+    // after the results, which they do not stop.
+    let side_errors: Mutex<Vec<anyhow::Error>> = Mutex::new(Vec::new());
+    let log_note: Mutex<Option<String>> = Mutex::new(None);
 
     let bar = progress::sim_time_bar(plan.trials, stop.max_time);
     let done = AtomicU64::new(0);
     let started = Instant::now();
-    let results = monte_carlo::run_all(
+    let results = monte_carlo::run(
         &plan,
+        Some(&STOP),
         &|| {
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             bar.set_message(format!("{n}/{} trials", plan.trials));
         },
-        |trial| -> anyhow::Result<TrialOutcome> {
+        |trial| -> anyhow::Result<(TrialOutcome, SkippedFaults)> {
             let (trace, log) = if trial.index == 0 {
                 (
                     tracer.lock().map_or(None, |mut t| t.take()),
@@ -195,7 +242,16 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                 (None, None)
             };
             let (file, log) = log.unzip();
-            let mut recorders = (trace, (log, Progress(progress::SimTime::new(&bar))));
+            let mut recorders = (
+                trace,
+                (
+                    log,
+                    (
+                        Progress(progress::SimTime::new(&bar)),
+                        SkippedFaults::default(),
+                    ),
+                ),
+            );
             let begun = Instant::now();
             let (outcome, sim) = Simulation::trial(
                 &scenario.with_trial(trial.index),
@@ -203,43 +259,82 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                 args.sample_every,
                 &mut recorders,
             )?;
-            let (trace, (log, progress)) = recorders;
+            let (trace, (log, (progress, skipped))) = recorders;
             let reason = outcome.stop;
             progress.0.finish(stop.max_time);
+            let mut failed = Vec::new();
             if let (Some(file), Some(log)) = (file, log) {
-                let interrupted = reason == StopReason::Interrupted;
                 let spent = log.spent();
                 let finishing = Instant::now();
-                let writer = log.finish(&sim, &crate::mcap_log::writer::end_reason(reason))?;
-                let path = file.commit(writer)?;
-                let logging = (spent + finishing.elapsed()).as_secs_f64();
-                let own = (begun.elapsed().as_secs_f64() - logging).max(1e-9);
-                let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
-                eprintln!(
-                    "log {}: {:.1} MB; logging took {logging:.2} s on top of the simulation's \
-                     own {own:.2} s (+{:.0} %)",
-                    path.display(),
-                    bytes as f64 / 1e6,
-                    100.0 * logging / own
-                );
-                if interrupted {
-                    anyhow::bail!(crate::error::Interrupted(format!(
-                        "stopped at {:.1} simulated s; the log {} is complete up to there",
-                        sim.time(),
-                        path.display()
-                    )));
+                let committed = log
+                    .finish(&sim, &crate::mcap_log::writer::end_reason(reason))
+                    .and_then(|writer| file.commit(writer));
+                match committed {
+                    Ok(path) => {
+                        let logging = (spent + finishing.elapsed()).as_secs_f64();
+                        let own = (begun.elapsed().as_secs_f64() - logging).max(1e-9);
+                        let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+                        crate::error::warn(format_args!(
+                            "log {}: {:.1} MB; logging took {logging:.2} s on top of the \
+                             simulation's own {own:.2} s (+{:.0} %)",
+                            path.display(),
+                            bytes as f64 / 1e6,
+                            100.0 * logging / own
+                        ));
+                        if reason == StopReason::Interrupted
+                            && let Ok(mut note) = log_note.lock()
+                        {
+                            *note = Some(format!(
+                                "the log {} is complete up to there",
+                                path.display()
+                            ));
+                        }
+                    }
+                    Err(e) => failed.push(e),
                 }
             }
-            if let Some(t) = trace {
-                t.finish()
-                    .map_err(|e| anyhow::anyhow!("--trace: cannot write: {e}"))?;
+            if let Some(t) = trace
+                && let Err(e) = t.finish()
+            {
+                failed.push(e);
             }
-            Ok(outcome)
+            if let Ok(mut errors) = side_errors.lock() {
+                errors.extend(failed);
+            }
+            Ok((outcome, skipped))
         },
     )?;
     let wall_seconds = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let results = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
+    // Trials that ran to their end, with their index; those Ctrl-C cut short or kept from
+    // starting are only counted.
+    let mut finished = Vec::with_capacity(results.len());
+    let (mut cut_short, mut not_started) = (Vec::new(), 0u64);
+    let mut faults_skipped = Vec::new();
+    for (i, r) in results.into_iter().enumerate() {
+        match r {
+            None => not_started += 1,
+            Some(r) => {
+                let (outcome, skipped) = r?;
+                faults_skipped.extend(skipped.0.into_iter().map(|(time, what)| SkippedFault {
+                    trial: i as u64,
+                    time,
+                    what,
+                }));
+                if outcome.stop == StopReason::Interrupted {
+                    cut_short.push((i as u64, outcome.sim_seconds));
+                } else {
+                    finished.push((i as u64, outcome));
+                }
+            }
+        }
+    }
+    let incomplete = STOP.load(Ordering::SeqCst).then(|| Incomplete {
+        finished: finished.len(),
+        cut_short: cut_short.iter().map(|&(i, _)| i).collect(),
+        not_started,
+    });
+    let (indices, results): (Vec<u64>, Vec<TrialOutcome>) = finished.into_iter().unzip();
 
     let cover_times: Vec<&[f64]> = results.iter().map(|r| r.cover_times.as_slice()).collect();
     let max_completed = cover_times.iter().map(|c| c.len()).max().unwrap_or(0);
@@ -284,14 +379,17 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             .iter()
             .enumerate()
             .flat_map(|(i, r)| {
+                let trial = indices[i];
                 r.stuck.iter().map(move |&(time, robot)| StuckEvent {
-                    trial: i as u64,
+                    trial,
                     robot: robot.0,
                     time,
                 })
             })
             .collect(),
+        faults_skipped,
         sim_seconds,
+        incomplete,
         timing: Timing {
             wall_seconds,
             threads: if plan.threads == 0 {
@@ -310,25 +408,98 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     } else {
         print_table(&mut out, &report)?;
     }
-    Ok(())
+    drop(out);
+    let side_errors = side_errors.into_inner().unwrap_or_default();
+    if let Some(i) = &report.incomplete {
+        let mut msg = format!(
+            "interrupted: {} of {} trial(s) finished and reported",
+            i.finished, plan.trials
+        );
+        if let Some(&(trial, t)) = cut_short.first() {
+            msg += &format!("; trial {trial} stopped at {t:.1} simulated s");
+        }
+        if let Some(note) = log_note.into_inner().ok().flatten() {
+            msg += &format!("; {note}");
+        }
+        for e in &side_errors {
+            crate::error::warn(format_args!("antcov: {}", crate::error::one_line(e)));
+        }
+        return Err(crate::error::Interrupted(msg).into());
+    }
+    let mut side_errors = side_errors.into_iter();
+    match side_errors.next() {
+        None => Ok(()),
+        Some(first) => {
+            for e in side_errors {
+                crate::error::warn(format_args!("antcov: {}", crate::error::one_line(&e)));
+            }
+            Err(first.context("the results above are complete"))
+        }
+    }
+}
+
+/// Refuses an interval `flag` shorter than the physics step `dt` (nothing happens between
+/// two steps) or not finite.
+fn interval(flag: &str, every: f64, dt: f64) -> anyhow::Result<()> {
+    if every.is_finite() && every >= dt * (1.0 - 1e-9) {
+        return Ok(());
+    }
+    Err(Usage(format!(
+        "{flag} {} is out of range: expected at least the physics step run.dt = {dt:.6} s",
+        short(every)
+    ))
+    .into())
+}
+
+/// What the run will allocate: every trial's results, and the trail rasters, coverage
+/// patches and robots of the trials running at once.
+fn estimate(world: &World, args: &SimArgs, duration: f64) -> crate::budget::Estimate {
+    let spec = world.spec();
+    let trials = args.trials.trials;
+    let flight = crate::budget::in_flight(args.trials.threads, trials);
+    let samples = (duration / args.sample_every).floor() + 2.0;
+    let b = world.terrain().bounds();
+    let cell = f64::from(spec.trail.cell_size_m);
+    let raster = (b.width() / cell).ceil() * (b.height() / cell).ceil() * 2.0;
+    let robots = world.robot_count() as f64;
+    let rasters = match spec.run.trails {
+        TrailSharing::Shared => 1.0,
+        TrailSharing::Private => robots,
+    };
+    let patches = world.patches().counts().total as f64;
+    let private = match spec.run.trails {
+        TrailSharing::Shared => String::new(),
+        TrailSharing::Private => format!(" × {robots:.0} robots (private trails)"),
+    };
+    let mut e = crate::budget::Estimate::default();
+    e.add(
+        format!(
+            "results of --trials {trials} × {} samples (--duration / --sample-every)",
+            short(samples)
+        ),
+        trials as f64 * (samples * 8.0 + 4096.0) + samples * 48.0,
+    )
+    .add(
+        format!(
+            "trail rasters at trail.cell_size_m = {}{private} × {flight:.0} trial(s) at once",
+            spec.trail.cell_size_m
+        ),
+        raster * rasters * flight,
+    )
+    .add(
+        format!("coverage of {patches:.0} patches (coverage.patch)"),
+        patches * 16.0 * (flight + 1.0),
+    )
+    .add(
+        format!("{robots:.0} robots (--robots)"),
+        robots * 64.0 * 1024.0 * flight,
+    );
+    e
 }
 
 /// The `--log-topics` and `--log-rate` flags as log options, checked.
 fn log_options(args: &LogArgs, dt: f64) -> anyhow::Result<LogOptions> {
     LogOptions::from_flags(&args.log_topics, &args.log_rate, dt)
-}
-
-/// Ctrl-C and SIGTERM set [`STOP`]; a second one quits at once.
-fn install_stop() {
-    let installed = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("\nantcov: stopping; the log will be finished (again to quit at once)");
-    });
-    if let Err(e) = installed {
-        eprintln!("antcov: Ctrl-C will not stop cleanly: {e}");
-    }
 }
 
 fn coverage_info(world: &World) -> CoverageInfo {
@@ -362,20 +533,35 @@ fn configure(args: &SimArgs) -> anyhow::Result<World> {
     )
 }
 
-/// The world `name` with the `--set`, `--robots`, `--controller` and `--trails` flags
-/// applied, checked.
+/// The world `path` (a file, or a bundled world's name) with the `--set`, `--robots`,
+/// `--controller` and `--trails` flags applied, checked.
 pub(crate) fn configure_world(
-    name: &str,
+    path: &Path,
     set: &[Setting],
     robots: Option<u32>,
     controller: Option<ControllerArg>,
     trails: Option<MarkingsArg>,
 ) -> anyhow::Result<World> {
     let mut world =
-        world::resolve_with(name, set).with_context(|| "cannot load the world".to_string())?;
+        world::resolve_path(path, set).with_context(|| "cannot load the world".to_string())?;
     if let Some(n) = robots {
         if n == 0 {
             return Err(Usage("--robots 0 is out of range: expected at least 1".into()).into());
+        }
+        // Refused before any placement is tried: more bodies than the terrain's area holds.
+        let b = world.terrain().bounds();
+        let body = world.body();
+        let fit = b.width() * b.height() / (4.0 * body.half_length * body.half_width);
+        if f64::from(n) > fit {
+            return Err(Usage(format!(
+                "--robots {n} is out of range: at most {:.0} bodies of {} × {} m fit in the \
+                 terrain's {:.1} m²",
+                fit.floor(),
+                2.0 * body.half_length,
+                2.0 * body.half_width,
+                b.width() * b.height()
+            ))
+            .into());
         }
         world = world
             .with_robot_count(n)
@@ -437,6 +623,26 @@ fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         )?;
     }
     writeln!(out, "stuck events: {}", r.stuck_events.len())?;
+    if let Some(first) = r.faults_skipped.first() {
+        writeln!(
+            out,
+            "faults skipped: {} (the first in trial {} at {:.1} s: {})",
+            r.faults_skipped.len(),
+            first.trial,
+            first.time,
+            first.what
+        )?;
+    }
+    if let Some(i) = &r.incomplete {
+        writeln!(
+            out,
+            "INTERRUPTED: {} of {} trial(s) finished (summarised above), {} cut short, {} not started",
+            i.finished,
+            r.trials,
+            i.cut_short.len(),
+            i.not_started
+        )?;
+    }
     writeln!(
         out,
         "{:.1} s wall for {:.0} simulated s: {:.0}x real time on {} thread(s)",

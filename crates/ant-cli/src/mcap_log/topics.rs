@@ -22,6 +22,8 @@ use foxglove::messages::{
 };
 use serde::{Deserialize, Serialize};
 
+use ant_sim::field::short;
+
 use crate::error::Usage;
 
 /// Largest side of a logged grid, cells: a 256 × 256 trail map is 64 KB before
@@ -179,7 +181,10 @@ impl LogOptions {
             };
             if !(v.is_finite() && v >= lo && v <= hi) {
                 return Err(Usage(format!(
-                    "--log-rate {r}: {v} is out of range: expected {lo} to {hi}"
+                    "--log-rate {r}: {} is out of range: expected {} to {}",
+                    short(v),
+                    short(lo),
+                    short(hi)
                 ))
                 .into());
             }

@@ -24,7 +24,7 @@ pub mod state;
 use std::io::Write as _;
 use std::net::IpAddr;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::Simulation;
@@ -183,14 +183,22 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             .await
     });
 
-    install_stop();
-    println!(
+    crate::signals::install(&STOP, "the recording will be closed");
+    let mut out = std::io::stdout().lock();
+    // A closed stdout must not stop the server: what is printed here is for a person.
+    let _ = writeln!(
+        out,
         "antcov serve: {name}, {} robots, seed {seed}, rate {}",
         engine.sim().robot_ids().count(),
         serde_json::to_string(&rate).unwrap_or_default()
     );
-    println!("listening http=http://{http_addr} ws=ws://{bind}:{}", ws.port());
-    let _ = std::io::stdout().flush();
+    let _ = writeln!(
+        out,
+        "listening http=http://{http_addr} ws=ws://{bind}:{}",
+        ws.port()
+    );
+    let _ = out.flush();
+    drop(out);
 
     let outcome = engine.run(&STOP);
     let _ = quit.send(());
@@ -210,7 +218,9 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         .iter()
         .map(|t| format!("{t:.1}"))
         .collect();
-    println!(
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(
+        out,
         "antcov serve: stopped ({reason}) at {:.1} simulated s ({} steps) after {:.1} wall s; \
          {} coverages [{}] s; covered {:.1} % of coverage {}",
         sim.time(),
@@ -222,7 +232,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         sim.coverage().completed() + 1,
     );
     for f in engine.recorded() {
-        println!("recorded {}", f.display());
+        let _ = writeln!(out, "recorded {}", f.display());
     }
     Ok(())
 }
@@ -230,16 +240,4 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
 /// Drops the engine's hold on the WebSocket handle, so the server can be stopped.
 fn engine_clients(engine: &mut Engine) -> Box<dyn Fn() -> usize + Send> {
     engine.take_clients()
-}
-
-/// Ctrl-C and SIGTERM set [`STOP`]; a second one quits at once.
-fn install_stop() {
-    let installed = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-    });
-    if let Err(e) = installed {
-        eprintln!("antcov: Ctrl-C will not stop cleanly: {e}");
-    }
 }

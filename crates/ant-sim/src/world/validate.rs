@@ -9,7 +9,8 @@ use super::terrain::{Terrain, WallSource};
 use crate::fault::{self, FaultLimits};
 use crate::field::{self, FieldError};
 use crate::geometry::{OrientedRect, Point, Pose, Segment, polygon_signed_area2};
-use crate::trail::{Bounds, TrailError, TrailRaster};
+use crate::trail::raster::{DEFAULT_CELL_SIZE_M, MAX_CELLS};
+use crate::trail::{Bounds, MAX_CELL_SIZE_M, TrailError, TrailRaster};
 
 /// Distance within which a wall end counts as lying on the boundary, metres.
 const ON_BOUNDARY: f64 = 1e-9;
@@ -17,6 +18,19 @@ const ON_BOUNDARY: f64 = 1e-9;
 /// Largest number of coverage patches a world may have (the 25 × 25 m factory at 5 cm has
 /// 250 000); a limit keeps a typo (`patch = 0.00005`) from allocating gigabytes.
 pub(crate) const MAX_PATCHES: u64 = 50_000_000;
+
+/// Largest `patches × footprint patches` (see [`parameters`]): the 25 × 25 m factory may
+/// go down to about 2 cm patches, the 2 × 2.5 m arena to about 6 mm.
+pub(crate) const MAX_PATCH_WORK: f64 = 1e9;
+
+/// Most coverages a run may stop after (`run.coverages`, like `antcov sim --coverages`).
+pub(crate) const MAX_COVERAGES: u32 = 1_000_000;
+
+/// Most corners of one polygon: the self-intersection check compares every pair.
+pub(crate) const MAX_POLYGON_CORNERS: usize = 4096;
+
+/// Most wall segments of a terrain (boundary, obstacle edges and thin walls).
+pub(crate) const MAX_WALL_SEGMENTS: usize = 100_000;
 
 type Result<T> = std::result::Result<T, WorldError>;
 
@@ -58,6 +72,16 @@ fn rect_corners(map: &SourceMap<'_>, path: &str, r: &Rect) -> Result<Vec<Point>>
 /// A simple polygon: ≥ 3 corners, no zero-length edge, no two edges crossing, non-zero area.
 fn simple_polygon(map: &SourceMap<'_>, path: &str, pts: &[[f64; 2]]) -> Result<Vec<Point>> {
     let points_path = format!("{path}.points");
+    if pts.len() > MAX_POLYGON_CORNERS {
+        return Err(map.invalid(
+            &points_path,
+            format!(
+                "{points_path} has {} corners: expected at most {MAX_POLYGON_CORNERS} (the \
+                 check that no two edges cross compares every pair)",
+                pts.len()
+            ),
+        ));
+    }
     if pts.len() < 3 {
         return Err(map.invalid(
             &points_path,
@@ -249,6 +273,17 @@ pub(crate) fn terrain(map: &SourceMap<'_>, spec: &WorldSpec) -> Result<Terrain> 
             }
         }
     }
+    let segments =
+        boundary.len() + obstacles.iter().map(|(p, _)| p.len()).sum::<usize>() + thin.len();
+    if segments > MAX_WALL_SEGMENTS {
+        return Err(map.invalid(
+            "walls",
+            format!(
+                "walls: the terrain has {segments} wall segments: expected at most \
+                 {MAX_WALL_SEGMENTS}"
+            ),
+        ));
+    }
     Ok(Terrain::new(boundary, obstacles, thin))
 }
 
@@ -298,10 +333,15 @@ pub(crate) fn robots(
             return Err(map.invalid(
                 fpath,
                 format!(
-                    "{path} at ({x}, {y}) is outside the terrain or inside an obstacle: expected \
+                    "{path} at ({}, {}) is outside the terrain or inside an obstacle: expected \
                      a centre in free space (the terrain spans x {}..{}, y {}..{}) with the \
                      whole {size} body clear of walls",
-                    b.min.x, b.max.x, b.min.y, b.max.y
+                    field::short(x),
+                    field::short(y),
+                    b.min.x,
+                    b.max.x,
+                    b.min.y,
+                    b.max.y
                 ),
             ));
         }
@@ -361,11 +401,32 @@ pub(crate) fn parameters(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrai
         return Err(map.invalid(
             "coverage.patch",
             format!(
-                "coverage.patch = {patch} gives {count:.0} patches over {} × {} m: expected at \
+                "coverage.patch = {patch} gives {} patches over {} × {} m: expected at \
                  most {MAX_PATCHES} (a patch ≥ {:.4} m)",
+                fmt_count(count),
+                field::short(b.width()),
+                field::short(b.height()),
+                (b.width() * b.height() / MAX_PATCHES as f64).sqrt()
+            ),
+        ));
+    }
+    // Classifying a patch near a wall sweeps the body's footprint over the patches
+    // around it, so the work grows with patches × footprint patches.
+    let reach = spec.robot.length.hypot(spec.robot.width);
+    let footprint = (reach / patch).powi(2).max(1.0);
+    if count * footprint > MAX_PATCH_WORK {
+        let finest = (b.width() * b.height() * reach * reach / MAX_PATCH_WORK).powf(0.25);
+        return Err(map.invalid(
+            "coverage.patch",
+            format!(
+                "coverage.patch = {patch} is too fine for a {} × {} m terrain and a {} × {} m \
+                 body: expected a patch ≥ {:.4} m (classifying finer patches would take \
+                 minutes)",
                 b.width(),
                 b.height(),
-                (b.width() * b.height() / MAX_PATCHES as f64).sqrt()
+                spec.robot.length,
+                spec.robot.width,
+                finest * 1.01
             ),
         ));
     }
@@ -379,10 +440,15 @@ pub(crate) fn parameters(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrai
         ));
     }
     positive(map, "run.duration", r.duration, "seconds")?;
-    if r.coverages == Some(0) {
+    if let Some(n) = r.coverages
+        && !(1..=MAX_COVERAGES).contains(&n)
+    {
         return Err(map.invalid(
             "run.coverages",
-            "run.coverages = 0 is out of range: expected ≥ 1 (or leave it out)",
+            format!(
+                "run.coverages = {n} is out of range: expected 1..={MAX_COVERAGES} (or leave it \
+                 out), as for antcov sim --coverages"
+            ),
         ));
     }
     positive(map, "run.stuck_distance", r.stuck_distance, "metres")?;
@@ -436,6 +502,43 @@ pub(crate) fn embedded(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrain)
         .validate_for_body(spec.robot.length as f32, spec.robot.width as f32)
         .map_err(|e| trail_error(map, e))?;
     let b = terrain.bounds();
+    let far = [b.min.x, b.min.y, b.max.x, b.max.y]
+        .iter()
+        .any(|v| v.abs() > MAX_COORDINATE_M);
+    if far || b.width().min(b.height()) < f64::from(spec.trail.cell_size_m) {
+        let field = match &spec.boundary {
+            Boundary::Rectangle(r)
+                if far && r.min[0].abs().max(r.min[1].abs()) > MAX_COORDINATE_M =>
+            {
+                "boundary.min"
+            }
+            // Too far because too long, or too narrow: the side that is.
+            Boundary::Rectangle(r) if (r.width >= r.height) == far => "boundary.width",
+            Boundary::Rectangle(_) => "boundary.height",
+            Boundary::Polygon { .. } => "boundary.points",
+        };
+        let path = field;
+        let message = if far {
+            format!(
+                "{field}: the terrain spans x {}..{}, y {}..{}: expected coordinates within \
+                 ±{MAX_COORDINATE_M} m (the trail raster works in single precision)",
+                field::short(b.min.x),
+                field::short(b.max.x),
+                field::short(b.min.y),
+                field::short(b.max.y)
+            )
+        } else {
+            format!(
+                "{field}: a terrain of {} × {} m is narrower than one trail cell: expected both \
+                 sides ≥ trail.cell_size_m = {} m",
+                field::short(b.width()),
+                field::short(b.height()),
+                spec.trail.cell_size_m
+            )
+        };
+        return Err(map.invalid(path, message));
+    }
+    raster_fits(map, spec, b.width(), b.height())?;
     let bounds = Bounds::new(
         [b.min.x as f32, b.min.y as f32],
         [b.max.x as f32, b.max.y as f32],
@@ -443,6 +546,77 @@ pub(crate) fn embedded(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrain)
     TrailRaster::memory_bytes_for(bounds, spec.trail.cell_size_m)
         .map_err(|e| trail_error(map, e))?;
     Ok(())
+}
+
+/// Refuses a terrain of `width` × `height` metres whose trail raster would exceed
+/// [`MAX_CELLS`] cells, at the field the user wrote: `trail.cell_size_m` if it was set
+/// below the default and the default would fit, else the boundary's size. The advice is
+/// one that can be followed (a cell size within its range, or a smaller terrain).
+fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -> Result<()> {
+    let shown = spec.trail.cell_size_m;
+    let cell = f64::from(shown);
+    if !(cell.is_finite() && cell > 0.0) {
+        return Ok(()); // the trail model's own range check reports it
+    }
+    let cells = |c: f64| (width / c).ceil() * (height / c).ceil();
+    let max = MAX_CELLS as f64;
+    if cells(cell) <= max {
+        return Ok(());
+    }
+    let default = f64::from(DEFAULT_CELL_SIZE_M);
+    let needed = (width * height / max).sqrt();
+    if cell < default && cells(default) <= max {
+        return Err(map.invalid(
+            "trail.cell_size_m",
+            format!(
+                "trail.cell_size_m = {shown} gives a trail raster of {} cells over {} × {} m: \
+                 expected at most {MAX_CELLS} (a cell ≥ {:.4} m)",
+                fmt_count(cells(cell)),
+                field::short(width),
+                field::short(height),
+                (needed * 1.0001 * 1e4).ceil() / 1e4,
+            ),
+        ));
+    }
+    let path = match &spec.boundary {
+        Boundary::Rectangle(_) if width >= height => "boundary.width",
+        Boundary::Rectangle(_) => "boundary.height",
+        Boundary::Polygon { .. } => "boundary.points",
+    };
+    let advice = if needed <= MAX_CELL_SIZE_M {
+        format!(
+            "a smaller terrain, or trail.cell_size_m ≥ {:.4} m",
+            (needed * 1.0001 * 1e4).ceil() / 1e4
+        )
+    } else {
+        format!(
+            "a terrain of at most {} m² (with the largest cell, {MAX_CELL_SIZE_M} m)",
+            fmt_count(max * MAX_CELL_SIZE_M * MAX_CELL_SIZE_M)
+        )
+    };
+    Err(map.invalid(
+        path,
+        format!(
+            "{path}: a terrain of {} × {} m needs a trail raster of {} cells at {shown} m: \
+             expected at most {MAX_CELLS}: {advice}",
+            field::short(width),
+            field::short(height),
+            fmt_count(cells(cell)),
+        ),
+    ))
+}
+
+/// The farthest a terrain may lie from the origin, metres: the trail raster's `f32`
+/// coordinates still resolve a millimetre there.
+const MAX_COORDINATE_M: f64 = 1e4;
+
+/// A count for a message: whole up to a trillion, then in short form (`2e11`).
+fn fmt_count(v: f64) -> String {
+    if v < 1e12 {
+        format!("{v:.0}")
+    } else {
+        field::short(v)
+    }
 }
 
 /// Checks the fault schedule against the number of robots.
