@@ -64,7 +64,7 @@ use crate::trail::{Bounds, RobotPose, TrailError, TrailParams, TrailRaster, Trai
 use crate::world::World;
 use crate::world::schema::{ControllerKind, TrailSharing};
 use ant_core::CoreError;
-use ant_core::controller::drive::DriveParams;
+use ant_core::controller::drive::{Chassis, DriveParams};
 use ant_core::controller::{
     Baseline, Bump, CONTROL_HZ, Command, Controller, Pebbles, PebblesParams, Readings,
 };
@@ -651,10 +651,9 @@ impl Simulation {
                 right_trail: right,
                 bump: bump.map(|p| Bump::At(p.y.atan2(p.x))),
             };
-            let cmd = sanitize(r.controller.tick(&readings));
+            let cmd = r.controller.tick(&readings);
             r.last = Some((readings, cmd));
-            let t = drive.track_speeds(&cmd, &chassis);
-            r.target = (t.left, t.right);
+            r.drive(cmd, &drive, &chassis);
             if let Some(change) = r.stuck.sample(Point::new(r.pose.x, r.pose.y), now) {
                 self.events.push(Event {
                     step: self.steps,
@@ -726,6 +725,19 @@ impl Simulation {
         Ok(())
     }
 
+    /// Drives robot `id` with `command` from the next physics step, as if its controller
+    /// had just returned it: for a controller outside the simulation (a policy that reads
+    /// [`last_tick`](Self::last_tick) at a control tick and answers before the next
+    /// step), with no period of delay. The controller's next tick replaces it, so an
+    /// external controller's own tick should return the same command. Like
+    /// [`replace_controller`](Self::replace_controller) this is outside the command path.
+    pub fn set_command(&mut self, id: RobotId, command: Command) -> Result<(), SimError> {
+        let i = self.index(id).ok_or(SimError::UnknownRobot(id.0))?;
+        let (drive, chassis) = (self.models.controller.drive, self.models.robot.chassis());
+        self.robots[i].drive(command, &drive, &chassis);
+        Ok(())
+    }
+
     /// Whether a body of the robot's footprint grown by `clearance` fits at `pose`: centre
     /// in free space, clear of every wall and of every robot but `skip`, and in a patch the
     /// body can reach from the start poses.
@@ -773,6 +785,19 @@ impl Simulation {
             }
         }
         Err(SimError::NoFreePose)
+    }
+}
+
+impl RobotState {
+    /// Follows `command` from the next step: its track speeds become the target, and it is
+    /// the command of the last tick.
+    fn drive(&mut self, command: Command, drive: &DriveParams, chassis: &Chassis) {
+        let cmd = sanitize(command);
+        if let Some((_, c)) = &mut self.last {
+            *c = cmd;
+        }
+        let t = drive.track_speeds(&cmd, chassis);
+        self.target = (t.left, t.right);
     }
 }
 

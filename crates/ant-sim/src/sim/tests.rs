@@ -436,6 +436,56 @@ fn a_robot_can_get_the_no_trails_controller_and_back() {
 }
 
 #[test]
+fn a_command_set_from_outside_drives_the_robot_from_the_next_step() {
+    let w = world("arena-2x2.5", Some(&[(1.0, 1.25, 0.0)]));
+    let mut sim = Simulation::new(&scenario(&with_models(&w, quiet()), 1)).unwrap();
+    sim.replace_controller(RobotId(0), forward(0.0)).unwrap();
+    let start = sim.pose(RobotId(0)).unwrap();
+    let go = Command {
+        heading: 0.0,
+        speed: 0.2,
+        reverse: false,
+    };
+    sim.set_command(RobotId(0), go).unwrap();
+    sim.step();
+    assert!(sim.pose(RobotId(0)).unwrap().x > start.x);
+    assert!(matches!(
+        sim.set_command(RobotId(4), go),
+        Err(SimError::UnknownRobot(4))
+    ));
+}
+
+#[test]
+fn pebbles_answering_from_outside_at_each_tick_follows_the_built_in_run() {
+    let w = world("arena-2x2.5", None);
+    let s = scenario(&w, 3);
+    let mut built_in = Simulation::new(&s).unwrap();
+    let mut outside = Simulation::new(&s).unwrap();
+    // The robot's own controller says stop; every tick's answer is replaced before a step.
+    outside
+        .replace_controller(RobotId(0), forward(0.0))
+        .unwrap();
+    let mut pebbles = Pebbles::new(w.spec().controller.clone()).unwrap();
+    for _ in 0..600 {
+        built_in.step();
+        outside.step();
+        if outside.steps().is_multiple_of(outside.control_every) {
+            let (readings, _) = outside.last_tick(RobotId(0)).unwrap();
+            outside
+                .set_command(RobotId(0), pebbles.tick(&readings))
+                .unwrap();
+        }
+        assert_eq!(built_in.pose(RobotId(0)), outside.pose(RobotId(0)));
+    }
+    assert_eq!(
+        built_in.last_tick(RobotId(0)),
+        outside.last_tick(RobotId(0))
+    );
+    assert!(built_in.trail().total_ink() > 0.0);
+    assert_eq!(built_in.trail().total_ink(), outside.trail().total_ink());
+}
+
+#[test]
 fn a_simulation_can_move_to_another_thread() {
     fn send<T: Send>() {}
     send::<Simulation>();
