@@ -23,7 +23,9 @@ use crate::world::PyScenario;
 const INLINE_STEPS: u64 = 2_000;
 
 /// A controller that returns the last action Python set (zero before the first), for
-/// the step API; the readings it is given are kept by the simulation (`last_tick`).
+/// the step API: `set_actions` also drives the robots with it at once
+/// (`Simulation::set_command`), so its tick only keeps it; the readings it is given are
+/// kept by the simulation (`last_tick`).
 struct External {
     action: Arc<Mutex<Command>>,
 }
@@ -359,7 +361,7 @@ impl PySimulation {
     }
 
     /// Puts every robot now in the run under external control: from then on each robot
-    /// follows the last action given by `set_actions` (zero until then).
+    /// follows the last action given by `set_actions` (standing still until then).
     fn take_control(&mut self) -> PyResult<()> {
         let mut slots = Vec::new();
         {
@@ -383,9 +385,11 @@ impl PySimulation {
 
     /// Sets the actions of the robots under external control: a float64 array `(N, 3)`
     /// of heading (radians, relative to the robot), speed (m/s) and reverse (non-zero =
-    /// back off), in the order of `take_control`'s robots. They take effect at the next
-    /// control tick.
+    /// back off), in the order of `take_control`'s robots. They drive the robots from the
+    /// next physics step on, until the next `set_actions`: an answer to the readings of
+    /// the last tick (`observations`) with no delay, as the built-in controller's is.
     fn set_actions(&self, actions: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        let mut sim = self.sim()?;
         let a = actions.as_array();
         if a.nrows() != self.external.len() || a.ncols() != 3 {
             return Err(value_error(
@@ -397,13 +401,18 @@ impl PySimulation {
                 ),
             ));
         }
-        for ((_, slot), row) in self.external.iter().zip(a.rows()) {
+        for ((id, slot), row) in self.external.iter().zip(a.rows()) {
+            let command = Command {
+                heading: row[0],
+                speed: row[1],
+                reverse: row[2] != 0.0,
+            };
             if let Ok(mut c) = slot.lock() {
-                *c = Command {
-                    heading: row[0],
-                    speed: row[1],
-                    reverse: row[2] != 0.0,
-                };
+                *c = command;
+            }
+            // A robot removed since `take_control` has nothing to drive.
+            if sim.pose(*id).is_some() {
+                sim.set_command(*id, command).map_err(Error::from)?;
             }
         }
         Ok(())

@@ -3,11 +3,26 @@
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
 
 import antcov
+from conftest import EXAMPLES
+
+sys.path.insert(0, str(EXAMPLES))
+import pebbles  # noqa: E402
+
+
+def readings(o: dict) -> dict:
+    """An observation as the readings dict a controller's tick takes."""
+    return {
+        "ir": [None if math.isinf(d) else float(d) for d in o["ir"]],
+        "left_trail": int(o["trail"][0]),
+        "right_trail": int(o["trail"][1]),
+        "bump": float(o["bump_angle"][0]) if o["bump"] else None,
+    }
 
 
 def test_reset_and_step_shapes() -> None:
@@ -66,20 +81,55 @@ def test_bad_actions() -> None:
         antcov.ParallelEnv("arena-2x2.5", coverages=0)
 
 
+def test_an_action_moves_the_robot_in_the_step_it_is_given() -> None:
+    env = antcov.ParallelEnv("arena-2x2.5", seed=1)
+    env.reset()
+    start = env.state().copy()
+    env.step({"robot_0": (0.0, 0.0, 0.0)})
+    np.testing.assert_array_equal(env.state(), start)
+    env.step({"robot_0": (0.0, 0.2, 0.0)})
+    moved = np.hypot(*(env.state()[0, :2] - start[0, :2]))
+    assert moved > 0.02, moved
+    env.step({"robot_0": (0.0, 0.0, 0.0)})
+    after_go = env.state().copy()
+    env.step({"robot_0": (0.0, 0.0, 0.0)})
+    assert np.hypot(*(env.state()[0, :2] - after_go[0, :2])) < 1e-3
+
+
+@pytest.mark.parametrize("robots, seed", [(1, 2), (3, 5)])
+def test_python_pebbles_through_the_env_follows_the_built_in_controller(robots: int, seed: int) -> None:
+    env = antcov.ParallelEnv("arena-2x2.5", robots=robots, seed=seed, duration=120.0)
+    obs, _ = env.reset()
+    assert env.sim is not None
+    rust = antcov.Simulation(antcov.Scenario(env.world, seed=seed, trial=env.trial))
+    rust.step(env.sim.steps)
+    params = env.world.spec()["controller"]
+    policies = {a: pebbles.Pebbles(params) for a in env.agents}
+    steps = 0
+    while env.agents:
+        actions = {a: policies[a].tick(readings(obs[a])) for a in env.agents}
+        # What the built-in controller answered to the same readings, at the same tick.
+        for i, a in enumerate(env.agents):
+            assert actions[a] == rust.command(i), f"env step {steps}, {a}"
+        obs, *_ = env.step(actions)
+        rust.step(env.sim.steps - rust.steps)
+        steps += 1
+        np.testing.assert_array_equal(env.sim.poses, rust.poses, err_msg=f"env step {steps}")
+    # To the time cap (599 steps after reset) or the first coverage.
+    assert 100 < steps <= 599 and env.sim.time == rust.time
+    assert rust.cover_times == env.sim.cover_times
+    np.testing.assert_array_equal(env.sim.trail, rust.trail)
+    assert env.sim.coverage.sum() > 0
+    np.testing.assert_array_equal(env.sim.coverage, rust.coverage)
+
+
 def test_pebbles_through_the_env_covers_the_arena() -> None:
     env = antcov.ParallelEnv("arena-2x2.5", seed=3, duration=2000.0, coverages=1)
     obs, _ = env.reset()
     c = antcov.Controller(params=env.world.spec()["controller"])
     term = {"robot_0": False}
     while env.agents:
-        o = obs["robot_0"]
-        cmd = c.tick({
-            "ir": [None if math.isinf(d) else float(d) for d in o["ir"]],
-            "left_trail": int(o["trail"][0]),
-            "right_trail": int(o["trail"][1]),
-            "bump": float(o["bump_angle"][0]) if o["bump"] else None,
-        })
-        obs, _, term, _, _ = env.step({"robot_0": cmd})
+        obs, _, term, _, _ = env.step({"robot_0": c.tick(readings(obs["robot_0"]))})
     assert term["robot_0"] is True
     assert env.sim.completed == 1
 

@@ -5,14 +5,12 @@ PettingZoo is not required: :class:`ParallelEnv` has the same methods and attrib
 ``action_space``), so ``pettingzoo.test.parallel_api_test`` accepts it. Only the spaces
 need ``gymnasium`` (extra ``antcov[gym]``).
 
-One env step is one control period (0.2 s): the robots follow the actions given, the
-physics steps to the next control tick, and the readings of that tick are the next
-observations. Each robot's controller in the simulation is an external one that returns
-the last action Python gave, so an action given with ``step`` is taken up by the
-control tick at the end of that step and drives the robot through the next period: one
-period of actuation delay, as on a robot whose command arrives after its sensor read.
-(For a Python controller called at the tick itself, with no delay, use
-:meth:`Simulation.set_controller`.)
+One env step is one control period (0.2 s): the actions given drive the robots from
+the first physics step of the period, the physics steps to the next control tick, and
+the readings of that tick are the next observations. An action answers the
+observations it was computed from with no delay, as the built-in controller answers its
+readings, so a policy that computes what the built-in Pebbles does follows the same
+trajectory step for step.
 """
 
 from __future__ import annotations
