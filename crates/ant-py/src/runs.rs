@@ -2,9 +2,10 @@
 //! `antcov sim`, returning cover times as numpy arrays and the per-coverage summary.
 
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use ant_core::grid::{Connectivity, Grid, MAX_SIDE};
+use ant_core::grid_batch;
 use ant_core::grid_sim::{GridConfig, GridSim, Markings, Start};
 use ant_core::rng::trial_seed;
 use ant_core::rules::{DEFAULT_K, Rule};
@@ -20,6 +21,10 @@ use crate::convert::to_py;
 use crate::errors::{Error, value_error};
 use crate::interrupt::interruptible;
 use crate::world::configured;
+
+/// Grid trials a worker runs between two looks at the stop flag: a Ctrl-C waits for at
+/// most this many trials per thread, and the batched runner's lanes stay full.
+const TRIALS_BETWEEN_STOP_CHECKS: usize = 256;
 
 /// Checks that `v` is in `lo..=hi`, else a `ValueError` naming `arg` and the range.
 pub(crate) fn in_range(arg: &str, v: i128, lo: i128, hi: i128) -> PyResult<u64> {
@@ -146,20 +151,33 @@ pub fn grid<'py>(
     let coverable = probe.coverage().coverable_count();
     drop(probe);
 
+    // The CLI's path: chunks of trials on the pool, each through the batched runner,
+    // looking at the stop flag between parts of a chunk.
     let p = plan(trials, seed, threads);
     let outcomes = interruptible(py, |stop: &AtomicBool| {
-        monte_carlo::run(&p, Some(stop), &|| {}, |t| {
-            GridSim::new(&config, trial_seed(seed, first + t.index))
-                .map(|mut sim| sim.run(coverages, max_steps))
+        monte_carlo::run_chunks(&p, |chunk| {
+            let mut out = Vec::with_capacity(chunk.len());
+            for part in chunk.chunks(TRIALS_BETWEEN_STOP_CHECKS) {
+                if stop.load(Ordering::Relaxed) {
+                    return Err(None::<ant_core::CoreError>);
+                }
+                let seeds = part.iter().map(|t| trial_seed(seed, first + t.index));
+                let done = grid_batch::run_trials(&config, seeds, coverages, max_steps, &|| {});
+                out.extend(done.map_err(Some)?);
+            }
+            Ok(out)
         })
     })?
-    .map_err(Error::from)?;
+    .map_err(Error::from)?
+    .map_err(|e| match e {
+        Some(e) => pyo3::exceptions::PyValueError::new_err(e.to_string()),
+        // The stop flag is set only when a signal handler raised, and then
+        // `interruptible` has returned its exception already.
+        None => pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"),
+    })?;
     let mut rows = Vec::with_capacity(outcomes.len());
     let (mut robot_steps, mut capped) = (0u64, 0usize);
     for o in outcomes {
-        let o = o
-            .ok_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"))?
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
         robot_steps += o.robot_steps;
         capped += usize::from(o.hit_step_cap);
         rows.push(o.cover_times);

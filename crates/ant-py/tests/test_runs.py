@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import _thread
 import math
+import signal
+import threading
+import time
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -130,3 +135,27 @@ def test_bad_sim_arguments() -> None:
         antcov.sim("arena-2x2.5", set={"robot.track_slipp": 0.1})
     with pytest.raises(ValueError, match="sample_every"):
         antcov.sim("arena-2x2.5", sample_every=0.0)
+
+
+@pytest.fixture()
+def python_sigint() -> Iterator[None]:
+    """Python's own SIGINT handler (raising KeyboardInterrupt) for the test."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_ctrl_c_interrupts_a_long_grid_monte_carlo(python_sigint) -> None:
+    args = dict(rule="node-counting", size=(15, 15), coverages=120, threads=1, seed=1)
+    t = time.perf_counter()
+    antcov.grid(trials=256, **args)
+    part = time.perf_counter() - t
+    # 400 times the trials the run looks at the stop flag after.
+    timer = threading.Timer(0.2, _thread.interrupt_main)
+    t = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        antcov.grid(trials=400 * 256, **args)
+    waited = time.perf_counter() - t
+    timer.join()
+    assert waited < 0.2 + 2 * part + 1.0, (waited, part)
