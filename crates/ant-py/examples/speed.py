@@ -1,12 +1,18 @@
 """Speed of the bindings, measured (not a test): Python overhead on a grid Monte Carlo
 against the CLI, and the step API's robot-control-steps per second.
 
-    python examples/speed.py [path/to/antcov]
+    python examples/speed.py [path/to/antcov] [repeats]
+
+The grid runs alternate (CLI process, ``antcov.grid`` in this process, a fresh
+``python -c`` process that imports antcov and calls it) so that load from other work on
+the machine falls on all three alike; each is given as median and minimum wall time and
+median CPU time (user + system) over the repetitions.
 """
 
 from __future__ import annotations
 
-import json
+import os
+import statistics
 import subprocess
 import sys
 import time
@@ -15,25 +21,52 @@ import numpy as np
 
 import antcov
 
+GRID = dict(rule="node-counting", size=(15, 15), coverages=120, trials=1000, seed=2)
+FLAGS = ["grid", "--rule", "node-counting", "--size", "15x15", "--coverages", "120",
+         "--trials", "1000", "--seed", "2", "--json"]
 
-def grid_overhead(cli: str, trials: int = 1000, repeats: int = 3) -> None:
-    args = dict(rule="node-counting", size=(15, 15), coverages=120, trials=trials, seed=2)
-    flags = ["grid", "--rule", "node-counting", "--size", "15x15", "--coverages", "120",
-             "--trials", str(trials), "--seed", "2", "--json"]
-    py, cli_inner, cli_outer = [], [], []
+
+def child_run(argv: list[str]) -> tuple[float, float]:
+    """Wall and CPU seconds of one child process."""
+    before = os.times()
+    t = time.perf_counter()
+    subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t
+    after = os.times()
+    cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
+    return wall, cpu
+
+
+def in_process(threads: int) -> tuple[float, float]:
+    """Wall and CPU seconds of one ``antcov.grid`` call here."""
+    c, t = time.process_time(), time.perf_counter()
+    antcov.grid(**GRID, threads=threads)
+    return time.perf_counter() - t, time.process_time() - c
+
+
+def line(name: str, runs: list[tuple[float, float]], base: float | None) -> str:
+    wall = [w for w, _ in runs]
+    med = statistics.median(wall)
+    vs = "" if base is None else f", {100 * (med / base - 1):+.1f} % vs the CLI"
+    return (f"  {name:<28} median {med:.3f} s, min {min(wall):.3f} s, "
+            f"cpu {statistics.median(c for _, c in runs):.3f} s{vs}")
+
+
+def grid_overhead(cli: str, repeats: int, threads: int) -> None:
+    script = f"import antcov; antcov.grid(**{GRID!r}, threads={threads})"
+    flags = [*FLAGS, "--threads", str(threads)]
+    runs: dict[str, list[tuple[float, float]]] = {"cli": [], "here": [], "python": []}
+    in_process(threads)  # warm: the wheel's pages and numpy loaded
     for _ in range(repeats):
-        t = time.perf_counter()
-        antcov.grid(**args)
-        py.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        out = subprocess.run([cli, *flags], check=True, capture_output=True, text=True).stdout
-        cli_outer.append(time.perf_counter() - t)
-        cli_inner.append(json.loads(out)["timing"]["wall_seconds"])
-    best = min(py)
-    print(f"grid {trials} trials x 120 coverages, node counting 15x15: python {best:.3f} s, "
-          f"cli process {min(cli_outer):.3f} s, cli monte carlo {min(cli_inner):.3f} s "
-          f"(best of {repeats}); python vs cli process: {100 * (best / min(cli_outer) - 1):+.1f} %, "
-          f"vs the cli's own monte carlo time: {100 * (best / min(cli_inner) - 1):+.1f} %")
+        runs["cli"].append(child_run([cli, *flags]))
+        runs["here"].append(in_process(threads))
+        runs["python"].append(child_run([sys.executable, "-c", script]))
+    base = statistics.median(w for w, _ in runs["cli"])
+    on = "one thread per core" if threads == 0 else f"{threads} thread(s)"
+    print(f"grid, node counting 15x15, 1000 trials x 120 coverages, {on}, {repeats} runs each:")
+    print(line("antcov grid (process)", runs["cli"], None))
+    print(line("antcov.grid (call)", runs["here"], base))
+    print(line("python -c import + call", runs["python"], base))
 
 
 def step_api(robots: int, seconds: float = 200.0) -> None:
@@ -61,6 +94,10 @@ def step_api(robots: int, seconds: float = 200.0) -> None:
 
 
 if __name__ == "__main__":
-    grid_overhead(sys.argv[1] if len(sys.argv) > 1 else "antcov")
+    cli = sys.argv[1] if len(sys.argv) > 1 else "antcov"
+    repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 7
+    for threads in (0, 1):
+        grid_overhead(cli, repeats, threads)
     for n in (1, 4):
-        step_api(n)
+        for _ in range(3):
+            step_api(n)
