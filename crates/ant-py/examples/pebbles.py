@@ -18,10 +18,11 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import math
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 SENSORS = ("front", "front_left", "front_right", "left", "right", "rear")
 
+hypot: Callable[[float, float], float]
 _libm_name = ctypes.util.find_library("m")
 if _libm_name is not None:
     _libm = ctypes.CDLL(_libm_name)

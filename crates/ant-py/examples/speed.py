@@ -16,12 +16,13 @@ import statistics
 import subprocess
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
 import antcov
 
-GRID = dict(rule="node-counting", size=(15, 15), coverages=120, trials=1000, seed=2)
+GRID: dict[str, Any] = dict(rule="node-counting", size=(15, 15), coverages=120, trials=1000, seed=2)
 FLAGS = ["grid", "--rule", "node-counting", "--size", "15x15", "--coverages", "120",
          "--trials", "1000", "--seed", "2", "--json"]
 

@@ -1,11 +1,14 @@
-"""Shared fixtures: the CLI binary the results are compared with."""
+"""Shared fixtures: the CLI binary the results are compared with, and the optional
+test dependencies."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import subprocess
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -27,3 +30,12 @@ def cli() -> Path:
 def run_cli(cli: Path, *args: str) -> dict:
     out = subprocess.run([str(cli), *args, "--json"], check=True, capture_output=True, text=True)
     return json.loads(out.stdout)
+
+
+def require(module: str) -> ModuleType:
+    """``module`` imported. Without it the test is skipped, except under
+    ``ANTCOV_TEST_EXTRAS=1`` (scripts/test-python sets it), where it fails: there every
+    extra is installed and a skip would hide a test that did not run."""
+    if os.environ.get("ANTCOV_TEST_EXTRAS") == "1":
+        return importlib.import_module(module)
+    return pytest.importorskip(module)

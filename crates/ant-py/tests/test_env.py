@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import antcov
-from conftest import EXAMPLES
+from conftest import EXAMPLES, require
 
 sys.path.insert(0, str(EXAMPLES))
 import pebbles  # noqa: E402
@@ -58,8 +58,8 @@ def test_rewards_sum_to_the_covered_area_and_the_run_ends() -> None:
 
 
 def test_same_seed_same_episode() -> None:
-    def episode() -> np.ndarray:
-        env = antcov.ParallelEnv("arena-2x2.5", robots=2, seed=8, duration=10.0)
+    def episode(seed: int) -> np.ndarray:
+        env = antcov.ParallelEnv("arena-2x2.5", robots=2, seed=seed, duration=10.0)
         env.reset()
         k = 0
         while env.agents:
@@ -67,7 +67,8 @@ def test_same_seed_same_episode() -> None:
             env.step({a: (math.sin(k), 0.2, 0.0) for a in env.agents})
         return env.state()
 
-    np.testing.assert_array_equal(episode(), episode())
+    np.testing.assert_array_equal(episode(8), episode(8))
+    assert not np.array_equal(episode(8), episode(9))
 
 
 def test_bad_actions() -> None:
@@ -135,10 +136,20 @@ def test_pebbles_through_the_env_covers_the_arena() -> None:
 
 
 def test_pettingzoo_parallel_api() -> None:
-    pytest.importorskip("gymnasium")
-    test = pytest.importorskip("pettingzoo.test")
+    require("gymnasium")
+    test = require("pettingzoo.test")
     env = antcov.ParallelEnv("arena-2x2.5", robots=2, seed=1, duration=20.0)
     test.parallel_api_test(env, num_cycles=150)
     obs, _ = env.reset(seed=1)
     for agent, o in obs.items():
         assert env.observation_space(agent).contains(o)
+
+
+def test_reset_forgets_the_last_episodes_actions() -> None:
+    env = antcov.ParallelEnv("arena-2x2.5", seed=1)
+    env.reset()
+    env.step({"robot_0": (0.0, 0.2, 0.0)})
+    env.reset()
+    start = env.state().copy()
+    env.step({})
+    np.testing.assert_array_equal(env.state(), start)

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 import antcov
 from antcov import _native
+from conftest import EXAMPLES, require
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -49,3 +54,22 @@ def test_docstrings() -> None:
     assert antcov.__doc__
     for obj in (antcov.grid, antcov.sim, antcov.Simulation, antcov.World, antcov.Scenario, antcov.Controller, antcov.ParallelEnv):
         assert obj.__doc__, obj
+
+
+@pytest.fixture(scope="module")
+def mypy_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Where mypy runs, so both checks share one cache outside the source tree."""
+    require("mypy")
+    return tmp_path_factory.mktemp("mypy")
+
+
+def test_stubs_match_the_native_module(mypy_dir: Path) -> None:
+    # Also type-checks the package's Python modules against the stubs.
+    out = subprocess.run([sys.executable, "-m", "mypy.stubtest", "antcov"], cwd=mypy_dir, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_examples_type_check_against_the_stubs(mypy_dir: Path) -> None:
+    examples = sorted(str(p) for p in EXAMPLES.glob("*.py"))
+    out = subprocess.run([sys.executable, "-m", "mypy", "--strict", *examples], cwd=mypy_dir, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr

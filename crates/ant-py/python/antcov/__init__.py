@@ -35,7 +35,7 @@ from ._native import (
     experiments,
 )
 from .env import ParallelEnv
-from .results import GridResult, RunResult, SimResult, summarize
+from .results import ExperimentReport, GridResult, RunResult, SimResult, summarize
 
 __version__: str = _native.__version__
 
@@ -43,6 +43,7 @@ __all__ = [
     "AntcovError",
     "CommandError",
     "Controller",
+    "ExperimentReport",
     "GridResult",
     "ParallelEnv",
     "RunResult",
@@ -89,11 +90,15 @@ def grid(
     node counting's k. Trials ``first_trial .. first_trial + trials`` of master seed
     ``seed`` run on ``threads`` threads (0 = one per core; results do not depend on it).
     """
-    if isinstance(size, str):
-        raise TypeError("size: expected a (width, height) tuple of ints, e.g. (15, 15)")
+    try:
+        if isinstance(size, str):
+            raise TypeError
+        width, height = size
+    except (TypeError, ValueError):
+        raise TypeError(f"size: {size!r}: expected a (width, height) tuple of ints, e.g. (15, 15)") from None
     report = _native.grid(
         rule=rule,
-        size=tuple(size),
+        size=(width, height),
         world=world,
         robots=robots,
         markings=markings,
@@ -159,7 +164,7 @@ def experiment(
     quick: bool = False,
     threads: int = 0,
     set: Mapping[str, Any] | Sequence[str] | None = None,
-) -> dict[str, Any]:
+) -> ExperimentReport:
     """Runs one of the paper's experiments (:func:`experiments` lists them), like
     ``antcov experiment NAME``, and returns its report as a dict: the same as the
     ``NAME.json`` the CLI writes (settings, parameters, rows of paper value against

@@ -96,6 +96,7 @@ def sweep(
     flight at once; returns the results in the order of ``parameters``."""
     import antcov
 
+    cls: type[RunResult]
     if run is antcov.grid:
         kind, cls, default_chunk = "grid", GridResult, 50
     elif run is antcov.sim:

@@ -15,7 +15,6 @@ trajectory step for step.
 
 from __future__ import annotations
 
-import functools
 import math
 from os import PathLike
 from typing import Any, Mapping, Sequence
@@ -82,6 +81,7 @@ class ParallelEnv:
         self.sim: Simulation | None = None
         self._area = 0.0
         self._spaces: tuple[Any, Any] | None = None
+        self._actions: np.ndarray | None = None
 
     @property
     def unwrapped(self) -> "ParallelEnv":
@@ -107,14 +107,12 @@ class ParallelEnv:
             self._spaces = (obs, act)
         return self._spaces
 
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> Any:
-        """The observation space of ``agent`` (needs gymnasium)."""
+        """The observation space of ``agent`` (needs gymnasium); the same object each call."""
         return self._make_spaces()[0]
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> Any:
-        """The action space of ``agent`` (needs gymnasium)."""
+        """The action space of ``agent`` (needs gymnasium); the same object each call."""
         return self._make_spaces()[1]
 
     def reset(
@@ -127,6 +125,7 @@ class ParallelEnv:
             self.seed = int(seed)
         self.sim = Simulation(Scenario(self.world, seed=self.seed, trial=self.trial))
         self.sim.take_control()
+        self._actions = None
         self.sim.control_step()
         self._area = self.sim.covered_area
         self.agents = list(self.possible_agents)
@@ -145,7 +144,7 @@ class ParallelEnv:
         sim = self.sim
         if sim is None or not self.agents:
             raise RuntimeError("step: call reset() first (or again, after the run ended)")
-        table = self._last if hasattr(self, "_last") else None
+        table = self._actions
         if table is None or table.shape[0] != len(self.possible_agents):
             table = np.zeros((len(self.possible_agents), 3))
         for agent, action in actions.items():
@@ -154,7 +153,7 @@ class ParallelEnv:
             except ValueError:
                 raise ValueError(f"actions: unknown agent {agent!r}: expected one of {self.agents}") from None
             table[i] = _action_row(agent, action)
-        self._last = table
+        self._actions = table
         sim.set_actions(table)
         sim.control_step()
         area = sim.covered_area

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar, TypedDict
 
 import numpy as np
 
 from . import _native
+
+
+R = TypeVar("R", bound="RunResult")
 
 
 @dataclass(frozen=True)
@@ -36,7 +39,7 @@ class RunResult:
         return self.coverages
 
     @classmethod
-    def _from_native(cls, report: dict[str, Any]) -> "RunResult":
+    def _from_native(cls: type[R], report: dict[str, Any]) -> R:
         report = dict(report)
         cover_times = report.pop("cover_times")
         coverages = report.pop("coverages")
@@ -57,3 +60,32 @@ def summarize(cover_times: np.ndarray, coverages: int | None = None) -> list[dic
     if array.ndim != 2:
         raise ValueError(f"cover_times: {array.ndim}-D array: expected 2-D (trials, coverages)")
     return _native.summarize(array, coverages)
+
+
+class _ExperimentReportFields(TypedDict):
+    schema: int
+    experiment: str
+    title: str
+    source: str
+    claim: str
+    settings: dict[str, Any]
+    parameters: list[dict[str, Any]]
+    rows: list[dict[str, Any]]
+    checks: list[dict[str, Any]]
+    series: list[dict[str, Any]]
+    figure: dict[str, Any]
+    complete: bool
+    missing: list[str]
+    notes: list[str]
+
+
+class ExperimentReport(_ExperimentReportFields, total=False):
+    """The report of :func:`antcov.experiment`, the JSON ``antcov experiment NAME``
+    writes to ``NAME.json``: schema version, name, title, where the claim is in the
+    paper and what it says, settings (seed, trials, quick), every parameter with its
+    value and reason, rows of paper value against measured value with 95 % CIs, checks
+    of each claim's direction, the plotted series and how to draw them, whether every
+    planned trial ran and what is missing if not, notes, and for some experiments
+    typed ``findings``."""
+
+    findings: dict[str, Any]
