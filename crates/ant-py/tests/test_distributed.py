@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 import antcov
+from conftest import require
 
-ray = pytest.importorskip("ray")
+ray = require("ray")
 
 
 @pytest.fixture(scope="module")
@@ -42,3 +43,17 @@ def test_sim_trials_on_ray_equal_the_local_run(local_ray) -> None:
     local = antcov.sim("arena-2x2.5", trials=4, coverages=2, seed=3)
     np.testing.assert_array_equal(remote.cover_times, local.cover_times)
     assert remote.coverages == local.coverages
+
+
+def test_grid_trials_on_ray_equal_the_local_run(local_ray) -> None:
+    from antcov import distributed
+
+    args = {"rule": "lrta", "size": (8, 8), "coverages": 3, "seed": 4}
+    remote = distributed.grid(trials=11, chunk=4, **args)
+    local = antcov.grid(trials=11, **args)
+    np.testing.assert_array_equal(remote.cover_times, local.cover_times)
+    assert remote.coverages == local.coverages
+    for key in ("trials", "first_trial", "robot_steps", "trials_hitting_step_cap", "grid"):
+        assert remote.info[key] == local.info[key], key
+    with pytest.raises(ValueError, match="chunk"):
+        distributed.grid(trials=3, chunk=0, **args)

@@ -67,6 +67,13 @@ def test_a_log_decodes_with_the_foxglove_schemas_and_embeds_the_scenario(cli: Pa
         events = [json.loads(m.data) for _s, _c, m in reader.iter_messages(topics=["/antcov/events"])]
     assert [e["kind"] for e in events] == ["fault"]
     assert events[0]["effect"]["effect"] == "kidnapped" and events[0]["step"] == 300
+    # The scenario the CLI wrote rebuilds the run here: the same fault at the same step.
+    rerun = antcov.Simulation(scenario)
+    rerun.run(until=30.0)
+    assert rerun.steps == 900
+    assert [{k: e[k] for k in ("step", "kind", "effect")} for e in rerun.events()] == [
+        {k: e[k] for k in ("step", "kind", "effect")} for e in events
+    ]
     assert {r["robot"] for r in readings} == {0, 1}
     assert len(readings) == 2 * 150
     r = readings[-1]

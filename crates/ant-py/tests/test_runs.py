@@ -159,3 +159,19 @@ def test_ctrl_c_interrupts_a_long_grid_monte_carlo(python_sigint) -> None:
     waited = time.perf_counter() - t
     timer.join()
     assert waited < 0.2 + 2 * part + 1.0, (waited, part)
+
+
+def test_the_gil_is_released_during_a_grid_run() -> None:
+    ticks = []
+    stop = threading.Event()
+
+    def count() -> None:
+        while not stop.is_set():
+            ticks.append(1)
+
+    t = threading.Thread(target=count)
+    t.start()
+    antcov.grid(rule="node-counting", size=(15, 15), coverages=120, trials=100, seed=1, threads=1)
+    stop.set()
+    t.join()
+    assert len(ticks) > 1000
