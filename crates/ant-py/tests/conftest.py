@@ -6,7 +6,10 @@ from __future__ import annotations
 import importlib
 import json
 import os
+import signal
 import subprocess
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import ModuleType
 
@@ -39,3 +42,32 @@ def require(module: str) -> ModuleType:
     if os.environ.get("ANTCOV_TEST_EXTRAS") == "1":
         return importlib.import_module(module)
     return pytest.importorskip(module)
+
+
+@pytest.fixture()
+def python_sigint() -> Iterator[None]:
+    """Python's own SIGINT handler (raising KeyboardInterrupt) for the test."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def rounds_beside(call: Callable[[], object]) -> int:
+    """How many rounds a Python loop on another thread makes while ``call()`` runs: many
+    only if ``call`` releases the GIL."""
+    rounds = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal rounds
+        while not stop.is_set():
+            rounds += 1
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        call()
+    finally:
+        stop.set()
+        t.join()
+    return rounds

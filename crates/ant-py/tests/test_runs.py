@@ -4,16 +4,14 @@ from __future__ import annotations
 
 import _thread
 import math
-import signal
 import threading
 import time
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
 
 import antcov
-from conftest import run_cli
+from conftest import rounds_beside, run_cli
 
 
 def same(a: object, b: object) -> bool:
@@ -137,14 +135,6 @@ def test_bad_sim_arguments() -> None:
         antcov.sim("arena-2x2.5", sample_every=0.0)
 
 
-@pytest.fixture()
-def python_sigint() -> Iterator[None]:
-    """Python's own SIGINT handler (raising KeyboardInterrupt) for the test."""
-    old = signal.signal(signal.SIGINT, signal.default_int_handler)
-    yield
-    signal.signal(signal.SIGINT, old)
-
-
 def test_ctrl_c_interrupts_a_long_grid_monte_carlo(python_sigint) -> None:
     args = dict(rule="node-counting", size=(15, 15), coverages=120, threads=1, seed=1)
     t = time.perf_counter()
@@ -162,16 +152,5 @@ def test_ctrl_c_interrupts_a_long_grid_monte_carlo(python_sigint) -> None:
 
 
 def test_the_gil_is_released_during_a_grid_run() -> None:
-    ticks = []
-    stop = threading.Event()
-
-    def count() -> None:
-        while not stop.is_set():
-            ticks.append(1)
-
-    t = threading.Thread(target=count)
-    t.start()
-    antcov.grid(rule="node-counting", size=(15, 15), coverages=120, trials=100, seed=1, threads=1)
-    stop.set()
-    t.join()
-    assert len(ticks) > 1000
+    args = dict(rule="node-counting", size=(15, 15), coverages=120, trials=100, seed=1, threads=1)
+    assert rounds_beside(lambda: antcov.grid(**args)) > 1000

@@ -5,14 +5,13 @@ from __future__ import annotations
 import _thread
 import json
 import pickle
-import signal
 import threading
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
 
 import antcov
+from conftest import rounds_beside
 
 
 @pytest.fixture()
@@ -145,14 +144,6 @@ def test_bad_step_arguments(scenario) -> None:
         s.run(until=float("nan"))
 
 
-@pytest.fixture()
-def python_sigint() -> Iterator[None]:
-    """Python's own SIGINT handler (raising KeyboardInterrupt) for the test."""
-    old = signal.signal(signal.SIGINT, signal.default_int_handler)
-    yield
-    signal.signal(signal.SIGINT, old)
-
-
 def test_ctrl_c_interrupts_a_long_run(scenario, python_sigint) -> None:
     s = antcov.Simulation(scenario)
     timer = threading.Timer(0.3, _thread.interrupt_main)
@@ -176,19 +167,7 @@ def test_ctrl_c_interrupts_a_long_monte_carlo(python_sigint) -> None:
 
 def test_the_gil_is_released_while_stepping(scenario) -> None:
     s = antcov.Simulation(scenario)
-    ticks = []
-    stop = threading.Event()
-
-    def count() -> None:
-        while not stop.is_set():
-            ticks.append(1)
-
-    t = threading.Thread(target=count)
-    t.start()
-    s.step(20_000)
-    stop.set()
-    t.join()
-    assert len(ticks) > 1000
+    assert rounds_beside(lambda: s.step(20_000)) > 1000
 
 
 def test_python_controller_errors_are_raised(scenario) -> None:
