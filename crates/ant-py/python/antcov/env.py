@@ -16,6 +16,7 @@ trajectory step for step.
 from __future__ import annotations
 
 import math
+from collections import abc
 from os import PathLike
 from typing import Any, Mapping, Sequence
 
@@ -77,6 +78,7 @@ class ParallelEnv:
         self._max_range = float(spec["robot"]["ir"]["max_range"])
         self._max_speed = float(spec["controller"]["max_speed"])
         self.possible_agents = [f"robot_{i}" for i in range(self.world.robot_count)]
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.agents: list[str] = []
         self.sim: Simulation | None = None
         self._area = 0.0
@@ -148,10 +150,9 @@ class ParallelEnv:
         if table is None or table.shape[0] != len(self.possible_agents):
             table = np.zeros((len(self.possible_agents), 3))
         for agent, action in actions.items():
-            try:
-                i = self.possible_agents.index(agent)
-            except ValueError:
-                raise ValueError(f"actions: unknown agent {agent!r}: expected one of {self.agents}") from None
+            i = self._index.get(agent)
+            if i is None:
+                raise ValueError(f"actions: unknown agent {agent!r}: expected one of {self.agents}")
             table[i] = _action_row(agent, action)
         self._actions = table
         sim.set_actions(table)
@@ -202,7 +203,12 @@ class ParallelEnv:
 
 
 def _action_row(agent: str, action: Any) -> tuple[float, float, float]:
-    if isinstance(action, Mapping):
+    # Plain tuples and lists first: the step loop's hot path, where numpy costs more
+    # than the rest of the conversion.
+    if type(action) in (tuple, list) and len(action) == 3:
+        heading, speed, reverse = action
+        return float(heading), float(speed), 1.0 if float(reverse) > 0.5 else 0.0
+    if isinstance(action, abc.Mapping):
         heading = float(action.get("heading", 0.0))
         speed = float(action.get("speed", 0.0))
         reverse = 1.0 if action.get("reverse", False) else 0.0
