@@ -104,16 +104,21 @@ def test_results_do_not_depend_on_threads_or_blocks() -> None:
         (dict(start="middle"), "start"),
         (dict(seed=-3), "seed"),
         (dict(robots=0), "robots"),
+        (dict(k=0), "k"),
+        (dict(threads=-1), "threads"),
+        (dict(max_steps=0), "max_steps"),
     ],
 )
-def test_bad_grid_arguments_name_the_argument(kwargs, name) -> None:
-    with pytest.raises(ValueError, match=name):
+def test_bad_grid_arguments_name_the_argument_and_what_is_valid(kwargs, name) -> None:
+    with pytest.raises(ValueError, match=rf"^{name}: .*expected "):
         antcov.grid(**{"trials": 2, "coverages": 1, **kwargs})
 
 
 def test_bad_types_raise_type_error() -> None:
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="size"):
         antcov.grid(size="15x15")
+    with pytest.raises(TypeError, match="size"):
+        antcov.grid(size=(1, 2, 3))
     with pytest.raises(TypeError):
         antcov.grid(trials="many")
     with pytest.raises(TypeError, match="world"):
