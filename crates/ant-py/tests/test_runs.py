@@ -58,6 +58,15 @@ def test_grid_summary_equals_the_cli(cli, kwargs, flags) -> None:
     assert same(antcov.summarize(r.cover_times), report["coverages"])
     for key in ("rule", "k", "seed", "trials", "robots", "markings", "connectivity", "grid", "trials_hitting_step_cap"):
         assert same(r.info[key], report[key]), key
+    assert r.info["robot_steps"] == report["timing"]["robot_steps"]
+
+
+def test_grid_defaults_are_the_cli_defaults(cli) -> None:
+    r = antcov.grid()
+    report = run_cli(cli, "grid")
+    assert same(r.coverages, report["coverages"])
+    for key in ("rule", "k", "seed", "trials", "robots", "markings", "connectivity", "grid", "max_steps"):
+        assert same(r.info[key], report[key]), key
 
 
 def test_sim_summary_equals_the_cli(cli) -> None:
