@@ -6,7 +6,8 @@ against the CLI, and the step API's robot-control-steps per second.
 The grid runs alternate (CLI process, ``antcov.grid`` in this process, a fresh
 ``python -c`` process that imports antcov and calls it) so that load from other work on
 the machine falls on all three alike; each is given as median and minimum wall time and
-median CPU time (user + system) over the repetitions.
+median CPU time (user + system) over the repetitions, and the median (with the middle
+half) of its wall-time ratio to the CLI run just before it.
 """
 
 from __future__ import annotations
@@ -45,11 +46,17 @@ def in_process(threads: int) -> tuple[float, float]:
     return time.perf_counter() - t, time.process_time() - c
 
 
-def line(name: str, runs: list[tuple[float, float]], base: float | None) -> str:
+def line(name: str, runs: list[tuple[float, float]], cli: list[tuple[float, float]] | None) -> str:
     wall = [w for w, _ in runs]
-    med = statistics.median(wall)
-    vs = "" if base is None else f", {100 * (med / base - 1):+.1f} % vs the CLI"
-    return (f"  {name:<28} median {med:.3f} s, min {min(wall):.3f} s, "
+    vs = ""
+    if cli is not None:
+        # Ratios of the runs made one after the other, so that a change of load between
+        # repetitions falls on both sides of each ratio.
+        ratios = sorted(w / c for (w, _), (c, _) in zip(runs, cli))
+        q = len(ratios) // 4
+        vs = (f"; paired wall ratio to the CLI: median {100 * (statistics.median(ratios) - 1):+.1f} %"
+              f" (middle half {100 * (ratios[q] - 1):+.1f} to {100 * (ratios[-1 - q] - 1):+.1f} %)")
+    return (f"  {name:<26} median {statistics.median(wall):.3f} s, min {min(wall):.3f} s, "
             f"cpu {statistics.median(c for _, c in runs):.3f} s{vs}")
 
 
@@ -62,12 +69,11 @@ def grid_overhead(cli: str, repeats: int, threads: int) -> None:
         runs["cli"].append(child_run([cli, *flags]))
         runs["here"].append(in_process(threads))
         runs["python"].append(child_run([sys.executable, "-c", script]))
-    base = statistics.median(w for w, _ in runs["cli"])
     on = "one thread per core" if threads == 0 else f"{threads} thread(s)"
     print(f"grid, node counting 15x15, 1000 trials x 120 coverages, {on}, {repeats} runs each:")
     print(line("antcov grid (process)", runs["cli"], None))
-    print(line("antcov.grid (call)", runs["here"], base))
-    print(line("python -c import + call", runs["python"], base))
+    print(line("antcov.grid (call)", runs["here"], runs["cli"]))
+    print(line("python -c import + call", runs["python"], runs["cli"]))
 
 
 def step_api(robots: int, seconds: float = 200.0) -> None:
