@@ -22,9 +22,17 @@ use crate::errors::{Error, value_error};
 use crate::interrupt::interruptible;
 use crate::world::configured;
 
-/// Grid trials a worker runs between two looks at the stop flag: a Ctrl-C waits for at
-/// most this many trials per thread, and the batched runner's lanes stay full.
-const TRIALS_BETWEEN_STOP_CHECKS: usize = 256;
+/// Grid trials a worker runs between two looks at the stop flag, so that a Ctrl-C waits
+/// for about as long as 256 trials on the 15x15 grid (a quarter of a second): one at a
+/// time when trials run one by one; when they are batched, a part of 64 to 256 trials,
+/// fewer on larger grids, since each part ends with its last trials in fewer lanes.
+fn trials_between_stop_checks(config: &GridConfig) -> usize {
+    if grid_batch::is_batched(config) {
+        (256 * 225 / config.grid.free_cells().max(1)).clamp(64, 256)
+    } else {
+        1
+    }
+}
 
 /// Checks that `v` is in `lo..=hi`, else a `ValueError` naming `arg` and the range.
 pub(crate) fn in_range(arg: &str, v: i128, lo: i128, hi: i128) -> PyResult<u64> {
@@ -154,10 +162,11 @@ pub fn grid<'py>(
     // The CLI's path: chunks of trials on the pool, each through the batched runner,
     // looking at the stop flag between parts of a chunk.
     let p = plan(trials, seed, threads);
+    let per_part = trials_between_stop_checks(&config);
     let outcomes = interruptible(py, |stop: &AtomicBool| {
         monte_carlo::run_chunks(&p, |chunk| {
             let mut out = Vec::with_capacity(chunk.len());
-            for part in chunk.chunks(TRIALS_BETWEEN_STOP_CHECKS) {
+            for part in chunk.chunks(per_part) {
                 if stop.load(Ordering::Relaxed) {
                     return Err(None::<ant_core::CoreError>);
                 }

@@ -149,20 +149,25 @@ def test_bad_sim_arguments() -> None:
         antcov.sim("arena-2x2.5", sample_every=0.0)
 
 
-def test_ctrl_c_interrupts_a_long_grid_monte_carlo(python_sigint) -> None:
-    args = dict(rule="node-counting", size=(15, 15), coverages=120, threads=1, seed=1)
+@pytest.mark.parametrize(
+    "rule, part",
+    # Node counting with one robot runs batched and looks at the stop flag every 256
+    # trials on this grid, LRTA* one trial at a time and after each.
+    [("node-counting", 256), ("lrta", 1)],
+)
+def test_ctrl_c_interrupts_a_long_grid_monte_carlo(python_sigint, rule: str, part: int) -> None:
+    args = dict(rule=rule, size=(15, 15), coverages=120, threads=1, seed=1)
     t = time.perf_counter()
-    antcov.grid(trials=256, **args)
-    part = time.perf_counter() - t
-    # 400 times the trials the run looks at the stop flag after.
+    antcov.grid(trials=part, **args)
+    between_checks = time.perf_counter() - t
     timer = threading.Timer(0.2, _thread.interrupt_main)
     t = time.perf_counter()
     timer.start()
     with pytest.raises(KeyboardInterrupt):
-        antcov.grid(trials=400 * 256, **args)
+        antcov.grid(trials=100_000, **args)
     waited = time.perf_counter() - t
     timer.join()
-    assert waited < 0.2 + 2 * part + 1.0, (waited, part)
+    assert waited < 0.2 + 2 * between_checks + 1.0, (waited, between_checks)
 
 
 def test_the_gil_is_released_during_a_grid_run() -> None:
