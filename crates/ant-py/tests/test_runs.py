@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import _thread
 import math
+import threading
+import time
 
 import numpy as np
 import pytest
 
 import antcov
-from conftest import run_cli
+from conftest import rounds_beside, run_cli
 
 
 def same(a: object, b: object) -> bool:
@@ -54,6 +57,15 @@ def test_grid_summary_equals_the_cli(cli, kwargs, flags) -> None:
     assert same(r.coverages, report["coverages"])
     assert same(antcov.summarize(r.cover_times), report["coverages"])
     for key in ("rule", "k", "seed", "trials", "robots", "markings", "connectivity", "grid", "trials_hitting_step_cap"):
+        assert same(r.info[key], report[key]), key
+    assert r.info["robot_steps"] == report["timing"]["robot_steps"]
+
+
+def test_grid_defaults_are_the_cli_defaults(cli) -> None:
+    r = antcov.grid()
+    report = run_cli(cli, "grid")
+    assert same(r.coverages, report["coverages"])
+    for key in ("rule", "k", "seed", "trials", "robots", "markings", "connectivity", "grid", "max_steps"):
         assert same(r.info[key], report[key]), key
 
 
@@ -101,16 +113,21 @@ def test_results_do_not_depend_on_threads_or_blocks() -> None:
         (dict(start="middle"), "start"),
         (dict(seed=-3), "seed"),
         (dict(robots=0), "robots"),
+        (dict(k=0), "k"),
+        (dict(threads=-1), "threads"),
+        (dict(max_steps=0), "max_steps"),
     ],
 )
-def test_bad_grid_arguments_name_the_argument(kwargs, name) -> None:
-    with pytest.raises(ValueError, match=name):
+def test_bad_grid_arguments_name_the_argument_and_what_is_valid(kwargs, name) -> None:
+    with pytest.raises(ValueError, match=rf"^{name}: .*expected "):
         antcov.grid(**{"trials": 2, "coverages": 1, **kwargs})
 
 
 def test_bad_types_raise_type_error() -> None:
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="size"):
         antcov.grid(size="15x15")
+    with pytest.raises(TypeError, match="size"):
+        antcov.grid(size=(1, 2, 3))
     with pytest.raises(TypeError):
         antcov.grid(trials="many")
     with pytest.raises(TypeError, match="world"):
@@ -130,3 +147,29 @@ def test_bad_sim_arguments() -> None:
         antcov.sim("arena-2x2.5", set={"robot.track_slipp": 0.1})
     with pytest.raises(ValueError, match="sample_every"):
         antcov.sim("arena-2x2.5", sample_every=0.0)
+
+
+@pytest.mark.parametrize(
+    "rule, part",
+    # Node counting with one robot runs batched and looks at the stop flag every 256
+    # trials on this grid, LRTA* one trial at a time and after each.
+    [("node-counting", 256), ("lrta", 1)],
+)
+def test_ctrl_c_interrupts_a_long_grid_monte_carlo(python_sigint, rule: str, part: int) -> None:
+    args = dict(rule=rule, size=(15, 15), coverages=120, threads=1, seed=1)
+    t = time.perf_counter()
+    antcov.grid(trials=part, **args)
+    between_checks = time.perf_counter() - t
+    timer = threading.Timer(0.2, _thread.interrupt_main)
+    t = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        antcov.grid(trials=100_000, **args)
+    waited = time.perf_counter() - t
+    timer.join()
+    assert waited < 0.2 + 2 * between_checks + 1.0, (waited, between_checks)
+
+
+def test_the_gil_is_released_during_a_grid_run() -> None:
+    args = dict(rule="node-counting", size=(15, 15), coverages=120, trials=100, seed=1, threads=1)
+    assert rounds_beside(lambda: antcov.grid(**args)) > 1000

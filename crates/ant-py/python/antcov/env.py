@@ -5,20 +5,18 @@ PettingZoo is not required: :class:`ParallelEnv` has the same methods and attrib
 ``action_space``), so ``pettingzoo.test.parallel_api_test`` accepts it. Only the spaces
 need ``gymnasium`` (extra ``antcov[gym]``).
 
-One env step is one control period (0.2 s): the robots follow the actions given, the
-physics steps to the next control tick, and the readings of that tick are the next
-observations. Each robot's controller in the simulation is an external one that returns
-the last action Python gave, so an action given with ``step`` is taken up by the
-control tick at the end of that step and drives the robot through the next period: one
-period of actuation delay, as on a robot whose command arrives after its sensor read.
-(For a Python controller called at the tick itself, with no delay, use
-:meth:`Simulation.set_controller`.)
+One env step is one control period (0.2 s): the actions given drive the robots from
+the first physics step of the period, the physics steps to the next control tick, and
+the readings of that tick are the next observations. An action answers the
+observations it was computed from with no delay, as the built-in controller answers its
+readings, so a policy that computes what the built-in Pebbles does follows the same
+trajectory step for step.
 """
 
 from __future__ import annotations
 
-import functools
 import math
+from collections import abc
 from os import PathLike
 from typing import Any, Mapping, Sequence
 
@@ -80,10 +78,12 @@ class ParallelEnv:
         self._max_range = float(spec["robot"]["ir"]["max_range"])
         self._max_speed = float(spec["controller"]["max_speed"])
         self.possible_agents = [f"robot_{i}" for i in range(self.world.robot_count)]
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.agents: list[str] = []
         self.sim: Simulation | None = None
         self._area = 0.0
         self._spaces: tuple[Any, Any] | None = None
+        self._actions: np.ndarray | None = None
 
     @property
     def unwrapped(self) -> "ParallelEnv":
@@ -109,14 +109,12 @@ class ParallelEnv:
             self._spaces = (obs, act)
         return self._spaces
 
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> Any:
-        """The observation space of ``agent`` (needs gymnasium)."""
+        """The observation space of ``agent`` (needs gymnasium); the same object each call."""
         return self._make_spaces()[0]
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> Any:
-        """The action space of ``agent`` (needs gymnasium)."""
+        """The action space of ``agent`` (needs gymnasium); the same object each call."""
         return self._make_spaces()[1]
 
     def reset(
@@ -129,6 +127,7 @@ class ParallelEnv:
             self.seed = int(seed)
         self.sim = Simulation(Scenario(self.world, seed=self.seed, trial=self.trial))
         self.sim.take_control()
+        self._actions = None
         self.sim.control_step()
         self._area = self.sim.covered_area
         self.agents = list(self.possible_agents)
@@ -147,16 +146,15 @@ class ParallelEnv:
         sim = self.sim
         if sim is None or not self.agents:
             raise RuntimeError("step: call reset() first (or again, after the run ended)")
-        table = self._last if hasattr(self, "_last") else None
+        table = self._actions
         if table is None or table.shape[0] != len(self.possible_agents):
             table = np.zeros((len(self.possible_agents), 3))
         for agent, action in actions.items():
-            try:
-                i = self.possible_agents.index(agent)
-            except ValueError:
-                raise ValueError(f"actions: unknown agent {agent!r}: expected one of {self.agents}") from None
+            i = self._index.get(agent)
+            if i is None:
+                raise ValueError(f"actions: unknown agent {agent!r}: expected one of {self.agents}")
             table[i] = _action_row(agent, action)
-        self._last = table
+        self._actions = table
         sim.set_actions(table)
         sim.control_step()
         area = sim.covered_area
@@ -205,7 +203,12 @@ class ParallelEnv:
 
 
 def _action_row(agent: str, action: Any) -> tuple[float, float, float]:
-    if isinstance(action, Mapping):
+    # Plain tuples and lists first: the step loop's hot path, where numpy costs more
+    # than the rest of the conversion.
+    if type(action) in (tuple, list) and len(action) == 3:
+        heading, speed, reverse = action
+        return float(heading), float(speed), 1.0 if float(reverse) > 0.5 else 0.0
+    if isinstance(action, abc.Mapping):
         heading = float(action.get("heading", 0.0))
         speed = float(action.get("speed", 0.0))
         reverse = 1.0 if action.get("reverse", False) else 0.0
