@@ -44,7 +44,10 @@ fn serve(args: &[&str], envs: &[(&str, &str)]) -> Server {
     let mut line = String::new();
     for _ in 0..10 {
         line.clear();
-        assert!(stdout.read_line(&mut line).expect("a line") > 0, "the server exited");
+        assert!(
+            stdout.read_line(&mut line).expect("a line") > 0,
+            "the server exited"
+        );
         if line.starts_with("listening") {
             break;
         }
@@ -241,10 +244,7 @@ fn the_api_reports_applies_commands_and_refuses_bad_requests() {
 #[test]
 fn a_token_guards_control_and_an_open_bind_needs_one() {
     let token = "a-token-of-twenty-chars";
-    let server = serve(
-        &["arena-2x2.5", "--paused"],
-        &[("ANTCOV_TOKEN", token)],
-    );
+    let server = serve(&["arena-2x2.5", "--paused"], &[("ANTCOV_TOKEN", token)]);
     // The status stays open; control and the other reads need the token.
     assert_eq!(call(&server, "/status", None, None).0, 200);
     assert_eq!(call(&server, "/health", None, None).0, 200);
@@ -256,7 +256,12 @@ fn a_token_guards_control_and_an_open_bind_needs_one() {
     ] {
         let (code, v) = call(&server, path, body.as_deref(), None);
         assert_eq!(code, 401, "{path}: {v}");
-        let (code, _) = call(&server, path, body.as_deref(), Some("a-wrong-token-of-twenty"));
+        let (code, _) = call(
+            &server,
+            path,
+            body.as_deref(),
+            Some("a-wrong-token-of-twenty"),
+        );
         assert_eq!(code, 401, "{path} with a wrong token");
         let (code, v) = call(&server, path, body.as_deref(), Some(token));
         assert_eq!(code, 200, "{path} with the token: {v}");
@@ -271,7 +276,10 @@ fn a_token_guards_control_and_an_open_bind_needs_one() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--bind 0.0.0.0") && err.contains("token"), "{err}");
+    assert!(
+        err.contains("--bind 0.0.0.0") && err.contains("token"),
+        "{err}"
+    );
     let out = Command::new(env!("CARGO_BIN_EXE_antcov"))
         .args(["serve", "arena-2x2.5", "--port", "0"])
         .env("ANTCOV_TOKEN", "short")
@@ -291,10 +299,9 @@ fn connect(server: &Server) -> Ws {
         .set_read_timeout(Some(Duration::from_secs(10)))
         .unwrap();
     let mut request = server.ws.as_str().into_client_request().unwrap();
-    request.headers_mut().insert(
-        "Sec-WebSocket-Protocol",
-        "foxglove.sdk.v1".parse().unwrap(),
-    );
+    request
+        .headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
     let (ws, response) = tungstenite::client(request, stream).expect("a handshake");
     assert_eq!(
         response.headers()["Sec-WebSocket-Protocol"],
@@ -308,7 +315,10 @@ fn advertised(ws: &mut Ws, topics: &[&str]) -> Vec<u64> {
     let mut ids = vec![None; topics.len()];
     let deadline = Instant::now() + Duration::from_secs(20);
     while ids.iter().any(Option::is_none) {
-        assert!(Instant::now() < deadline, "not all of {topics:?} advertised");
+        assert!(
+            Instant::now() < deadline,
+            "not all of {topics:?} advertised"
+        );
         let msg = ws.read().expect("a message");
         let Ok(text) = msg.to_text() else { continue };
         let v: Value = serde_json::from_str(text).unwrap_or_default();
@@ -342,9 +352,14 @@ fn the_websocket_streams_the_topics_and_clients_come_and_go() {
     let (mut saw_kidnap, mut saw_pose) = (false, false);
     let deadline = Instant::now() + Duration::from_secs(30);
     while !(saw_kidnap && saw_pose) {
-        assert!(Instant::now() < deadline, "kidnap {saw_kidnap}, pose {saw_pose}");
+        assert!(
+            Instant::now() < deadline,
+            "kidnap {saw_kidnap}, pose {saw_pose}"
+        );
         let msg = ws.read().expect("a message");
-        let tungstenite::Message::Binary(b) = msg else { continue };
+        let tungstenite::Message::Binary(b) = msg else {
+            continue;
+        };
         if b.len() < 13 || b[0] != 1 {
             continue;
         }
@@ -369,7 +384,12 @@ fn the_websocket_streams_the_topics_and_clients_come_and_go() {
                 .expect("robot_1's transform");
             let p = t.translation.as_ref().unwrap();
             let off = ((p.x - kx).powi(2) + (p.y - ky).powi(2)).sqrt();
-            assert!(off < 0.2, "robot_1 at ({}, {}), kidnapped to ({kx}, {ky})", p.x, p.y);
+            assert!(
+                off < 0.2,
+                "robot_1 at ({}, {}), kidnapped to ({kx}, {ky})",
+                p.x,
+                p.y
+            );
             saw_pose = true;
         }
     }
@@ -465,7 +485,9 @@ fn sigint_closes_the_recording_and_every_file_replays() {
     files.sort();
     assert!(files.len() >= 4, "{files:?}");
     assert!(
-        files.iter().all(|f| f.extension().is_some_and(|x| x == "mcap")),
+        files
+            .iter()
+            .all(|f| f.extension().is_some_and(|x| x == "mcap")),
         "a temporary file is left: {files:?}"
     );
     for f in &files {

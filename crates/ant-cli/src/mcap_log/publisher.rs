@@ -141,7 +141,10 @@ impl Publisher {
         self.buf.clear();
         match serde_json::to_writer(&mut self.buf, value) {
             Ok(()) => {
-                ch.log_with_meta(&self.buf, PartialMetadata::with_log_time(topics::nanos(time)));
+                ch.log_with_meta(
+                    &self.buf,
+                    PartialMetadata::with_log_time(topics::nanos(time)),
+                );
             }
             Err(e) => {
                 self.encode_error.get_or_insert(e.to_string());

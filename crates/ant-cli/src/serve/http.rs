@@ -103,8 +103,7 @@ async fn authorize(
         if !given.is_some_and(|g| same(g.as_bytes(), token.as_bytes())) {
             return Err(ApiError(
                 StatusCode::UNAUTHORIZED,
-                "this request needs the server's access token: Authorization: Bearer TOKEN"
-                    .into(),
+                "this request needs the server's access token: Authorization: Bearer TOKEN".into(),
             ));
         }
     }
@@ -297,15 +296,20 @@ struct SpeedBody {
 }
 
 async fn speed(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError> {
-    let b = serde_json::from_value::<SpeedBody>(json_body(&body)?)
-        .map_err(|e| bad(format!("{e}: expected {{\"rate\": \"max\"}} or {{\"rate\": X}}")))?;
+    let b = serde_json::from_value::<SpeedBody>(json_body(&body)?).map_err(|e| {
+        bad(format!(
+            "{e}: expected {{\"rate\": \"max\"}} or {{\"rate\": X}}"
+        ))
+    })?;
     let rate = match &b.rate {
         serde_json::Value::String(s) => Rate::parse(s),
         serde_json::Value::Number(n) => n
             .as_f64()
             .ok_or_else(|| format!("{n} is not a rate"))
             .and_then(|v| Rate::RealTime(v).checked()),
-        other => Err(format!("{other} is not a rate: expected \"max\" or a number")),
+        other => Err(format!(
+            "{other} is not a rate: expected \"max\" or a number"
+        )),
     }
     .map_err(|e| bad(format!("rate {e}")))?;
     Ok(respond(ask(&api, Request::SetRate(rate)).await?))

@@ -202,9 +202,8 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
 
     let outcome = engine.run(&STOP);
     let _ = quit.send(());
-    let _ = runtime.block_on(async {
-        tokio::time::timeout(std::time::Duration::from_secs(5), server).await
-    });
+    let _ = runtime
+        .block_on(async { tokio::time::timeout(std::time::Duration::from_secs(5), server).await });
     drop(engine_clients(&mut engine));
     if let Ok(ws) = Arc::try_unwrap(ws) {
         runtime.block_on(async { ws.stop().wait().await });

@@ -167,8 +167,7 @@ impl Recording {
 
     /// Whether the current file is full: at its size limit or its span of time.
     pub fn is_due(&self, sim: &Simulation) -> bool {
-        self.open.is_some()
-            && (self.bytes() >= self.max_bytes || self.steps_to_rotation(sim) == 0)
+        self.open.is_some() && (self.bytes() >= self.max_bytes || self.steps_to_rotation(sim) == 0)
     }
 
     /// Steps until the current file has covered its span of simulated time (`u64::MAX`
