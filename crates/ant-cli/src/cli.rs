@@ -386,6 +386,35 @@ pub struct GridArgs {
     pub max_steps: u64,
     #[command(flatten)]
     pub trials: TrialArgs,
+    #[command(flatten)]
+    pub log: GridLogArgs,
+}
+
+/// Logging flags of `antcov grid`.
+#[derive(Debug, Args, Clone)]
+pub struct GridLogArgs {
+    /// Write the first trial as an MCAP log that opens in Foxglove (cells with their
+    /// markings and coverage, robots, covered fraction, events; round r at r seconds),
+    /// checked with `antcov replay --verify`. An existing file is never overwritten
+    /// without --force. Ctrl-C or SIGTERM while it is written finishes the log and exits.
+    #[arg(long = "log", value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// Topics to log, comma-separated: cells, robots, fraction, events (default: all; the
+    /// event data is always logged).
+    #[arg(long, value_delimiter = ',', requires = "log")]
+    pub log_topics: Vec<String>,
+    /// Rates in rounds: `cells=ROUNDS` (the cell grid, default 10), `robots=ROUNDS`
+    /// (robots and covered fraction, default 1); repeatable.
+    #[arg(
+        long,
+        value_name = "KEY=ROUNDS",
+        requires = "log",
+        allow_hyphen_values = true
+    )]
+    pub log_rate: Vec<String>,
+    /// Overwrite the --log file if it exists.
+    #[arg(long, requires = "log")]
+    pub force: bool,
 }
 
 /// `--connectivity`.

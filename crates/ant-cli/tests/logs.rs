@@ -212,3 +212,97 @@ fn a_signal_finishes_the_log_and_a_kill_leaves_a_readable_prefix() {
     let verified = ok(&antcov(&["replay", s(&tmp), "--verify"]));
     assert!(verified.contains("replay identical"), "{verified}");
 }
+
+/// `antcov grid --log`: the logged trial is trial 0 of the run, the log reads back, replays
+/// byte for byte and is the same whatever the thread count.
+#[test]
+fn a_grid_log_is_trial_zero_and_replays_byte_for_byte() {
+    let d = dir("grid");
+    let grid = |name: &str, threads: &str, trials: &str| {
+        let path = d.join(name);
+        let out = ok(&antcov(&[
+            "grid",
+            "--size",
+            "8x6",
+            "--robots",
+            "2",
+            "--coverages",
+            "4",
+            "--trials",
+            trials,
+            "--threads",
+            threads,
+            "--json",
+            "--log",
+            s(&path),
+            "--log-rate",
+            "cells=5",
+        ]));
+        let report: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+        (path, report)
+    };
+    let (one, report) = grid("one.mcap", "1", "1");
+    let (two, _) = grid("two.mcap", "2", "5");
+    assert_eq!(
+        std::fs::read(&one).expect("a log"),
+        std::fs::read(&two).expect("a log"),
+        "the log depends on the thread count or the number of trials"
+    );
+    let info: serde_json::Value =
+        serde_json::from_str(&ok(&antcov(&["info", s(&one), "--json"]))).expect("JSON");
+    assert_eq!(info["kind"], "grid");
+    assert_eq!(info["robots"], 2);
+    assert_eq!(
+        (info["width"].as_u64(), info["height"].as_u64()),
+        (Some(8), Some(6))
+    );
+    assert_eq!(info["ended"], "coverages");
+    // With one trial the report's means are that trial's cover times.
+    let means: Vec<f64> = report["coverages"]
+        .as_array()
+        .expect("coverages")
+        .iter()
+        .map(|c| c["mean"].as_f64().expect("a mean"))
+        .collect();
+    let logged: Vec<f64> = info["cover_times"]
+        .as_array()
+        .expect("cover times")
+        .iter()
+        .map(|t| t.as_f64().expect("a time"))
+        .collect();
+    assert_eq!(logged, means);
+    let rounds = info["rounds"].as_u64().expect("rounds");
+    let robots = info["messages"]["/grid/robots"].as_u64().expect("robots");
+    assert_eq!(robots, rounds + 1, "one scene per round, from round 0");
+    let cells = info["messages"]["/grid/cells"].as_u64().expect("cells");
+    let every_fifth = rounds / 5 + 1 + u64::from(!rounds.is_multiple_of(5));
+    assert_eq!(cells, every_fifth);
+    let verified = ok(&antcov(&["replay", s(&one), "--verify"]));
+    assert!(verified.contains("replay identical"), "{verified}");
+    let again = d.join("again.mcap");
+    ok(&antcov(&["replay", s(&one), "--log", s(&again)]));
+    assert_eq!(std::fs::read(&again).ok(), std::fs::read(&one).ok());
+    // The text summary names the rule and the rounds.
+    let text = ok(&antcov(&["info", s(&one)]));
+    assert!(
+        text.contains("grid run") && text.contains(&format!("rounds     {rounds}")),
+        "{text}"
+    );
+    // Bad grid log flags are usage errors naming the flag; the file is not created.
+    for args in [
+        vec!["--log-rate", "cells=0"],
+        vec!["--log-rate", "poses=2"],
+        vec!["--log-topics", "tf"],
+    ] {
+        let bad = d.join("bad.mcap");
+        let mut all = vec!["grid", "--trials", "1", "--log", s(&bad)];
+        all.extend(args);
+        let out = antcov(&all);
+        assert_eq!(out.status.code(), Some(2), "{all:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("--log-"),
+            "{all:?}"
+        );
+        assert!(!bad.exists());
+    }
+}

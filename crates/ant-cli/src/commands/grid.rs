@@ -1,7 +1,10 @@
 //! `antcov grid`: ant coverage rules on a grid, many seeded trials, cover time per
 //! coverage index.
 
-use std::io::Write;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use ant_core::grid::{Connectivity, Grid};
@@ -15,6 +18,8 @@ use serde::Serialize;
 
 use crate::cli::{ConnectivityArg, GridArgs, MarkingsArg};
 use crate::error::usage;
+use crate::mcap_log::grid::{GridLogOptions, GridRun, Logged, log_run};
+use crate::mcap_log::writer::LogFile;
 use crate::progress;
 
 use ant_core::grid::MAX_SIDE;
@@ -154,6 +159,14 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
             cells * markings * 8.0 * flight,
         )
         .check()?;
+    let log = match &args.log.log {
+        Some(path) => Some(GridTrialLog::start(&args, &config, &plan, path)?),
+        None => None,
+    };
+    let logged = match log {
+        Some(l) => Some(l.write()?),
+        None => None,
+    };
     let bar = progress::bar(plan.trials, "grid");
     let started = Instant::now();
     let outcomes = monte_carlo::run_chunks(&plan, |trials| {
@@ -214,6 +227,13 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
             robot_steps_per_second: robot_steps as f64 / wall_seconds.max(1e-9),
         },
     };
+    if let (Some(logged), Some(first)) = (&logged, outcomes.first())
+        && logged.cover_times != first.cover_times
+    {
+        anyhow::bail!(
+            "internal error: the logged trial's cover times differ from trial 0's: please report it"
+        );
+    }
     let mut out = std::io::stdout().lock();
     if args.trials.run.json {
         serde_json::to_writer_pretty(&mut out, &report)?;
@@ -222,6 +242,79 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
         print_table(&mut out, &report)?;
     }
     Ok(())
+}
+
+/// The `--log` file of trial 0, written before the trials run.
+struct GridTrialLog {
+    run: GridRun,
+    options: GridLogOptions,
+    file: LogFile,
+    writer: BufWriter<File>,
+}
+
+/// Set by Ctrl-C or SIGTERM while the log is written.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+impl GridTrialLog {
+    /// Checks the log flags and opens the file (refusing an existing one without --force).
+    fn start(
+        args: &GridArgs,
+        config: &GridConfig,
+        plan: &Plan,
+        path: &Path,
+    ) -> anyhow::Result<Self> {
+        let options = GridLogOptions::from_flags(&args.log.log_topics, &args.log.log_rate)?;
+        let run = GridRun {
+            rule: config.rule.to_string(),
+            k: config.rule.k(),
+            map: config.grid.to_ascii(),
+            connectivity: match config.grid.connectivity() {
+                Connectivity::Four => 4,
+                Connectivity::Eight => 8,
+            },
+            robots: config.robots,
+            shared: config.markings == Markings::Shared,
+            start: config.start.to_string(),
+            seed: plan.seed,
+            trial_seed: plan.trial(0).seed,
+            coverages: args.coverages,
+            max_steps: args.max_steps,
+        };
+        let (file, writer) = LogFile::create(path, args.log.force)?;
+        Ok(Self {
+            run,
+            options,
+            file,
+            writer,
+        })
+    }
+
+    /// Plays trial 0 into the file and renames it into place; a signal while it plays
+    /// finishes the file where the run got to and stops the command.
+    fn write(self) -> anyhow::Result<Logged> {
+        crate::signals::install(&STOP, "the log is finished where the run got to");
+        let started = Instant::now();
+        let (writer, logged) = log_run(&self.run, &self.options, self.writer, &STOP, u64::MAX)?;
+        let path = self.file.commit(writer)?;
+        let size = std::fs::metadata(&path).map_or(0, |m| m.len());
+        crate::error::warn(format_args!(
+            "log {}: trial 0, {} rounds, {} coverage(s), {:.1} MB in {:.2} s",
+            path.display(),
+            logged.end.rounds,
+            logged.cover_times.len(),
+            size as f64 / 1e6,
+            started.elapsed().as_secs_f64()
+        ));
+        if logged.end.reason == "interrupted" {
+            return Err(crate::error::Interrupted(format!(
+                "stopped while writing the log: {} holds the first {} rounds; no trials were run",
+                path.display(),
+                logged.end.rounds
+            ))
+            .into());
+        }
+        Ok(logged)
+    }
 }
 
 fn rayon_threads() -> usize {

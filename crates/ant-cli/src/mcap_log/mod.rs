@@ -14,7 +14,9 @@
 //! - [`writer`]: the recorder and its file (written under a temporary name, renamed when
 //!   finished).
 //! - [`reader`]: what a log holds, read back with the `mcap` crate.
+//! - [`grid`]: logs of grid runs (`antcov grid --log`), their topics and reading them back.
 
+pub mod grid;
 pub mod publisher;
 pub mod reader;
 pub mod topics;

@@ -57,20 +57,29 @@ pub struct LogContents {
     pub truncated: Option<String>,
 }
 
-impl LogContents {
-    /// Reads a whole log.
+/// The records of a log file that antcov reads: metadata by name and every message, read
+/// record by record so that a file cut short gives everything before the cut.
+#[derive(Debug, Default)]
+pub struct Records {
+    /// Metadata records by name (the last of a name wins).
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// Every message, in file order.
+    pub messages: Vec<Stored>,
+    /// Why reading stopped before the end of the file, if it did.
+    pub truncated: Option<String>,
+}
+
+impl Records {
+    /// Reads `bytes`.
     pub fn read(bytes: &[u8]) -> anyhow::Result<Self> {
         let mut topics: BTreeMap<u16, String> = BTreeMap::new();
-        let mut run: Option<BTreeMap<String, String>> = None;
-        let mut end = None;
-        let mut messages = Vec::new();
-        let mut truncated = None;
+        let mut out = Records::default();
         let records = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())?;
         for record in records {
             let record = match record {
                 Ok(r) => r,
                 Err(e) => {
-                    truncated = Some(e.to_string());
+                    out.truncated = Some(e.to_string());
                     break;
                 }
             };
@@ -78,7 +87,7 @@ impl LogContents {
                 Record::Channel(c) => {
                     topics.insert(c.id, c.topic);
                 }
-                Record::Message { header, data } => messages.push(Stored {
+                Record::Message { header, data } => out.messages.push(Stored {
                     topic: topics
                         .get(&header.channel_id)
                         .cloned()
@@ -86,11 +95,31 @@ impl LogContents {
                     log_time: header.log_time,
                     data: data.into_owned(),
                 }),
-                Record::Metadata(m) if m.name == META_RUN => run = Some(m.metadata),
-                Record::Metadata(m) if m.name == META_END => end = Some(parse_end(&m.metadata)?),
+                Record::Metadata(m) => {
+                    out.metadata.insert(m.name, m.metadata);
+                }
                 _ => {}
             }
         }
+        Ok(out)
+    }
+}
+
+impl LogContents {
+    /// Reads a whole log.
+    pub fn read(bytes: &[u8]) -> anyhow::Result<Self> {
+        Self::from_records(Records::read(bytes)?)
+    }
+
+    /// The physics log in `records`.
+    pub fn from_records(records: Records) -> anyhow::Result<Self> {
+        let Records {
+            mut metadata,
+            messages,
+            truncated,
+        } = records;
+        let run = metadata.remove(META_RUN);
+        let end = metadata.get(META_END).map(parse_end).transpose()?;
         let run = run
             .ok_or_else(|| anyhow::anyhow!("not an antcov log: no `{META_RUN}` metadata record"))?;
         let field = |k: &str| {
