@@ -223,6 +223,26 @@ pub struct ExperimentArgs {
     /// off) still apply on top.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<Setting>,
+    /// Write an MCAP log of each physics trial into DIR/NAME/ (`PART-tNNNN.mcap`, as
+    /// `antcov sim --log` writes them; `antcov replay --verify` checks each). Grid parts
+    /// are not logged (`antcov grid --log` logs a grid run). A DIR/NAME that holds files is
+    /// refused unless --force.
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
+    /// Which trials --log-dir logs: all, or the first (trial 0) of each part.
+    #[arg(long, value_enum, default_value_t = crate::experiments::logs::LogTrials::All, requires = "log_dir")]
+    pub log_trials: crate::experiments::logs::LogTrials,
+    /// Topics of the --log-dir logs (as `antcov sim --log-topics`).
+    #[arg(long, value_delimiter = ',', requires = "log_dir")]
+    pub log_topics: Vec<String>,
+    /// Rates of the --log-dir logs (as `antcov sim --log-rate`).
+    #[arg(
+        long,
+        value_name = "KEY=VALUE",
+        requires = "log_dir",
+        allow_hyphen_values = true
+    )]
+    pub log_rate: Vec<String>,
     /// Testing aid: behave as if Ctrl-C was pressed after this many finished trials.
     #[arg(long, hide = true)]
     pub interrupt_after_trials: Option<u64>,

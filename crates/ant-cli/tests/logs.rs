@@ -306,3 +306,81 @@ fn a_grid_log_is_trial_zero_and_replays_byte_for_byte() {
         assert!(!bad.exists());
     }
 }
+
+/// `antcov experiment --log-dir`: one log per physics trial, the same bytes on 1 and 2
+/// threads, each replaying; `--log-trials first` logs trial 0 of each part only.
+#[test]
+fn an_experiments_trial_logs_do_not_depend_on_threads_and_replay() {
+    let d = dir("experiment");
+    let run = |name: &str, threads: &str, extra: &[&str]| {
+        let logs = d.join(name);
+        let mut args = vec![
+            "experiment",
+            "kidnap",
+            "--quick",
+            "--trials",
+            "2",
+            "--threads",
+            threads,
+            "--out",
+        ];
+        let out = d.join(format!("{name}-out"));
+        args.push(s(&out));
+        args.extend(["--log-dir", s(&logs)]);
+        args.extend(extra);
+        ok(&antcov(&args));
+        let mut files: Vec<PathBuf> = std::fs::read_dir(logs.join("kidnap"))
+            .expect("the experiment's log directory")
+            .map(|e| e.expect("an entry").path())
+            .collect();
+        files.sort();
+        files
+    };
+    let one = run("one", "1", &[]);
+    let two = run("two", "2", &[]);
+    let names = |files: &[PathBuf]| -> Vec<String> {
+        files
+            .iter()
+            .map(|f| {
+                f.file_name()
+                    .expect("a name")
+                    .to_string_lossy()
+                    .into_owned()
+            })
+            .collect()
+    };
+    assert_eq!(names(&one), names(&two));
+    assert_eq!(one.len(), 4, "two parts of two trials: {:?}", names(&one));
+    assert!(
+        one.iter()
+            .all(|f| f.extension().is_some_and(|x| x == "mcap"))
+    );
+    for (a, b) in one.iter().zip(&two) {
+        assert_eq!(
+            std::fs::read(a).ok(),
+            std::fs::read(b).ok(),
+            "{}",
+            a.display()
+        );
+        let verified = ok(&antcov(&["replay", s(a), "--verify"]));
+        assert!(verified.contains("replay identical"), "{verified}");
+    }
+    let first = run("first", "2", &["--log-trials", "first"]);
+    assert_eq!(first.len(), 2, "{:?}", names(&first));
+    assert!(names(&first).iter().all(|n| n.ends_with("-t0000.mcap")));
+    // A directory that holds logs is kept unless --force.
+    let out = antcov(&[
+        "experiment",
+        "kidnap",
+        "--quick",
+        "--trials",
+        "1",
+        "--out",
+        s(&d.join("again-out")),
+        "--log-dir",
+        s(&d.join("one")),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    assert_eq!(std::fs::read(&one[0]).ok(), std::fs::read(&two[0]).ok());
+}

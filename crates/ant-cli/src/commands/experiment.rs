@@ -16,7 +16,7 @@ use anyhow::Context as _;
 use crate::cli::ExperimentArgs;
 use crate::error::{Interrupted, Usage, usage, warn};
 use crate::experiments::progress::Bars;
-use crate::experiments::{output, plot};
+use crate::experiments::{logs, output, plot};
 
 /// Set by Ctrl-C (and by the hidden `--interrupt-after-trials`).
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -50,6 +50,16 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     if let Some(md) = &args.markdown {
         prepare_markdown(md, args.force)?;
     }
+    if args.log_dir.is_some() {
+        logs::check_flags(&args.log_topics, &args.log_rate)?;
+    }
+    let log_dirs = match &args.log_dir {
+        Some(dir) => specs
+            .iter()
+            .map(|s| logs::prepare(dir, s.name, args.force))
+            .collect::<anyhow::Result<Vec<_>>>()?,
+        None => Vec::new(),
+    };
     if !specs.is_empty() {
         crate::signals::install(
             &STOP,
@@ -65,16 +75,50 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         stop: &STOP,
         observer: &bars,
         settings: &args.set,
+        logs: &(),
     };
     let mut stdout = std::io::stdout().lock();
     let mut not_run = Vec::new();
     let mut incomplete = Vec::new();
+    let mut failed_logs = 0;
     for (i, spec) in specs.iter().enumerate() {
         if ctx.stopped() {
             not_run.extend(specs[i..].iter().map(|s| s.name));
             break;
         }
-        let report = (spec.run)(&ctx).with_context(|| format!("experiment {}", spec.name))?;
+        let trial_logs = log_dirs.get(i).map(|d| {
+            logs::ExperimentLogs::new(
+                d.clone(),
+                args.log_trials,
+                &args.log_topics,
+                &args.log_rate,
+                args.force,
+            )
+        });
+        let ctx = Context {
+            logs: match &trial_logs {
+                Some(l) => l,
+                None => &(),
+            },
+            ..ctx
+        };
+        let report = (spec.run)(&ctx).with_context(|| format!("experiment {}", spec.name));
+        if let Some(l) = trial_logs {
+            let (files, errors) = l.into_outcome();
+            let dir = &log_dirs[i];
+            warn(format_args!(
+                "logged {} trial(s) into {}",
+                files.len(),
+                dir.display()
+            ));
+            for e in &errors {
+                warn(format_args!("antcov: a log was not written: {e}"));
+            }
+            if !errors.is_empty() {
+                failed_logs += errors.len();
+            }
+        }
+        let report = report?;
         let [json, csv, png] = output::files(&args.out, spec.name);
         output::write_json(&json, &report)?;
         output::write_csv(&csv, &report)?;
@@ -94,6 +138,11 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     if let Some(md) = &args.markdown {
         write_markdown(md, &args.out)?;
         warn(format_args!("wrote {}", md.display()));
+    }
+    if failed_logs > 0 && !ctx.stopped() {
+        anyhow::bail!(
+            "{failed_logs} trial log(s) could not be written (see above); the reports were written"
+        );
     }
     if ctx.stopped() {
         let mut msg = String::from("interrupted");

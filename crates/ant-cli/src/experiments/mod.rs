@@ -2,6 +2,7 @@
 //! turns a report into a table, JSON, CSV and Markdown, [`plot`] into a PNG, and
 //! [`progress`] draws the progress bars of a running experiment.
 
+pub mod logs;
 pub mod output;
 pub mod plot;
 pub mod progress;

@@ -1,9 +1,12 @@
 //! What an experiment is run with: how many trials from which seed on how many threads,
-//! the `--set` settings of its worlds, whom to tell about progress and when to stop.
+//! the `--set` settings of its worlds, whom to tell about progress, which trials to
+//! record and when to stop.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::monte_carlo::Plan;
+use crate::scenario::Scenario;
+use crate::sim::{Recorder, Simulation, StopReason};
 use crate::world::{Setting, World, WorldError};
 
 use super::report::Settings;
@@ -20,6 +23,26 @@ pub trait Observer: Sync {
 }
 
 impl Observer for () {}
+
+/// Records the physics trials it chooses (an MCAP log per trial, say), from worker
+/// threads. `()` records none.
+pub trait TrialLogs: Sync {
+    /// A recorder for the trial of part `label` that runs `scenario` (its trial index is
+    /// `scenario.trial()`), or `None` to leave it unrecorded. Called on the trial's thread
+    /// before its first step and before any command.
+    fn start(&self, _label: &str, _scenario: &Scenario) -> Option<Box<dyn TrialLog>> {
+        None
+    }
+}
+
+impl TrialLogs for () {}
+
+/// The recorder of one trial: it sees the trial's steps and events, and is finished after
+/// its last step (also when an interrupt cut it short).
+pub trait TrialLog: Recorder + Send {
+    /// The trial stopped at `sim`'s step for `reason`.
+    fn finish(self: Box<Self>, sim: &Simulation, reason: StopReason);
+}
 
 /// What an experiment is run with.
 #[derive(Clone, Copy)]
@@ -39,11 +62,13 @@ pub struct Context<'a> {
     pub observer: &'a dyn Observer,
     /// Fields changed in every world the experiment loads (`--set`).
     pub settings: &'a [Setting],
+    /// Which physics trials to record, and how.
+    pub logs: &'a dyn TrialLogs,
 }
 
 impl<'a> Context<'a> {
     /// Seed `seed`, each experiment's own number of trials, one thread per core, the full
-    /// version, no observer, no settings; `stop` interrupts.
+    /// version, no observer, no settings, no logs; `stop` interrupts.
     pub fn new(seed: u64, stop: &'a AtomicBool) -> Self {
         Self {
             trials: None,
@@ -53,6 +78,7 @@ impl<'a> Context<'a> {
             stop,
             observer: &(),
             settings: &[],
+            logs: &(),
         }
     }
 

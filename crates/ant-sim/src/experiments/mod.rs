@@ -53,7 +53,7 @@ pub mod team;
 pub mod team_floor;
 pub mod terrain;
 
-pub use context::{Context, Observer};
+pub use context::{Context, Observer, TrialLog, TrialLogs};
 pub use error::{ExperimentError, InvalidRun};
 pub use report::Report;
 

@@ -273,7 +273,7 @@ impl PhysicsPart {
             &plan,
             Some(ctx.stop),
             &|| ctx.observer.trial_finished(),
-            |t| run_trial(ctx, &scenario, setup, options, t),
+            |t| run_trial(ctx, label, &scenario, setup, options, t),
         );
         ctx.observer.part_finished(label);
         let mut out = Vec::new();
@@ -410,22 +410,31 @@ impl PhysicsPart {
     }
 }
 
-/// One trial; `None` if Ctrl-C cut it short.
+/// One trial; `None` if Ctrl-C cut it short (its log, if it has one, is finished there).
 fn run_trial(
     ctx: &Context,
+    label: &str,
     scenario: &Scenario,
     setup: &PhysicsSetup,
     options: RunOptions,
     trial: Trial,
 ) -> Result<Option<PhysicsTrial>, ExperimentError> {
-    let mut sim = Simulation::new(&scenario.with_trial(trial.index))?;
+    let scenario = scenario.with_trial(trial.index);
+    let mut sim = Simulation::new(&scenario)?;
+    let mut log = ctx.logs.start(label, &scenario);
+    if let Some(l) = log.as_mut() {
+        l.on_begin(&sim);
+    }
     if let Some(d) = options.initial_darkness {
         sim.apply(Command::FillTrails {
             darkness: f64::from(d),
         })
         .map_err(|e| ExperimentError::Invalid(InvalidRun::Command(e)))?;
     }
-    let mut rec = (first_coverage_sampler(setup.sample), Tails::new(sim.dt()));
+    let mut rec = (
+        (first_coverage_sampler(setup.sample), Tails::new(sim.dt())),
+        log.as_deref_mut(),
+    );
     let stop_when = setup.stop_when;
     let predicate = move |s: &Simulation| stop_when.is_some_and(|done| done(s.events()));
     let until = Until::time(setup.max_time)
@@ -434,10 +443,13 @@ fn run_trial(
         .when(&predicate)
         .interrupt(ctx.stop);
     let reason = sim.run(&until, &mut rec);
+    let ((mut sampler, tails), _) = rec;
+    if let Some(l) = log {
+        l.finish(&sim, reason);
+    }
     if reason == StopReason::Interrupted {
         return Ok(None);
     }
-    let (mut sampler, tails) = rec;
     // Samples past the end of a trial that finished early: the first coverage is done.
     sampler.fill_to_max(&sim);
     let uncovered = uncovered(&sim);
