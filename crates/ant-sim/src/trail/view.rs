@@ -2,7 +2,7 @@
 //! or a live viewer that shows the trail every minute reads only the blocks written since
 //! it last looked, not the whole raster (the factory floor's 25 M cells).
 //!
-//! [`Written`] stamps each [`TILE_CELLS`] × [`TILE_CELLS`] tile of the raster with the
+//! `Written` stamps each [`TILE_CELLS`] × [`TILE_CELLS`] tile of the raster with the
 //! number of the last write to it; [`TrailView`] remembers the number it has seen.
 
 use super::raster::{DownsampledView, TrailRaster};
