@@ -46,9 +46,8 @@ pub struct Start {
     pub commands: Vec<(u64, Command)>,
 }
 
-/// zstd level of the chunks: 1, zstd's fastest, since compression is most of what a
-/// log costs; level 3 (zstd's default) makes files about N % smaller at about M % more
-/// logging time.
+/// zstd level of the chunks: 1, zstd's fastest, since compressing the chunks is the
+/// largest single part of what writing a log costs.
 pub const ZSTD_LEVEL: u32 = 1;
 
 /// The writer options every log uses: zstd chunks compressed on the writing thread, so the
