@@ -565,3 +565,54 @@ fn memory_stays_flat_with_a_client_attached() {
     drop(server);
     assert!(reader.join().unwrap() > 0, "the client received nothing");
 }
+
+/// A client that subscribes and then reads nothing neither holds the simulation back nor
+/// keeps the server from stopping: `--until` ends the run and the process exits.
+#[test]
+fn a_stalled_client_does_not_hold_the_run_or_its_end() {
+    let mut server = serve(
+        &[
+            "arena-2x2.5",
+            "--robots",
+            "3",
+            "--speed",
+            "max",
+            "--paused",
+            "--until",
+            "1800",
+        ],
+        &[],
+    );
+    let mut ws = connect(&server);
+    let ids = advertised(&mut ws, &["/tf", "/trail", "/robots/readings"]);
+    let subs: Vec<Value> = ids
+        .iter()
+        .enumerate()
+        .map(|(i, id)| json!({"id": i, "channelId": id}))
+        .collect();
+    ws.send(tungstenite::Message::text(
+        json!({"op": "subscribe", "subscriptions": subs}).to_string(),
+    ))
+    .unwrap();
+    post(&server, "/resume", "");
+    // From here the client reads nothing; it stays connected until the server is gone.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let status = loop {
+        if let Some(status) = server.child.try_wait().expect("the server's status") {
+            break status;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the server did not stop with a stalled client attached"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "{status:?}");
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut server.stdout, &mut rest).unwrap();
+    assert!(
+        rest.contains("stopped (time) at 1800.0 simulated s"),
+        "{rest}"
+    );
+    drop(ws);
+}

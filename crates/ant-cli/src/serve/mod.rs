@@ -201,12 +201,16 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     drop(out);
 
     let outcome = engine.run(&STOP);
+    let ran = engine.wall_seconds();
     let _ = quit.send(());
     let _ = runtime
         .block_on(async { tokio::time::timeout(std::time::Duration::from_secs(5), server).await });
     drop(engine_clients(&mut engine));
     if let Ok(ws) = Arc::try_unwrap(ws) {
-        runtime.block_on(async { ws.stop().wait().await });
+        // A stalled client would hold the server's stop until it went away.
+        runtime.block_on(async {
+            let _ = tokio::time::timeout(std::time::Duration::from_secs(2), ws.stop().wait()).await;
+        });
     }
     runtime.shutdown_timeout(std::time::Duration::from_secs(2));
     let reason = outcome?;
@@ -224,7 +228,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
          {} coverages [{}] s; covered {:.1} % of coverage {}",
         sim.time(),
         sim.steps(),
-        engine.wall_seconds(),
+        ran,
         sim.coverage().completed(),
         times.join(", "),
         100.0 * sim.coverage().covered_fraction(),
