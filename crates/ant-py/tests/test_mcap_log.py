@@ -74,7 +74,8 @@ def test_a_log_decodes_with_the_foxglove_schemas_and_embeds_the_scenario(cli: Pa
     assert [{k: e[k] for k in ("step", "kind", "effect")} for e in rerun.events()] == [
         {k: e[k] for k in ("step", "kind", "effect")} for e in events
     ]
-    assert {r["robot"] for r in readings} == {0, 1}
-    assert len(readings) == 2 * 150
-    r = readings[-1]
+    # One message per control tick (5 Hz over 30 s), each holding both robots.
+    assert len(readings) == 150
+    assert all([r["robot"] for r in tick["robots"]] == [0, 1] for tick in readings)
+    r = readings[-1]["robots"][-1]
     assert len(r["ir"]) == 6 and 0 <= r["left_trail"] <= 4 and isinstance(r["bump"], bool)

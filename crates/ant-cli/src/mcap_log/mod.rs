@@ -42,7 +42,7 @@ mod tests {
     use ant_sim::world::schema::{EraseOver, FaultSpec, TriggerSpec};
 
     use super::reader::LogContents;
-    use super::topics::{EVENTS, ReadingsMsg, Topic};
+    use super::topics::{EVENTS, TickMsg, Topic};
     use super::*;
 
     fn scenario() -> Scenario {
@@ -128,13 +128,26 @@ mod tests {
         for c in summary.channels.values() {
             assert!(c.schema.is_some(), "{}", c.topic);
         }
-        let r: ReadingsMsg = log
+        let ticks: Vec<TickMsg> = log
             .messages
             .iter()
-            .find(|m| m.topic == "/robots/readings")
+            .filter(|m| m.topic == "/robots/readings")
             .map(|m| serde_json::from_slice(&m.data).unwrap())
-            .unwrap();
-        assert!(r.robot < 3);
+            .collect();
+        // Every control tick (5 Hz over 60 s), each with every robot there was then: two,
+        // three after the robot added at 20 s, two after one is removed at 40 s.
+        assert_eq!(ticks.len(), 300);
+        for t in &ticks {
+            let ids: Vec<u32> = t.robots.iter().map(|r| r.robot).collect();
+            let expected: &[u32] = if t.time <= 20.0 {
+                &[0, 1]
+            } else if t.time <= 40.0 {
+                &[0, 1, 2]
+            } else {
+                &[0, 2]
+            };
+            assert_eq!(ids, expected, "at {} s", t.time);
+        }
         assert!(log.messages.iter().any(|m| m.topic == EVENTS));
     }
 

@@ -42,7 +42,8 @@ pub struct Publisher {
     every: Every,
     started: bool,
     scene_due: bool,
-    robots: Vec<RobotId>,
+    /// The readings message, reused from tick to tick.
+    tick: topics::TickMsg,
     gone: Vec<RobotId>,
     /// The trail grid, updated where the raster was written since the last one.
     trail_view: TrailView,
@@ -110,7 +111,10 @@ impl Publisher {
             },
             started: false,
             scene_due: true,
-            robots: Vec::new(),
+            tick: topics::TickMsg {
+                time: 0.0,
+                robots: Vec::new(),
+            },
             gone: Vec::new(),
             trail_view: TrailView::default(),
             buf: Vec::with_capacity(512),
@@ -258,13 +262,15 @@ impl Publisher {
         if !ch.has_sinks() {
             return;
         }
-        self.robots.clear();
-        self.robots.extend(sim.robot_ids());
-        for i in 0..self.robots.len() {
-            if let Some(m) = topics::readings(sim, self.robots[i]) {
-                self.json(&ch, &m, sim.time());
-            }
+        let mut tick = std::mem::take(&mut self.tick);
+        tick.time = sim.time();
+        tick.robots.clear();
+        tick.robots
+            .extend(sim.robot_ids().filter_map(|id| topics::readings(sim, id)));
+        if !tick.robots.is_empty() {
+            self.json(&ch, &tick, sim.time());
         }
+        self.tick = tick;
     }
 
     #[inline(never)]

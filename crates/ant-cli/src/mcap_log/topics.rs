@@ -6,7 +6,7 @@
 //! | `/tf` | `foxglove.FrameTransforms` | 2 Hz | `world` → `robot_N` for every robot |
 //! | `/trail` | `foxglove.Grid` | every 60 s | the trail raster's darkness (0-255), downsampled to at most 256 cells a side (the darkest fine cell of each block) |
 //! | `/coverage` | `foxglove.Grid` | every 60 s | per block of patches: `covered` (share visited in the coverage in progress, 0-255) and `visits` (most visits of a patch, capped at 255) |
-//! | `/robots/readings` | JSON (schema) | 5 Hz (every control tick) | one message per robot: six IR ranges (null: nothing in range), proximeter counts, bump, the motion command |
+//! | `/robots/readings` | JSON (schema) | 5 Hz (every control tick) | one message per tick holding each robot's six IR ranges (null: nothing in range), proximeter counts, bump and motion command; plot one with a filter, e.g. `/robots/readings.robots[:]{robot==0}.speed` |
 //! | `/coverage/fraction` | JSON (schema) | 1 Hz | covered fraction of the coverage in progress, coverages completed |
 //! | `/events` | `foxglove.Log` | as they happen | every event in words |
 //! | `/antcov/events` | JSON | as they happen | every event as data (commands with their steps: what replay reads) |
@@ -194,11 +194,9 @@ impl LogOptions {
     }
 }
 
-/// One robot's control tick as logged on `/robots/readings`.
+/// One robot's control tick in a [`TickMsg`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReadingsMsg {
-    /// Simulated time, seconds.
-    pub time: f64,
     /// Robot id.
     pub robot: u32,
     /// Six IR ranges (front, front-left, front-right, left, right, rear), metres; null
@@ -218,8 +216,19 @@ pub struct ReadingsMsg {
     pub reverse: bool,
 }
 
-/// The JSON Schema of [`ReadingsMsg`].
-pub const READINGS_SCHEMA: &str = r#"{"type":"object","properties":{"time":{"type":"number"},"robot":{"type":"integer"},"ir":{"type":"array","items":{"type":["number","null"]},"minItems":6,"maxItems":6},"left_trail":{"type":"integer"},"right_trail":{"type":"integer"},"bump":{"type":"boolean"},"heading":{"type":"number"},"speed":{"type":"number"},"reverse":{"type":"boolean"}},"required":["time","robot","ir","left_trail","right_trail","bump","heading","speed","reverse"]}"#;
+/// Every robot's control tick at one time, as logged on `/robots/readings`: one message
+/// per tick rather than per robot, since each message also costs an index entry and a
+/// record header, which for the factory's ten robots were a quarter of the log.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TickMsg {
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// Each robot's readings and command, by robot id.
+    pub robots: Vec<ReadingsMsg>,
+}
+
+/// The JSON Schema of [`TickMsg`].
+pub const READINGS_SCHEMA: &str = r#"{"type":"object","properties":{"time":{"type":"number"},"robots":{"type":"array","items":{"type":"object","properties":{"robot":{"type":"integer"},"ir":{"type":"array","items":{"type":["number","null"]},"minItems":6,"maxItems":6},"left_trail":{"type":"integer"},"right_trail":{"type":"integer"},"bump":{"type":"boolean"},"heading":{"type":"number"},"speed":{"type":"number"},"reverse":{"type":"boolean"}},"required":["robot","ir","left_trail","right_trail","bump","heading","speed","reverse"]}}},"required":["time","robots"]}"#;
 
 /// The covered fraction as logged on `/coverage/fraction`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -494,7 +503,6 @@ fn tenth_mm(v: f64) -> f64 {
 pub fn readings(sim: &Simulation, id: RobotId) -> Option<ReadingsMsg> {
     let (r, c) = sim.last_tick(id)?;
     Some(ReadingsMsg {
-        time: tenth_mm(sim.time()),
         robot: id.0,
         ir: r.ir.map(|d| d.map(tenth_mm)),
         left_trail: r.left_trail,
