@@ -321,6 +321,59 @@ fn trail_parameters_and_a_cleaning_area_outside_the_body() {
 }
 
 #[test]
+fn drop_model_parameters_name_line_field_and_range() {
+    let text = format!("{ARENA}\n[trail]\nkind = \"drops\"\n[trail.drops]\nfrequency_hz = 0.0\n");
+    expect(
+        &text,
+        line_of(&text, "frequency_hz"),
+        &[
+            "trail.drops.frequency_hz = 0 is out of range",
+            "[0.1, 200] (drops per second)",
+        ],
+    );
+    let text = format!("{ARENA}\n[trail.drops]\namount = 1.5\n");
+    expect(
+        &text,
+        line_of(&text, "amount"),
+        &["trail.drops.amount = 1.5 is out of range", "[0.001, 1]"],
+    );
+    let text = format!("{ARENA}\n[trail.drops]\nposition_m = [0.3, 0.0]\n");
+    expect(
+        &text,
+        line_of(&text, "position_m"),
+        &[
+            "trail.drops.position_m[0] = 0.3 lies outside the robot body",
+            "[-0.205, 0.205]",
+        ],
+    );
+    let text = format!("{ARENA}\n[trail.sensor_field]\nsize_m = [0.3, 0.5]\n");
+    expect(
+        &text,
+        line_of(&text, "size_m"),
+        &[
+            "trail.sensor_field.size_m[1]",
+            "lies outside the robot body",
+            "[-0.15, 0.15]",
+        ],
+    );
+    let text = format!("{ARENA}\n[trail]\nkind = \"ink\"\n");
+    expect(
+        &text,
+        line_of(&text, "\"ink\""),
+        &["trail.kind", "pen", "drops"],
+    );
+    let text = format!("{ARENA}\n[controller.trail]\nequal_within = -1.0\n");
+    expect(
+        &text,
+        line_of(&text, "equal_within"),
+        &[
+            "controller.trail.equal_within = -1 is out of range",
+            "0..=1000",
+        ],
+    );
+}
+
+#[test]
 fn a_trail_raster_too_large_for_the_terrain() {
     let text = ARENA
         .replace("width = 2.0", "width = 400.0")

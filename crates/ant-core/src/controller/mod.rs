@@ -12,6 +12,8 @@
 //! - [`obstacle_avoidance`]: six IR rangers, one weighted vector each (V-A), and the
 //!   [`SensorLayout`](obstacle_avoidance::SensorLayout) saying where they sit.
 //! - [`trail_avoidance`]: the trail-avoidance vector and its decaying angle (V-B).
+//! - [`trail_field`]: the simulated Pebbles' 2-D trail-sensor field and its steering rule
+//!   (VII–VIII).
 //! - [`combination`]: the weighted average and the command it gives (V-C).
 //! - [`bump`]: backing away after a bump (V).
 //! - [`pebbles`]: the controller that puts them together, and its parameters.
@@ -47,11 +49,13 @@ pub mod drive;
 pub mod obstacle_avoidance;
 pub mod pebbles;
 pub mod trail_avoidance;
+pub mod trail_field;
 pub mod vector;
 
 pub use baseline::Baseline;
 pub use bump::Bump;
 pub use pebbles::{Pebbles, PebblesParams, Vectors};
+pub use trail_field::FieldReading;
 pub use vector::Vec2;
 
 use crate::CoreError;
@@ -75,6 +79,11 @@ pub struct Readings {
     pub right_trail: u8,
     /// A bump since the last tick, if any.
     pub bump: Option<Bump>,
+    /// What a trail-sensor field read instead of proximeters (the simulated Pebbles of
+    /// sections VII–VIII), if the robot has one: trail avoidance then follows
+    /// [`trail_field::steer`] and ignores `left_trail` and `right_trail`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<FieldReading>,
 }
 
 impl Readings {

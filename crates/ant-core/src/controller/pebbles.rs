@@ -177,7 +177,10 @@ impl Pebbles {
         }
         let p = &self.params;
         let obstacle = self.obstacle.vector(&readings.ir);
-        let trail = self.trail.update(readings.left_trail, readings.right_trail);
+        let trail = match &readings.field {
+            Some(field) => self.trail.steer(field),
+            None => self.trail.update(readings.left_trail, readings.right_trail),
+        };
         let combined =
             combination::weighted_average(obstacle, trail, p.obstacle_weight, p.trail_weight);
         self.last = Vectors {
@@ -296,6 +299,37 @@ mod tests {
         let c = p.tick(&r);
         assert!((c.heading - 17f64.to_radians()).abs() < 1e-12);
         assert_eq!(p.trail().paper_angle_degrees(), -17.0);
+    }
+
+    #[test]
+    fn a_sensor_field_overrides_the_proximeters() {
+        use crate::controller::FieldReading;
+        let mut p = Pebbles::default();
+        let r = Readings {
+            right_trail: 4, // ignored: the field decides
+            field: Some(FieldReading {
+                markings: [2.0, 2.0, 2.0, 0.0],
+                tie: 0,
+            }),
+            ..Default::default()
+        };
+        let c = p.tick(&r);
+        assert!((c.heading + PI / 2.0).abs() < 1e-12, "{}", c.heading);
+        let r = Readings {
+            field: Some(FieldReading {
+                markings: [0.0, 2.0, 1.0, 2.0],
+                tie: 0,
+            }),
+            ..Default::default()
+        };
+        let c = p.tick(&r);
+        assert!((c.heading - PI / 4.0).abs() < 1e-12, "{}", c.heading);
+        // The same readings without a field follow the proximeters.
+        let c = p.tick(&Readings {
+            right_trail: 1,
+            ..Default::default()
+        });
+        assert!(c.heading > 0.0);
     }
 
     /// Bump on tick 1 → ticks 1..=5 recover (default 1 s at 5 Hz), tick 6 navigates.
@@ -452,12 +486,15 @@ mod tests {
             any::<u8>(),
             any::<u8>(),
             bump(),
+            proptest::option::of((proptest::array::uniform4(0.0..50.0f64), any::<u32>())),
         )
-            .prop_map(|(ir, left_trail, right_trail, bump)| Readings {
+            .prop_map(|(ir, left_trail, right_trail, bump, field)| Readings {
                 ir,
                 left_trail,
                 right_trail,
                 bump,
+                field: field
+                    .map(|(markings, tie)| crate::controller::FieldReading { markings, tie }),
             })
     }
 
@@ -489,21 +526,26 @@ mod tests {
 
     proptest! {
         /// Whatever the readings (NaN, infinities, negative distances, any counts, any bump
-        /// angle) and valid parameters: a finite command, heading in (−π, π], speed in
+        /// angle, with or without a sensor field) and valid parameters: a finite command, heading in (−π, π], speed in
         /// [0, max_speed], and finite track speeds.
         #[test]
         fn commands_are_always_in_range(params in params(), ticks in proptest::collection::vec(readings(), 1..30)) {
             let max_speed = params.max_speed;
             let drive = params.drive;
             let mut p = Pebbles::new(params).unwrap();
+            let mut seen_field = false;
             for r in &ticks {
+                seen_field |= r.field.is_some();
                 let c = p.tick(r);
                 prop_assert!(c.heading.is_finite() && c.heading > -PI && c.heading <= PI, "{c:?}");
                 prop_assert!(c.speed.is_finite() && (0.0..=max_speed).contains(&c.speed), "{c:?}");
                 let chassis = Chassis { track_gauge: 0.25, max_track_speed: 0.3 };
                 let t = drive.track_speeds(&c, &chassis);
                 prop_assert!(t.left.is_finite() && t.right.is_finite());
-                prop_assert!(p.trail().angle_degrees().abs() <= 90.0);
+                // The proximeters' angle is clamped; a sensor field points anywhere (and a
+                // bump may freeze that angle for later ticks).
+                let limit = if seen_field { 180.0 } else { 90.0 };
+                prop_assert!(p.trail().angle_degrees().abs() <= limit);
             }
         }
     }

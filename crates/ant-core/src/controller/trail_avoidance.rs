@@ -45,6 +45,16 @@ pub struct TrailParams {
     pub decay: f64,
     /// Largest turn either way, degrees ([`TRAIL_CLAMP_DEGREES`]); `0..=180`.
     pub clamp_degrees: f64,
+    /// With a trail-sensor field: how many markings two partitions may differ by and
+    /// still count as about equal
+    /// ([`DEFAULT_EQUAL_WITHIN`](super::trail_field::DEFAULT_EQUAL_WITHIN)); `0..=1000`.
+    /// Unused with proximeters.
+    #[serde(skip_serializing_if = "is_default_equal_within")]
+    pub equal_within: f64,
+}
+
+fn is_default_equal_within(x: &f64) -> bool {
+    *x == super::trail_field::DEFAULT_EQUAL_WITHIN
 }
 
 impl Default for TrailParams {
@@ -54,6 +64,7 @@ impl Default for TrailParams {
             degrees_per_proximeter: TRAIL_DEGREES_PER_PROXIMETER,
             decay: TRAIL_DECAY,
             clamp_degrees: TRAIL_CLAMP_DEGREES,
+            equal_within: super::trail_field::DEFAULT_EQUAL_WITHIN,
         }
     }
 }
@@ -86,6 +97,13 @@ impl TrailParams {
             c,
             (0.0..=180.0).contains(&c),
             "0..=180",
+        )?;
+        let e = self.equal_within;
+        check(
+            "trail.equal_within",
+            e,
+            (0.0..=1000.0).contains(&e),
+            "0..=1000 (markings)",
         )
     }
 }
@@ -99,7 +117,8 @@ pub fn sensing(proximeters: &[bool; PROXIMETERS_PER_ARRAY as usize]) -> u8 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrailAvoidance {
     params: TrailParams,
-    /// Counter-clockwise positive, degrees, within ±`clamp_degrees`.
+    /// Counter-clockwise positive, degrees, within ±`clamp_degrees` (with a sensor
+    /// field, one of its eight directions, up to 180).
     angle_degrees: f64,
 }
 
@@ -126,6 +145,15 @@ impl TrailAvoidance {
         let turn = p.degrees_per_proximeter * (right - left);
         self.angle_degrees =
             (turn + p.decay * self.angle_degrees).clamp(-p.clamp_degrees, p.clamp_degrees);
+        self.vector()
+    }
+
+    /// One control tick with a trail-sensor field: the vector points where
+    /// [`trail_field::steer`](super::trail_field::steer) says, with no memory of earlier
+    /// ticks (the field sees the whole floor below the robot at once, so there is nothing
+    /// to smooth). Returns the new vector.
+    pub fn steer(&mut self, reading: &super::trail_field::FieldReading) -> Vec2 {
+        self.angle_degrees = super::trail_field::steer(reading, self.params.equal_within).degrees();
         self.vector()
     }
 
@@ -286,6 +314,29 @@ mod tests {
     }
 
     #[test]
+    fn a_sensor_field_points_the_vector_without_memory() {
+        use crate::controller::trail_field::FieldReading;
+        let mut t = paper();
+        t.update(4, 0); // 68 degrees right from the proximeters
+        let left_fewest = FieldReading {
+            markings: [3.0, 3.0, 0.0, 3.0],
+            tie: 0,
+        };
+        let v = t.steer(&left_fewest);
+        assert_eq!(t.angle_degrees(), 90.0);
+        assert!((v.length() - TRAIL_VECTOR_LENGTH).abs() < 1e-15);
+        assert!(v.x.abs() < 1e-15 && v.y > 0.0);
+        let rear_fewest = FieldReading {
+            markings: [3.0, 0.0, 3.0, 3.0],
+            tie: 0,
+        };
+        t.steer(&rear_fewest);
+        assert_eq!(t.angle_degrees(), 180.0);
+        t.steer(&FieldReading::default());
+        assert_eq!(t.angle_degrees(), 0.0);
+    }
+
+    #[test]
     fn rejects_out_of_range_parameters() {
         let bad = |f: fn(&mut TrailParams)| {
             let mut p = TrailParams::default();
@@ -315,5 +366,9 @@ mod tests {
             bad(|p| p.degrees_per_proximeter = 181.0),
             CoreError::OutOfRange { .. }
         ));
+        assert_eq!(
+            bad(|p| p.equal_within = -1.0).to_string(),
+            "trail.equal_within = -1 is out of range: expected 0..=1000 (markings)"
+        );
     }
 }

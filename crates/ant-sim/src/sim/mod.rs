@@ -66,7 +66,7 @@ use crate::world::schema::{ControllerKind, TrailSharing};
 use ant_core::CoreError;
 use ant_core::controller::drive::{Chassis, DriveParams};
 use ant_core::controller::{
-    Baseline, Bump, CONTROL_HZ, Command, Controller, Pebbles, PebblesParams, Readings,
+    Baseline, Bump, CONTROL_HZ, Command, Controller, FieldReading, Pebbles, PebblesParams, Readings,
 };
 use ant_core::coverage::Coverage;
 use ant_core::rng::{self, Purpose, Rng};
@@ -154,6 +154,8 @@ struct RobotState {
     noise_std: f64,
     dropout: f64,
     noise_rng: Rng,
+    /// Tie breaking of the sensor field's steering rule (drawn only with drops).
+    tie_rng: Rng,
     stuck: StuckDetector,
     /// What the controller saw and said at the last tick.
     last: Option<(Readings, Command)>,
@@ -330,7 +332,7 @@ impl Simulation {
         );
         if self.scenario.world().spec().run.controller == ControllerKind::NoTrails {
             // The paper's baseline moves "without laying trails" (VI-A).
-            rig.pen.lift();
+            rig.lift();
         }
         let controller = Self::new_controller(
             self.scenario.world().spec().run.controller,
@@ -352,6 +354,7 @@ impl Simulation {
             noise_std: self.models.robot.ir.noise_std,
             dropout: self.models.robot.ir.dropout,
             noise_rng: robot_stream(self.seed, id.0, Purpose::SensorNoise),
+            tie_rng: robot_stream(self.seed, id.0, Purpose::Ties),
             stuck: StuckDetector::new(
                 self.scenario.world().spec().run.stuck_window,
                 self.scenario.world().spec().run.stuck_distance,
@@ -627,6 +630,7 @@ impl Simulation {
         for r in &mut self.robots {
             let bump = r.bump.take();
             let (left, right) = r.rig.read(&self.rasters[r.raster]);
+            let field = r.rig.read_field(&self.rasters[r.raster]);
             if r.failed {
                 continue;
             }
@@ -651,6 +655,10 @@ impl Simulation {
                 left_trail: left,
                 right_trail: right,
                 bump: bump.map(|p| Bump::At(p.y.atan2(p.x))),
+                field: field.map(|markings| FieldReading {
+                    markings,
+                    tie: (rng::bits(&mut r.tie_rng) >> 32) as u32,
+                }),
             };
             let cmd = r.controller.tick(&readings);
             r.last = Some((readings, cmd));
@@ -704,9 +712,9 @@ impl Simulation {
             if id.is_none_or(|id| r.id == id) {
                 r.controller = Self::new_controller(kind, params)?;
                 if kind == ControllerKind::NoTrails {
-                    r.rig.pen.lift();
+                    r.rig.lift();
                 } else {
-                    r.rig.pen.lower();
+                    r.rig.lower();
                 }
             }
         }

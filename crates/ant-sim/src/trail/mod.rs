@@ -10,9 +10,20 @@
 //! - [`pen`]: [`Pen`], ink deposit along the swept stroke; ink level, pressure, unevenness,
 //!   the faint pen.
 //! - [`proximeter`]: [`ProximeterBank`], two arrays of four sensors with max-hold.
+//! - [`dropper`]: [`Dropper`], the simulated Pebbles' drops of sections VII–VIII: round
+//!   markings at a frequency, adding graded density that saturates.
+//! - [`sensor_field`]: [`SensorField`], the simulated Pebbles' 2-D trail sensor below the
+//!   body: markings per front, rear, left and right partition.
 //! - [`cleaning`]: [`Cleaner`], trail removal under areas of the body.
 //! - [`pose`]: [`RobotPose`] and the robot frame.
-//! - [`rig`]: [`TrailRig`], one robot's pen, sensors and cleaner stepped together.
+//! - [`rig`]: [`TrailRig`], one robot's pen and proximeters (or dropper and sensor
+//!   field) and cleaner stepped together.
+//!
+//! Two trail models, chosen by [`TrailParams::kind`]: the physical Pebbles' pen and
+//! proximeters ([`TrailKind::Pen`], the default, sections IV–VI) and the simulated
+//! Pebbles' drops and sensor field ([`TrailKind::Drops`], sections VII–VIII). Both mark
+//! the same raster, so cleaning, evaporation, faults that erase trails and the recorded
+//! views work on either.
 //! - [`view`]: [`TrailView`], a downsampled view updated only where the raster was
 //!   written since.
 //! - `occupancy` (internal): which small blocks of the raster hold ink, so sensors and
@@ -40,6 +51,7 @@
 //! ```
 
 pub mod cleaning;
+pub mod dropper;
 pub mod error;
 mod occupancy;
 pub mod pen;
@@ -48,9 +60,11 @@ pub mod proximeter;
 pub mod raster;
 pub mod rig;
 mod scan;
+pub mod sensor_field;
 pub mod view;
 
 pub use cleaning::{Cleaner, CleaningArea, CleaningParams};
+pub use dropper::{DropParams, Dropper};
 pub use error::TrailError;
 pub use pen::{Pen, PenParams};
 pub use pose::RobotPose;
@@ -59,6 +73,7 @@ pub use proximeter::{
 };
 pub use raster::{Bounds, DownsampledView, TrailRaster, WorldRect};
 pub use rig::{FLUSH_DISTANCE_M, TrailRig};
+pub use sensor_field::{SensorField, SensorFieldParams};
 pub use view::TrailView;
 
 use error::check_range;
@@ -77,10 +92,37 @@ pub const PAPER_SHEET_COUNT: usize = 3;
 /// ([`TrailParams::validate_for_body`]).
 pub const REFERENCE_BODY_M: [f32; 2] = [0.41, 0.30];
 
+/// Which trail hardware the robots carry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrailKind {
+    /// The physical Pebbles (sections IV–VI): a pen draws a line, two arrays of binary
+    /// proximeters sense it. The default, so every world that does not say keeps its
+    /// results.
+    #[default]
+    Pen,
+    /// The simulated Pebbles of sections VII–VIII: drops of a glowing substance at a
+    /// frequency ([`DropParams`]) and a 2-D sensor field below the body
+    /// ([`SensorFieldParams`]).
+    Drops,
+}
+
+impl TrailKind {
+    /// Whether this is the pen (the default, left out when written).
+    pub fn is_pen(&self) -> bool {
+        *self == TrailKind::Pen
+    }
+}
+
 /// All trail parameters of a trial: a world file's trail table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrailParams {
+    /// The trail model: `"pen"` (default) or `"drops"` ([`TrailKind`]). The pen's and
+    /// proximeters' tables are ignored with drops, and the drops' and sensor field's with
+    /// the pen; cleaning, evaporation and the raster serve both.
+    #[serde(skip_serializing_if = "TrailKind::is_pen")]
+    pub kind: TrailKind,
     /// Whether the robots carry trail hardware at all. Default `true`. With `false`
     /// nothing is drawn, sensed or cleaned (the raster stays as faults and the API leave
     /// it, and the proximeters read nothing): a robot that knows no trails, and a
@@ -101,6 +143,12 @@ pub struct TrailParams {
     pub proximeters: ProximeterParams,
     /// Cleaning.
     pub cleaning: CleaningParams,
+    /// The dropper (with `kind = "drops"`).
+    #[serde(skip_serializing_if = "DropParams::is_default")]
+    pub drops: DropParams,
+    /// The 2-D trail-sensor field (with `kind = "drops"`).
+    #[serde(skip_serializing_if = "SensorFieldParams::is_default")]
+    pub sensor_field: SensorFieldParams,
 }
 
 /// The smallest `cell_size_m` a trail model accepts, metres.
@@ -122,7 +170,9 @@ impl TrailParams {
         raster::check_half_life(self.evaporation_half_life_s)?;
         self.pen.validate(self.cell_size_m)?;
         self.proximeters.validate(self.cell_size_m)?;
-        self.cleaning.validate()
+        self.cleaning.validate()?;
+        self.drops.validate(self.cell_size_m)?;
+        self.sensor_field.validate(self.cell_size_m)
     }
 
     /// [`Self::validate`], and that pen, proximeters and cleaning areas all lie on a body
@@ -134,19 +184,24 @@ impl TrailParams {
         error::check_point_on_body("pen.position_m[0]", x, length_m)?;
         error::check_point_on_body("pen.position_m[1]", y, width_m)?;
         self.proximeters.validate_for_body(length_m, width_m)?;
-        self.cleaning.validate_for_body(length_m, width_m)
+        self.cleaning.validate_for_body(length_m, width_m)?;
+        self.drops.validate_for_body(length_m, width_m)?;
+        self.sensor_field.validate_for_body(length_m, width_m)
     }
 }
 
 impl Default for TrailParams {
     fn default() -> Self {
         TrailParams {
+            kind: TrailKind::Pen,
             enabled: true,
             cell_size_m: raster::DEFAULT_CELL_SIZE_M,
             evaporation_half_life_s: None,
             pen: PenParams::default(),
             proximeters: ProximeterParams::default(),
             cleaning: CleaningParams::default(),
+            drops: DropParams::default(),
+            sensor_field: SensorFieldParams::default(),
         }
     }
 }
@@ -196,6 +251,32 @@ mod tests {
         assert!(areas.enabled);
         let off: TrailParams = toml::from_str("enabled = false\n").unwrap();
         assert!(!off.enabled && off.validate_for_body(0.41, 0.30).is_ok());
+    }
+
+    #[test]
+    fn the_kind_defaults_to_the_pen_and_is_written_only_for_drops() {
+        let p = TrailParams::default();
+        assert_eq!(p.kind, TrailKind::Pen);
+        let text = toml::to_string(&p).unwrap();
+        assert!(
+            !text.contains("kind") && !text.contains("drops") && !text.contains("sensor_field")
+        );
+        let d: TrailParams = toml::from_str(
+            "kind = \"drops\"\n[drops]\nfrequency_hz = 10.0\n[sensor_field]\nsize_m = [0.2, 0.1]\n",
+        )
+        .unwrap();
+        assert_eq!(d.kind, TrailKind::Drops);
+        assert_eq!(d.drops.frequency_hz, 10.0);
+        assert_eq!(d.drops.diameter_m, dropper::DEFAULT_DIAMETER_M);
+        assert_eq!(d.sensor_field.size_m, [0.2, 0.1]);
+        assert!(d.validate_for_body(0.41, 0.30).is_ok());
+        let back: TrailParams = toml::from_str(&toml::to_string(&d).unwrap()).unwrap();
+        assert_eq!(back, d);
+        let e = toml::from_str::<TrailParams>("kind = \"ink\"\n").unwrap_err();
+        assert!(
+            e.to_string().contains("pen") && e.to_string().contains("drops"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -36,7 +36,7 @@
 
 use super::error::{TrailError, check_range, wide};
 use super::occupancy::{BLOCK_CELLS, Occupancy};
-use super::scan::{Grid, Shape};
+use super::scan::{Grid, P2, Shape};
 use super::view::Written;
 
 /// Default cell size: 5 mm (see the module docs for the reason).
@@ -378,6 +378,46 @@ impl TrailRaster {
             // A white span stays white; skipping it also leaves its cache lines alone.
             if self.occupancy.any_in_span(r, c0, c1) {
                 self.write_span(r, c0, c1, |c, v| f(r, c, v));
+            }
+        });
+    }
+
+    /// Sets every stored value `v` whose cell has its centre in the disc of `radius`
+    /// about `centre` to `f(v)`: a drop of the trail-laying dropper.
+    pub(crate) fn update_disc(&mut self, centre: P2, radius: f32, mut f: impl FnMut(u16) -> u16) {
+        let g = self.grid;
+        let Some((r0, r1)) = g.row_range(centre[1] - radius, centre[1] + radius) else {
+            return;
+        };
+        for r in r0..=r1 {
+            let dy = g.row_centre(r) - centre[1];
+            let half = radius * radius - dy * dy;
+            if half < 0.0 {
+                continue;
+            }
+            let half = half.sqrt();
+            if let Some((c0, c1)) = g.col_range(centre[0] - half, centre[0] + half) {
+                self.write_span(r, c0, c1, |_, v| f(v));
+            }
+        }
+    }
+
+    /// Calls `f(row, first column, cells)` for every row span of `shape` (the cells whose
+    /// centres lie in it) that may hold ink, with the stored values of the span; spans
+    /// over white blocks are skipped without reading them.
+    #[inline]
+    pub(crate) fn for_each_inked_span(
+        &self,
+        shape: &Shape,
+        mut f: impl FnMut(usize, usize, &[u16]),
+    ) {
+        if !self.may_hold_ink(shape) {
+            return;
+        }
+        let cols = self.grid.cols;
+        shape.for_each_span(&self.grid, |r, c0, c1| {
+            if self.occupancy.any_in_span(r, c0, c1) {
+                f(r, c0, &self.cells[r * cols + c0..=r * cols + c1]);
             }
         });
     }

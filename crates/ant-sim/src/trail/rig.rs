@@ -1,5 +1,6 @@
-//! One robot's trail hardware together — pen, trail sensors, cleaning areas — with the
-//! order of a step fixed in one place, so the physics makes one call per robot per step.
+//! One robot's trail hardware together — pen and proximeters, or dropper and sensor
+//! field, and cleaning areas — with the order of a step fixed in one place, so the
+//! physics makes one call per robot per step.
 //!
 //! Every part sweeps exactly from where it was last applied, so applying them less often
 //! gives the same terrain and readings. The rig therefore applies them only once some
@@ -8,7 +9,10 @@
 //! rate, and a physics step that moves the robot a few millimetres costs a comparison.
 
 use super::pose::{Frame, wrap_angle};
-use super::{Cleaner, Pen, ProximeterBank, RobotPose, TrailParams, TrailRaster};
+use super::{
+    Cleaner, Dropper, Pen, ProximeterBank, RobotPose, SensorField, TrailKind, TrailParams,
+    TrailRaster,
+};
 use ant_core::rng::Rng;
 
 /// How far any point of the pen, proximeter footprints or cleaning areas may move before
@@ -21,13 +25,19 @@ use ant_core::rng::Rng;
 /// Halving it roughly doubles the cost of trails per physics step.
 pub const FLUSH_DISTANCE_M: f32 = 0.02;
 
-/// A robot's pen, proximeters and (if enabled) cleaner.
+/// A robot's pen and proximeters (or, with `kind = "drops"`, dropper and sensor field)
+/// and, if enabled, cleaner.
 #[derive(Debug, Clone)]
 pub struct TrailRig {
-    /// The pen (faint-pen fault: [`Pen::make_faint`]; baseline: [`Pen::lift`]).
+    /// The pen (faint-pen fault: [`Pen::make_faint`]; baseline: [`Self::lift`]). Never
+    /// applied with drops.
     pub pen: Pen,
-    /// The two proximeter arrays.
+    /// The two proximeter arrays. Never sampled with drops.
     pub proximeters: ProximeterBank,
+    /// The dropper, with `kind = "drops"`.
+    pub dropper: Option<Dropper>,
+    /// The sensor field, with `kind = "drops"`.
+    pub field: Option<SensorField>,
     /// The cleaning areas, if `cleaning.enabled`.
     pub cleaner: Option<Cleaner>,
     /// Distance from the body centre to the farthest point of the hardware, metres.
@@ -55,12 +65,16 @@ impl TrailRig {
             .left_m
             .iter()
             .chain(&params.proximeters.right_m);
-        let mut reach = norm(
-            params.pen.position_m[0].abs(),
-            params.pen.position_m[1].abs(),
-        );
-        for [x, y] in sensors {
-            reach = reach.max(norm(x.abs() + px, y.abs() + py));
+        let drops = params.kind == TrailKind::Drops;
+        let mut reach = 0.0f32;
+        if !drops {
+            reach = norm(
+                params.pen.position_m[0].abs(),
+                params.pen.position_m[1].abs(),
+            );
+            for [x, y] in sensors {
+                reach = reach.max(norm(x.abs() + px, y.abs() + py));
+            }
         }
         if params.cleaning.enabled {
             for a in &params.cleaning.areas {
@@ -71,6 +85,14 @@ impl TrailRig {
         TrailRig {
             pen: Pen::new(&params.pen, ink_rng),
             proximeters: ProximeterBank::new(&params.proximeters),
+            dropper: drops.then(|| Dropper::new(&params.drops)),
+            field: drops.then(|| {
+                SensorField::new(
+                    &params.sensor_field,
+                    params.drops.drop_mass(),
+                    params.cell_size_m,
+                )
+            }),
             cleaner: params
                 .cleaning
                 .enabled
@@ -89,6 +111,9 @@ impl TrailRig {
     /// draw the swept pen stroke. A non-finite pose is ignored, and so is every pose of a
     /// rig built with `enabled = false`.
     ///
+    /// With drops: cleaning as above, and when a drop is due, cleaning is brought up to
+    /// this pose first and the drop falls after it.
+    ///
     /// The order is the physical one: a part sees the terrain as it was when the part
     /// passed, so ink the pen lays *later* in a step must not be read by a sensor that
     /// crossed that spot *earlier* in it. (On a tight turn the tip heads straight for where
@@ -100,14 +125,20 @@ impl TrailRig {
             return;
         }
         self.pending_dt += dt_s.max(0.0);
-        let due = self.applied.is_none_or(|a| {
-            let (dx, dy) = (pose.x - a.x, pose.y - a.y);
-            let turn = wrap_angle(pose.heading - a.heading).abs();
-            let moved = (dx * dx + dy * dy).sqrt() + self.reach * turn;
-            moved >= FLUSH_DISTANCE_M || !pose.follows(&a)
-        });
+        let drop_due = self.dropper.as_mut().is_some_and(|d| d.tick(dt_s));
+        let due = drop_due
+            || self.applied.is_none_or(|a| {
+                let (dx, dy) = (pose.x - a.x, pose.y - a.y);
+                let turn = wrap_angle(pose.heading - a.heading).abs();
+                let moved = (dx * dx + dy * dy).sqrt() + self.reach * turn;
+                moved >= FLUSH_DISTANCE_M || !pose.follows(&a)
+            });
         if due {
-            self.apply(raster, pose, pose.frame()); // one sine and cosine for all three
+            let frame = pose.frame(); // one sine and cosine for all parts
+            self.apply(raster, pose, frame);
+            if drop_due && let Some(d) = &mut self.dropper {
+                d.drop_framed(raster, frame);
+            }
         } else {
             self.pending = Some(pose);
         }
@@ -117,8 +148,10 @@ impl TrailRig {
         if let Some(c) = &mut self.cleaner {
             c.step_framed(raster, pose, frame);
         }
-        self.proximeters.sample_framed(raster, pose, frame);
-        self.pen.step_framed(raster, pose, frame, self.pending_dt);
+        if self.dropper.is_none() {
+            self.proximeters.sample_framed(raster, pose, frame);
+            self.pen.step_framed(raster, pose, frame, self.pending_dt);
+        }
         self.applied = Some(pose);
         self.pending = None;
         self.pending_dt = 0.0;
@@ -133,13 +166,46 @@ impl TrailRig {
 
     /// The control tick's read: brings the proximeters up to the latest pose, then
     /// returns how many `(left, right)` proximeters sensed a trail and resets them.
+    /// With drops there are no proximeters: `(0, 0)`, and [`Self::read_field`] reads.
     pub fn read(&mut self, raster: &TrailRaster) -> (u8, u8) {
+        if self.dropper.is_some() {
+            return (0, 0);
+        }
         if let Some(pose) = self.pending {
             // Only the sensors: pen and cleaning catch up at the next application, from
             // where each of them was.
             self.proximeters.sample_framed(raster, pose, pose.frame());
         }
         self.proximeters.read()
+    }
+
+    /// The control tick's read of the sensor field, with drops: markings under each
+    /// partition at the latest pose (zeros before the first step). `None` without a
+    /// field, and for a rig built with `enabled = false` (no hardware, nothing sensed).
+    pub fn read_field(&self, raster: &TrailRaster) -> Option<[f64; 4]> {
+        let field = self.field.as_ref().filter(|_| self.fitted)?;
+        Some(
+            self.pending
+                .or(self.applied)
+                .map_or([0.0; 4], |pose| field.read_framed(raster, pose.frame())),
+        )
+    }
+
+    /// Lifts the pen and closes the dropper: the robot lays no trail (the no-trail
+    /// baseline).
+    pub fn lift(&mut self) {
+        self.pen.lift();
+        if let Some(d) = &mut self.dropper {
+            d.close();
+        }
+    }
+
+    /// Lowers the pen and opens the dropper again.
+    pub fn lower(&mut self) {
+        self.pen.lower();
+        if let Some(d) = &mut self.dropper {
+            d.open();
+        }
     }
 
     /// The robot was moved without driving there (kidnap, placement): nothing sweeps
@@ -407,6 +473,130 @@ mod tests {
         rig.reset_path();
         rig.step(&mut raster, RobotPose::new(1.1, 1.0, 0.0), DT); // within the jump limit
         assert_eq!(raster.total_ink(), 0.0);
+    }
+
+    fn drops(cleaning: bool) -> TrailParams {
+        TrailParams {
+            kind: TrailKind::Drops,
+            cleaning: CleaningParams {
+                enabled: cleaning,
+                ..CleaningParams::default()
+            },
+            ..TrailParams::default()
+        }
+    }
+
+    /// Drives 1 m east at 0.25 m/s from (1, 2) over a floor of density `fill` with a
+    /// drop rig; returns the floor and the rig, flushed.
+    fn drive_drops(p: &TrailParams, fill: f32) -> (TrailRaster, TrailRig) {
+        let mut raster = TrailRaster::from_params(Bounds::new([0.0, 0.0], [4.0, 4.0]), p).unwrap();
+        raster.fill(fill);
+        let mut rig = TrailRig::new(p, rng::stream(3, Purpose::Ink));
+        for i in 0..=240 {
+            rig.step(
+                &mut raster,
+                RobotPose::new(1.0 + i as f32 * 0.25 * DT, 2.0, 0.0),
+                DT,
+            );
+        }
+        rig.flush(&mut raster);
+        (raster, rig)
+    }
+
+    #[test]
+    fn drops_fall_at_the_frequency_behind_the_field_and_the_pen_stays_up() {
+        let p = drops(false);
+        let (raster, mut rig) = drive_drops(&p, 0.0);
+        // 4 s at 5 drops per second, 5 cm apart: separate discs of one drop's mass each.
+        let dropper = rig.dropper.as_ref().unwrap();
+        assert_eq!(dropper.dropped(), 20);
+        let mass = 20.0 * p.drops.drop_mass();
+        assert!(
+            (raster.total_ink() - mass).abs() < 0.1 * mass,
+            "{}",
+            raster.total_ink()
+        );
+        assert_eq!(rig.pen.distance_drawn(), 0.0);
+        // Driving straight, the robot never senses the drops it has laid; no proximeters.
+        assert_eq!(rig.read_field(&raster), Some([0.0; 4]));
+        assert_eq!(rig.read(&raster), (0, 0));
+        // The drops lie on the line the drop position swept.
+        assert!(
+            raster.intensity(1.5 - 0.18, 2.0) > 0.0 || raster.intensity(1.525 - 0.18, 2.0) > 0.0
+        );
+        assert_eq!(raster.intensity(1.5, 2.05), 0.0);
+        // Backing up 15 cm over them, the field sees the last three in its rear.
+        let mut back = rig.clone();
+        let mut r2 = raster.clone();
+        back.lift();
+        back.step(&mut r2, RobotPose::new(1.85, 2.0, 0.0), DT);
+        let m = back.read_field(&r2).unwrap();
+        assert!(m[0] == 0.0 && (m[1] - 3.0).abs() < 0.3, "{m:?}");
+        assert!(m[2] == 0.0 && m[3] == 0.0, "{m:?}");
+    }
+
+    #[test]
+    fn a_lifted_or_unfitted_drop_rig_lays_nothing() {
+        let p = drops(false);
+        let mut raster = TrailRaster::from_params(Bounds::new([0.0, 0.0], [4.0, 4.0]), &p).unwrap();
+        let mut rig = TrailRig::new(&p, rng::stream(3, Purpose::Ink));
+        rig.lift();
+        for i in 0..600 {
+            rig.step(
+                &mut raster,
+                RobotPose::new(1.0 + i as f32 * 0.001, 2.0, 0.0),
+                DT,
+            );
+        }
+        assert_eq!(raster.total_ink(), 0.0);
+        rig.lower();
+        for i in 600..700 {
+            rig.step(
+                &mut raster,
+                RobotPose::new(1.0 + i as f32 * 0.001, 2.0, 0.0),
+                DT,
+            );
+        }
+        assert!(raster.total_ink() > 0.0);
+        let off = TrailParams {
+            enabled: false,
+            ..drops(false)
+        };
+        let (raster, rig) = drive_drops(&off, 0.0);
+        assert_eq!(raster.total_ink(), 0.0);
+        assert_eq!(rig.read_field(&raster), None);
+    }
+
+    #[test]
+    fn cleaning_removes_markings_under_the_areas_and_none_elsewhere() {
+        let p = drops(true);
+        let (raster, _) = drive_drops(&p, 0.5);
+        // The areas (x 0.17-0.20 m ahead, |y| 0.09-0.145 m) swept from x = 1.17 to 2.20.
+        let swept = |x: f32, y: f32| {
+            (1.17..=2.20).contains(&x) && (0.09..=0.145).contains(&(y - 2.0).abs())
+        };
+        // The drops fall within their radius of y = 2, from x = 1.0 - 0.18 on.
+        let dropped = |y: f32| (y - 2.0).abs() <= 0.0155;
+        let (mut cleared, mut kept, mut marked) = (0, 0, 0);
+        for row in 0..raster.rows() {
+            for col in 0..raster.cols() {
+                let [x, y] = raster.cell_centre(row, col);
+                let d = raster.cell(row, col);
+                if swept(x, y) {
+                    assert_eq!(d, 0.0, "({x}, {y})");
+                    cleared += 1;
+                } else if dropped(y) && d > 0.5 {
+                    marked += 1;
+                } else {
+                    assert_eq!(d, raster.cell(0, 0), "({x}, {y})");
+                    kept += 1;
+                }
+            }
+        }
+        assert!(
+            cleared == 2 * 206 * 11 && marked > 300 && kept > 600_000,
+            "{cleared} {marked} {kept}"
+        );
     }
 
     #[test]

@@ -47,6 +47,12 @@ impl Grid {
         self.centres_within(y_lo - self.y0, y_hi - self.y0, self.rows)
     }
 
+    /// The columns whose cell centres lie in `[x_lo, x_hi]` (world).
+    #[inline]
+    pub fn col_range(&self, x_lo: f32, x_hi: f32) -> Option<(usize, usize)> {
+        self.centres_within(x_lo - self.x0, x_hi - self.x0, self.cols)
+    }
+
     /// World `y` of the centre of row `r`.
     #[inline]
     pub fn row_centre(&self, r: usize) -> f32 {
