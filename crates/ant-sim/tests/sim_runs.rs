@@ -240,3 +240,54 @@ fn private_trails_are_each_robots_own() {
     );
     assert!(private.trail_of(RobotId(2)).is_none());
 }
+
+/// The simulated Pebbles of sections VII-VIII (`trail.kind = "drops"`): it covers the
+/// arena, lays drops and senses them with its field (every control tick carries a field
+/// reading; its own drops fall under its centre, so it always senses some, and some
+/// ticks, not all, see markings ahead), the same seed gives the same run, and the no-trail
+/// baseline with drops leaves the floor white.
+#[test]
+fn the_drop_model_covers_the_arena_and_senses_its_drops() {
+    let drops = |kind: ControllerKind| {
+        let mut spec = world("arena-2x2.5", None, kind).spec().clone();
+        spec.trail.kind = ant_sim::trail::TrailKind::Drops;
+        World::from_spec(spec, "drops").unwrap()
+    };
+    let w = drops(ControllerKind::Pebbles);
+    let mut sim = Simulation::new(&scenario(&w, 2)).unwrap();
+    let (mut ticks, mut sensing) = (0, 0);
+    for k in 1..=6000 {
+        sim.run(&Until::time(0.2 * f64::from(k) + 0.01), &mut ());
+        if let Some((r, _)) = sim.last_tick(RobotId(0)) {
+            let field = r.field.expect("a field reading at every tick");
+            ticks += 1;
+            sensing += usize::from(field.markings[0] > 0.5);
+            assert_eq!((r.left_trail, r.right_trail), (0, 0));
+        }
+        if sim.coverage().completed() > 0 {
+            break;
+        }
+    }
+    assert_eq!(
+        sim.coverage().completed(),
+        1,
+        "not covered by {} s: {} covered, {ticks} ticks",
+        sim.time(),
+        sim.coverage().covered_fraction()
+    );
+    assert!(sim.trail().total_ink() > 0.0);
+    assert!(
+        sensing > 10 && sensing < ticks,
+        "{sensing} of {ticks} ticks"
+    );
+    let again = |seed| {
+        let mut s = Simulation::new(&scenario(&w, seed)).unwrap();
+        s.run(&Until::time(120.0), &mut ());
+        s.poses().map(|(_, p)| p).collect::<Vec<_>>()
+    };
+    assert_eq!(again(4), again(4));
+    assert_ne!(again(4), again(5));
+    let mut base = Simulation::new(&scenario(&drops(ControllerKind::NoTrails), 2)).unwrap();
+    base.run(&Until::time(100.0), &mut ());
+    assert_eq!(base.trail().total_ink(), 0.0);
+}

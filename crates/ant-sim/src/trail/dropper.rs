@@ -11,14 +11,24 @@
 //! probability `(k − x)/k` models (section VII). Storage is the raster's, bounded by the
 //! terrain's size however long the run.
 //!
+//! **Where.** Each drop falls at a random point of a short line across the body at the
+//! drop position, `spread_m` wide (drawn from the robot's ink stream). With every drop on
+//! the centreline, the floor beside a wall within the body's half width is never marked,
+//! while the sensor field sees part of it, and the robot, turning towards that unmarked
+//! floor, pressed into walls (2 × 2.5 m arena, seed 1, 8 trials, drops under the centre
+//! with no spread: 7 of 8 first coverages within 3000 s, mean 1508 s, 89 stuck events;
+//! with the default spread all 8, 402 s, none stuck). Spread over the field's width, the
+//! drops can mark every floor the field can see.
+//!
 //! **Timing.** Drops fall every `1 / frequency_hz` seconds of simulated time, counted from
 //! the first step, whether or not the robot moves (the journal's frequencies are markers
 //! per second), at the pose of the physics step in which each falls: at 60 Hz physics and
 //! cruising speed that misplaces a drop by at most 3 mm, a tenth of its diameter.
 
-use super::error::{TrailError, check_point_on_body, check_range, wide};
+use super::error::{TrailError, check_inside_body, check_point_on_body, check_range, wide};
 use super::pose::{Frame, RobotPose};
 use super::raster::TrailRaster;
+use ant_core::rng::{self, Rng};
 use serde::{Deserialize, Serialize};
 
 /// The drop frequencies of the journal version's table, markers per second.
@@ -46,11 +56,23 @@ pub const DEFAULT_DIAMETER_M: f32 = 0.03;
 /// its cap instead of being either on or off; 1 would make every drop a binary mark.
 pub const DEFAULT_AMOUNT: f32 = 0.5;
 
-/// Default drop position in the robot frame, metres: `[-0.18, 0.0]`, under the middle of
-/// the rear, 2.5 cm inside the 0.41 m body's rear edge. The default sensor field ends at
-/// x = -0.15 m, behind which the drops fall, so the robot does not sense a drop it has
-/// just laid (as the pen's line is laid where no proximeter reads it).
-pub const DEFAULT_POSITION_M: [f32; 2] = [-0.18, 0.0];
+/// Default drop position in the robot frame, metres: `[0.0, 0.0]`, under the body
+/// centre, the point the robot turns about. A robot turning on the spot then lays its
+/// drops under itself, where its sensor field sees them alike on all sides, instead of
+/// swinging the drop point over the floor around it. Measured (2 × 2.5 m arena, seed 1,
+/// 8 trials, 3 coverages, 3000 s, the default spread): under the rear (x = -0.18 m), a
+/// robot turning near a wall marked the open floor behind it each time it faced the
+/// wall, so the wall side always had fewest markings and it stayed there — no trial
+/// completed a coverage (44.8 % of the first covered), 31 stuck events; under the front
+/// (x = 0.18 m, no spread) 6.6 %, 32 stuck events; under the centre every trial completed
+/// all three coverages, first cover time 402 [325, 478] s, none stuck.
+pub const DEFAULT_POSITION_M: [f32; 2] = [0.0, 0.0];
+
+/// Default width across the body over which the drops fall, metres: 0.15. With the
+/// drop radius the marks then reach 9 cm either side of the centreline: all of the
+/// default sensor field's width (8 cm either side; the module docs say why they should
+/// match) and not into the strips the default cleaning areas wipe (from 9 cm out).
+pub const DEFAULT_SPREAD_M: f32 = 0.15;
 
 /// The dropper's parameters: a world file's `[trail.drops]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,6 +89,10 @@ pub struct DropParams {
     /// Where the drops fall, robot frame `[x, y]`, metres ([`DEFAULT_POSITION_M`]); on the
     /// body.
     pub position_m: [f32; 2],
+    /// Width across the body (along its y axis, centred on `position_m`) over which each
+    /// drop falls at a uniformly random point, metres ([`DEFAULT_SPREAD_M`]); 0 drops
+    /// every drop at `position_m`. The whole line must lie on the body.
+    pub spread_m: f32,
 }
 
 impl Default for DropParams {
@@ -76,6 +102,7 @@ impl Default for DropParams {
             diameter_m: DEFAULT_DIAMETER_M,
             amount: DEFAULT_AMOUNT,
             position_m: DEFAULT_POSITION_M,
+            spread_m: DEFAULT_SPREAD_M,
         }
     }
 }
@@ -118,14 +145,24 @@ impl DropParams {
                 "metres",
             )?;
         }
-        Ok(())
+        check_range("drops.spread_m", wide(self.spread_m), 0.0, 10.0, "metres")
     }
 
     /// Checks that the drops fall under a body `length_m` × `width_m`.
     pub fn validate_for_body(&self, length_m: f32, width_m: f32) -> Result<(), TrailError> {
         let [x, y] = self.position_m;
         check_point_on_body("drops.position_m[0]", x, length_m)?;
-        check_point_on_body("drops.position_m[1]", y, width_m)
+        check_point_on_body("drops.position_m[1]", y, width_m)?;
+        let h = self.spread_m / 2.0;
+        if h > 0.0 {
+            check_inside_body(
+                "drops.spread_m",
+                [y - h, y + h],
+                -width_m / 2.0,
+                width_m / 2.0,
+            )?;
+        }
+        Ok(())
     }
 
     /// Marking mass of one drop on blank floor, darkness × m²: the unit the sensor field
@@ -149,12 +186,15 @@ pub struct Dropper {
     /// Whether drops fall (the no-trail baseline closes the dropper).
     open: bool,
     dropped: u64,
+    /// Where across the spread each drop falls.
+    rng: Rng,
 }
 
 impl Dropper {
-    /// A dropper as `params` say (validated by the caller). Its first drop falls one
-    /// interval after the start.
-    pub fn new(params: &DropParams) -> Self {
+    /// A dropper as `params` say (validated by the caller); `rng` places the drops across
+    /// the spread (the robot's `Purpose::Ink` stream). Its first drop falls one interval
+    /// after the start.
+    pub fn new(params: &DropParams, rng: Rng) -> Self {
         Dropper {
             params: params.clone(),
             interval_s: 1.0 / params.frequency_hz,
@@ -162,6 +202,7 @@ impl Dropper {
             amount_q16: (params.amount.clamp(0.0, 1.0) * 65_536.0).round() as u32,
             open: true,
             dropped: 0,
+            rng,
         }
     }
 
@@ -187,7 +228,13 @@ impl Dropper {
     }
 
     pub(crate) fn drop_framed(&mut self, raster: &mut TrailRaster, frame: Frame) {
-        let centre = frame.to_world(self.params.position_m);
+        let [x, y] = self.params.position_m;
+        let across = if self.params.spread_m > 0.0 {
+            (rng::unit(&mut self.rng) as f32 - 0.5) * self.params.spread_m
+        } else {
+            0.0
+        };
+        let centre = frame.to_world([x, y + across]);
         drop_disc(
             raster,
             centre,
@@ -246,6 +293,14 @@ mod tests {
         TrailRaster::new(Bounds::new([0.0, 0.0], [2.0, 2.0]), 0.005).unwrap()
     }
 
+    /// The default dropper with every drop on its line's centre.
+    fn centred(p: DropParams) -> Dropper {
+        Dropper::new(
+            &DropParams { spread_m: 0.0, ..p },
+            rng::stream(1, rng::Purpose::Ink),
+        )
+    }
+
     #[test]
     fn defaults_are_valid_and_in_the_journal_table() {
         let p = DropParams::default();
@@ -260,9 +315,9 @@ mod tests {
     #[test]
     fn a_drop_marks_a_disc_of_its_diameter() {
         let mut r = raster();
-        let mut d = Dropper::new(&DropParams::default());
+        let mut d = centred(DropParams::default());
         d.drop_at(&mut r, RobotPose::new(1.0, 1.0, 0.0));
-        let c = [1.0 - 0.18, 1.0];
+        let c = [1.0, 1.0];
         // The centre is marked by the amount, points beyond the radius are not.
         assert!((r.intensity(c[0], c[1]) - 0.5).abs() < 1e-3);
         assert!(r.intensity(c[0] + 0.0125, c[1]) > 0.0);
@@ -280,9 +335,9 @@ mod tests {
     #[test]
     fn drops_on_marked_floor_add_less_and_saturate_at_the_cap() {
         let mut r = raster();
-        let mut d = Dropper::new(&DropParams::default());
+        let mut d = centred(DropParams::default());
         let pose = RobotPose::new(1.0, 1.0, 0.0);
-        let at = |r: &TrailRaster| r.intensity(0.82, 1.0);
+        let at = |r: &TrailRaster| r.intensity(1.0, 1.0);
         let mut levels = vec![0.0];
         for _ in 0..40 {
             d.drop_at(&mut r, pose);
@@ -303,7 +358,7 @@ mod tests {
         r.fill(1.0);
         let before = r.downsampled(1).data;
         let ink = r.total_ink();
-        let mut d = Dropper::new(&DropParams {
+        let mut d = centred(DropParams {
             amount: 1.0,
             ..DropParams::default()
         });
@@ -322,7 +377,7 @@ mod tests {
     #[test]
     fn drops_fall_at_the_frequency() {
         for f in JOURNAL_FREQUENCIES_HZ {
-            let mut d = Dropper::new(&DropParams {
+            let mut d = centred(DropParams {
                 frequency_hz: f,
                 ..DropParams::default()
             });
@@ -330,11 +385,45 @@ mod tests {
             let n = (0..60 * 600).filter(|_| d.tick(dt)).count() as f64;
             assert!((n - 60.0 * f).abs() <= 1.0, "{f}: {n}");
         }
-        let mut d = Dropper::new(&DropParams::default());
+        let mut d = centred(DropParams::default());
         d.close();
         assert!(!(0..600).any(|_| d.tick(0.01)));
         d.open();
         assert!((0..600).any(|_| d.tick(0.01)));
+    }
+
+    #[test]
+    fn drops_spread_uniformly_across_the_line() {
+        let mut r = raster();
+        let mut d = Dropper::new(&DropParams::default(), rng::stream(2, rng::Purpose::Ink));
+        let pose = RobotPose::new(1.0, 1.0, 0.0);
+        // 2000 drops of 1 % each on a line 15 cm wide across x = 1: the density along
+        // it is flat within the line (away from its ends) and nil beyond its ends plus
+        // the drop radius.
+        d = Dropper {
+            amount_q16: 655,
+            ..d
+        };
+        for _ in 0..2000 {
+            d.drop_at(&mut r, pose);
+        }
+        let at = |y: f32| r.intensity(1.0, y);
+        let inner: Vec<f32> = (0..9).map(|k| at(0.94 + 0.015 * k as f32)).collect();
+        let mean = inner.iter().sum::<f32>() / 9.0;
+        assert!(
+            inner.iter().all(|&v| (v - mean).abs() < 0.25 * mean),
+            "{inner:?}"
+        );
+        assert_eq!(at(1.0 + 0.075 + 0.016), 0.0);
+        assert_eq!(at(1.0 - 0.075 - 0.016), 0.0);
+        // Same stream, same drops.
+        let mut again = raster();
+        let mut d2 = Dropper::new(&DropParams::default(), rng::stream(2, rng::Purpose::Ink));
+        d2.amount_q16 = 655;
+        for _ in 0..2000 {
+            d2.drop_at(&mut again, pose);
+        }
+        assert_eq!(again.downsampled(1).data, r.downsampled(1).data);
     }
 
     #[test]
@@ -364,5 +453,13 @@ mod tests {
         .validate_for_body(0.41, 0.30)
         .unwrap_err();
         assert_eq!(e.field(), Some("drops.position_m[0]"));
+        let e = DropParams {
+            spread_m: 0.4,
+            ..DropParams::default()
+        }
+        .validate_for_body(0.41, 0.30)
+        .unwrap_err();
+        assert_eq!(e.field(), Some("drops.spread_m"));
+        assert!(e.to_string().contains("outside the robot body"), "{e}");
     }
 }

@@ -83,9 +83,10 @@ impl TrailRig {
             }
         }
         TrailRig {
-            pen: Pen::new(&params.pen, ink_rng),
+            pen: Pen::new(&params.pen, ink_rng.clone()),
             proximeters: ProximeterBank::new(&params.proximeters),
-            dropper: drops.then(|| Dropper::new(&params.drops)),
+            // The pen never draws with drops, so its stream places the drops.
+            dropper: drops.then(|| Dropper::new(&params.drops, ink_rng.clone())),
             field: drops.then(|| {
                 SensorField::new(
                     &params.sensor_field,
@@ -504,7 +505,7 @@ mod tests {
     }
 
     #[test]
-    fn drops_fall_at_the_frequency_behind_the_field_and_the_pen_stays_up() {
+    fn drops_fall_at_the_frequency_under_the_centre_and_the_pen_stays_up() {
         let p = drops(false);
         let (raster, mut rig) = drive_drops(&p, 0.0);
         // 4 s at 5 drops per second, 5 cm apart: separate discs of one drop's mass each.
@@ -517,22 +518,29 @@ mod tests {
             raster.total_ink()
         );
         assert_eq!(rig.pen.distance_drawn(), 0.0);
-        // Driving straight, the robot never senses the drops it has laid; no proximeters.
-        assert_eq!(rig.read_field(&raster), Some([0.0; 4]));
+        // Driving straight, the drops it has laid are behind the front partition (but for
+        // the edge of the last one, laid under the centre just now); no proximeters.
+        let m = rig.read_field(&raster).unwrap();
+        assert!(m[0] < 0.1 && m[1] > 1.0, "{m:?}");
         assert_eq!(rig.read(&raster), (0, 0));
-        // The drops lie on the line the drop position swept.
-        assert!(
-            raster.intensity(1.5 - 0.18, 2.0) > 0.0 || raster.intensity(1.525 - 0.18, 2.0) > 0.0
-        );
-        assert_eq!(raster.intensity(1.5, 2.05), 0.0);
-        // Backing up 15 cm over them, the field sees the last three in its rear.
+        // The drops lie on the strip the drop line swept, 7.5 cm and a radius either side.
+        let strip = (0..raster.rows()).flat_map(|r| (0..raster.cols()).map(move |c| (r, c)));
+        for (r, c) in strip {
+            if raster.cell(r, c) > 0.0 {
+                let [x, y] = raster.cell_centre(r, c);
+                assert!(
+                    (y - 2.0).abs() < 0.0905 && (0.98..2.02).contains(&x),
+                    "({x}, {y})"
+                );
+            }
+        }
+        // Backing up 15 cm over them, the field sees some ahead too.
         let mut back = rig.clone();
         let mut r2 = raster.clone();
         back.lift();
         back.step(&mut r2, RobotPose::new(1.85, 2.0, 0.0), DT);
-        let m = back.read_field(&r2).unwrap();
-        assert!(m[0] == 0.0 && (m[1] - 3.0).abs() < 0.3, "{m:?}");
-        assert!(m[2] == 0.0 && m[3] == 0.0, "{m:?}");
+        let ahead = back.read_field(&r2).unwrap();
+        assert!(ahead[0] > 0.5 && ahead[1] > 0.5, "{ahead:?}");
     }
 
     #[test]
@@ -575,8 +583,8 @@ mod tests {
         let swept = |x: f32, y: f32| {
             (1.17..=2.20).contains(&x) && (0.09..=0.145).contains(&(y - 2.0).abs())
         };
-        // The drops fall within their radius of y = 2, from x = 1.0 - 0.18 on.
-        let dropped = |y: f32| (y - 2.0).abs() <= 0.0155;
+        // The drops fall within 7.5 cm and their radius of y = 2, from x = 1.0 - 0.18 on.
+        let dropped = |y: f32| (y - 2.0).abs() <= 0.0905;
         let (mut cleared, mut kept, mut marked) = (0, 0, 0);
         for row in 0..raster.rows() {
             for col in 0..raster.cols() {
