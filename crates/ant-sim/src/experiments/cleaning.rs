@@ -78,6 +78,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         ),
     );
     r.parameters = parameters(ctx, coverages, plain_coverages);
+    r.parameters.push(ctx.trail_parameter());
     r.rows = rows(&part, &plain, &m, coverages, plain_coverages);
     r.checks = checks(&m);
     r.series = vec![part.cover_time_series(), plain.cover_time_series()];

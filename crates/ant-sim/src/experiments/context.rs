@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::monte_carlo::Plan;
 use crate::world::{Setting, World, WorldError};
 
-use super::report::Settings;
+use super::report::{Parameter, Settings};
 
 /// Told how an experiment advances, from worker threads: a progress bar, a log, a
 /// server's status channel. Every method has an empty default, and `()` ignores all.
@@ -20,6 +20,12 @@ pub trait Observer: Sync {
 }
 
 impl Observer for () {}
+
+/// The setting (`key`, `value`) with which the experiments of sections VII–VIII run the
+/// simulated Pebbles the paper ran in TeamBots: trails of drops sensed by a 2-D field
+/// (section VIII: "drops of a fluorescence or phosphorescence substance"). The pen stays
+/// the default of every world file and of sections IV–VI.
+pub const SIMULATED_PEBBLES: [&str; 2] = ["trail.kind", "drops"];
 
 /// What an experiment is run with.
 #[derive(Clone, Copy)]
@@ -85,8 +91,87 @@ impl<'a> Context<'a> {
         World::bundled_with(name, self.settings)
     }
 
+    /// The bundled world `name` as the simulated Pebbles of sections VII–VIII sees it:
+    /// with the drop trail model ([`SIMULATED_PEBBLES`]) unless the settings say otherwise
+    /// (`--set trail.kind=pen` runs the physical Pebbles' pen and proximeters instead),
+    /// then [`Self::settings`].
+    pub fn simulated_pebbles_world(&self, name: &str) -> Result<World, WorldError> {
+        let mut settings = Vec::with_capacity(self.settings.len() + 1);
+        settings.push(Setting {
+            key: SIMULATED_PEBBLES[0].to_owned(),
+            value: toml::Value::String(SIMULATED_PEBBLES[1].to_owned()),
+        });
+        settings.extend_from_slice(self.settings);
+        World::bundled_with(name, &settings)
+    }
+
+    /// The trail model of [`Self::simulated_pebbles_world`]: `"drops"`, or what the
+    /// settings chose, for reports.
+    pub fn simulated_pebbles_trail(&self) -> String {
+        self.settings
+            .iter()
+            .rev()
+            .find(|s| s.key == SIMULATED_PEBBLES[0])
+            .map_or_else(
+                || SIMULATED_PEBBLES[1].to_owned(),
+                |s| {
+                    s.value
+                        .as_str()
+                        .map_or_else(|| s.value.to_string(), str::to_owned)
+                },
+            )
+    }
+
+    /// The report parameter naming the trail model of [`Self::simulated_pebbles_world`].
+    pub fn trail_parameter(&self) -> Parameter {
+        Parameter::new(
+            "trail model",
+            self.simulated_pebbles_trail(),
+            "paper VII-VIII ran a simulated Pebbles whose trails are drops sensed by a 2-D \
+             field; --set trail.kind=pen runs the physical Pebbles' pen instead",
+        )
+    }
+
     /// Whether the run was interrupted.
     pub fn stopped(&self) -> bool {
         self.stop.load(Ordering::Relaxed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trail::TrailKind;
+
+    #[test]
+    fn sections_vii_viii_run_drops_unless_set_and_the_rest_keep_the_pen() {
+        let stop = AtomicBool::new(false);
+        let ctx = Context::new(1, &stop);
+        let kind = |w: World| w.spec().trail.kind;
+        assert_eq!(
+            kind(ctx.simulated_pebbles_world("arena-2x2.5").unwrap()),
+            TrailKind::Drops
+        );
+        assert_eq!(kind(ctx.world("arena-2x2.5").unwrap()), TrailKind::Pen);
+        assert_eq!(ctx.simulated_pebbles_trail(), "drops");
+        let pen: [Setting; 1] = ["trail.kind=pen".parse().unwrap()];
+        let ctx = Context {
+            settings: &pen,
+            ..Context::new(1, &stop)
+        };
+        assert_eq!(
+            kind(ctx.simulated_pebbles_world("terrain-10x10").unwrap()),
+            TrailKind::Pen
+        );
+        assert_eq!(ctx.simulated_pebbles_trail(), "pen");
+        assert_eq!(ctx.trail_parameter().value, "pen");
+        // A bad kind is refused with the setting named.
+        let ink: [Setting; 1] = ["trail.kind=ink".parse().unwrap()];
+        let ctx = Context {
+            settings: &ink,
+            ..Context::new(1, &stop)
+        };
+        let e = ctx.simulated_pebbles_world("arena-2x2.5").unwrap_err();
+        assert!(e.to_string().contains("trail.kind"), "{e}");
     }
 }

@@ -48,7 +48,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("factory")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let duration = if ctx.quick { QUICK_DURATION } else { DURATION };
-    let world = ctx.world(WORLD)?;
+    let world = ctx.simulated_pebbles_world(WORLD)?;
     let robots = world.robot_count();
     let setup = PhysicsSetup {
         world,
@@ -67,6 +67,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         figure(spec.name, robots, hours, part.trials.len()),
     );
     r.parameters = parameters(robots, hours);
+    r.parameters.push(ctx.trail_parameter());
     r.rows = rows(&part, &m, hours, ctx.quick);
     r.checks = checks(&m, part.trials.len(), part.trials_with_stuck(), ctx.quick);
     r.series = vec![minutes(&part)];

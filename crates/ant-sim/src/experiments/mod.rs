@@ -28,6 +28,12 @@
 //! # Ok::<(), ant_sim::experiments::ExperimentError>(())
 //! ```
 //!
+//! The experiments of sections VII–VIII (`saturation`, `cleaning`, `factory` and the
+//! floor part of `team`) run the simulated Pebbles the paper ran in TeamBots, with trails
+//! of drops and a 2-D sensor field ([`Context::simulated_pebbles_world`]); `--set
+//! trail.kind=pen` runs them with the physical Pebbles' pen, which stays the model of
+//! sections IV–VI. Their reports name the model as the parameter "trail model".
+//!
 //! Shared parts: [`physics_part`] (seeded physics trials of one world), [`grid_part`]
 //! (seeded grid trials of one rule), [`arena`] and [`terrain`] (the worlds several
 //! experiments use), [`bootstrap`] (intervals), [`peak`] (where a cover-time curve peaks).
@@ -53,7 +59,7 @@ pub mod team;
 pub mod team_floor;
 pub mod terrain;
 
-pub use context::{Context, Observer};
+pub use context::{Context, Observer, SIMULATED_PEBBLES};
 pub use error::{ExperimentError, InvalidRun};
 pub use report::Report;
 

@@ -87,6 +87,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         figure(spec.name, ctx, &m, part.trials.len(), budget.max_time),
     );
     r.parameters = parameters(ctx, &budget);
+    r.parameters.push(ctx.trail_parameter());
     r.rows = growth_rows(&m, ctx.quick);
     r.rows.extend(stall_rows(&part, &m, budget.stall_time));
     r.rows

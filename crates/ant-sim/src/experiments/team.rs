@@ -62,6 +62,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     );
     let [shared, private] = &runs;
     r.parameters = parameters(coverages);
+    r.parameters.push(ctx.trail_parameter());
     r.parameters.extend(floor.parameters);
     r.rows = rows(shared, private, &m, coverages);
     r.rows.extend(floor.rows);

@@ -209,10 +209,12 @@ impl Pair {
 /// (with cleaning, the paper's factory) and with cleaning switched off.
 pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentError> {
     let (name, world) = if ctx.quick {
-        let w = ctx.world(QUICK_WORLD)?.with_robot_count(QUICK_ROBOTS)?;
+        let w = ctx
+            .simulated_pebbles_world(QUICK_WORLD)?
+            .with_robot_count(QUICK_ROBOTS)?;
         (QUICK_WORLD, w)
     } else {
-        (WORLD, ctx.world(WORLD)?)
+        (WORLD, ctx.simulated_pebbles_world(WORLD)?)
     };
     let robots = world.robot_count();
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);

@@ -46,7 +46,7 @@ pub fn setup(
     max_time: f64,
 ) -> Result<PhysicsSetup, ExperimentError> {
     let name = world_name(ctx);
-    let mut spec = ctx.world(name)?.spec().clone();
+    let mut spec = ctx.simulated_pebbles_world(name)?.spec().clone();
     spec.trail.cleaning.enabled = cleaning;
     let origin = if cleaning {
         format!("{name} with cleaning")
