@@ -12,9 +12,10 @@
 //! the partition its centre lies in (a centre on a diagonal goes to the front or rear).
 //!
 //! **Cost.** The field is scanned as row spans of the raster (the scan of [`super::scan`]);
-//! along a row the two diagonals are crossed at most once each, found by a binary search
-//! on the same arithmetic a per-cell test would use, so each span splits into at most
-//! three slices summed in tight loops, and spans over blank blocks are not read at all.
+//! along a row the two diagonals are crossed at most once each, found in closed form and
+//! settled by the same arithmetic a per-cell test would use, so each span splits into at
+//! most three slices summed in tight loops, and spans over blank blocks are not read at
+//! all.
 
 use super::error::{TrailError, check_inside_body, check_range, wide};
 use super::pose::{Frame, RobotPose};
@@ -157,7 +158,9 @@ impl SensorField {
                 if lo < hi {
                     let part = row.class(lo);
                     let slice = &cells[lo - c0..hi - c0];
-                    sums[part.index()] += slice.iter().map(|&v| u64::from(v)).sum::<u64>();
+                    // A row of a field under 10 m holds under 2^16 cells: u32 cannot overflow.
+                    let sum: u32 = slice.iter().map(|&v| u32::from(v)).sum();
+                    sums[part.index()] += u64::from(sum);
                 }
             }
         });
@@ -232,20 +235,28 @@ impl RowClasses {
 
     /// The first column in `c0..=c1` where diagonal `which`'s sign differs from its sign
     /// at `c0`, or `c1 + 1`. The sign is monotone along the row (a linear function
-    /// evaluated with monotone rounding), so a binary search finds it.
+    /// evaluated with monotone rounding), so the crossing worked out in closed form is
+    /// off by rounding only, and a step or two of the exact test settles it.
     #[inline]
     fn first_change(&self, which: usize, c0: usize, c1: usize) -> usize {
         let start = self.negative(which, c0);
-        let (mut lo, mut hi) = (c0 + 1, c1 + 1);
-        while lo < hi {
-            let mid = lo + (hi - lo) / 2;
-            if self.negative(which, mid) == start {
-                lo = mid + 1;
-            } else {
-                hi = mid;
-            }
+        let (base, slope) = (self.base[which], self.slope[which]);
+        let (lo, hi) = (c0 + 1, c1 + 1);
+        let guess = if slope == 0.0 {
+            hi
+        } else {
+            let x = -base / slope;
+            // Saturating casts: NaN and negatives give 0, huge values clip.
+            (x.max(0.0) as usize).clamp(lo, hi)
+        };
+        let mut k = guess;
+        while k > lo && self.negative(which, k - 1) != start {
+            k -= 1;
         }
-        lo
+        while k < hi && self.negative(which, k) == start {
+            k += 1;
+        }
+        k
     }
 }
 
