@@ -422,6 +422,11 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
         .map(|p| (f(&p[0]), f(&p[1])))
         .collect();
     assert!(curve.len() >= 2, "{fit}");
+    // The quick saturation run is the drop model's on the 2 x 2.5 m arena: 5 m² / 225
+    // cells over a 3 cm drop's 7.07 cm² is about 31 drops per cell.
+    assert_eq!(fit["trail_model"], "drops", "{fit}");
+    let k_physical = f(&fit["k_physical"]);
+    assert!((k_physical - 31.4).abs() < 0.5, "{fit}");
     assert!(
         curve
             .windows(2)

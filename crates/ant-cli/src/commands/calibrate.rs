@@ -8,6 +8,10 @@
 //! trials each) until it passes the physics peak's upper CI end; the fitted k and its
 //! interval are g⁻¹ of the physics peak index and of its CI ends, by linear interpolation.
 //!
+//! Beside the fit it reports the physical estimate of k for a run of the drop model (the
+//! default of `saturation`): the terrain's area per grid cell over one drop's area
+//! ([`saturation::drops_per_cell`]), and the trail model the run used.
+//!
 //! A fit needs a physics run that peaks. When its trials did not (the largest cover time
 //! was the last completed one, or the unfinished coverage had already run longer, as when
 //! a coverage stalls), the peak index is only known to lie beyond the coverages the run
@@ -22,7 +26,7 @@ use ant_core::grid_sim::GridConfig;
 use ant_core::rules::Rule;
 use ant_sim::experiments::grid_part::GridPart;
 use ant_sim::experiments::report::{Estimate, Findings, Report, fmt_num};
-use ant_sim::experiments::saturation::SaturationFindings;
+use ant_sim::experiments::saturation::{self, SaturationFindings};
 use ant_sim::experiments::{Context, node_counting, peak};
 use anyhow::Context as _;
 use serde::Serialize;
@@ -60,6 +64,11 @@ struct Fit {
     k_lower_bound: Option<f64>,
     /// Why no k was fitted, if none was.
     reason: Option<String>,
+    /// The saturation run's trail model (its report's "trail model" parameter).
+    trail_model: Option<String>,
+    /// With drops: terrain area per grid cell over one drop's area, the physical estimate
+    /// of k (a cell holds about this many drops side by side).
+    k_physical: Option<f64>,
     /// Trials per k.
     trials: u64,
     /// Master seed.
@@ -157,7 +166,14 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     } else {
         Some(no_peak_reason(&report, findings, &target))
     };
+    let trail_model = report
+        .parameters
+        .iter()
+        .find(|p| p.name == "trail model")
+        .map(|p| p.value.clone());
     let fit = Fit {
+        trail_model,
+        k_physical: saturation::drops_per_cell(&report),
         k: inv(target.value).filter(|_| peaked),
         k_ci95: [inv(target.ci95[0]), inv(target.ci95[1])].map(|k| k.filter(|_| peaked)),
         k_lower_bound: (!peaked).then(|| inv(target.value)).flatten(),
@@ -189,6 +205,15 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     writeln!(out, "{:>6} {:>12}", "k", "peak index")?;
     for (k, p) in &fit.curve {
         writeln!(out, "{k:>6} {p:>12.0}")?;
+    }
+    if let Some(model) = &fit.trail_model {
+        writeln!(out, "trail model of the saturation run: {model}")?;
+    }
+    if let Some(k) = fit.k_physical {
+        writeln!(
+            out,
+            "physical estimate: terrain area per grid cell / drop area = {k:.0} (paper: 170)"
+        )?;
     }
     match (&fit.reason, fit.k) {
         (None, Some(k)) => writeln!(

@@ -798,3 +798,35 @@ impl Growth {
         g
     }
 }
+
+/// The physical estimate of modified node counting's `k` for the drop model a saturation
+/// `report` ran: the terrain's area per cell of the paper's 15 × 15 grid over the area of
+/// one drop, i.e. about how many drops side by side fill a cell. `None` when the report
+/// ran the pen, or when its world no longer loads with its recorded settings.
+pub fn drops_per_cell(report: &Report) -> Option<f64> {
+    let settings: Vec<crate::world::Setting> = report
+        .settings
+        .set
+        .iter()
+        .map(|s| s.parse())
+        .collect::<Result<_, _>>()
+        .ok()?;
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let ctx = Context {
+        quick: report.settings.quick,
+        settings: &settings,
+        ..Context::new(report.settings.seed, &stop)
+    };
+    let world = ctx
+        .simulated_pebbles_world(terrain::world_name(&ctx))
+        .ok()?;
+    let trail = &world.spec().trail;
+    if trail.kind != crate::trail::TrailKind::Drops {
+        return None;
+    }
+    let b = world.terrain().bounds();
+    let side = super::node_counting::SIDE as f64;
+    let cell = b.width() * b.height() / (side * side);
+    let r = f64::from(trail.drops.diameter_m) / 2.0;
+    Some(cell / (std::f64::consts::PI * r * r))
+}
