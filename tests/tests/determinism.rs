@@ -43,3 +43,47 @@ fn grid_monte_carlo_is_identical_for_1_2_and_4_threads() {
         assert!(one.windows(2).any(|w| w[0] != w[1]), "{rule:?}");
     }
 }
+
+/// The drop model's runs (three robots sharing drops on the arena, with ties broken from
+/// each robot's own stream) are bit-identical for 1, 2 and 4 threads and on repetition,
+/// and differ between trials.
+#[test]
+fn drop_model_trials_are_identical_for_1_2_and_4_threads() {
+    use ant_sim::scenario::Scenario;
+    use ant_sim::sim::{Simulation, Until};
+    use ant_sim::trail::TrailKind;
+    use ant_sim::world::World;
+
+    let mut spec = World::bundled("arena-2x2.5")
+        .expect("a bundled world")
+        .with_robot_count(3)
+        .expect("room for three")
+        .spec()
+        .clone();
+    spec.trail.kind = TrailKind::Drops;
+    spec.run.dt = 0.05;
+    let world = World::from_spec(spec, "drops").expect("a valid world");
+    let trials = |threads: usize| {
+        let plan = Plan {
+            trials: 6,
+            seed: 11,
+            threads,
+        };
+        run_all(&plan, &|| {}, |t| {
+            let scenario = Scenario::new(world.clone(), 11, t.index);
+            let mut sim = Simulation::new(&scenario).expect("a valid scenario");
+            sim.run(&Until::time(150.0), &mut ());
+            let poses: Vec<[u64; 3]> = sim
+                .poses()
+                .map(|(_, p)| [p.x.to_bits(), p.y.to_bits(), p.heading.to_bits()])
+                .collect();
+            (poses, sim.trail().total_ink().to_bits())
+        })
+        .expect("the pool starts")
+    };
+    let one = trials(1);
+    assert_eq!(one, trials(2));
+    assert_eq!(one, trials(4));
+    assert_eq!(one, trials(1));
+    assert!(one.windows(2).all(|w| w[0] != w[1]));
+}
