@@ -62,7 +62,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         stall,
         trials,
     )?;
-    let m = Measured::of(&part, &plain, coverages, ctx.seed);
+    let m = Measured::of(&part, &plain, coverages, plain_coverages, ctx.seed);
     let mut r = Report::new(
         spec,
         format!(
@@ -103,10 +103,19 @@ struct Measured {
     share: Option<Estimate>,
     /// The same without cleaning.
     plain_share: Option<Estimate>,
+    /// Relative slope over coverages 1 to `plain_coverages` with cleaning minus the same
+    /// without, per-trial slopes of the two runs (independent samples).
+    slope_gap: Option<Estimate>,
 }
 
 impl Measured {
-    fn of(part: &PhysicsPart, plain: &PhysicsPart, coverages: usize, seed: u64) -> Self {
+    fn of(
+        part: &PhysicsPart,
+        plain: &PhysicsPart,
+        coverages: usize,
+        plain_coverages: usize,
+        seed: u64,
+    ) -> Self {
         // The first coverage starts on a clean terrain from the corner; the claim is about
         // the coverages after it, once trails are laid and cleaned.
         let later_means: Vec<f64> = part
@@ -138,6 +147,11 @@ impl Measured {
             ),
             share: terrain::trail_share(part),
             plain_share: terrain::trail_share(plain),
+            slope_gap: bootstrap::difference(
+                &trial_slopes(part, 0, plain_coverages),
+                &trial_slopes(plain, 0, plain_coverages),
+                "per coverage",
+            ),
         }
     }
 }
@@ -248,6 +262,15 @@ fn rows(
             paper_value: None,
             measured: slopes(plain, 0, plain_coverages).as_ref().map(percent),
         },
+        Row {
+            quantity: format!(
+                "change per coverage / mean, coverages 1-{plain_coverages}, with cleaning \
+                 minus without"
+            ),
+            paper: "below 0 (Fig. 10 flat, Fig. 9 rising)".into(),
+            paper_value: None,
+            measured: m.slope_gap.as_ref().map(percent),
+        },
         terrain::trail_share_row(part, "with cleaning", "stays low"),
         terrain::trail_share_row(
             plain,
@@ -275,6 +298,13 @@ fn checks(m: &Measured) -> Vec<Check> {
             ),
             m.later.as_ref(),
             |e| -FLAT_SLOPE < e.ci95[0] && e.ci95[1] < FLAT_SLOPE,
+            |e| format!("{} % per coverage", fmt_ci(&percent(e))),
+        ),
+        Check::on(
+            "cleaning's constant is below the growth without it: over the same coverages \
+             the slope with cleaning minus the slope without, 95 % CI below 0",
+            m.slope_gap.as_ref(),
+            |e| e.ci95[1] < 0.0,
             |e| format!("{} % per coverage", fmt_ci(&percent(e))),
         ),
         Check::on(
@@ -333,13 +363,16 @@ fn notes(
 /// Mean over trials of the relative slope of cover times `from..to` (0-based, end
 /// exclusive), for the trials with at least three of them.
 fn slopes(part: &PhysicsPart, from: usize, to: usize) -> Option<Estimate> {
-    let s: Vec<f64> = part
-        .trials
+    bootstrap::mean(&trial_slopes(part, from, to), "per coverage")
+}
+
+/// The relative slope of cover times `from..to` of each trial with at least three.
+fn trial_slopes(part: &PhysicsPart, from: usize, to: usize) -> Vec<f64> {
+    part.trials
         .iter()
         .filter(|t| t.cover_times.len() >= to.min(from + 3))
         .map(|t| relative_slope(&t.cover_times[from..to.min(t.cover_times.len())]))
-        .collect();
-    bootstrap::mean(&s, "per coverage")
+        .collect()
 }
 
 fn mean(y: &[f64]) -> f64 {
