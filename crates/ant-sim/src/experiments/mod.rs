@@ -28,6 +28,12 @@
 //! # Ok::<(), ant_sim::experiments::ExperimentError>(())
 //! ```
 //!
+//! The experiments of sections VII–VIII (`saturation`, `cleaning`, `factory` and the
+//! floor part of `team`) run the simulated Pebbles the paper ran in TeamBots, with trails
+//! of drops and a 2-D sensor field ([`Context::simulated_pebbles_world`]); `--set
+//! trail.kind=pen` runs them with the physical Pebbles' pen, which stays the model of
+//! sections IV–VI. Their reports name the model as the parameter "trail model".
+//!
 //! Shared parts: [`physics_part`] (seeded physics trials of one world), [`grid_part`]
 //! (seeded grid trials of one rule), [`arena`] and [`terrain`] (the worlds several
 //! experiments use), [`bootstrap`] (intervals), [`peak`] (where a cover-time curve peaks).
@@ -53,7 +59,7 @@ pub mod team;
 pub mod team_floor;
 pub mod terrain;
 
-pub use context::{Context, Observer, TrialLog, TrialLogs};
+pub use context::{Context, Observer, SIMULATED_PEBBLES, TrialLog, TrialLogs};
 pub use error::{ExperimentError, InvalidRun};
 pub use report::Report;
 
@@ -130,7 +136,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "cleaning",
         source: "paper VIII, Fig. 10",
         claim: "with robot-mounted cleaning areas the cover time on 10 x 10 m stays small and constant over many coverages",
-        checks: "relative slope of cover time over coverages 2- within 5 % per coverage; less of the terrain reads as trail than without cleaning",
+        checks: "relative slope of cover time over coverages 2- within 5 % per coverage; the slope with cleaning below the slope without over the same coverages (CI of the difference below 0); less of the terrain reads as trail than without cleaning",
         run: cleaning::run,
     },
     Spec {
