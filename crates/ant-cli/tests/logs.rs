@@ -384,3 +384,45 @@ fn an_experiments_trial_logs_do_not_depend_on_threads_and_replay() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
     assert_eq!(std::fs::read(&one[0]).ok(), std::fs::read(&two[0]).ok());
 }
+
+/// SIGINT while `antcov grid --log` writes its log finishes the file where the run got
+/// to (it replays) and exits 130 without running the trials.
+#[test]
+fn a_signal_finishes_a_grid_log_and_stops_the_command() {
+    let d = dir("grid-signal");
+    let path = d.join("grid.mcap");
+    // 10 000 coverages of the 15 x 15 grid: minutes of logging, far more than the test waits.
+    let child = Command::new(env!("CARGO_BIN_EXE_antcov"))
+        .args([
+            "grid",
+            "--coverages",
+            "10000",
+            "--trials",
+            "2",
+            "--log",
+            s(&path),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("antcov starts");
+    let start = Instant::now();
+    while partial(&d).is_none() {
+        assert!(start.elapsed() < Duration::from_secs(60), "no log started");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    signal(&child, "-INT");
+    let out = child.wait_with_output().expect("antcov ends");
+    assert_eq!(out.status.code(), Some(130));
+    assert!(out.stdout.is_empty(), "no trials are reported");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no trials were run"), "{err}");
+    let info: serde_json::Value =
+        serde_json::from_str(&ok(&antcov(&["info", s(&path), "--json"]))).expect("JSON");
+    assert_eq!(info["ended"], "interrupted");
+    assert!(info["rounds"].as_u64().expect("rounds") > 0);
+    let verified = ok(&antcov(&["replay", s(&path), "--verify"]));
+    assert!(verified.contains("replay identical"), "{verified}");
+    assert!(partial(&d).is_none(), "a temporary file is left");
+}

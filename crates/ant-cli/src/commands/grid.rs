@@ -4,7 +4,7 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use ant_core::grid::{Connectivity, Grid};
@@ -169,11 +169,23 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
     };
     let bar = progress::bar(plan.trials, "grid");
     let started = Instant::now();
-    let outcomes = monte_carlo::run_chunks(&plan, |trials| {
+    let outcomes = monte_carlo::run_chunks(&plan, |trials| -> anyhow::Result<_> {
+        // With --log a signal handler is installed, so a signal is seen here, between
+        // chunks of trials, instead of ending the process.
+        if STOP.load(Ordering::Relaxed) {
+            return Err(crate::error::Interrupted(
+                "stopped before the trials finished: none is reported".into(),
+            )
+            .into());
+        }
         let seeds = trials.iter().map(|t| t.seed);
-        grid_batch::run_trials(&config, seeds, args.coverages, args.max_steps, &|| {
-            bar.inc(1)
-        })
+        Ok(grid_batch::run_trials(
+            &config,
+            seeds,
+            args.coverages,
+            args.max_steps,
+            &|| bar.inc(1),
+        )?)
     })?;
     let wall_seconds = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
@@ -292,7 +304,10 @@ impl GridTrialLog {
     /// Plays trial 0 into the file and renames it into place; a signal while it plays
     /// finishes the file where the run got to and stops the command.
     fn write(self) -> anyhow::Result<Logged> {
-        crate::signals::install(&STOP, "the log is finished where the run got to");
+        crate::signals::install(
+            &STOP,
+            "a log being written is finished where its run got to; no trials are reported",
+        );
         let started = Instant::now();
         let (writer, logged) = log_run(&self.run, &self.options, self.writer, &STOP, u64::MAX)?;
         let path = self.file.commit(writer)?;
