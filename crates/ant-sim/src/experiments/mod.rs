@@ -122,7 +122,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "saturation",
         source: "paper VII, Fig. 9",
         claim: "simulated Pebbles on 10 x 10 m: cover time grows to about 40x the first, peaks, settles at the random-walk level",
-        checks: "largest and last cover time over the first vs 40x; a peak before the end; stalled coverages and where their patches lie; the random-walk reference on a terrain saturated from the start",
+        checks: "largest and last cover time over the first vs 40x; the saturated level within 2x of 40x; a peak before the end; stalled coverages and where their patches lie; the random-walk reference on a terrain saturated from the start",
         run: saturation::run,
     },
     Spec {

@@ -21,6 +21,13 @@ use super::report::{
 };
 use super::{Context, ExperimentError, spec, terrain};
 
+/// How far the saturated level may lie from the paper's [`PAPER_GROWTH`] and still match:
+/// a factor of 2 either way, fixed when the check was written and not to be widened after a
+/// run. The paper reads its "40 times" off one curve of one simulated robot, so only the order of magnitude is a
+/// claim; the check passes when the CI of the measured ratio overlaps
+/// `[PAPER_GROWTH / 2, PAPER_GROWTH · 2]`.
+pub const GROWTH_TOLERANCE: f64 = 2.0;
+
 /// The paper's settled cover time over the first (VII: "40 times larger").
 pub const PAPER_GROWTH: f64 = 40.0;
 
@@ -486,6 +493,20 @@ fn checks(m: &Measured, reference: &PhysicsPart, ref_max_time: f64) -> Vec<Check
              terrain's, CI containing 1",
             m.late_over_rw.as_ref(),
             |e| e.ci95[0] <= 1.0 && e.ci95[1] >= 1.0,
+            |e| format!("{}x", fmt_ci(e)),
+        ),
+        Check::on(
+            &format!(
+                "the saturated level is the paper's: cover time on a terrain saturated from \
+                 the start over the first cover time, CI overlapping [{}, {}]x",
+                PAPER_GROWTH / GROWTH_TOLERANCE,
+                PAPER_GROWTH * GROWTH_TOLERANCE
+            ),
+            m.ref_over_first.as_ref(),
+            |e| {
+                e.ci95[1] >= PAPER_GROWTH / GROWTH_TOLERANCE
+                    && e.ci95[0] <= PAPER_GROWTH * GROWTH_TOLERANCE
+            },
             |e| format!("{}x", fmt_ci(e)),
         ),
         Check::on(
