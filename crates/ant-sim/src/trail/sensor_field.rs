@@ -9,9 +9,10 @@
 //! **Partitions.** The field is a rectangle in the robot frame; its two diagonals cut it
 //! into four triangles of equal area: the front one (ahead of the centre), the rear one,
 //! and the left and right ones. A cell belongs to the field when its centre does, and to
-//! the partition its centre lies in (a centre on a diagonal goes to the front or rear).
+//! the partition its centre lies in (a centre on a front half-diagonal goes to the front,
+//! on a rear one to that side).
 //!
-//! **Cost.** The field is scanned as row spans of the raster (the scan of [`super::scan`]);
+//! **Cost.** The field is scanned as row spans of the raster (the crate's convex-shape scan);
 //! along a row the two diagonals are crossed at most once each, found in closed form and
 //! settled by the same arithmetic a per-cell test would use, so each span splits into at
 //! most three slices summed in tight loops, and spans over blank blocks are not read at
