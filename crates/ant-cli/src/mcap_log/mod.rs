@@ -180,6 +180,36 @@ mod tests {
     }
 
     #[test]
+    fn the_drop_models_readings_carry_the_sensor_fields_markings() {
+        let s = scenario();
+        let mut spec = s.world().spec().clone();
+        spec.trail.kind = ant_sim::trail::TrailKind::Drops;
+        let drops = Scenario::new(World::from_spec(spec, "test").unwrap(), 4, 1);
+        let log = LogContents::read(&logged(&drops, &LogOptions::default())).unwrap();
+        let ticks: Vec<TickMsg> = log
+            .messages
+            .iter()
+            .filter(|m| m.topic == "/robots/readings")
+            .map(|m| serde_json::from_slice(&m.data).unwrap())
+            .collect();
+        let fields: Vec<[f64; 4]> = ticks
+            .iter()
+            .flat_map(|t| t.robots.iter().map(|r| r.field.expect("a field reading")))
+            .collect();
+        assert!(fields.iter().flatten().all(|&m| m >= 0.0));
+        // The robots lay drops and then sense them.
+        assert!(fields.iter().flatten().any(|&m| m > 0.0));
+        // The pen's readings have none.
+        let pen = LogContents::read(&logged(&s, &LogOptions::default())).unwrap();
+        let first = pen
+            .messages
+            .iter()
+            .find(|m| m.topic == "/robots/readings")
+            .unwrap();
+        assert!(!String::from_utf8_lossy(&first.data).contains("field"));
+    }
+
+    #[test]
     fn topics_can_be_left_out() {
         let s = scenario();
         let options = LogOptions {

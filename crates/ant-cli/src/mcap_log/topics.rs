@@ -6,7 +6,7 @@
 //! | `/tf` | `foxglove.FrameTransforms` | 2 Hz | `world` → `robot_N` for every robot |
 //! | `/trail` | `foxglove.Grid` | every 60 s | the trail raster's darkness (0-255), downsampled to at most 256 cells a side (the darkest fine cell of each block) |
 //! | `/coverage` | `foxglove.Grid` | every 60 s | per block of patches: `covered` (share visited in the coverage in progress, 0-255) and `visits` (most visits of a patch, capped at 255) |
-//! | `/robots/readings` | JSON (schema) | 5 Hz (every control tick) | one message per tick holding each robot's six IR ranges (null: nothing in range), proximeter counts, bump and motion command; plot one with a filter, e.g. `/robots/readings.robots[:]{robot==0}.speed` |
+//! | `/robots/readings` | JSON (schema) | 5 Hz (every control tick) | one message per tick holding each robot's six IR ranges (null: nothing in range), proximeter counts, bump, sensor-field markings (drop model only) and motion command; plot one with a filter, e.g. `/robots/readings.robots[:]{robot==0}.speed` |
 //! | `/coverage/fraction` | JSON (schema) | 1 Hz | covered fraction of the coverage in progress, coverages completed |
 //! | `/events` | `foxglove.Log` | as they happen | every event in words |
 //! | `/antcov/events` | JSON | as they happen | every event as data (commands with their steps: what replay reads) |
@@ -208,6 +208,10 @@ pub struct ReadingsMsg {
     pub right_trail: u8,
     /// Whether a bump was felt since the last tick.
     pub bump: bool,
+    /// With the drop model: the markings under the sensor field's front, rear, left and
+    /// right partitions (1 is one fresh drop); absent with the pen.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<[f64; 4]>,
     /// Commanded heading, radians (body frame, counter-clockwise).
     pub heading: f64,
     /// Commanded speed, m/s.
@@ -228,7 +232,7 @@ pub struct TickMsg {
 }
 
 /// The JSON Schema of [`TickMsg`].
-pub const READINGS_SCHEMA: &str = r#"{"type":"object","properties":{"time":{"type":"number"},"robots":{"type":"array","items":{"type":"object","properties":{"robot":{"type":"integer"},"ir":{"type":"array","items":{"type":["number","null"]},"minItems":6,"maxItems":6},"left_trail":{"type":"integer"},"right_trail":{"type":"integer"},"bump":{"type":"boolean"},"heading":{"type":"number"},"speed":{"type":"number"},"reverse":{"type":"boolean"}},"required":["robot","ir","left_trail","right_trail","bump","heading","speed","reverse"]}}},"required":["time","robots"]}"#;
+pub const READINGS_SCHEMA: &str = r#"{"type":"object","properties":{"time":{"type":"number"},"robots":{"type":"array","items":{"type":"object","properties":{"robot":{"type":"integer"},"ir":{"type":"array","items":{"type":["number","null"]},"minItems":6,"maxItems":6},"left_trail":{"type":"integer"},"right_trail":{"type":"integer"},"bump":{"type":"boolean"},"field":{"type":"array","items":{"type":"number"},"minItems":4,"maxItems":4},"heading":{"type":"number"},"speed":{"type":"number"},"reverse":{"type":"boolean"}},"required":["robot","ir","left_trail","right_trail","bump","heading","speed","reverse"]}}},"required":["time","robots"]}"#;
 
 /// The covered fraction as logged on `/coverage/fraction`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -508,6 +512,7 @@ pub fn readings(sim: &Simulation, id: RobotId) -> Option<ReadingsMsg> {
         left_trail: r.left_trail,
         right_trail: r.right_trail,
         bump: r.bump.is_some(),
+        field: r.field.map(|f| f.markings.map(tenth_mm)),
         heading: tenth_mm(c.heading),
         speed: tenth_mm(c.speed),
         reverse: c.reverse,
