@@ -95,11 +95,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         info.world, info.origin, info.robots, info.seed, info.trial, info.scenario_hash
     )?;
     writeln!(out, "  written by antcov {}", info.antcov)?;
-    let ended = match (info.ended, info.truncated) {
-        (Some(r), _) => format!("ended: {r}"),
-        (None, Some(t)) => format!("cut short, no end record ({t})"),
-        (None, None) => "no end record".to_owned(),
-    };
+    let ended = ending(info.ended, info.truncated);
     writeln!(
         out,
         "  simulated  {:.1} s ({} steps), {ended}",
@@ -207,11 +203,7 @@ fn grid_info(args: &InfoArgs, log: &GridLogContents) -> anyhow::Result<()> {
         info.seed, info.trial_seed
     )?;
     writeln!(out, "  written by antcov {}", info.antcov)?;
-    let ended = match (info.ended, info.truncated) {
-        (Some(r), _) => format!("ended: {r}"),
-        (None, Some(t)) => format!("cut short, no end record ({t})"),
-        (None, None) => "no end record".to_owned(),
-    };
+    let ended = ending(info.ended, info.truncated);
     writeln!(out, "  rounds     {}, {ended}", info.rounds)?;
     let shown: Vec<String> = info
         .cover_times
@@ -240,4 +232,13 @@ fn grid_info(args: &InfoArgs, log: &GridLogContents) -> anyhow::Result<()> {
         writeln!(out, "    {topic:<20} {n}")?;
     }
     Ok(())
+}
+
+/// How a log ended, in words: its end record's reason, or why it has none.
+fn ending(ended: Option<&str>, truncated: Option<&str>) -> String {
+    match (ended, truncated) {
+        (Some(r), _) => format!("ended: {r}"),
+        (None, Some(t)) => format!("cut short, no end record ({t})"),
+        (None, None) => "no end record".to_owned(),
+    }
 }

@@ -98,25 +98,18 @@ fn verify_grid(original: &GridLogContents, bytes: &[u8], rebuilt: &[u8]) -> anyh
             d.what
         );
     }
-    let (n, m) = (original.messages.len(), again.messages.len());
-    if n > m || (n < m && original.end.is_some()) {
-        anyhow::bail!("replay differs: the log has {n} messages, the replay {m}");
-    }
-    if original.end.is_some() && original.end != again.end {
-        anyhow::bail!(
-            "replay differs at its end: the log ended {:?}, the replay {:?}",
-            original.end,
-            again.end
-        );
-    }
-    if original.end.is_some() && bytes != rebuilt {
-        anyhow::bail!(
-            "replay gives the same messages but other file bytes (written by antcov {}, this is {})",
-            original.version,
-            env!("CARGO_PKG_VERSION")
-        );
-    }
-    Ok(())
+    same_ending(
+        Ending {
+            messages: original.messages.len(),
+            cut_short: original.truncated.is_some(),
+            end: original.end.as_ref(),
+            version: &original.version,
+            bytes,
+        },
+        again.messages.len(),
+        again.end.as_ref(),
+        rebuilt,
+    )
 }
 
 /// Where two message lists first differ.
@@ -191,18 +184,49 @@ fn verify(original: &LogContents, bytes: &[u8], rebuilt: &[u8]) -> anyhow::Resul
             d.what
         );
     }
-    let (n, m) = (original.messages.len(), again.messages.len());
-    if n > m || (n < m && original.truncated.is_none() && original.end.is_some()) {
+    same_ending(
+        Ending {
+            messages: original.messages.len(),
+            cut_short: original.truncated.is_some(),
+            end: original.end.as_ref(),
+            version: &original.version,
+            bytes,
+        },
+        again.messages.len(),
+        again.end.as_ref(),
+        rebuilt,
+    )
+}
+
+/// What the checks after the messages need of the original log.
+struct Ending<'a, E> {
+    messages: usize,
+    cut_short: bool,
+    end: Option<&'a E>,
+    version: &'a str,
+    bytes: &'a [u8],
+}
+
+/// The checks once the messages agree: as many messages (a log cut short may have fewer),
+/// the same end record and, for a finished log, the same bytes.
+fn same_ending<E: PartialEq + std::fmt::Debug>(
+    original: Ending<'_, E>,
+    messages: usize,
+    end: Option<&E>,
+    rebuilt: &[u8],
+) -> anyhow::Result<()> {
+    let (n, m) = (original.messages, messages);
+    if n > m || (n < m && !original.cut_short && original.end.is_some()) {
         anyhow::bail!("replay differs: the log has {n} messages, the replay {m}");
     }
-    if original.end != again.end && original.end.is_some() {
+    if original.end.is_some() && original.end != end {
         anyhow::bail!(
             "replay differs at its end: the log ended {:?}, the replay {:?}",
             original.end,
-            again.end
+            end
         );
     }
-    if original.end.is_some() && bytes != rebuilt {
+    if original.end.is_some() && original.bytes != rebuilt {
         anyhow::bail!(
             "replay gives the same messages but other file bytes (written by antcov {}, this is {})",
             original.version,

@@ -28,10 +28,11 @@ use foxglove::messages::{
     Color, CubePrimitive, Grid as GridMsg, Log, PackedElementField, Pose, Quaternion, SceneEntity,
     SceneUpdate, TextPrimitive, Vector2, Vector3,
 };
-use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
+use foxglove::{Channel, Context, PartialMetadata, RawChannel};
 use serde::{Deserialize, Serialize};
 
-use super::reader::{Records, Stored};
+use super::publisher::json_channel;
+use super::reader::{Records, Stored, counts};
 use super::topics::{self, FRACTION_SCHEMA, FractionMsg, nanos, stamp};
 use super::writer::write_options;
 use crate::error::Usage;
@@ -358,19 +359,6 @@ struct GridPublisher {
     buf: Vec<u8>,
 }
 
-fn json_channel(
-    ctx: &Arc<Context>,
-    topic: &str,
-    name: &str,
-    schema: &'static str,
-) -> anyhow::Result<Arc<RawChannel>> {
-    Ok(ctx
-        .channel_builder(topic)
-        .message_encoding("json")
-        .schema(Schema::new(name, "jsonschema", schema.as_bytes()))
-        .build_raw()?)
-}
-
 impl GridPublisher {
     fn new(ctx: &Arc<Context>, options: &GridLogOptions) -> anyhow::Result<Self> {
         let has = |t| options.has(t);
@@ -664,11 +652,7 @@ impl GridLogContents {
 
     /// Messages per topic.
     pub fn counts(&self) -> BTreeMap<&str, u64> {
-        let mut c = BTreeMap::new();
-        for m in &self.messages {
-            *c.entry(m.topic.as_str()).or_insert(0) += 1;
-        }
-        c
+        counts(&self.messages)
     }
 }
 

@@ -61,7 +61,8 @@ impl std::fmt::Debug for Publisher {
     }
 }
 
-fn json_channel(
+/// A JSON channel on `ctx` with its JSON Schema.
+pub(super) fn json_channel(
     ctx: &Arc<Context>,
     topic: &str,
     schema_name: &str,

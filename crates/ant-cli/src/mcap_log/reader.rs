@@ -169,11 +169,7 @@ impl LogContents {
 
     /// Messages per topic.
     pub fn counts(&self) -> BTreeMap<&str, u64> {
-        let mut c = BTreeMap::new();
-        for m in &self.messages {
-            *c.entry(m.topic.as_str()).or_insert(0) += 1;
-        }
-        c
+        counts(&self.messages)
     }
 }
 
@@ -187,4 +183,13 @@ fn parse_end(m: &BTreeMap<String, String>) -> anyhow::Result<End> {
         time: get("time")?.parse()?,
         reason: get("reason")?.clone(),
     })
+}
+
+/// Messages per topic.
+pub fn counts(messages: &[Stored]) -> BTreeMap<&str, u64> {
+    let mut c = BTreeMap::new();
+    for m in messages {
+        *c.entry(m.topic.as_str()).or_insert(0) += 1;
+    }
+    c
 }
