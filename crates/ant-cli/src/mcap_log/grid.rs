@@ -33,7 +33,7 @@ use serde::{Deserialize, Serialize};
 
 use super::publisher::json_channel;
 use super::reader::{Records, Stored, counts};
-use super::topics::{self, FRACTION_SCHEMA, FractionMsg, nanos, stamp};
+use super::topics::{self, EVENTS, FRACTION_SCHEMA, FractionMsg, nanos, stamp};
 use super::writer::write_options;
 use crate::error::Usage;
 
@@ -47,8 +47,6 @@ pub const META_GRID_END: &str = "antcov.grid.end";
 pub const CELLS: &str = "/grid/cells";
 /// The robots' topic.
 pub const ROBOTS: &str = "/grid/robots";
-/// The grid events' topic (data).
-pub const GRID_EVENTS: &str = "/antcov/events";
 
 /// Default rounds between cell grids: a 15 × 15 grid of markings is about 1 KB, so every
 /// tenth round keeps a million-round run near 100 MB before compression, and a marking
@@ -232,7 +230,7 @@ impl GridRun {
     }
 }
 
-/// An event of a grid run, as logged on [`GRID_EVENTS`].
+/// An event of a grid run, as logged on [`EVENTS`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum GridEvent {
@@ -377,7 +375,7 @@ impl GridPublisher {
                 .transpose()?,
             log: has(GridTopic::Events)
                 .then(|| ctx.channel_builder(topics::Topic::Events.name()).build()),
-            events: json_channel(ctx, GRID_EVENTS, "antcov.GridEvent", GRID_EVENT_SCHEMA)?,
+            events: json_channel(ctx, EVENTS, "antcov.GridEvent", GRID_EVENT_SCHEMA)?,
             options: options.clone(),
             buf: Vec::with_capacity(256),
         })
@@ -614,7 +612,7 @@ impl GridLogContents {
         let events = records
             .messages
             .iter()
-            .filter(|m| m.topic == GRID_EVENTS)
+            .filter(|m| m.topic == EVENTS)
             .map(|m| serde_json::from_slice(&m.data))
             .collect::<Result<_, _>>()?;
         Ok(Self {
@@ -708,7 +706,7 @@ mod tests {
         assert_eq!(log.last_round(), outcome.steps);
         let counts = log.counts();
         assert_eq!(counts[ROBOTS], outcome.steps + 1);
-        assert_eq!(counts[GRID_EVENTS], 4, "three coverages and the end");
+        assert_eq!(counts[EVENTS], 4, "three coverages and the end");
         let mut last = BTreeMap::new();
         for m in &log.messages {
             let t = last.entry(m.topic.clone()).or_insert(0);
