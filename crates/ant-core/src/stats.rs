@@ -1,5 +1,6 @@
 //! Summary statistics of repeated trials: n, mean, standard deviation, median and a 95 %
-//! confidence interval of the mean (Student's t).
+//! confidence interval of the mean (Student's t, on a scale that keeps it inside the
+//! quantity's [`Range`]).
 
 use serde::Serialize;
 
@@ -15,14 +16,59 @@ pub struct Summary {
     /// Median (mean of the two middle values for even n).
     pub median: f64,
     /// 95 % confidence interval of the mean, `[low, high]`, from Student's t with n − 1
-    /// degrees of freedom; both ends equal the mean for n = 1.
+    /// degrees of freedom on the scale of the summary's [`Range`]; both ends equal the mean
+    /// for n = 1.
     pub ci95: [f64; 2],
 }
 
+/// The values a per-trial figure can take. Its interval is computed where that range is
+/// the whole real line and mapped back, so it never leaves the range: a cover time's
+/// interval cannot reach below zero, a covered share's cannot pass 100 %.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Range {
+    /// Any real number (differences, slopes): the t interval of the mean itself.
+    Real,
+    /// Zero or more (times, counts, lengths, ratios): the t interval of the log of the mean,
+    /// whose standard error is sem / mean (the delta method).
+    Positive,
+    /// A share from 0 to 100 %: the t interval of the logit of the mean share, whose
+    /// standard error is sem / (p (1 − p)) (the delta method).
+    Percent,
+}
+
+impl Range {
+    /// The interval `mean` ± `half` taken on this range's scale, where `sem` is the
+    /// standard error and `half` = t · `sem`. A mean on the range's edge (all values 0, or
+    /// all 100 %) has no spread and its interval is the point itself.
+    fn interval(self, mean: f64, sem: f64, t: f64) -> [f64; 2] {
+        match self {
+            Range::Real => [mean - t * sem, mean + t * sem],
+            Range::Positive if mean > 0.0 => {
+                let h = (t * sem / mean).exp();
+                [mean / h, mean * h]
+            }
+            Range::Percent if mean > 0.0 && mean < 100.0 => {
+                let p = mean / 100.0;
+                let logit = (p / (1.0 - p)).ln();
+                let h = t * (sem / 100.0) / (p * (1.0 - p));
+                let back = |x: f64| 100.0 / (1.0 + (-x).exp());
+                [back(logit - h), back(logit + h)]
+            }
+            Range::Positive | Range::Percent => [mean, mean],
+        }
+    }
+}
+
 impl Summary {
-    /// Summarises `values` (order does not matter; the result is computed in a fixed order
-    /// so that it is bit-identical for the same multiset given in the same order).
+    /// Summarises `values` of a figure that may take any real value.
     pub fn of(values: &[f64]) -> Self {
+        Self::within(values, Range::Real)
+    }
+
+    /// Summarises `values`, which lie in `range` (order does not matter; the result is
+    /// computed in a fixed order so that it is bit-identical for the same multiset given in
+    /// the same order).
+    pub fn within(values: &[f64], range: Range) -> Self {
         let n = values.len();
         if n == 0 {
             return Self {
@@ -46,17 +92,17 @@ impl Summary {
         } else {
             0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
         };
-        let half = if n > 1 {
-            t_975(n - 1) * std / (n as f64).sqrt()
+        let ci95 = if n > 1 {
+            range.interval(mean, std / (n as f64).sqrt(), t_975(n - 1))
         } else {
-            0.0
+            [mean, mean]
         };
         Self {
             n,
             mean,
             std,
             median,
-            ci95: [mean - half, mean + half],
+            ci95,
         }
     }
 
@@ -101,6 +147,50 @@ mod tests {
         assert!(
             (s.ci95[0] - (2.5 - half)).abs() < 1e-12 && (s.ci95[1] - (2.5 + half)).abs() < 1e-12
         );
+    }
+
+    #[test]
+    fn bounded_ranges_keep_their_intervals_inside() {
+        // Two very different times: the t interval of the mean reaches below zero.
+        let times = [20.0, 330.0];
+        let real = Summary::of(&times);
+        assert!(real.ci95[0] < 0.0, "{real:?}");
+        let pos = Summary::within(&times, Range::Positive);
+        assert_eq!((pos.mean, pos.std), (real.mean, real.std));
+        assert!(pos.ci95[0] > 0.0 && pos.ci95[0] < pos.mean && pos.ci95[1] > pos.mean);
+        // Symmetric on the log scale: low · high = mean².
+        assert!((pos.ci95[0] * pos.ci95[1] / (pos.mean * pos.mean) - 1.0).abs() < 1e-12);
+        let h = (12.706 * pos.std / 2f64.sqrt() / pos.mean).exp();
+        assert!((pos.ci95[1] / (pos.mean * h) - 1.0).abs() < 1e-12);
+
+        let shares = [40.0, 99.0, 100.0];
+        assert!(Summary::of(&shares).ci95[1] > 100.0);
+        let pct = Summary::within(&shares, Range::Percent);
+        assert!(pct.ci95[0] > 0.0 && pct.ci95[0] < pct.mean);
+        assert!(pct.ci95[1] > pct.mean && pct.ci95[1] < 100.0, "{pct:?}");
+
+        // On the range's edge there is no spread, and the interval is the point.
+        assert_eq!(
+            Summary::within(&[0.0, 0.0], Range::Positive).ci95,
+            [0.0, 0.0]
+        );
+        assert_eq!(
+            Summary::within(&[100.0; 3], Range::Percent).ci95,
+            [100.0, 100.0]
+        );
+        assert_eq!(Summary::within(&[0.0; 3], Range::Percent).ci95, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn narrow_samples_give_nearly_the_t_interval_on_any_scale() {
+        let times: Vec<f64> = (0..200).map(|i| 300.0 + (i % 10) as f64).collect();
+        let real = Summary::of(&times);
+        for range in [Range::Positive, Range::Percent] {
+            let s = Summary::within(&times.iter().map(|t| t / 4.0).collect::<Vec<_>>(), range);
+            for (a, b) in s.ci95.iter().zip(real.ci95) {
+                assert!((a - b / 4.0).abs() < 0.01, "{range:?}: {s:?} vs {real:?}");
+            }
+        }
     }
 
     #[test]

@@ -14,7 +14,7 @@
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use ant_core::rng::trial_seed;
-use ant_core::stats::Summary;
+use ant_core::stats::{Range, Summary};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -195,7 +195,8 @@ pub struct CoverageSummary {
     pub std: f64,
     /// Median.
     pub median: f64,
-    /// 95 % confidence interval of the mean, `[low, high]`.
+    /// 95 % confidence interval of the mean, `[low, high]`, taken on the log scale so
+    /// that it stays above zero.
     pub ci95: [f64; 2],
 }
 
@@ -214,7 +215,7 @@ pub fn summarize_coverages<V: AsRef<[f64]>>(
                     .iter()
                     .filter_map(|t| t.as_ref().get(i).copied()),
             );
-            let s = Summary::of(&column);
+            let s = Summary::within(&column, Range::Positive);
             CoverageSummary {
                 index: i + 1,
                 n: s.n,

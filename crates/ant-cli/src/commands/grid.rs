@@ -11,7 +11,7 @@ use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_batch;
 use ant_core::grid_sim::{GridConfig, GridSim, Markings, Start};
 use ant_core::rules::Rule;
-use ant_core::stats::Summary;
+use ant_core::stats::{Range, Summary};
 use ant_sim::monte_carlo::{self, CoverageSummary, Plan};
 use anyhow::Context;
 use serde::Serialize;
@@ -415,7 +415,7 @@ fn summarize(coverages: &[CoverageSummary], cover_times: &[&[f64]]) -> RunSummar
             (!levels.is_empty()).then(|| Settled {
                 from,
                 to: last,
-                level: Summary::of(&levels),
+                level: Summary::within(&levels, Range::Positive),
             })
         })
         .flatten();

@@ -3,7 +3,7 @@
 //! fixed seed so that the interval is as reproducible as the measurement.
 
 use ant_core::rng::{self, Purpose, Rng};
-use ant_core::stats::Summary;
+use ant_core::stats::{Range, Summary};
 
 use super::report::Estimate;
 
@@ -121,18 +121,41 @@ pub fn proportion(k: usize, n: usize) -> Option<Estimate> {
     })
 }
 
-/// Mean of `values` with its Student-t 95 % CI.
+/// Mean of `values` with its Student-t 95 % CI, for a figure that cannot be negative (a
+/// time, count, length or ratio: the interval is taken on the log scale) or, when `unit`
+/// is `%`, a share from 0 to 100 % (the interval is taken on the logit scale). Neither
+/// interval can leave the figure's range.
 pub fn mean(values: &[f64], unit: &str) -> Option<Estimate> {
+    let range = if unit == "%" {
+        Range::Percent
+    } else {
+        Range::Positive
+    };
+    mean_within(values, unit, range)
+}
+
+/// Mean of `values`, a figure that may be negative (a slope, a difference), with its
+/// Student-t 95 % CI.
+pub fn signed_mean(values: &[f64], unit: &str) -> Option<Estimate> {
+    mean_within(values, unit, Range::Real)
+}
+
+fn mean_within(values: &[f64], unit: &str, range: Range) -> Option<Estimate> {
     if values.is_empty() {
         return None;
     }
-    let s = Summary::of(values);
+    let s = Summary::within(values, range);
+    let scale = match range {
+        Range::Real => "",
+        Range::Positive => " on the log scale",
+        Range::Percent => " on the logit scale",
+    };
     Some(Estimate {
         value: s.mean,
         ci95: s.ci95,
         n: s.n,
         unit: unit.to_string(),
-        method: "mean over trials, Student t".to_string(),
+        method: format!("mean over trials, Student t{scale}"),
     })
 }
 

@@ -363,7 +363,7 @@ fn notes(
 /// Mean over trials of the relative slope of cover times `from..to` (0-based, end
 /// exclusive), for the trials with at least three of them.
 fn slopes(part: &PhysicsPart, from: usize, to: usize) -> Option<Estimate> {
-    bootstrap::mean(&trial_slopes(part, from, to), "per coverage")
+    bootstrap::signed_mean(&trial_slopes(part, from, to), "per coverage")
 }
 
 /// The relative slope of cover times `from..to` of each trial with at least three.

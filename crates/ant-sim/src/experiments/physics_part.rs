@@ -358,7 +358,7 @@ impl PhysicsPart {
                     .iter()
                     .filter_map(|t| t.fraction.get(i).map(|f| 100.0 * f))
                     .collect();
-                let s = ant_core::stats::Summary::of(&xs);
+                let s = ant_core::stats::Summary::within(&xs, ant_core::stats::Range::Percent);
                 Point {
                     x: (i + 1) as f64 * every,
                     mean: s.mean,

@@ -608,7 +608,7 @@ fn unfinished_series(part: &PhysicsPart) -> Option<Series> {
     let points: Vec<Point> = at
         .into_iter()
         .map(|(i, v)| {
-            let s = ant_core::stats::Summary::of(&v);
+            let s = ant_core::stats::Summary::within(&v, ant_core::stats::Range::Positive);
             Point {
                 x: i as f64,
                 mean: s.mean,
