@@ -280,6 +280,48 @@ fn sim_runs_a_team_with_private_trails() {
     assert!(stderr(&out).contains("--trails"), "{}", stderr(&out));
 }
 
+/// The table says only what applies: no trail sharing for the controller that senses no
+/// trails, no coverage in progress once every trial completed its coverages, and "not
+/// measured" for a coverage no trial completed.
+#[test]
+fn sim_table_says_only_what_applies() {
+    let out = antcov(&[
+        "sim",
+        "arena-2x2.5",
+        "--controller",
+        "no-trails",
+        "--duration",
+        "30",
+        "--trials",
+        "2",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let head = text.lines().next().unwrap();
+    assert!(head.contains("no-trails controller, 2 trial(s)"), "{head}");
+    assert!(!text.contains("trails,"), "{text}");
+    assert!(
+        text.contains("      1      0 not measured  (2 not completed)"),
+        "{text}"
+    );
+    assert!(!text.contains("NaN"), "{text}");
+    assert!(
+        text.contains("(mean over the 2 trial(s) the 30 s cap stopped)"),
+        "{text}"
+    );
+
+    let out = antcov(&["sim", "arena-2x2.5", "--coverages", "1", "--trials", "2"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .contains("pebbles controller, shared trails")
+    );
+    assert!(!text.contains("coverage in progress"), "{text}");
+}
+
 #[test]
 fn sim_refuses_bad_flags_and_worlds() {
     for (args, code, needle) in [

@@ -5,7 +5,7 @@ use std::io::Write;
 use ant_sim::monte_carlo::CoverageSummary;
 
 /// Writes a header and one row per coverage index: n, mean, std, median, 95 % CI, and
-/// how many trials did not complete it.
+/// how many trials did not complete it; "not measured" where none did.
 pub fn write(out: &mut impl Write, rows: &[CoverageSummary]) -> std::io::Result<()> {
     writeln!(
         out,
@@ -18,6 +18,15 @@ pub fn write(out: &mut impl Write, rows: &[CoverageSummary]) -> std::io::Result<
         } else {
             String::new()
         };
+        if c.n == 0 {
+            // No trial completed this coverage: there is nothing to summarise.
+            writeln!(
+                out,
+                "{:>8} {:>6} {:>12}{missing}",
+                c.index, c.n, "not measured"
+            )?;
+            continue;
+        }
         writeln!(
             out,
             "{:>8} {:>6} {:>12.1} {:>12.1} {:>12.1}   [{:>10.1}, {:>10.1}]{missing}",

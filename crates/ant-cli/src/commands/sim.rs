@@ -606,20 +606,31 @@ fn fraction_series(results: &[TrialOutcome], every: f64) -> FractionSeries {
 }
 
 fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
+    // The no-trails controller senses no trails, so whose trails it senses does not apply.
+    let trails = if r.controller == controller_name(ControllerKind::NoTrails) {
+        String::new()
+    } else {
+        format!(", {} trails", r.trails)
+    };
     writeln!(
         out,
-        "{} with {} robot(s), {} controller, {} trails, {} trial(s), seed {}, up to {} s simulated",
-        r.world, r.robots, r.controller, r.trails, r.trials, r.seed, r.duration
+        "{} with {} robot(s), {} controller{trails}, {} trial(s), seed {}, up to {} s simulated",
+        r.world, r.robots, r.controller, r.trials, r.seed, r.duration
     )?;
     writeln!(out, "coverage counts {}", r.coverage_rule)?;
     writeln!(out, "cover time in simulated seconds:")?;
     super::coverage_table::write(out, &r.coverages)?;
     let f = &r.covered_fraction;
-    if let (Some(&last), Some(&t), Some(&n)) = (f.mean.last(), f.times.last(), f.running.last()) {
+    // Only trials the time cap stopped have a coverage in progress at the end; the others
+    // stopped when their last coverage completed.
+    if let (Some(&last), Some(&t), Some(&n)) = (f.mean.last(), f.times.last(), f.running.last())
+        && r.trials_hitting_time_cap > 0
+    {
         writeln!(
             out,
-            "covered fraction of the coverage in progress at {t:.0} s: {:.1} % (mean over the {n} trial(s) still running)",
-            100.0 * last
+            "covered fraction of the coverage in progress at {t:.0} s: {:.1} % (mean over the {n} trial(s) the {} s cap stopped)",
+            100.0 * last,
+            r.duration
         )?;
     }
     writeln!(out, "stuck events: {}", r.stuck_events.len())?;
