@@ -186,7 +186,7 @@ pub struct ExperimentArgs {
     /// The experiment to run (see --list), or `all` for every one.
     #[arg(required_unless_present_any = ["list", "markdown", "replot"])]
     pub name: Option<String>,
-    /// List the experiments: name, the paper's claim, what is checked, whether it runs.
+    /// List the experiments: name, the paper's claim and its source, what is checked.
     #[arg(long, conflicts_with_all = ["name", "markdown"])]
     pub list: bool,
     /// Trials per part (each rule or variant is a part); default: the experiment's own.
@@ -207,6 +207,11 @@ pub struct ExperimentArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+    /// Exit with 3 when a claim's check fails (after writing every report), so that a
+    /// pipeline can gate on the paper's claims; without it a FAIL is reported and the exit
+    /// code is 0. Checks that could not be evaluated do not count as failed.
+    #[arg(long)]
+    pub check: bool,
     /// Also write a Markdown summary of every NAME.json in --out to this file, figures
     /// linked relative to it (`--out docs/results --markdown docs/RESULTS.md`). Without
     /// NAME, only writes the summary from the JSON already there.

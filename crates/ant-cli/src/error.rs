@@ -32,6 +32,19 @@ impl fmt::Display for Interrupted {
 
 impl std::error::Error for Interrupted {}
 
+/// A claim's check failed under `antcov experiment --check`; everything was written.
+/// `main` exits with 3, so that a pipeline can tell it from a run that failed (1).
+#[derive(Debug)]
+pub struct ClaimsFailed(pub String);
+
+impl fmt::Display for ClaimsFailed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ClaimsFailed {}
+
 /// `Err(Usage(..))` from anything printable.
 pub fn usage<T>(message: impl fmt::Display) -> anyhow::Result<T> {
     Err(Usage(message.to_string()).into())
@@ -39,7 +52,8 @@ pub fn usage<T>(message: impl fmt::Display) -> anyhow::Result<T> {
 
 /// The exit code for `e`: 130 if interrupted, 2 if any cause is a usage error (ours, an
 /// experiment refusing the run its parameters describe, or a `--set` setting that does
-/// not fit the world, like the flags it mirrors), 1 otherwise.
+/// not fit the world, like the flags it mirrors), 3 if a claim failed under
+/// `experiment --check`, 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     let setting = |w: &WorldError| matches!(w, WorldError::Setting { .. });
     let refused = |c: &(dyn std::error::Error + 'static)| {
@@ -54,6 +68,8 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         130
     } else if e.chain().any(|c| c.is::<Usage>() || refused(c)) {
         2
+    } else if e.chain().any(|c| c.is::<ClaimsFailed>()) {
+        3
     } else {
         1
     }

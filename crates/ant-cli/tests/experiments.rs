@@ -502,3 +502,47 @@ fn set_changes_the_worlds_of_an_experiment_and_is_recorded() {
         "{e}"
     );
 }
+
+/// `--check` exits 3 exactly when a claim's check failed, after writing the report, and
+/// names each failed claim; without it the same run exits 0.
+#[test]
+fn check_exits_3_exactly_when_a_claim_fails() {
+    let mut seen = [false; 2];
+    for name in ["node-counting", "no-trails"] {
+        let dir = scratch(&format!("check-{name}"));
+        let d = dir.to_str().unwrap();
+        let out = antcov(&["experiment", name, "--quick", "--out", d, "--check"]);
+        let text = std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap();
+        let v: Value = serde_json::from_str(&text).unwrap();
+        let failed: Vec<&str> = v["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["passed"] == false)
+            .map(|c| c["claim"].as_str().unwrap())
+            .collect();
+        let err = stderr(&out);
+        if failed.is_empty() {
+            assert_eq!(out.status.code(), Some(0), "{name}: {err}");
+        } else {
+            assert_eq!(out.status.code(), Some(3), "{name}: {err}");
+            assert!(
+                err.contains(&format!("{} claim(s) failed", failed.len())),
+                "{err}"
+            );
+            for claim in &failed {
+                assert!(err.contains(&format!("{name}: {claim}")), "{claim}: {err}");
+            }
+            let again = antcov(&["experiment", name, "--quick", "--out", d, "--force"]);
+            assert!(
+                again.status.success(),
+                "{name} without --check: {}",
+                stderr(&again)
+            );
+        }
+        seen[usize::from(!failed.is_empty())] = true;
+    }
+    // One of the two passes every check in its quick version and the other does not, so
+    // both ways out are tested.
+    assert_eq!(seen, [true, true]);
+}

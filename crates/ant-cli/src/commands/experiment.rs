@@ -4,7 +4,8 @@
 //!
 //! Ctrl-C stops a run cleanly: trials that have not started are skipped, the finished ones
 //! are summarised and written as usual (marked incomplete, with what is missing), and the
-//! command exits with 130. A second Ctrl-C exits at once.
+//! command exits with 130. A second Ctrl-C exits at once. With `--check` a failed claim
+//! makes it exit with 3 once everything is written.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -14,7 +15,7 @@ use ant_sim::experiments::{self, Context, EXPERIMENTS, Spec};
 use anyhow::Context as _;
 
 use crate::cli::ExperimentArgs;
-use crate::error::{Interrupted, Usage, usage, warn};
+use crate::error::{ClaimsFailed, Interrupted, Usage, usage, warn};
 use crate::experiments::progress::Bars;
 use crate::experiments::{logs, output, plot};
 
@@ -81,6 +82,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     let mut not_run = Vec::new();
     let mut incomplete = Vec::new();
     let mut failed_logs = 0;
+    let mut failed_claims = Vec::new();
     for (i, spec) in specs.iter().enumerate() {
         if ctx.stopped() {
             not_run.extend(specs[i..].iter().map(|s| s.name));
@@ -131,6 +133,13 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             csv.display(),
             png.display()
         ));
+        failed_claims.extend(
+            report
+                .checks
+                .iter()
+                .filter(|c| c.passed == Some(false))
+                .map(|c| format!("{}: {}", spec.name, c.claim)),
+        );
         if !report.complete {
             incomplete.push(format!("{} ({})", spec.name, report.missing.join("; ")));
         }
@@ -153,6 +162,14 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             msg += &format!("; not run: {}", not_run.join(", "));
         }
         return Err(Interrupted(msg).into());
+    }
+    if args.check && !failed_claims.is_empty() {
+        return Err(ClaimsFailed(format!(
+            "--check: {} claim(s) failed: {}",
+            failed_claims.len(),
+            failed_claims.join("; ")
+        ))
+        .into());
     }
     Ok(())
 }
