@@ -1,5 +1,6 @@
 //! PNG figures of an experiment's [`Report`]: its series as lines with shaded 95 % CI
-//! bands, or as points with CI error bars, with axes, labels, title and legend.
+//! bands, or as points with CI error bars, with axes, labels, title and a legend that
+//! draws every line as the plot draws it and says what the shading means.
 //!
 //! Text needs a font, and a fresh machine may have none installed, so the DejaVu Sans
 //! font is embedded in the binary (the `dejavu` crate ships its bytes) and handed to
@@ -11,6 +12,7 @@ use std::sync::Once;
 
 use anyhow::Context as _;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use ant_sim::experiments::report::{Axis, Corner, FigureStyle, Report, Series, fmt_num};
@@ -197,9 +199,14 @@ where
         .build_cartesian_2d(x.clone(), y)?;
     let x_fmt = |v: &f64| tick(*v);
     let y_fmt = |v: &f64| tick(*v);
+    let y_desc = if fig.log_y {
+        format!("{} (log scale)", fig.y_label)
+    } else {
+        fig.y_label.clone()
+    };
     let mut mesh = chart.configure_mesh();
     mesh.x_desc(fig.x_label.as_str())
-        .y_desc(fig.y_label.as_str())
+        .y_desc(y_desc)
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 19))
         .x_label_formatter(&x_fmt)
@@ -287,18 +294,58 @@ where
             }
         }
     }
+    // What the shading (or the bars) means, as a legend entry of its own.
+    if !report.series.is_empty() {
+        let grey = RGBColor(120, 120, 120);
+        let (label, bars) = match fig.style {
+            FigureStyle::Bands => ("shaded: 95 % CI of the mean", false),
+            FigureStyle::ErrorBars => ("bars: 95 % CI of the mean", true),
+        };
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(label)
+            .legend(
+                move |(lx, ly)| -> DynElement<'static, BitMapBackend<'_>, (i32, i32)> {
+                    if bars {
+                        PathElement::new(
+                            vec![(lx + 12, ly - 7), (lx + 12, ly + 7)],
+                            grey.stroke_width(2),
+                        )
+                        .into_dyn()
+                    } else {
+                        Rectangle::new([(lx, ly - 6), (lx + 30, ly + 6)], grey.mix(0.22).filled())
+                            .into_dyn()
+                    }
+                },
+            );
+    }
     for (i, r) in fig.references.iter().enumerate() {
-        let color = RGBColor(90, 90, 90);
         let line = match r.axis {
             Axis::X => vec![(r.at, y_lo), (r.at, y_hi)],
             Axis::Y => vec![(x.start, r.at), (x.end, r.at)],
         };
-        let style = if i % 2 == 0 { color } else { BLACK };
+        // Alternate long grey dashes and short black ones, so that two references at
+        // nearby heights stay apart; the legend draws each with its own pattern.
+        let (style, dash, gap) = if i % 2 == 0 {
+            (RGBColor(90, 90, 90), 8, 6)
+        } else {
+            (BLACK, 3, 4)
+        };
         chart
-            .draw_series(DashedLineSeries::new(line, 8, 6, style.stroke_width(2)))?
+            .draw_series(DashedLineSeries::new(
+                line,
+                dash,
+                gap,
+                style.stroke_width(2),
+            ))?
             .label(r.label.as_str())
             .legend(move |(lx, ly)| {
-                PathElement::new(vec![(lx, ly), (lx + 24, ly)], style.stroke_width(2))
+                DashedPathElement::new(
+                    vec![(lx, ly), (lx + 30, ly)],
+                    dash,
+                    gap,
+                    style.stroke_width(2),
+                )
             });
     }
     chart
