@@ -200,7 +200,7 @@ where
     let x_fmt = |v: &f64| tick(*v);
     let y_fmt = |v: &f64| tick(*v);
     let y_desc = if fig.log_y {
-        format!("{} (log scale)", fig.y_label)
+        format!("{}, log scale", fig.y_label)
     } else {
         fig.y_label.clone()
     };
@@ -313,7 +313,7 @@ where
                         )
                         .into_dyn()
                     } else {
-                        Rectangle::new([(lx, ly - 6), (lx + 30, ly + 6)], grey.mix(0.22).filled())
+                        Rectangle::new([(lx, ly - 6), (lx + 24, ly + 6)], grey.mix(0.22).filled())
                             .into_dyn()
                     }
                 },
