@@ -9,6 +9,9 @@
 //! simulation (what had finished is written). A closed stdout (`antcov grid --json |
 //! head`) is not an error, and a closed stderr does not change the exit code.
 
+// Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
+
 mod budget;
 mod cli;
 mod commands;

@@ -24,10 +24,11 @@ pub fn bar(total: u64, what: &str) -> ProgressBar {
     bar
 }
 
-/// A bar counting simulated seconds over `trials` trials of at most `duration` seconds
-/// each, so that a long single trial moves too; its message counts finished trials.
-pub fn sim_time_bar(trials: u64, duration: f64) -> ProgressBar {
-    let bar = bar(trials.saturating_mul(duration.ceil() as u64), "sim");
+/// A bar named `what` counting simulated seconds over `trials` trials of at most
+/// `duration` seconds each, so that a long single trial moves too; its message counts
+/// finished trials.
+pub fn sim_time_bar(trials: u64, duration: f64, what: &str) -> ProgressBar {
+    let bar = bar(trials.saturating_mul(duration.ceil() as u64), what);
     let style = ProgressStyle::with_template(
         "{prefix} [{bar:40}] {human_pos}/{human_len} simulated s, {msg} ({elapsed}, eta {eta})",
     )

@@ -21,6 +21,9 @@
 //! assert_eq!(c.cover_times(), vec![2.0]);
 //! ```
 
+// Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
+
 pub mod controller;
 pub mod coverage;
 pub mod error;

@@ -9,6 +9,9 @@
 //!
 //! The Python package `antcov` (in `python/`) re-exports these with typing stubs.
 
+// Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
+
 pub mod controller;
 pub mod convert;
 pub mod errors;

@@ -22,6 +22,9 @@
 //!   them and the cleaning areas that remove them (paper sections IV, VI-B, VIII); pure,
 //!   no physics.
 
+// Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
+
 pub mod command;
 pub mod experiments;
 pub mod fault;

@@ -222,7 +222,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let side_errors: Mutex<Vec<anyhow::Error>> = Mutex::new(Vec::new());
     let log_note: Mutex<Option<String>> = Mutex::new(None);
 
-    let bar = progress::sim_time_bar(plan.trials, stop.max_time);
+    let bar = progress::sim_time_bar(plan.trials, stop.max_time, "sim");
     let done = AtomicU64::new(0);
     let started = Instant::now();
     let results = monte_carlo::run(

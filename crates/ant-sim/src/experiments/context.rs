@@ -16,6 +16,15 @@ use super::report::{Parameter, Settings};
 pub trait Observer: Sync {
     /// A part (one rule, variant or world of the experiment) starts `trials` trials.
     fn part_started(&self, _label: &str, _trials: u64) {}
+    /// A physics part starts `trials` trials of at most `seconds` simulated seconds each;
+    /// [`Observer::simulated`] then tells how far they are. By default, `part_started`.
+    fn physics_part_started(&self, label: &str, trials: u64, _seconds: f64) {
+        self.part_started(label, trials);
+    }
+    /// A physics trial of the running part advanced by `seconds` whole simulated seconds
+    /// (from the thread that runs it); a trial that ends before its cap reports the rest
+    /// of it as it ends, so each trial adds up to its cap, rounded up.
+    fn simulated(&self, _seconds: u64) {}
     /// One trial of the running part finished (called from the thread that ran it).
     fn trial_finished(&self) {}
     /// The part `label` finished, or stopped after an interrupt.

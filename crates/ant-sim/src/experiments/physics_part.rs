@@ -13,7 +13,7 @@ use crate::sim::{Event, EventKind, FractionSampler, Recorder, Simulation, StopRe
 use crate::world::World;
 
 use super::report::{Point, Series};
-use super::{Context, ExperimentError, InvalidRun};
+use super::{Context, ExperimentError, InvalidRun, Observer};
 
 /// Covered share at which a coverage's tail starts: [`PhysicsTrial::tail_start`] is the
 /// time a coverage took to get here. 95 %: the remaining patches are the hard-to-reach
@@ -268,7 +268,8 @@ impl PhysicsPart {
         let scenario = Scenario::new(setup.world.clone(), plan.seed, 0);
         // Bad parameters show before any thread starts.
         Simulation::new(&scenario).map_err(|e| ExperimentError::Invalid(InvalidRun::Physics(e)))?;
-        ctx.observer.part_started(label, plan.trials);
+        ctx.observer
+            .physics_part_started(label, plan.trials, setup.max_time);
         let outcomes = monte_carlo::run(
             &plan,
             Some(ctx.stop),
@@ -432,7 +433,10 @@ fn run_trial(
         .map_err(|e| ExperimentError::Invalid(InvalidRun::Command(e)))?;
     }
     let mut rec = (
-        (first_coverage_sampler(setup.sample), Tails::new(sim.dt())),
+        (
+            (first_coverage_sampler(setup.sample), Tails::new(sim.dt())),
+            Advance::new(ctx.observer),
+        ),
         log.as_deref_mut(),
     );
     let stop_when = setup.stop_when;
@@ -443,7 +447,8 @@ fn run_trial(
         .when(&predicate)
         .interrupt(ctx.stop);
     let reason = sim.run(&until, &mut rec);
-    let ((mut sampler, tails), _) = rec;
+    let (((mut sampler, tails), advance), _) = rec;
+    advance.finish(setup.max_time);
     if let Some(l) = log {
         l.finish(&sim, reason);
     }
@@ -468,6 +473,37 @@ fn run_trial(
         uncovered_trail_share: trail_share(&sim, &uncovered),
         uncovered,
     }))
+}
+
+/// Tells the observer how far a trial's simulated time has come, a whole second at a time.
+struct Advance<'a> {
+    observer: &'a dyn Observer,
+    /// Whole simulated seconds told so far.
+    told: u64,
+}
+
+impl<'a> Advance<'a> {
+    fn new(observer: &'a dyn Observer) -> Self {
+        Self { observer, told: 0 }
+    }
+
+    fn tell_up_to(&mut self, whole: u64) {
+        if whole > self.told {
+            self.observer.simulated(whole - self.told);
+            self.told = whole;
+        }
+    }
+
+    /// The trial ended: the rest of its `cap` counts as done.
+    fn finish(mut self, cap: f64) {
+        self.tell_up_to(cap.ceil() as u64);
+    }
+}
+
+impl Recorder for Advance<'_> {
+    fn on_step(&mut self, sim: &Simulation) {
+        self.tell_up_to(sim.time() as u64);
+    }
 }
 
 /// Centres of the coverable patches the coverage in progress has not covered yet.
@@ -524,6 +560,72 @@ mod tests {
             trail_share: 0.0,
             uncovered_trail_share: 0.0,
         }
+    }
+
+    /// Counts what a physics part tells its observer.
+    #[derive(Default)]
+    struct Counting {
+        started: std::sync::Mutex<Vec<(u64, f64)>>,
+        simulated: std::sync::atomic::AtomicU64,
+        finished: std::sync::atomic::AtomicU64,
+    }
+
+    impl Observer for Counting {
+        fn physics_part_started(&self, _label: &str, trials: u64, seconds: f64) {
+            self.started.lock().unwrap().push((trials, seconds));
+        }
+        fn simulated(&self, seconds: u64) {
+            self.simulated
+                .fetch_add(seconds, std::sync::atomic::Ordering::Relaxed);
+        }
+        fn trial_finished(&self) {
+            self.finished
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+
+    #[test]
+    fn a_physics_part_tells_its_observer_simulated_seconds_up_to_each_trials_cap() {
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let counting = Counting::default();
+        let ctx = Context {
+            observer: &counting,
+            threads: 2,
+            ..Context::new(5, &stop)
+        };
+        // Each trial runs to its 20.5 s cap (too short to cover the arena).
+        let mut setup = PhysicsSetup {
+            world: crate::world::World::bundled("arena-2x2.5").unwrap(),
+            coverages: 1,
+            max_time: 20.5,
+            sample: None,
+            stop_when: None,
+        };
+        let part = PhysicsPart::run(&ctx, "part", &setup, 3).unwrap();
+        assert_eq!(part.trials.len(), 3);
+        assert!(part.trials.iter().all(|t| t.end_time >= 20.0));
+        assert_eq!(*counting.started.lock().unwrap(), vec![(3, 20.5)]);
+        assert_eq!(
+            counting
+                .simulated
+                .load(std::sync::atomic::Ordering::Relaxed),
+            3 * 21
+        );
+        assert_eq!(
+            counting.finished.load(std::sync::atomic::Ordering::Relaxed),
+            3
+        );
+
+        // Trials that stop early report the rest of their cap as they end.
+        setup.stop_when = Some(|_| true);
+        let part = PhysicsPart::run(&ctx, "part", &setup, 2).unwrap();
+        assert!(part.trials.iter().all(|t| t.end_time < 2.0));
+        assert_eq!(
+            counting
+                .simulated
+                .load(std::sync::atomic::Ordering::Relaxed),
+            3 * 21 + 2 * 21
+        );
     }
 
     #[test]
