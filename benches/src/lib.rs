@@ -4,6 +4,9 @@
 //! measurement of the benchmark thread's CPU time (set `ANTCOV_BENCH_CPU_TIME=1`), for a
 //! machine whose other jobs make wall-clock figures measure their load.
 
+// Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
+
 use criterion::Throughput;
 use criterion::measurement::{Measurement, ValueFormatter};
 

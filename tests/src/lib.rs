@@ -1,1 +1,4 @@
 //! Cross-crate tests of antcov (in `tests/`): the determinism contract, bundled worlds.
+
+// Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
