@@ -43,6 +43,7 @@ fn quick(name: &str, dir: &Path, extra: &[&str]) -> Value {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert_eq!(v["experiment"], name);
     assert_eq!(v["complete"], true);
+    assert_eq!(v["antcov_version"], env!("CARGO_PKG_VERSION"));
     v
 }
 
@@ -415,6 +416,8 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let fit: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(fit["antcov_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(fit["from"], from.to_str().unwrap());
     let curve: Vec<(f64, f64)> = fit["curve"]
         .as_array()
         .unwrap()

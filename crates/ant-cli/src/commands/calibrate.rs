@@ -48,6 +48,10 @@ fn coverages(k: u32) -> usize {
 /// What `--json` prints.
 #[derive(Serialize)]
 struct Fit {
+    /// The antcov that fitted it.
+    antcov_version: &'static str,
+    /// The `saturation.json` it read.
+    from: String,
     /// The physics peak index the fit aims at (mean over trials, 95 % CI).
     target: Estimate,
     /// Whether the physics trials peaked before their last coverage (else the target is a
@@ -172,6 +176,8 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         .find(|p| p.name == "trail model")
         .map(|p| p.value.clone());
     let fit = Fit {
+        antcov_version: env!("CARGO_PKG_VERSION"),
+        from: args.from.display().to_string(),
         trail_model,
         k_physical: saturation::drops_per_cell(&report),
         k: inv(target.value).filter(|_| peaked),

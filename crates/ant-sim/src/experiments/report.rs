@@ -19,6 +19,9 @@ pub const SCHEMA: u32 = 1;
 pub struct Report {
     /// [`SCHEMA`].
     pub schema: u32,
+    /// The antcov that ran it (empty in a report written before it was recorded).
+    #[serde(default)]
+    pub antcov_version: String,
     /// The experiment's name.
     pub experiment: String,
     /// One-line title (also the figure's title).
@@ -56,6 +59,7 @@ impl Report {
     pub fn new(spec: &Spec, title: String, settings: Settings, figure: Figure) -> Self {
         Self {
             schema: SCHEMA,
+            antcov_version: env!("CARGO_PKG_VERSION").to_string(),
             experiment: spec.name.to_string(),
             title,
             source: spec.source.to_string(),
