@@ -1,6 +1,5 @@
 //! How errors reach the user: one line on stderr, and an exit code that tells a usage
-//! mistake (2) from a failure (1).
-
+//! mistake (2) and a failed claim under `experiment --check` (3) from a failure (1).
 use std::fmt;
 
 use ant_sim::experiments::ExperimentError;
@@ -8,42 +7,21 @@ use ant_sim::world::WorldError;
 
 /// A mistake in how antcov was called: a flag value or a parameter outside its range.
 /// Wrapping an error in it makes `main` exit with 2 instead of 1.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
 pub struct Usage(pub String);
-
-impl fmt::Display for Usage {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Usage {}
 
 /// A run stopped by Ctrl-C after writing what it had finished. `main` exits with 130,
 /// the shell's code for a process ended by SIGINT.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
 pub struct Interrupted(pub String);
-
-impl fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Interrupted {}
 
 /// A claim's check failed under `antcov experiment --check`; everything was written.
 /// `main` exits with 3, so that a pipeline can tell it from a run that failed (1).
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
 pub struct ClaimsFailed(pub String);
-
-impl fmt::Display for ClaimsFailed {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for ClaimsFailed {}
 
 /// `Err(Usage(..))` from anything printable.
 pub fn usage<T>(message: impl fmt::Display) -> anyhow::Result<T> {
