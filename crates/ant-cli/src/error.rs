@@ -1,5 +1,6 @@
 //! How errors reach the user: one line on stderr, and an exit code that tells a usage
 //! mistake (2) and a failed claim under `experiment --check` (3) from a failure (1).
+
 use std::fmt;
 
 use ant_sim::experiments::ExperimentError;
