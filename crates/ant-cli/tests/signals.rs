@@ -154,6 +154,21 @@ fn a_killed_sim_leaves_no_trace_under_its_name_and_only_whole_rows() {
     assert!(assert_whole_rows(&d.join("trace.csv")) > 0);
 }
 
+/// The number of fields of a CSV line whose quoted fields may hold commas (a series
+/// named "simulated Pebbles, no cleaning").
+fn csv_fields(line: &str) -> usize {
+    let mut quoted = false;
+    1 + line
+        .chars()
+        .filter(|&c| {
+            if c == '"' {
+                quoted = !quoted;
+            }
+            c == ',' && !quoted
+        })
+        .count()
+}
+
 /// Every file under a final name in `d` parses completely: JSON, CSV with the header's
 /// field count on every line, PNG from its signature to its `IEND` chunk.
 fn assert_complete_files(d: &Path) -> usize {
@@ -176,8 +191,7 @@ fn assert_complete_files(d: &Path) -> usize {
                 let mut lines = text.lines();
                 let width = lines.next().unwrap().split(',').count();
                 for l in lines {
-                    // Series names with commas are quoted; the plotted ones have none.
-                    assert_eq!(l.split(',').count(), width, "{name}: {l}");
+                    assert_eq!(csv_fields(l), width, "{name}: {l}");
                 }
             }
             Some("png") => {
@@ -190,6 +204,13 @@ fn assert_complete_files(d: &Path) -> usize {
         n += 1;
     }
     n
+}
+
+#[test]
+fn csv_fields_skip_commas_inside_quotes() {
+    assert_eq!(csv_fields("a,b,c"), 3);
+    assert_eq!(csv_fields("\"x, y\",1,2"), 3);
+    assert_eq!(csv_fields("\"say \"\"a, b\"\"\",1"), 2);
 }
 
 #[test]
