@@ -368,9 +368,9 @@ fn tail_note(part: &PhysicsPart) -> Option<String> {
     Some(format!(
         "Where the cover time goes: the patches still uncovered when a coverage reached {:.0} % \
          lay mostly in a few {SQUARE} m squares ({} of the {} squares with any hold {:.0} % of \
-         them): {}. For comparison, on this floor plan (worlds/factory-25x25.toml) the storage \
-         room behind a 0.9 m door is x 0-4, y 0-4 m, the offices behind 0.9 m doors span y \
-         20-25 m, and the corridor between the production lines is y 8.2-13 m, x 3-19 m.",
+         them): {}. Compare them with the floor plan (worlds/factory-25x25.toml): its storage \
+         room and offices lie behind narrow doors, the corridor between the production \
+         lines is long and narrow.",
         100.0 * TAIL_PLACE,
         TAIL_SQUARES.min(top.len()),
         top.len(),

@@ -77,11 +77,10 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             "Why {:.2}x and not the paper's {paper_ratio:.2}x: the faint ink level is set by a \
              rule, not fitted to 573 s: one faint pass reads below the proximeters' threshold \
              and two above it (trail.pen.faint_ink_level, worlds/README.md). The paper does \
-             not say how faint its pen was; a drier pen that needs about three passes before a \
-             trail is sensed comes nearer: `antcov experiment faint-pen --set \
-             trail.pen.faint_ink_level=0.2` gives 589 [566, 612] s, 1.79 [1.68, 1.90]x \
-             (seed 1, the current defaults). Choosing the level by that match would tune \
-             the output, so the rule stays.",
+             not say how faint its pen was; a drier pen that needs more passes before a \
+             trail is sensed is slower (`antcov experiment faint-pen --set \
+             trail.pen.faint_ink_level=0.2` measures it). Choosing the level to match 573 s \
+             would tune the output, so the rule stays.",
             e.value
         ));
     }

@@ -94,7 +94,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "no-trails",
         source: "paper VI-A",
         claim: "without trails (forward motion with obstacle avoidance) 50-60 % covered in 451 s, never complete",
-        checks: "covered fraction at 451 s; no complete coverage within the time cap",
+        checks: "covered fraction at 451 s at the world's wall margin and as a band over margins 0.2-0.4 m vs 50-60 %; no complete coverage within the time cap",
         run: no_trails::run,
     },
     Spec {
@@ -122,7 +122,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "saturation",
         source: "paper VII, Fig. 9",
         claim: "simulated Pebbles on 10 x 10 m: cover time grows to about 40x the first, peaks, settles at the random-walk level",
-        checks: "largest and last cover time over the first vs 40x; the saturated level within 2x of 40x; a peak before the end; stalled coverages and where their patches lie; the random-walk reference on a terrain saturated from the start",
+        checks: "settled level (later half of the coverages) over the first: above 1 and within 2x of 40x; the saturated-from-start level within 2x of 40x; the peak above that level; the later coverages within 1.5x of it; stalled coverages and where their patches lie",
         run: saturation::run,
     },
     Spec {

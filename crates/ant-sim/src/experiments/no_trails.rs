@@ -5,9 +5,9 @@
 
 use crate::world::schema::ControllerKind;
 
-use super::arena::{Comparison, PAPER_REGULAR, SAMPLING, WORLD};
+use super::arena::{self, Comparison, PAPER_REGULAR, SAMPLING, WORLD};
 use super::bootstrap;
-use super::physics_part::PhysicsPart;
+use super::physics_part::{PhysicsPart, PhysicsSetup};
 use super::report::{Check, Estimate, Parameter, Reference, Report, Row, fmt_ci};
 use super::{Context, ExperimentError, spec};
 
@@ -20,6 +20,12 @@ pub const PAPER_COVERED: [f64; 2] = [50.0, 60.0];
 /// "A reasonable amount of time": ten times the regular first cover time of the paper.
 pub const REASONABLE: f64 = 10.0 * PAPER_REGULAR;
 
+/// Wall margins the baseline's covered share at 451 s is reported over, metres. The paper
+/// counts every patch "except for patches close to walls" without saying how close, and
+/// a wall-following robot's share depends on it most: 0.2-0.4 m brackets our default
+/// (0.3 m, about the body's width) by a third of it either way.
+pub const WALL_MARGINS: [f64; 3] = [0.2, 0.3, 0.4];
+
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("no-trails")?;
@@ -30,7 +36,8 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         1,
         REASONABLE,
     )?;
-    let m = Measured::of(&cmp);
+    let margins = margin_parts(ctx, cmp.trials())?;
+    let m = Measured::of(&cmp, &margins);
     let mut r = cmp.report(
         spec,
         ctx,
@@ -42,7 +49,43 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.rows = rows(&cmp, &m);
     r.checks = checks(&m);
     r.notes = notes(&m);
+    let mut missing = std::mem::take(&mut r.missing);
+    missing.extend(margins.iter().filter_map(|(_, p)| p.missing()));
+    r.set_missing(missing);
     Ok(r)
+}
+
+/// The no-trail baseline up to 451 s once per wall margin of [`WALL_MARGINS`], the same
+/// trial seeds: the margin changes only which patches count, not how the robot moves.
+fn margin_parts(ctx: &Context, trials: u64) -> Result<Vec<(f64, PhysicsPart)>, ExperimentError> {
+    WALL_MARGINS
+        .iter()
+        .map(|&margin| {
+            let world = arena::world(ctx, |w| {
+                w.run.controller = ControllerKind::NoTrails;
+                w.coverage.wall_margin = margin;
+            })?;
+            let setup = PhysicsSetup {
+                world,
+                coverages: 1,
+                max_time: PAPER_AT + SAMPLING.every,
+                sample: Some(SAMPLING),
+                stop_when: None,
+            };
+            let label = format!("no trails, wall margin {margin} m");
+            Ok((margin, PhysicsPart::run(ctx, &label, &setup, trials)?))
+        })
+        .collect()
+}
+
+/// The covered share (%) at [`PAPER_AT`] of each trial of `p`.
+fn covered_at(p: &PhysicsPart) -> Vec<f64> {
+    // Sample i is taken at (i + 1) · every seconds.
+    let at = (PAPER_AT / SAMPLING.every).round() as usize - 1;
+    p.trials
+        .iter()
+        .filter_map(|t| t.fraction.get(at).map(|f| 100.0 * f))
+        .collect()
 }
 
 /// What the two parts measured at the paper's 451 s and within a reasonable time.
@@ -57,18 +100,19 @@ struct Measured {
     n: usize,
     /// No-trail trials that completed a coverage within [`REASONABLE`].
     completed_soon: usize,
+    /// Mean covered share at 451 s without trails per wall margin of [`WALL_MARGINS`].
+    by_margin: Vec<(f64, Option<Estimate>)>,
+    /// The band the margins span: from the lowest lower CI bound to the highest upper
+    /// one, around the middle margin's mean.
+    band: Option<Estimate>,
 }
 
 impl Measured {
-    fn of(cmp: &Comparison) -> Self {
-        // Sample i is taken at (i + 1) · every seconds.
-        let at = (PAPER_AT / SAMPLING.every).round() as usize - 1;
-        let covered_at = |p: &PhysicsPart| -> Vec<f64> {
-            p.trials
-                .iter()
-                .filter_map(|t| t.fraction.get(at).map(|f| 100.0 * f))
-                .collect()
-        };
+    fn of(cmp: &Comparison, margins: &[(f64, PhysicsPart)]) -> Self {
+        let by_margin: Vec<(f64, Option<Estimate>)> = margins
+            .iter()
+            .map(|(m, p)| (*m, bootstrap::mean(&covered_at(p), "%")))
+            .collect();
         let (base, regular) = (covered_at(&cmp.variant), covered_at(&cmp.regular));
         let completed_soon = cmp
             .variant
@@ -82,8 +126,35 @@ impl Measured {
             n: cmp.variant.trials.len(),
             completed_soon,
             regular,
+            band: band(&by_margin),
+            by_margin,
         }
     }
+}
+
+/// The margins' CIs joined into one band around the middle margin's mean; `None` unless
+/// every margin was measured.
+fn band(by_margin: &[(f64, Option<Estimate>)]) -> Option<Estimate> {
+    let all: Vec<&Estimate> = by_margin
+        .iter()
+        .map(|(_, e)| e.as_ref())
+        .collect::<Option<_>>()?;
+    let mid = all.get(all.len() / 2)?;
+    Some(Estimate {
+        value: mid.value,
+        ci95: [
+            all.iter().map(|e| e.ci95[0]).fold(f64::INFINITY, f64::min),
+            all.iter()
+                .map(|e| e.ci95[1])
+                .fold(f64::NEG_INFINITY, f64::max),
+        ],
+        n: mid.n,
+        unit: "%".into(),
+        method: format!(
+            "the 95 % CIs of the means at wall margins {WALL_MARGINS:?} m joined; value: the \
+             middle margin's mean"
+        ),
+    })
 }
 
 fn parameters() -> Vec<Parameter> {
@@ -104,12 +175,27 @@ fn parameters() -> Vec<Parameter> {
             format!("{REASONABLE} s"),
             "cap per trial: past it a coverage is not reasonable",
         ),
+        Parameter::new(
+            "wall_margins",
+            format!("{WALL_MARGINS:?} m"),
+            "the paper leaves out patches \"close to walls\" without saying how close",
+        ),
     ]
 }
 
 /// Covered at 451 s with and without trails, and how many no-trail trials complete.
 fn rows(cmp: &Comparison, m: &Measured) -> Vec<Row> {
-    vec![
+    let mut rows = vec![
+        Row {
+            quantity: format!(
+                "covered at 451 s, no trails, band over wall margins {}-{} m",
+                WALL_MARGINS[0],
+                WALL_MARGINS[WALL_MARGINS.len() - 1]
+            ),
+            paper: "50-60 %".into(),
+            paper_value: Some(0.5 * (PAPER_COVERED[0] + PAPER_COVERED[1])),
+            measured: m.band.clone(),
+        },
         Row {
             quantity: "covered at 451 s, no trails".into(),
             paper: "50-60 %".into(),
@@ -134,7 +220,14 @@ fn rows(cmp: &Comparison, m: &Measured) -> Vec<Row> {
             paper_value: None,
             measured: bootstrap::mean(&cmp.variant.column(1), "s"),
         },
-    ]
+    ];
+    rows.extend(m.by_margin.iter().map(|(margin, e)| Row {
+        quantity: format!("covered at 451 s, no trails, wall margin {margin} m"),
+        paper: "50-60 % (margin not given)".into(),
+        paper_value: Some(0.5 * (PAPER_COVERED[0] + PAPER_COVERED[1])),
+        measured: e.clone(),
+    }));
+    rows
 }
 
 /// Trails help, the baseline rarely completes, and the paper's 50-60 %.
@@ -159,10 +252,28 @@ fn checks(m: &Measured) -> Vec<Check> {
             |k| format!("{k} of {n} completed"),
         ),
         Check::on(
-            "the paper's 50-60 % at 451 s",
+            "the paper's 50-60 % at 451 s, at the world's wall margin",
             m.base_est.as_ref(),
             |e| PAPER_COVERED[0] <= e.value && e.value <= PAPER_COVERED[1],
             |e| format!("{} %", fmt_ci(e)),
+        ),
+        Check::on(
+            &format!(
+                "the paper's 50-60 % at 451 s within the band over wall margins {WALL_MARGINS:?} m"
+            ),
+            m.band.as_ref(),
+            |e| e.ci95[0] <= PAPER_COVERED[1] && e.ci95[1] >= PAPER_COVERED[0],
+            |e| {
+                format!(
+                    "band {} %; per margin {}",
+                    fmt_ci(e),
+                    m.by_margin
+                        .iter()
+                        .map(|(g, e)| format!("{g} m: {}", e.as_ref().map_or("-".into(), fmt_ci)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            },
         ),
     ]
 }
@@ -179,15 +290,13 @@ fn notes(m: &Measured) -> Vec<String> {
             "Why {:.0} % and not 50-60 %: the paper's robot \"moved along the walls\", and so \
              does ours: its side rangers look 45 degrees forward (a reading of the paper's \
              Figure 4), so they see a wall it turns towards rather than one it runs beside, \
-             and its tracks slip little (robot.track_slip = 0.03). In trial 0 (seed 1, \
-             `antcov sim arena-2x2.5 --controller no-trails --trace`) its centre stays \
-             within 0.4 m of a wall 94 % of the time and its covered share barely grows \
-             after its first lap (58 % at 120 s, 62 % at 451 s). What such a loop sweeps \
-             depends on which patches count, and our wall margin (coverage.wall_margin = \
-             0.30 m) is a choice: the paper gives none. With the rangers looking sideways \
-             (the layout before the calibration, worlds/README.md) the side rangers pushed \
-             a wall-running robot off the wall and it crossed the arena: 92 % with the \
-             track slip of 0.2 then used. The number is reported, not tuned.",
+             and its tracks slip little (robot.track_slip of the world). `antcov sim arena-2x2.5 --controller no-trails \
+             --trace` shows one such run: the robot keeps near the walls and its covered \
+             share barely grows after its first lap. What such a loop sweeps depends on \
+             which patches count, and our wall margin (coverage.wall_margin) is a choice: \
+             the paper gives none (the rows per wall margin show how much it matters). With the rangers looking sideways (the layout before the \
+             calibration, worlds/README.md) the side rangers pushed a wall-running robot \
+             off the wall and it crossed the arena, covering more. The number is reported, not tuned.",
             e.value
         ));
     }

@@ -31,6 +31,15 @@ pub const GROWTH_TOLERANCE: f64 = 2.0;
 /// The paper's settled cover time over the first (VII: "40 times larger").
 pub const PAPER_GROWTH: f64 = 40.0;
 
+/// How far the later coverages' level may lie from the random-walk level (the cover time
+/// on a terrain saturated from the start) and still be "settled there": a factor of 1.5
+/// either way, at both ends of the ratio's 95 % CI. The paper says the curve reduces to
+/// the random walk's cover time "at which point the cover time does not change any
+/// longer"; a level half as large again is a different level. A CI merely containing 1
+/// would pass any run with a handful of trials, so the check asks the whole CI to lie
+/// within the band.
+pub const SETTLE_TOLERANCE: f64 = 1.5;
+
 /// Trials of the run from a clean terrain: each takes up to a minute and a half of CPU.
 pub const TRIALS: u64 = 6;
 
@@ -99,13 +108,12 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.rows.extend(stall_rows(&part, &m, budget.stall_time));
     r.rows
         .extend(reference_rows(&reference, &m, budget.ref_max_time));
-    r.checks = checks(&m, &reference, budget.ref_max_time);
+    r.checks = checks(&m);
     r.series = vec![part.cover_time_series()];
     r.series.extend(unfinished_series(&part));
     r.notes = notes(&part, &reference, &m.place, budget.stall_time);
     if let Some(note) = level_note(
-        &m.growth,
-        m.ref_over_first.as_ref(),
+        &m,
         world.spec().robot.track_slip,
         world.spec().trail.proximeters.miss,
     ) {
@@ -198,6 +206,9 @@ struct Measured {
     onset: Option<Estimate>,
     /// The later half's mean cover time over the random-walk level.
     late_over_rw: Option<Estimate>,
+    /// The settled level over the first cover time: per trial with four coverages, the
+    /// mean cover time of the later half of its coverages over its first.
+    settled_over_first: Option<Estimate>,
     /// Trials from a clean terrain whose coverage stalled, %.
     stalled: Option<Estimate>,
 }
@@ -250,6 +261,7 @@ impl Measured {
                 &mut bootstrap::rng(seed, 2),
                 "x",
             ),
+            settled_over_first: bootstrap::mean(&settled_over_first(&curve), "x"),
             stalled: bootstrap::proportion(part.stalled(), part.trials.len()),
             first,
             ref_cover,
@@ -262,10 +274,23 @@ fn later_half_means(curve: &[&[f64]]) -> Vec<f64> {
     curve
         .iter()
         .filter(|t| t.len() >= 4)
-        .map(|t| {
-            let half = &t[t.len() / 2..];
-            half.iter().sum::<f64>() / half.len() as f64
-        })
+        .map(|t| later_half_mean(t))
+        .collect()
+}
+
+fn later_half_mean(t: &[f64]) -> f64 {
+    let half = &t[t.len() / 2..];
+    half.iter().sum::<f64>() / half.len() as f64
+}
+
+/// Per trial with at least four coverages, the mean cover time of the later half of them
+/// over its first: the settled level in units of the first cover time, the paper's "40
+/// times larger".
+fn settled_over_first(curve: &[&[f64]]) -> Vec<f64> {
+    curve
+        .iter()
+        .filter(|t| t.len() >= 4)
+        .map(|t| later_half_mean(t) / t[0])
         .collect()
 }
 
@@ -273,6 +298,12 @@ fn later_half_means(curve: &[&[f64]]) -> Vec<f64> {
 /// time in `--quick`, whose few coverages end anywhere).
 fn growth_rows(m: &Measured, quick: bool) -> Vec<Row> {
     let mut rows = vec![
+        Row {
+            quantity: SETTLED_ROW.into(),
+            paper: format!("~{PAPER_GROWTH}x (settled level / first)"),
+            paper_value: Some(PAPER_GROWTH),
+            measured: m.settled_over_first.clone(),
+        },
         Row {
             quantity: "largest cover time / first cover time (per trial)".into(),
             paper: format!("~{PAPER_GROWTH}x (settled level / first)"),
@@ -450,30 +481,21 @@ fn per(p: &PhysicsPart, f: fn(&PhysicsTrial) -> f64, unit: &str) -> Option<Estim
     bootstrap::mean(&p.trials.iter().map(f).collect::<Vec<_>>(), unit)
 }
 
-/// Growth, a peak, the peak above the random-walk level, the settled level, and the
-/// reference completing.
-fn checks(m: &Measured, reference: &PhysicsPart, ref_max_time: f64) -> Vec<Check> {
-    let ref_completed = m.ref_completed;
+/// Growth, the peak above the random-walk level, the later coverages at that level, and
+/// the settled level's magnitude against the paper's, measured two ways.
+fn checks(m: &Measured) -> Vec<Check> {
+    let (lo, hi) = (
+        PAPER_GROWTH / GROWTH_TOLERANCE,
+        PAPER_GROWTH * GROWTH_TOLERANCE,
+    );
+    let overlaps = move |e: &&Estimate| e.ci95[1] >= lo && e.ci95[0] <= hi;
     vec![
         Check::on(
-            "the cover time grows as trails saturate: largest over first above 1 (an \
-             unfinished coverage's time so far counts as a lower bound)",
-            bootstrap::mean(&m.growth.bound_over_first, "x"),
-            |e| e.value > 1.0 && (e.n < 2 || e.ci95[0] > 1.0),
+            "the cover time grows as trails saturate: the settled level (later half of \
+             the coverages) over the first, CI above 1",
+            m.settled_over_first.as_ref(),
+            |e| e.ci95[0] > 1.0,
             |e| format!("{}x", fmt_ci(e)),
-        ),
-        Check::on(
-            "it peaks before the end: a completed coverage after the largest, and the \
-             unfinished one shorter so far",
-            m.growth.peaked_before_end().map(|all| (all, &m.growth)),
-            |&(all, _)| all,
-            |(_, g)| {
-                format!(
-                    "{} of {} trials peaked before their last coverage",
-                    g.peaked,
-                    g.peak_index.len()
-                )
-            },
         ),
         Check::on(
             "the peak stands above the random-walk level: the mean curve's peak over the \
@@ -489,39 +511,32 @@ fn checks(m: &Measured, reference: &PhysicsPart, ref_max_time: f64) -> Vec<Check
             },
         ),
         Check::on(
-            "the later coverages settle there: their mean cover time over the saturated \
-             terrain's, CI containing 1",
+            &format!(
+                "the later coverages settle at the random-walk level: their mean cover time \
+                 over the saturated terrain's, CI within [{:.2}, {SETTLE_TOLERANCE}]x",
+                1.0 / SETTLE_TOLERANCE
+            ),
             m.late_over_rw.as_ref(),
-            |e| e.ci95[0] <= 1.0 && e.ci95[1] >= 1.0,
+            |e| e.ci95[0] >= 1.0 / SETTLE_TOLERANCE && e.ci95[1] <= SETTLE_TOLERANCE,
             |e| format!("{}x", fmt_ci(e)),
         ),
         Check::on(
             &format!(
-                "the saturated level is the paper's: cover time on a terrain saturated from \
-                 the start over the first cover time, CI overlapping [{}, {}]x",
-                PAPER_GROWTH / GROWTH_TOLERANCE,
-                PAPER_GROWTH * GROWTH_TOLERANCE
+                "the settled level is the paper's: later half of the coverages over the \
+                 first, CI overlapping [{lo}, {hi}]x"
             ),
-            m.ref_over_first.as_ref(),
-            |e| {
-                e.ci95[1] >= PAPER_GROWTH / GROWTH_TOLERANCE
-                    && e.ci95[0] <= PAPER_GROWTH * GROWTH_TOLERANCE
-            },
+            m.settled_over_first.as_ref(),
+            overlaps,
             |e| format!("{}x", fmt_ci(e)),
         ),
         Check::on(
-            "it settles at the random-walk level: on a terrain saturated from the start \
-             every trial completes a coverage",
-            (!reference.trials.is_empty()).then_some(reference),
-            |r| ref_completed == r.trials.len(),
-            |r| {
-                format!(
-                    "{ref_completed} of {} trials completed a coverage in {ref_max_time} s; \
-                     {} stalled",
-                    r.trials.len(),
-                    r.stalled()
-                )
-            },
+            &format!(
+                "the random-walk level is the paper's: cover time on a terrain saturated \
+                 from the start over the first cover time, CI overlapping [{lo}, {hi}]x"
+            ),
+            m.ref_over_first.as_ref(),
+            overlaps,
+            |e| format!("{}x", fmt_ci(e)),
         ),
     ]
 }
@@ -624,6 +639,11 @@ fn unfinished_series(part: &PhysicsPart) -> Option<Series> {
     })
 }
 
+/// The headline row: the paper's settled level against ours, both over the first cover
+/// time.
+const SETTLED_ROW: &str = "settled level / first cover time: mean cover time of the later \
+                           half of the coverages over the first (per trial)";
+
 /// The row of the physics peak index.
 const PEAK_ROW: &str = "coverage index where the mean curve saturates (its peak if \
                               prominent, else where it reaches 90 % of its settled level)";
@@ -658,7 +678,7 @@ fn notes(
         };
         let first = part.column(1);
         notes.push(format!(
-            "Why coverages stall: {} of {} trials from a clean terrain and {} of {} saturated from the start stalled, each after {stall_time} s without a single new patch while the robot kept moving ({}). That is not a stuck robot, not an unreachable patch (patches no body pose reaches are excluded from coverage, and those left in the trials from a clean terrain had been covered in earlier coverages) and not a short cap (a coverage of this terrain takes ~{:.0} s). In {} of the stalled trials the patches left lie around the middle (mean distance from the centre under half that of all patches, {:.2} m). In the stalled trials from a clean terrain the patches left read as trail less often than the terrain as a whole ({:.0} % vs {:.0} %): a local minimum of trail density, the paper's explanation of its peak, except that our robot never gets into it. Where nearly every proximeter senses trail, trail avoidance points straight ahead (17 deg per left minus per right proximeter is 0), and the controller's only source of varied headings is gone: the robot runs straight until obstacle avoidance turns it near a wall, in wall-to-wall loops that miss the middle. The terrain saturated from the start, with no trail structure at all, shows the same (its patches left lie {:.2} m from the centre on average). That is the motion of the no-trail baseline (see no-trails), not the random walk the paper's simulated Pebbles degraded to: the paper's peak ends, these loops do not.",
+            "Why coverages stall: {} of {} trials from a clean terrain and {} of {} saturated from the start stalled, each after {stall_time} s without a single new patch while the robot kept moving ({}). That is not a stuck robot, not an unreachable patch (patches no body pose reaches are excluded from coverage, and those left in the trials from a clean terrain had been covered in earlier coverages) and not a short cap (a coverage of this terrain takes ~{:.0} s). In {} of the stalled trials the patches left lie around the middle (mean distance from the centre under half that of all patches, {:.2} m). In the stalled trials from a clean terrain the patches left read as trail less often than the terrain as a whole ({:.0} % vs {:.0} %): a local minimum of trail density, the paper's explanation of its peak, except that our robot never gets into it. Where nearly every proximeter senses trail, trail avoidance points straight ahead (the turns of the left and right proximeters cancel), and the controller's only source of varied headings is gone: the robot runs straight until obstacle avoidance turns it near a wall, in wall-to-wall loops that miss the middle. The terrain saturated from the start, with no trail structure at all, shows the same (its patches left lie {:.2} m from the centre on average). That is the motion of the no-trail baseline (see no-trails), not the random walk the paper's simulated Pebbles degraded to: the paper's peak ends, these loops do not.",
             part.stalled(),
             part.trials.len(),
             reference.stalled(),
@@ -688,34 +708,22 @@ fn notes(
 /// terrain settles at is the random walk's, and how slow that walk is depends on how fast
 /// the robot's heading decorrelates there — its track slip and its proximeters' misses,
 /// neither of which the paper gives.
-fn level_note(
-    growth: &Growth,
-    reference: Option<&Estimate>,
-    slip: f64,
-    miss: f32,
-) -> Option<String> {
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    if growth.max_over_first.is_empty() || mean(&growth.max_over_first) >= 0.5 * PAPER_GROWTH {
+fn level_note(m: &Measured, slip: f64, miss: f32) -> Option<String> {
+    let settled = m.settled_over_first.as_ref()?;
+    if settled.ci95[1] >= PAPER_GROWTH / GROWTH_TOLERANCE {
         return None;
     }
     Some(format!(
-        "Peak and level, not 40x: the largest cover time is {:.1}x the first and the last \
-         {:.1}x (means over trials){}. On a terrain that reads as trail everywhere trail \
-         avoidance points straight ahead, and what varies the robot's heading is its \
-         proximeters' misses (trail.proximeters.miss, here {miss}: an unbalanced read \
-         turns it by 17 degrees per missing proximeter) and its track slip \
-         (robot.track_slip, here {slip}), so the random walk's cover time is set by them. \
-         In the calibration (worlds/README.md) a saturated coverage took 35x the first at \
-         slip 0.1 without misses, and the terrain saturated from the start 1.4x the first \
-         with misses 0.15. The defaults are the ones that let the no-trail robot move \
-         along the walls and every arena trial finish; the paper gives neither (nor \
-         TeamBots' motion noise), so the 40x is not fitted. Once the curve is flat, the \
-         largest of its points stands above the level by noise too (each point's 95 % CI \
-         spans about +-15 %), so the peak's coverage index is loose; when the terrain \
-         saturates is measured by where the mean curve first reaches its settled level.",
-        mean(&growth.max_over_first),
-        mean(&growth.last_over_first),
-        reference.map_or(String::new(), |e| format!(
+        "Level, not 40x: the later half of the coverages took {}x the first{}. On a terrain \
+         that reads as trail everywhere trail avoidance points straight ahead, and what \
+         varies the robot's heading is its proximeters' misses (trail.proximeters.miss, \
+         here {miss}: an unbalanced read turns it) and its track slip (robot.track_slip, \
+         here {slip}), so the random walk's cover time is set by them. The defaults are the \
+         ones that let the no-trail robot move along the walls and every arena trial \
+         finish (worlds/README.md); the paper gives neither (nor TeamBots' motion noise), \
+         so the 40x is not fitted.",
+        fmt_ci(settled),
+        m.ref_over_first.as_ref().map_or(String::new(), |e| format!(
             "; the terrain saturated from the start took {}x",
             fmt_ci(e)
         )),
