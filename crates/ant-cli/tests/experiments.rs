@@ -126,6 +126,21 @@ fn team_shared_markings_beat_private_ones() {
     let ratio = row(&v, "speed-up: first cover time");
     assert!(f(&ratio["ci95"][0]) > 1.0, "{ratio}");
     assert_eq!(ratio["unit"], "x");
+    // The journal does not say which moves its grid allowed: both are reported and
+    // checked against its 2.95x.
+    let ratio8 = row(
+        &v,
+        "speed-up: first cover time private / shared, 8-connectivity",
+    );
+    assert!(f(&ratio8["value"]) > 0.0, "{ratio8}");
+    for c in ["4-connectivity", "8-connectivity"] {
+        let claim = format!("the journal's 2.95x, {c}");
+        let found =
+            v["checks"].as_array().unwrap().iter().any(|x| {
+                x["claim"].as_str().unwrap().starts_with(&claim) && x["passed"].is_boolean()
+            });
+        assert!(found, "{claim}: {}", v["checks"]);
+    }
     // The physics part: three robots in the quick arena, three trials per trail mode,
     // all complete (three trials cannot decide the direction; the full run does).
     let floor = row(&v, "floor: speed-up private / shared");
@@ -245,11 +260,11 @@ fn an_interrupted_run_writes_what_finished_and_says_what_is_missing() {
     assert_eq!(v["complete"], false);
     let missing = v["missing"].to_string();
     assert!(
-        missing.contains("shared markings: 10 of 40 trials"),
+        missing.contains("shared markings, 4-connectivity: 10 of 40 trials"),
         "{missing}"
     );
     assert!(
-        missing.contains("private markings: 40 of 40 trials"),
+        missing.contains("private markings, 4-connectivity: 40 of 40 trials"),
         "{missing}"
     );
     assert_eq!(series(&v, "shared").len(), 5);

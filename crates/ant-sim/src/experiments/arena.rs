@@ -26,6 +26,39 @@ pub const SAMPLING: Sampling = Sampling {
     until: 900.0,
 };
 
+/// How far a measured mean may lie from the paper's number for the same run and still
+/// match it: ±25 %, the band the default robot is calibrated to on the regular 320 s
+/// ([`super::regular::CALIBRATION_BAND`]). The paper's times are single runs of one physical
+/// robot and ours are means of a model calibrated only to that band, so no closer match
+/// can be claimed; a mean outside it is a different magnitude. Fixed before the checks
+/// were first run.
+pub const MAGNITUDE_TOLERANCE: f64 = super::regular::CALIBRATION_BAND;
+
+/// The check that `e`'s mean lies within [`MAGNITUDE_TOLERANCE`] of the paper's `paper`
+/// (in `unit`): `what` names the quantity.
+pub fn magnitude_check(what: &str, paper: f64, unit: &str, e: Option<&Estimate>) -> Check {
+    let (lo, hi) = (
+        paper * (1.0 - MAGNITUDE_TOLERANCE),
+        paper * (1.0 + MAGNITUDE_TOLERANCE),
+    );
+    Check::on(
+        &format!(
+            "{what}: the paper's {paper}{unit}, mean within ±{:.0} %",
+            100.0 * MAGNITUDE_TOLERANCE
+        ),
+        e,
+        |e| lo <= e.value && e.value <= hi,
+        |e| {
+            format!(
+                "{}{unit}, band [{}, {}]{unit}",
+                fmt_ci(e),
+                super::report::fmt_num(lo),
+                super::report::fmt_num(hi)
+            )
+        },
+    )
+}
+
 /// Trials per part (regular and variant): physics trials in the arena take a fraction
 /// of a second each in a release build.
 pub const TRIALS: u64 = 100;
@@ -165,6 +198,26 @@ impl Comparison {
         ];
         r.set_missing(self.missing());
         r
+    }
+
+    /// The magnitude checks of the variant's first cover time against the paper's
+    /// `paper_variant` seconds, and of its ratio to the regular one against the paper's
+    /// ratio to 320 s.
+    pub fn magnitude_checks(&self, seed: u64, paper_variant: f64) -> Vec<Check> {
+        vec![
+            magnitude_check(
+                &format!("first cover time, {}", self.variant.label),
+                paper_variant,
+                " s",
+                bootstrap::mean(&self.variant.column(1), "s").as_ref(),
+            ),
+            magnitude_check(
+                &format!("{} / regular", self.variant.label),
+                (paper_variant / PAPER_REGULAR * 100.0).round() / 100.0,
+                "x",
+                self.slowdown(seed).as_ref(),
+            ),
+        ]
     }
 
     /// The check that every variant trial completed its first coverage.

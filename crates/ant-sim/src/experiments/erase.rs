@@ -76,6 +76,12 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         |&k| k == n,
         |k| format!("{k} of {n} trials ({skipped} erases skipped)"),
     )];
+    r.checks.push(arena::magnitude_check(
+        "time to re-cover the erased areas",
+        PAPER_RECOVERY,
+        " s",
+        m.mean.as_ref(),
+    ));
     r.series = vec![recovery_curve(&m)];
     r.notes = vec![
         "Each sheet is centred on a random patch already covered in the first coverage and \
@@ -84,8 +90,30 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
          again; a trial runs until then or its cap."
             .to_string(),
     ];
+    if let Some(spread) = spread_note(&m.times) {
+        r.notes.push(spread);
+    }
     r.set_missing(part.missing().into_iter().collect());
     Ok(r)
+}
+
+/// How widely the recovery times spread, beside the paper's one run.
+fn spread_note(times: &[f64]) -> Option<String> {
+    let mut sorted = times.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let (first, last) = (sorted.first()?, sorted.last()?);
+    let median = sorted[sorted.len() / 2];
+    let within = times
+        .iter()
+        .filter(|&&t| (t - PAPER_RECOVERY).abs() <= arena::MAGNITUDE_TOLERANCE * PAPER_RECOVERY)
+        .count();
+    Some(format!(
+        "The paper's {PAPER_RECOVERY} s is one run; ours spread from {first:.0} s to {last:.0} \
+         s (median {median:.0} s), and {within} of {} trials re-covered within ±{:.0} % of \
+         {PAPER_RECOVERY} s.",
+        times.len(),
+        100.0 * arena::MAGNITUDE_TOLERANCE
+    ))
 }
 
 /// The arena with three sheets laid on covered terrain at [`AT_COVERED`] of the first

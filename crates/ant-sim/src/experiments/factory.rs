@@ -21,6 +21,13 @@ pub const PAPER_COVERAGES: f64 = 35.0;
 /// The journal's mean cover time, minutes.
 pub const PAPER_MEAN_MINUTES: f64 = 146.9;
 
+/// How far the coverages in 85 h, the mean cover time and the clock-free ratio may lie
+/// from the journal's and still match: a factor of 2 either way (the CI of the mean
+/// overlapping `[paper / 2, paper · 2]`). The floor plan is our reconstruction of Fig. 11
+/// (the paper gives no dimensions) and the minutes are TeamBots' clock, so only the order
+/// of magnitude is a claim. Fixed before the checks were first run.
+pub const FACTORY_TOLERANCE: f64 = 2.0;
+
 /// Trials: one 85-hour trial of ten robots takes one to four minutes of CPU (the physics
 /// runs at 1 400-5 000x real time), so four fit the 10-minute budget on two cores.
 pub const TRIALS: u64 = 4;
@@ -59,6 +66,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     };
     let part = PhysicsPart::run(ctx, "ten robots with cleaning", &setup, trials)?;
     let m = Measured::of(&part);
+    let ideal = IdealSweep::of(&setup.world);
     let hours = duration / 3600.0;
     let mut r = Report::new(
         spec,
@@ -69,11 +77,138 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.parameters = parameters(robots, hours);
     r.parameters.push(ctx.trail_parameter());
     r.rows = rows(&part, &m, hours, ctx.quick);
-    r.checks = checks(&m, part.trials.len(), part.trials_with_stuck(), ctx.quick);
+    r.rows.insert(2, ideal.row(&m));
+    r.checks = checks(&m, part.trials.len(), part.trials_with_stuck());
+    r.checks.extend(magnitude_checks(&m, &ideal, ctx.quick));
     r.series = vec![minutes(&part)];
     r.notes = notes(&part);
+    r.notes.push(ideal.note());
     r.set_missing(part.missing().into_iter().collect());
     Ok(r)
+}
+
+/// The team's ideal sweep time of the floor: every robot sweeping new ground at its top
+/// speed, never overlapping — the coverable area over robots × swept width × speed. A
+/// cover time over it has no clock, so it compares across simulators.
+struct IdealSweep {
+    /// Coverable area, m².
+    area: f64,
+    robots: usize,
+    /// The body's width, metres: coverage counts patches the body sweeps.
+    width: f64,
+    /// The controller's top speed, m/s.
+    speed: f64,
+}
+
+impl IdealSweep {
+    fn of(world: &crate::world::World) -> Self {
+        let p = world.patches();
+        let cells = p.coverable().iter().filter(|&&c| c).count();
+        let spec = world.spec();
+        Self {
+            area: cells as f64 * p.patch_size() * p.patch_size(),
+            robots: world.robot_count(),
+            width: spec.robot.width,
+            speed: spec.controller.max_speed,
+        }
+    }
+
+    /// Minutes.
+    fn minutes(&self) -> f64 {
+        self.area / (self.robots as f64 * self.width * self.speed) / 60.0
+    }
+
+    /// The journal's mean cover time over the same ideal time: the simulated Pebbles of
+    /// TeamBots taken to have our robot's width and speed in TeamBots' seconds (the paper
+    /// gives neither), and the journal's floor our floor's area.
+    fn paper_ratio(&self) -> f64 {
+        PAPER_MEAN_MINUTES / self.minutes()
+    }
+
+    /// Mean cover time over the ideal sweep time, per trial.
+    fn ratios(&self, m: &Measured) -> Option<Estimate> {
+        let r: Vec<f64> = m.means.iter().map(|t| t / self.minutes()).collect();
+        bootstrap::mean(&r, "x")
+    }
+
+    fn row(&self, m: &Measured) -> Row {
+        Row {
+            quantity: "mean cover time / the team's ideal sweep time (area / (robots x width x \
+                       speed))"
+                .into(),
+            paper: format!(
+                "{} (journal's 146.9 min over the same ideal time)",
+                super::report::fmt_num(self.paper_ratio())
+            ),
+            paper_value: Some(self.paper_ratio()),
+            measured: self.ratios(m),
+        }
+    }
+
+    fn note(&self) -> String {
+        format!(
+            "Clock-free ratio: the ideal sweep time is the coverable area ({:.0} m²) over \
+             {} robots x {} m body width x {} m/s top speed = {:.1} min, every robot sweeping \
+             new floor all the time. The journal's ratio takes the same ideal time, which \
+             assumes TeamBots' Pebbles had our robot's width and speed in TeamBots' seconds and \
+             a floor of our area (the paper gives none of these): with those assumptions it \
+             is the journal's minutes rescaled, and its check agrees with the mean cover \
+             time's.",
+            self.area,
+            self.robots,
+            self.width,
+            self.speed,
+            self.minutes()
+        )
+    }
+}
+
+/// The journal's coverages in 85 h, its mean cover time and its clock-free ratio, each
+/// within [`FACTORY_TOLERANCE`] (not in `--quick`, whose hour has no coverage).
+fn magnitude_checks(m: &Measured, ideal: &IdealSweep, quick: bool) -> Vec<Check> {
+    let t = FACTORY_TOLERANCE;
+    let within = |what: &str, paper: f64, unit: &str, e: Option<Estimate>| {
+        let (lo, hi) = (paper / t, paper * t);
+        let claim = format!(
+            "{what}: the journal's {}{unit}, CI overlapping [{}, {}]{unit}",
+            super::report::fmt_num(paper),
+            super::report::fmt_num(lo),
+            super::report::fmt_num(hi)
+        );
+        if quick {
+            return Check {
+                claim,
+                passed: None,
+                detail: "not evaluated in --quick: one hour is less than one coverage".into(),
+            };
+        }
+        Check::on(
+            &claim,
+            e,
+            |e| e.ci95[1] >= lo && e.ci95[0] <= hi,
+            |e| format!("{}{unit}", fmt_ci(e)),
+        )
+    };
+    vec![
+        within(
+            "coverages in 85 h",
+            PAPER_COVERAGES,
+            "",
+            bootstrap::mean(&m.counts, "coverages"),
+        ),
+        within(
+            "mean cover time",
+            PAPER_MEAN_MINUTES,
+            " min",
+            bootstrap::mean(&m.means, "min"),
+        ),
+        within(
+            "mean cover time / ideal sweep time",
+            ideal.paper_ratio(),
+            "x",
+            ideal.ratios(m),
+        ),
+    ]
 }
 
 /// What the trials measured, one value per trial.
@@ -263,9 +398,8 @@ fn rows(part: &PhysicsPart, m: &Measured, hours: f64, quick: bool) -> Vec<Row> {
     ]
 }
 
-/// Nobody gets stuck, nobody stays stuck, and the floor is covered repeatedly (not in
-/// `--quick`, whose hour is less than one coverage).
-fn checks(m: &Measured, n: usize, with_stuck: usize, quick: bool) -> Vec<Check> {
+/// Nobody gets stuck, and nobody stays stuck.
+fn checks(m: &Measured, n: usize, with_stuck: usize) -> Vec<Check> {
     vec![
         Check::on(
             "no robot gets stuck",
@@ -284,20 +418,6 @@ fn checks(m: &Measured, n: usize, with_stuck: usize, quick: bool) -> Vec<Check> 
                 )
             },
         ),
-        if quick {
-            Check {
-                claim: "the floor is covered repeatedly".into(),
-                passed: None,
-                detail: "not evaluated in --quick: one hour is less than one coverage".into(),
-            }
-        } else {
-            Check::on(
-                "the floor is covered repeatedly",
-                bootstrap::mean(&m.counts, "coverages"),
-                |e| e.value >= 2.0,
-                |e| format!("{} coverages", fmt_ci(e)),
-            )
-        },
     ]
 }
 

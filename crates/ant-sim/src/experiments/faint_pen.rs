@@ -65,6 +65,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             |e| format!("faint / regular = {}", fmt_ci(e)),
         ),
     ];
+    r.checks.extend(cmp.magnitude_checks(ctx.seed, PAPER_FAINT));
     r.notes = vec![
         "The faint pen is the trail model's: lower ink, pressure that varies with speed and \
          along the line (ant_sim::trail::pen), so trails are faint and uneven as the paper \

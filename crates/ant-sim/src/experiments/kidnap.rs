@@ -77,6 +77,8 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             |e| format!("kidnapped / regular = {}", fmt_ci(e)),
         ),
     ];
+    r.checks
+        .extend(cmp.magnitude_checks(ctx.seed, PAPER_KIDNAP));
     r.notes = vec![
         "A kidnap lifts the body to a free pose the given distance away, keeping the heading \
          if the body fits so; its controller, pen and proximeters are not told and do not \

@@ -27,6 +27,13 @@ pub const ROBOTS: usize = 14;
 /// The journal's speed-up of shared over private markings.
 pub const PAPER_SPEEDUP: f64 = 2.95;
 
+/// How far the measured speed-up may lie from the journal's and still match: ±20 %,
+/// i.e. [2.36, 3.54]x; the check passes when the ratio's 95 % CI overlaps that band. The
+/// journal's rule, start cells and connectivity are not in our copy (see the notes), so
+/// only the effect's size compares, and ±20 % is a fifth of it either way. Fixed before the
+/// check was first run.
+pub const SPEEDUP_TOLERANCE: f64 = 0.2;
+
 /// Coverages timed per trial: the first is the headline, the next four show whether the
 /// advantage lasts.
 pub const COVERAGES: usize = 5;
@@ -42,9 +49,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("team")?;
     let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let coverages = COVERAGES;
-    let runs = parts(ctx, trials, coverages)?;
+    let runs = parts(ctx, trials, coverages, Connectivity::Four)?;
+    let runs8 = parts(ctx, trials, coverages, Connectivity::Eight)?;
     let floor = super::team_floor::run(ctx, PAPER_SPEEDUP)?;
     let m = Measured::of(&runs, coverages, ctx.seed);
+    let m8 = Measured::of(&runs8, coverages, ctx.seed);
     let mut figure = Figure::bands(
         spec.name,
         caption(&m, trials, coverages),
@@ -52,23 +61,34 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         "team cover time (rounds)",
     );
     figure.style = FigureStyle::ErrorBars;
+    let all: Vec<GridPart> = runs.into_iter().chain(runs8).collect();
     let mut r = grid_part::report(
         spec,
         format!("{ROBOTS} robots on a {SIDE} x {SIDE} grid: shared vs private markings"),
         ctx,
         trials,
         figure,
-        &runs,
+        &all,
     );
-    let [shared, private] = &runs;
+    let [shared, private, shared8, private8] = &all[..] else {
+        unreachable!("two marking modes at two connectivities")
+    };
     r.parameters = parameters(coverages);
     r.parameters.push(ctx.trail_parameter());
     r.parameters.extend(floor.parameters);
-    r.rows = rows(shared, private, &m, coverages);
+    r.rows = rows(shared, private, &m, coverages, Connectivity::Four);
+    r.rows
+        .extend(rows(shared8, private8, &m8, coverages, Connectivity::Eight));
     r.rows.extend(floor.rows);
-    r.checks = checks(&m, coverages);
+    r.checks = checks(&m, coverages, Connectivity::Four);
+    r.checks.extend(checks(&m8, coverages, Connectivity::Eight));
     r.checks.extend(floor.checks);
-    r.notes = notes(shared, &m);
+    r.notes = notes(shared, &m, Connectivity::Four);
+    r.notes.extend(
+        notes(shared8, &m8, Connectivity::Eight)
+            .into_iter()
+            .skip(STANDING_NOTES),
+    );
     r.notes.extend(floor.notes);
     let mut missing = std::mem::take(&mut r.missing);
     missing.extend(floor.missing);
@@ -76,10 +96,17 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     Ok(r)
 }
 
-/// The team on the open grid with shared markings, then with private ones.
-fn parts(ctx: &Context, trials: u64, coverages: usize) -> Result<[GridPart; 2], ExperimentError> {
+/// The team on the open grid with shared markings, then with private ones, moving
+/// between `connectivity` neighbours.
+fn parts(
+    ctx: &Context,
+    trials: u64,
+    coverages: usize,
+    connectivity: Connectivity,
+) -> Result<[GridPart; 2], ExperimentError> {
     let rule = Rule::ModifiedNodeCounting { k: DEFAULT_K };
-    let grid = Grid::open(SIDE, SIDE, Connectivity::Four)?;
+    let grid = Grid::open(SIDE, SIDE, connectivity)?;
+    let n = connectivity.directions();
     let part = |label: &str, markings| {
         let config = GridConfig {
             robots: ROBOTS,
@@ -90,8 +117,14 @@ fn parts(ctx: &Context, trials: u64, coverages: usize) -> Result<[GridPart; 2], 
         GridPart::run(ctx, label, &config, trials, coverages)
     };
     Ok([
-        part("shared markings", Markings::Shared)?,
-        part("private markings", Markings::Private)?,
+        part(
+            &format!("shared markings, {n}-connectivity"),
+            Markings::Shared,
+        )?,
+        part(
+            &format!("private markings, {n}-connectivity"),
+            Markings::Private,
+        )?,
     ])
 }
 
@@ -122,29 +155,36 @@ impl Measured {
     }
 }
 
-/// The speed-up beside the journal's, and both first cover times.
-fn rows(shared: &GridPart, private: &GridPart, m: &Measured, coverages: usize) -> Vec<Row> {
+/// The speed-up beside the journal's, and both first cover times, at `connectivity`.
+fn rows(
+    shared: &GridPart,
+    private: &GridPart,
+    m: &Measured,
+    coverages: usize,
+    connectivity: Connectivity,
+) -> Vec<Row> {
+    let c = format!("{}-connectivity", connectivity.directions());
     vec![
         Row {
-            quantity: "speed-up: first cover time private / shared".into(),
+            quantity: format!("speed-up: first cover time private / shared, {c}"),
             paper: format!("{PAPER_SPEEDUP}x"),
             paper_value: Some(PAPER_SPEEDUP),
             measured: m.first_ratio.clone(),
         },
         Row {
-            quantity: "first cover time, shared markings".into(),
+            quantity: format!("first cover time, shared markings, {c}"),
             paper: "not given".into(),
             paper_value: None,
             measured: bootstrap::mean(&shared.column(1), "rounds"),
         },
         Row {
-            quantity: "first cover time, private markings".into(),
+            quantity: format!("first cover time, private markings, {c}"),
             paper: "not given".into(),
             paper_value: None,
             measured: bootstrap::mean(&private.column(1), "rounds"),
         },
         Row {
-            quantity: format!("speed-up over coverages 1-{coverages} (per-trial means)"),
+            quantity: format!("speed-up over coverages 1-{coverages} (per-trial means), {c}"),
             paper: "not given".into(),
             paper_value: None,
             measured: m.window_ratio.clone(),
@@ -152,29 +192,50 @@ fn rows(shared: &GridPart, private: &GridPart, m: &Measured, coverages: usize) -
     ]
 }
 
-/// Shared markings are faster, on the first coverage and over all.
-fn checks(m: &Measured, coverages: usize) -> Vec<Check> {
+/// Shared markings are faster, on the first coverage and over all, by the journal's
+/// factor, at `connectivity`.
+fn checks(m: &Measured, coverages: usize, connectivity: Connectivity) -> Vec<Check> {
+    let c = format!("{}-connectivity", connectivity.directions());
     let above_one = |r: &&Estimate| r.ci95[0] > 1.0;
     let detail = |r: &&Estimate| format!("private / shared = {}", fmt_ci(r));
+    let (lo, hi) = (
+        PAPER_SPEEDUP * (1.0 - SPEEDUP_TOLERANCE),
+        PAPER_SPEEDUP * (1.0 + SPEEDUP_TOLERANCE),
+    );
     vec![
         Check::on(
-            "shared markings cover faster than private ones",
+            &format!("shared markings cover faster than private ones, {c}"),
             m.first_ratio.as_ref(),
             above_one,
             detail,
         ),
         Check::on(
-            &format!("the advantage lasts over coverages 1-{coverages}"),
+            &format!("the advantage lasts over coverages 1-{coverages}, {c}"),
             m.window_ratio.as_ref(),
             above_one,
+            detail,
+        ),
+        Check::on(
+            &format!(
+                "the journal's {PAPER_SPEEDUP}x, {c}: private / shared CI overlapping [{}, {}]x",
+                fmt_num(lo),
+                fmt_num(hi)
+            ),
+            m.first_ratio.as_ref(),
+            |r| r.ci95[1] >= lo && r.ci95[0] <= hi,
             detail,
         ),
     ]
 }
 
+/// The notes of [`notes`] that do not depend on the measurements (the first three).
+const STANDING_NOTES: usize = 3;
+
 /// How the team is timed, which rule stands in for the journal's, what private means,
-/// the second coverage's spike, and how our speed-up compares with the journal's.
-fn notes(shared: &GridPart, m: &Measured) -> Vec<String> {
+/// the second coverage's spike, and how our speed-up compares with the journal's, at
+/// `connectivity`.
+fn notes(shared: &GridPart, m: &Measured, connectivity: Connectivity) -> Vec<String> {
+    let c = format!("{}-connectivity", connectivity.directions());
     let k = DEFAULT_K;
     let mut notes = vec![
         "Cover time is the team's: coverage i completes when every cell has been visited by \
@@ -187,7 +248,7 @@ fn notes(shared: &GridPart, m: &Measured) -> Vec<String> {
              start cells and connectivity are not known to us. We use the paper's model of \
              Pebbles, modified node counting with k = {k} (for a first coverage it behaves \
              almost like node counting: counts stay far below k), all robots starting on the \
-             corner cell, 4-neighbour moves."
+             corner cell, and report both 4- and 8-neighbour moves."
         ),
         "Private markings: each robot reads and writes only its own counts, so the robots \
          know nothing of each other; they still share the coverage count."
@@ -201,7 +262,7 @@ fn notes(shared: &GridPart, m: &Measured) -> Vec<String> {
         && s2.ci95[0] > s1.ci95[1]
     {
         notes.push(format!(
-            "With shared markings the second coverage ({} rounds) is slower than the first \
+            "{c}: with shared markings the second coverage ({} rounds) is slower than the first \
                  ({}): every robot starts on the corner cell, so the corner's neighbourhood \
                  carries the highest counts and is left for last. With random start cells the \
                  spike goes away (`antcov grid --size 25x25 --robots 14 --start random \
@@ -213,10 +274,10 @@ fn notes(shared: &GridPart, m: &Measured) -> Vec<String> {
     if let Some(r) = &m.first_ratio {
         let inside = r.ci95[0] <= PAPER_SPEEDUP && PAPER_SPEEDUP <= r.ci95[1];
         notes.push(if inside {
-            format!("The journal's {PAPER_SPEEDUP}x lies inside our 95 % CI.")
+            format!("{c}: the journal's {PAPER_SPEEDUP}x lies inside our 95 % CI.")
         } else {
             format!(
-                "The journal's {PAPER_SPEEDUP}x lies outside our 95 % CI [{}, {}]: the \
+                "{c}: the journal's {PAPER_SPEEDUP}x lies outside our 95 % CI [{}, {}]: the \
                  direction agrees, the size differs. Likely causes are the unknown details \
                  above (rule, start cells, connectivity, how the journal timed a team); we \
                  report our number rather than tune those to match.",
@@ -234,11 +295,12 @@ fn caption(m: &Measured, trials: u64, coverages: usize) -> String {
     format!(
         "Team cover time of {ROBOTS} robots (modified node counting, k = {k}) on an open \
          {SIDE} x {SIDE} grid, each of the first {coverages} coverages, mean over {trials} \
-         trials with 95 % CI error bars, shared vs private markings.{}",
+         trials with 95 % CI error bars, shared vs private markings, with 4- and 8-neighbour \
+         moves.{}",
         m.first_ratio
             .as_ref()
             .map(|r: &Estimate| format!(
-                " Private markings take {}x as long for the first coverage (journal: {PAPER_SPEEDUP}x).",
+                " With 4-neighbour moves private markings take {}x as long for the first coverage (journal: {PAPER_SPEEDUP}x).",
                 fmt_num(r.value)
             ))
             .unwrap_or_default()
@@ -259,7 +321,11 @@ fn parameters(coverages: usize) -> Vec<Parameter> {
             format!("modified node counting, k = {k}"),
             "the paper's model of Pebbles (VII); the journal's rule is not in our copy",
         ),
-        Parameter::new("connectivity", 4, "the usual grid model; not given"),
+        Parameter::new(
+            "connectivity",
+            "4 and 8, each reported",
+            "not given by the journal",
+        ),
         Parameter::new(
             "start",
             "all robots on the corner cell (0, 0)",
