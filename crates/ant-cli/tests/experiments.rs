@@ -517,3 +517,65 @@ fn set_changes_the_worlds_of_an_experiment_and_is_recorded() {
         "{e}"
     );
 }
+
+#[test]
+fn rooms_of_other_shapes_are_covered() {
+    let dir = scratch("shapes");
+    let v = quick("shapes", &dir, &[]);
+    for world in ["l-room", "u-room", "offices"] {
+        let done = row(&v, &format!("{world}: trials completing"));
+        assert_eq!(done["n"], 2, "{done}");
+        let t = row(&v, &format!("{world}: cover time, coverage 1"));
+        assert!(t.is_null() || f(&t["value"]) > 0.0, "{t}");
+        // Both checks of each world are decided.
+        for claim in ["every trial completes", "no robot gets stuck"] {
+            let c = v["checks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| {
+                    c["claim"]
+                        .as_str()
+                        .unwrap()
+                        .starts_with(&format!("{world}: {claim}"))
+                })
+                .unwrap_or_else(|| panic!("{world}: {claim}: {}", v["checks"]));
+            assert!(c["passed"].is_boolean(), "{c}");
+        }
+    }
+}
+
+#[test]
+fn cleaning_copes_with_kidnaps_and_erased_trails() {
+    let dir = scratch("cleaning-faults");
+    let v = quick("cleaning-faults", &dir, &[]);
+    assert!(
+        check(&v, "kidnapped with cleaning: every trial completes"),
+        "{}",
+        v["checks"]
+    );
+    let done = row(&v, "trials whose erased areas were re-covered");
+    assert_eq!(done["n"], 4, "{done}");
+    assert!(f(&row(&v, "first cover time, with cleaning")["value"]) > 0.0);
+}
+
+#[test]
+fn no_trail_share_is_reported_over_a_band_of_wall_margins() {
+    let dir = scratch("no-trails-margins");
+    let v = quick("no-trails", &dir, &[]);
+    // A wider margin leaves out more of the wall-side patches the baseline sweeps most,
+    // so its covered share is lower; the band spans the three margins.
+    let share = |m: &str| {
+        f(&row(
+            &v,
+            &format!("covered at 451 s, no trails, wall margin {m} m"),
+        )["value"])
+    };
+    let (a, b, c) = (share("0.2"), share("0.3"), share("0.4"));
+    assert!(a > b && b > c, "{a} {b} {c}");
+    let band = row(&v, "covered at 451 s, no trails, band");
+    assert!(
+        f(&band["ci95"][0]) <= c && a <= f(&band["ci95"][1]),
+        "{band}"
+    );
+}

@@ -28,7 +28,8 @@ pub const AT_COVERED: f64 = 0.9;
 /// The recovery curve's range, seconds after the erase.
 pub const CURVE_UNTIL: f64 = 900.0;
 
-fn recovery(events: &[Event]) -> Option<f64> {
+/// Seconds from the erase until every erased patch was swept again, if that happened.
+pub(crate) fn recovery(events: &[Event]) -> Option<f64> {
     events.iter().find_map(|e| match e.kind {
         EventKind::ErasedRecovered { erased_at } => Some(e.time - erased_at),
         _ => None,

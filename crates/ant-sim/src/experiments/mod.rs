@@ -41,6 +41,7 @@
 pub mod arena;
 pub mod bootstrap;
 pub mod cleaning;
+pub mod cleaning_faults;
 mod context;
 pub mod erase;
 mod error;
@@ -55,6 +56,7 @@ pub mod physics_part;
 pub mod regular;
 pub mod report;
 pub mod saturation;
+pub mod shapes;
 pub mod team;
 pub mod team_floor;
 pub mod terrain;
@@ -89,6 +91,13 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "2 x 2.5 m arena covered in 320 s, then 329 s and 489 s for coverages 2 and 3",
         checks: "covered fraction vs time; coverage 3 slower than coverage 1; first cover time vs the calibration band",
         run: regular::run,
+    },
+    Spec {
+        name: "shapes",
+        source: "paper VI-A, Fig. 3",
+        claim: "Pebbles covers terrain of different shapes multiple times without getting stuck",
+        checks: "L-shaped room, U-shaped room and office floor: every trial completes 3 coverages; no robot stuck",
+        run: shapes::run,
     },
     Spec {
         name: "no-trails",
@@ -138,6 +147,13 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "with robot-mounted cleaning areas the cover time on 10 x 10 m stays small and constant over many coverages",
         checks: "relative slope of cover time over coverages 2- within 5 % per coverage; the slope with cleaning below the slope without over the same coverages (CI of the difference below 0); less of the terrain reads as trail than without cleaning",
         run: cleaning::run,
+    },
+    Spec {
+        name: "cleaning-faults",
+        source: "paper VIII",
+        claim: "with cleaning the simulated Pebbles still covers robustly when moved without realizing it and when trails are destroyed",
+        checks: "10 x 10 m with cleaning: kidnapped twice, every trial completes and the slowdown is below 1.5x; erased at 90 %, the areas are re-covered in every trial",
+        run: cleaning_faults::run,
     },
     Spec {
         name: "team",

@@ -1,0 +1,229 @@
+//! `cleaning-faults` (paper VIII): "We also confirmed that the simulated Pebbles with the
+//! cleaning method continues to cover closed terrain robustly even in situations where it
+//! is moved without realizing this and where some trails are destroyed." The simulated
+//! Pebbles with cleaning on the 10 x 10 m terrain (the arena in `--quick`), first
+//! coverage: undisturbed, kidnapped twice as in `kidnap`, and with three sheets laid at
+//! 90 % as in `erase`. The paper gives no numbers for these runs.
+
+use crate::world::World;
+use crate::world::schema::{
+    DEFAULT_ERASE_COUNT, DEFAULT_ERASE_HEIGHT, DEFAULT_ERASE_WIDTH, DEFAULT_KIDNAP_DISTANCE,
+    EraseOver, FaultSpec, TriggerSpec,
+};
+
+use super::bootstrap;
+use super::erase::{self, recovery};
+use super::kidnap::{self, SMALL_SLOWDOWN};
+use super::physics_part::{PhysicsPart, PhysicsSetup};
+use super::report::{Check, Figure, FigureStyle, Parameter, Report, Row, fmt_ci};
+use super::{Context, ExperimentError, spec, terrain};
+
+/// Trials per part: a first coverage of the 10 x 10 m terrain takes seconds of CPU.
+pub const TRIALS: u64 = 10;
+
+/// Simulated time cap per trial, seconds: many times a first coverage of the terrain
+/// with cleaning, which does not saturate.
+pub const MAX_TIME: f64 = 3.0e5;
+
+/// Runs the experiment.
+pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
+    let spec = spec("cleaning-faults")?;
+    let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
+    let max_time = if ctx.quick {
+        terrain::QUICK_MAX_TIME
+    } else {
+        MAX_TIME
+    };
+    let base = terrain::setup(ctx, true, 1, max_time)?;
+    let with = |change: fn(&mut crate::world::WorldSpec)| -> Result<World, ExperimentError> {
+        let mut w = base.world.spec().clone();
+        change(&mut w);
+        Ok(World::from_spec(w, "with cleaning and faults")?)
+    };
+    let setup = |world, stop_when| PhysicsSetup {
+        world,
+        coverages: 1,
+        max_time,
+        sample: None,
+        stop_when,
+    };
+    let regular = PhysicsPart::run(
+        ctx,
+        "with cleaning",
+        &setup(base.world.clone(), None),
+        trials,
+    )?;
+    let kidnapped = PhysicsPart::run(
+        ctx,
+        "with cleaning, kidnapped twice",
+        &setup(with(add_kidnaps)?, None),
+        trials,
+    )?;
+    let erased = PhysicsPart::run(
+        ctx,
+        "with cleaning, erased at 90 %",
+        &setup(
+            with(add_erase)?,
+            Some(|events: &[crate::sim::Event]| recovery(events).is_some()),
+        ),
+        trials,
+    )?;
+    let slowdown = bootstrap::ratio_of_means(
+        &kidnapped.column(1),
+        &regular.column(1),
+        &mut bootstrap::rng(ctx.seed, 30),
+        "x",
+    );
+    let times: Vec<f64> = erased
+        .trials
+        .iter()
+        .filter_map(|t| recovery(&t.events))
+        .collect();
+    let mut figure = Figure::bands(
+        spec.name,
+        format!(
+            "First cover time of the {} by the simulated Pebbles with cleaning, undisturbed \
+             and kidnapped twice, mean over {trials} trials with 95 % CI error bars.",
+            terrain::described(ctx)
+        ),
+        "coverage index",
+        "cover time (s)",
+    );
+    figure.style = FigureStyle::ErrorBars;
+    let mut r = Report::new(
+        spec,
+        format!(
+            "Cleaning and faults: kidnapped and erased on the {}",
+            terrain::described(ctx)
+        ),
+        ctx.settings(trials),
+        figure,
+    );
+    r.parameters = vec![
+        Parameter::new(
+            "world",
+            terrain::world_name(ctx),
+            "paper VIII: the 10 x 10 m terrain with cleaning",
+        ),
+        Parameter::new(
+            "kidnaps",
+            format!("{DEFAULT_KIDNAP_DISTANCE} m at 1/3 and 2/3 covered"),
+            "as in kidnap (VI-B2)",
+        ),
+        Parameter::new(
+            "sheets",
+            format!(
+                "{DEFAULT_ERASE_COUNT} x {DEFAULT_ERASE_WIDTH} x {DEFAULT_ERASE_HEIGHT} m at 90 % covered"
+            ),
+            "as in erase (VI-B3)",
+        ),
+        Parameter::new("max_time", format!("{max_time} s"), "cap per trial"),
+        ctx.trail_parameter(),
+    ];
+    let (nk, ne) = (kidnapped.trials.len(), erased.trials.len());
+    r.rows = vec![
+        Row {
+            quantity: "kidnapped / undisturbed, first cover time, with cleaning".into(),
+            paper: "robust (no number)".into(),
+            paper_value: None,
+            measured: slowdown.clone(),
+        },
+        Row {
+            quantity: "first cover time, with cleaning".into(),
+            paper: "not comparable (TeamBots' own clock)".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&regular.column(1), "s"),
+        },
+        Row {
+            quantity: "first cover time, with cleaning, kidnapped twice".into(),
+            paper: "not comparable (TeamBots' own clock)".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&kidnapped.column(1), "s"),
+        },
+        Row {
+            quantity: "kidnapped trials completing the first coverage".into(),
+            paper: "all".into(),
+            paper_value: Some(100.0),
+            measured: bootstrap::proportion(nk - kidnapped.not_completed(1), nk),
+        },
+        Row {
+            quantity: "trials whose erased areas were re-covered".into(),
+            paper: "all".into(),
+            paper_value: Some(100.0),
+            measured: bootstrap::proportion(times.len(), ne),
+        },
+        Row {
+            quantity: "time from erase to all three areas swept again, with cleaning".into(),
+            paper: "not given".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&times, "s"),
+        },
+    ];
+    r.checks = vec![
+        Check::on(
+            "kidnapped with cleaning: every trial completes the first coverage",
+            (nk > 0).then(|| kidnapped.not_completed(1)),
+            |&k| k == 0,
+            |k| format!("{k} of {nk} did not"),
+        ),
+        Check::on(
+            &format!("kidnapped with cleaning: the difference is small, below {SMALL_SLOWDOWN}x"),
+            slowdown.as_ref(),
+            |e| e.ci95[1] < SMALL_SLOWDOWN,
+            |e| format!("kidnapped / undisturbed = {}", fmt_ci(e)),
+        ),
+        Check::on(
+            "erased with cleaning: the areas are re-covered in every trial",
+            (ne > 0).then_some(times.len()),
+            |&k| k == ne,
+            |k| format!("{k} of {ne} trials"),
+        ),
+    ];
+    r.series = vec![regular.cover_time_series(), kidnapped.cover_time_series()];
+    r.notes = vec![
+        "The faults are those of kidnap and erase, on the simulated Pebbles' drop trails with \
+         its cleaning areas on. A cleaning robot wipes trails as it goes, so an erased sheet \
+         is not the only unmarked ground; re-covered means every coverable patch under the \
+         sheets has been swept by the body again."
+            .to_string(),
+    ];
+    for p in [&regular, &kidnapped, &erased] {
+        r.notes.extend(p.stuck_note());
+    }
+    r.set_missing(
+        [&regular, &kidnapped, &erased]
+            .into_iter()
+            .filter_map(PhysicsPart::missing)
+            .collect(),
+    );
+    Ok(r)
+}
+
+fn add_kidnaps(w: &mut crate::world::WorldSpec) {
+    for f in kidnap::AT_COVERED {
+        w.faults.push(FaultSpec::Kidnap {
+            at: TriggerSpec {
+                time: None,
+                covered: Some(f),
+                coverage: Some(1),
+            },
+            robot: 0,
+            distance: DEFAULT_KIDNAP_DISTANCE,
+            direction: None,
+        });
+    }
+}
+
+fn add_erase(w: &mut crate::world::WorldSpec) {
+    w.faults.push(FaultSpec::Erase {
+        at: TriggerSpec {
+            time: None,
+            covered: Some(erase::AT_COVERED),
+            coverage: Some(1),
+        },
+        count: DEFAULT_ERASE_COUNT,
+        width: DEFAULT_ERASE_WIDTH,
+        height: DEFAULT_ERASE_HEIGHT,
+        over: EraseOver::Covered,
+    });
+}
