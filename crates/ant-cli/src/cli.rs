@@ -176,6 +176,11 @@ pub struct CalibrateArgs {
     /// Grid trials per k value.
     #[arg(long, default_value_t = 48, allow_hyphen_values = true, value_parser = whole(2, u64::MAX))]
     pub trials: u64,
+    /// Also draw Fig. 9 into this PNG: modified node counting (grid) at the fitted k and
+    /// the simulated Pebbles (physics) of the saturation run, cover time over the first vs
+    /// coverage index, their peaks aligned by the fit.
+    #[arg(long, value_name = "PNG")]
+    pub figure: Option<PathBuf>,
     #[command(flatten)]
     pub run: RunFlags,
 }

@@ -420,6 +420,7 @@ fn factory_team_runs_without_getting_stuck() {
 /// with k, and the fitted k (if the physics peak is in range) lies inside its interval.
 fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
     let from = dir.join("saturation.json");
+    let fig9 = dir.join("fig9.png");
     let out = antcov(&[
         "calibrate",
         "--from",
@@ -427,8 +428,12 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
         "--trials",
         "24",
         "--json",
+        "--figure",
+        fig9.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
+    // Fig. 9: both curves on one plot.
+    assert_eq!(&std::fs::read(&fig9).unwrap()[..4], b"\x89PNG");
     let fit: Value = serde_json::from_slice(&out.stdout).unwrap();
     let curve: Vec<(f64, f64)> = fit["curve"]
         .as_array()

@@ -25,7 +25,9 @@ use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_sim::GridConfig;
 use ant_core::rules::Rule;
 use ant_sim::experiments::grid_part::GridPart;
-use ant_sim::experiments::report::{Estimate, Findings, Report, fmt_num};
+use ant_sim::experiments::report::{
+    Estimate, Figure, Findings, Point, Reference, Report, Series, fmt_num,
+};
 use ant_sim::experiments::saturation::{self, SaturationFindings};
 use ant_sim::experiments::{Context, node_counting, peak};
 use anyhow::Context as _;
@@ -33,8 +35,8 @@ use serde::Serialize;
 
 use crate::cli::CalibrateArgs;
 use crate::error::usage;
-use crate::experiments::output;
 use crate::experiments::progress::Bars;
+use crate::experiments::{output, plot};
 
 /// k values tried, in order; the search stops at the first whose peak passes the target.
 const K_GRID: [u32; 15] = [2, 4, 8, 12, 16, 24, 32, 48, 64, 96, 128, 170, 256, 384, 512];
@@ -184,6 +186,28 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         trials: args.trials,
         seed: args.run.seed,
     };
+    if let Some(path) = &args.figure {
+        let (k, which) = match (fit.k, fit.k_lower_bound) {
+            (Some(k), _) => (k, "fitted k"),
+            (None, Some(k)) => (k, "lower bound of k (the physics did not peak)"),
+            (None, None) => (
+                f64::from(ant_core::rules::DEFAULT_K),
+                "the paper's k (no fit)",
+            ),
+        };
+        let k = (k.round() as u32).max(1);
+        let config = GridConfig::new(grid.clone(), Rule::ModifiedNodeCounting { k });
+        let part = GridPart::run(
+            &ctx,
+            &format!("k = {k}"),
+            &config,
+            args.trials,
+            coverages(k),
+        )?;
+        let fig = fig9(&report, &part, k, which, &fit.target);
+        plot::draw(&fig, path)?;
+        crate::error::warn(format_args!("wrote {}", path.display()));
+    }
     let mut out = std::io::stdout().lock();
     if args.run.json {
         serde_json::to_writer_pretty(&mut out, &fit)?;
@@ -237,6 +261,65 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// Fig. 9 as a report to draw: the physics cover-time curve of the saturation `report`
+/// and modified node counting's at `k` (`which` says where k came from), each over its own
+/// first cover time so that seconds and rounds share one axis, with the physics peak
+/// index `target` marked.
+fn fig9(report: &Report, mnc: &GridPart, k: u32, which: &str, target: &Estimate) -> Report {
+    let spec = ant_sim::experiments::find("saturation").expect("saturation is listed");
+    let physics = report
+        .series
+        .first()
+        .map(|s| relative(s, "simulated Pebbles (physics)"));
+    let grid = relative(
+        &mnc.series(),
+        &format!("modified node counting (grid), k = {k}"),
+    );
+    let mut figure = Figure::bands(
+        "fig9",
+        format!(
+            "Fig. 9: cover time over the first cover time vs coverage index, the simulated \
+             Pebbles of {:?} and modified node counting on the 15 x 15 grid at {which} {k} \
+             ({} grid trials), mean with 95 % CI bands, log scale; dashed: the physics \
+             saturation index the fit aligns the peaks at.",
+            report.title,
+            mnc.cover_times.len()
+        ),
+        "coverage index",
+        "cover time / first cover time",
+    );
+    figure.log_y = true;
+    figure.references = vec![Reference::vertical(
+        target.value,
+        "physics saturation index",
+    )];
+    let mut r = Report::new(
+        spec,
+        format!("Fig. 9: physics and grid cover times, k = {k}"),
+        report.settings.clone(),
+        figure,
+    );
+    r.series = physics.into_iter().chain([grid]).collect();
+    r
+}
+
+/// `s` renamed `name` with every point divided by its first point's mean.
+fn relative(s: &Series, name: &str) -> Series {
+    let first = s.points.first().map_or(f64::NAN, |p| p.mean);
+    Series {
+        name: name.to_string(),
+        points: s
+            .points
+            .iter()
+            .map(|p| Point {
+                mean: p.mean / first,
+                ci95: [p.ci95[0] / first, p.ci95[1] / first],
+                ..p.clone()
+            })
+            .collect(),
+    }
 }
 
 /// Why a saturation report whose trials did not peak cannot fix k.
