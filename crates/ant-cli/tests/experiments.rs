@@ -374,9 +374,13 @@ fn erased_areas_are_re_covered() {
 fn saturation_grows_and_cleaning_stays_flat() {
     let dir = scratch("saturation");
     let sat = quick("saturation", &dir, &[]);
-    // Without cleaning the largest cover time of a trial exceeds its first.
-    let growth = row(&sat, "largest cover time / first");
+    // Without cleaning the later coverages take longer than the first (the headline row).
+    let growth = row(&sat, "settled level / first cover time");
     assert!(f(&growth["value"]) > 1.0, "{growth}");
+    assert_eq!(
+        sat["rows"][0]["quantity"].as_str().unwrap(),
+        growth_quantity(&sat)
+    );
     // On a terrain saturated from the start the robot is slower than on a fresh one: it
     // does not complete a coverage in the time every fresh trial completes several, or
     // takes longer than the first fresh coverage.
@@ -414,6 +418,17 @@ fn factory_team_runs_without_getting_stuck() {
     assert!(check(&v, "no robot gets stuck"), "{}", v["checks"]);
     assert!(check(&v, "no robot stays stuck"), "{}", v["checks"]);
     assert_eq!(f(&row(&v, "robots that got stuck")["value"]), 0.0);
+}
+
+/// The quantity of the row whose label starts with "settled level".
+fn growth_quantity(v: &Value) -> &str {
+    v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["quantity"].as_str().unwrap())
+        .find(|q| q.starts_with("settled level"))
+        .unwrap()
 }
 
 /// `antcov calibrate` on the saturation report in `dir`: the measured peak index rises

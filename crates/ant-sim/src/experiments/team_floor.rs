@@ -314,7 +314,7 @@ fn notes(cleaning: &Pair, bare: &Pair, name: &str, robots: usize, trials: u64) -
                 fmt_ci(m),
                 if m.ci95[0] > 1.0 {
                     "sharing trails spreads the team over the floor faster, the grid \
-                     study's direction, smaller than its 2.95x"
+                     study's direction"
                 } else {
                     "not measurably different"
                 }
@@ -331,8 +331,7 @@ fn parameters(name: &str, robots: usize, trials: u64) -> Vec<Parameter> {
         Parameter::new(
             "floor trials",
             trials,
-            "per trail mode and cleaning setting; a ten-robot first coverage costs \
-             ~10 s of CPU",
+            "per trail mode and cleaning setting, as many as the CPU budget allows",
         ),
         Parameter::new(
             "floor cleaning",
