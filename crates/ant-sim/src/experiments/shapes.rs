@@ -127,7 +127,38 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             .to_string(),
     ];
     r.notes
+        .extend(parts.iter().filter_map(|p| unfinished_note(p, coverages)));
+    r.notes
         .extend(parts.iter().filter_map(PhysicsPart::stuck_note));
     r.set_missing(parts.iter().filter_map(PhysicsPart::missing).collect());
     Ok(r)
+}
+
+/// What the trials of `part` that did not complete `coverages` coverages got to: how many
+/// coverages, how much of the next one, and how long it had gone without a new patch.
+fn unfinished_note(part: &PhysicsPart, coverages: usize) -> Option<String> {
+    let listed: Vec<String> = part
+        .trials
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.cover_times.len() < coverages)
+        .map(|(i, t)| {
+            format!(
+                "trial {} completed {} coverages and had covered {:.1} % of the next when \
+                 the cap came at {:.0} s, {:.0} s after its last new patch",
+                i + 1,
+                t.cover_times.len(),
+                100.0 * t.final_fraction,
+                t.end_time,
+                t.end_time - t.last_progress
+            )
+        })
+        .collect();
+    (!listed.is_empty()).then(|| {
+        format!(
+            "{}: not every trial completed {coverages} coverages within {MAX_TIME} s: {}.",
+            part.label,
+            listed.join("; ")
+        )
+    })
 }
