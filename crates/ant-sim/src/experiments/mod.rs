@@ -28,8 +28,8 @@
 //! # Ok::<(), ant_sim::experiments::ExperimentError>(())
 //! ```
 //!
-//! The experiments of sections VII–VIII (`saturation`, `cleaning`, `factory` and the
-//! floor part of `team`) run the simulated Pebbles the paper ran in TeamBots, with trails
+//! The experiments of sections VII–VIII (`saturation`, `cleaning`, `cleaning-faults`,
+//! `factory` and the floor part of `team`) run the simulated Pebbles the paper ran in TeamBots, with trails
 //! of drops and a 2-D sensor field ([`Context::simulated_pebbles_world`]); `--set
 //! trail.kind=pen` runs them with the physical Pebbles' pen, which stays the model of
 //! sections IV–VI. Their reports name the model as the parameter "trail model".
