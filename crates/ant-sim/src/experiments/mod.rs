@@ -89,7 +89,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "regular",
         source: "paper VI-A, Fig. 7",
         claim: "2 x 2.5 m arena covered in 320 s, then 329 s and 489 s for coverages 2 and 3",
-        checks: "covered fraction vs time; coverage 3 slower than coverage 1; first cover time vs the calibration band",
+        checks: "covered fraction vs time; coverage 3 slower than coverage 1; first cover time vs the calibration band; coverages 2 and 3 and their ratio 1.53x within ±25 %",
         run: regular::run,
     },
     Spec {

@@ -6,7 +6,7 @@
 //! The absolute seconds belong to the physical robot; they are the calibration target of
 //! the default robot parameters (DESIGN section 7), reported here, never forced.
 
-use super::arena::{MAX_TIME, SAMPLING, WORLD};
+use super::arena::{self, MAX_TIME, SAMPLING, WORLD};
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup};
 use super::report::{Check, Corner, Estimate, Figure, Parameter, Reference, Report, Row, fmt_ci};
@@ -148,6 +148,24 @@ fn checks(part: &PhysicsPart, m: &Measured) -> Vec<Check> {
             m.ratio.as_ref(),
             |r| r.ci95[0] > 1.0,
             |r| format!("coverage 3 / coverage 1 = {}", fmt_ci(r)),
+        ),
+        arena::magnitude_check(
+            "cover time, coverage 2",
+            PAPER_COVER_TIMES[1],
+            " s",
+            bootstrap::mean(&part.column(2), "s").as_ref(),
+        ),
+        arena::magnitude_check(
+            "cover time, coverage 3",
+            PAPER_COVER_TIMES[2],
+            " s",
+            bootstrap::mean(&part.column(3), "s").as_ref(),
+        ),
+        arena::magnitude_check(
+            "coverage 3 / coverage 1",
+            (PAPER_COVER_TIMES[2] / PAPER_COVER_TIMES[0] * 100.0).round() / 100.0,
+            "x",
+            m.ratio.as_ref(),
         ),
     ]
 }
