@@ -127,6 +127,21 @@ fn team_shared_markings_beat_private_ones() {
     let ratio = row(&v, "speed-up: first cover time");
     assert!(f(&ratio["ci95"][0]) > 1.0, "{ratio}");
     assert_eq!(ratio["unit"], "x");
+    // The journal does not say which moves its grid allowed: both are reported and
+    // checked against its 2.95x.
+    let ratio8 = row(
+        &v,
+        "speed-up: first cover time private / shared, 8-connectivity",
+    );
+    assert!(f(&ratio8["value"]) > 0.0, "{ratio8}");
+    for c in ["4-connectivity", "8-connectivity"] {
+        let claim = format!("the journal's 2.95x, {c}");
+        let found =
+            v["checks"].as_array().unwrap().iter().any(|x| {
+                x["claim"].as_str().unwrap().starts_with(&claim) && x["passed"].is_boolean()
+            });
+        assert!(found, "{claim}: {}", v["checks"]);
+    }
     // The physics part: three robots in the quick arena, three trials per trail mode,
     // all complete (three trials cannot decide the direction; the full run does).
     let floor = row(&v, "floor: speed-up private / shared");
@@ -246,11 +261,11 @@ fn an_interrupted_run_writes_what_finished_and_says_what_is_missing() {
     assert_eq!(v["complete"], false);
     let missing = v["missing"].to_string();
     assert!(
-        missing.contains("shared markings: 10 of 40 trials"),
+        missing.contains("shared markings, 4-connectivity: 10 of 40 trials"),
         "{missing}"
     );
     assert!(
-        missing.contains("private markings: 40 of 40 trials"),
+        missing.contains("private markings, 4-connectivity: 40 of 40 trials"),
         "{missing}"
     );
     assert_eq!(series(&v, "shared").len(), 5);
@@ -360,9 +375,13 @@ fn erased_areas_are_re_covered() {
 fn saturation_grows_and_cleaning_stays_flat() {
     let dir = scratch("saturation");
     let sat = quick("saturation", &dir, &[]);
-    // Without cleaning the largest cover time of a trial exceeds its first.
-    let growth = row(&sat, "largest cover time / first");
+    // Without cleaning the later coverages take longer than the first (the headline row).
+    let growth = row(&sat, "settled level / first cover time");
     assert!(f(&growth["value"]) > 1.0, "{growth}");
+    assert_eq!(
+        sat["rows"][0]["quantity"].as_str().unwrap(),
+        growth_quantity(&sat)
+    );
     // On a terrain saturated from the start the robot is slower than on a fresh one: it
     // does not complete a coverage in the time every fresh trial completes several, or
     // takes longer than the first fresh coverage.
@@ -402,10 +421,22 @@ fn factory_team_runs_without_getting_stuck() {
     assert_eq!(f(&row(&v, "robots that got stuck")["value"]), 0.0);
 }
 
+/// The quantity of the row whose label starts with "settled level".
+fn growth_quantity(v: &Value) -> &str {
+    v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["quantity"].as_str().unwrap())
+        .find(|q| q.starts_with("settled level"))
+        .unwrap()
+}
+
 /// `antcov calibrate` on the saturation report in `dir`: the measured peak index rises
 /// with k, and the fitted k (if the physics peak is in range) lies inside its interval.
 fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
     let from = dir.join("saturation.json");
+    let fig9 = dir.join("fig9.png");
     let out = antcov(&[
         "calibrate",
         "--from",
@@ -413,8 +444,12 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
         "--trials",
         "24",
         "--json",
+        "--figure",
+        fig9.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
+    // Fig. 9: both curves on one plot.
+    assert_eq!(&std::fs::read(&fig9).unwrap()[..4], b"\x89PNG");
     let fit: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(fit["antcov_version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(fit["from"], from.to_str().unwrap());
@@ -548,4 +583,66 @@ fn check_exits_3_exactly_when_a_claim_fails() {
     // One of the two passes every check in its quick version and the other does not, so
     // both ways out are tested.
     assert_eq!(seen, [true, true]);
+}
+
+#[test]
+fn rooms_of_other_shapes_are_covered() {
+    let dir = scratch("shapes");
+    let v = quick("shapes", &dir, &[]);
+    for world in ["l-room", "u-room", "offices"] {
+        let done = row(&v, &format!("{world}: trials completing"));
+        assert_eq!(done["n"], 2, "{done}");
+        let t = row(&v, &format!("{world}: cover time, coverage 1"));
+        assert!(t.is_null() || f(&t["value"]) > 0.0, "{t}");
+        // Both checks of each world are decided.
+        for claim in ["every trial completes", "no robot gets stuck"] {
+            let c = v["checks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| {
+                    c["claim"]
+                        .as_str()
+                        .unwrap()
+                        .starts_with(&format!("{world}: {claim}"))
+                })
+                .unwrap_or_else(|| panic!("{world}: {claim}: {}", v["checks"]));
+            assert!(c["passed"].is_boolean(), "{c}");
+        }
+    }
+}
+
+#[test]
+fn cleaning_copes_with_kidnaps_and_erased_trails() {
+    let dir = scratch("cleaning-faults");
+    let v = quick("cleaning-faults", &dir, &[]);
+    assert!(
+        check(&v, "kidnapped with cleaning: every trial completes"),
+        "{}",
+        v["checks"]
+    );
+    let done = row(&v, "trials whose erased areas were re-covered");
+    assert_eq!(done["n"], 4, "{done}");
+    assert!(f(&row(&v, "first cover time, with cleaning")["value"]) > 0.0);
+}
+
+#[test]
+fn no_trail_share_is_reported_over_a_band_of_wall_margins() {
+    let dir = scratch("no-trails-margins");
+    let v = quick("no-trails", &dir, &[]);
+    // A wider margin leaves out more of the wall-side patches the baseline sweeps most,
+    // so its covered share is lower; the band spans the three margins.
+    let share = |m: &str| {
+        f(&row(
+            &v,
+            &format!("covered at 451 s, no trails, wall margin {m} m"),
+        )["value"])
+    };
+    let (a, b, c) = (share("0.2"), share("0.3"), share("0.4"));
+    assert!(a > b && b > c, "{a} {b} {c}");
+    let band = row(&v, "covered at 451 s, no trails, band");
+    assert!(
+        f(&band["ci95"][0]) <= c && a <= f(&band["ci95"][1]),
+        "{band}"
+    );
 }

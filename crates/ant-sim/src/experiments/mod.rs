@@ -28,8 +28,8 @@
 //! # Ok::<(), ant_sim::experiments::ExperimentError>(())
 //! ```
 //!
-//! The experiments of sections VII–VIII (`saturation`, `cleaning`, `factory` and the
-//! floor part of `team`) run the simulated Pebbles the paper ran in TeamBots, with trails
+//! The experiments of sections VII–VIII (`saturation`, `cleaning`, `cleaning-faults`,
+//! `factory` and the floor part of `team`) run the simulated Pebbles the paper ran in TeamBots, with trails
 //! of drops and a 2-D sensor field ([`Context::simulated_pebbles_world`]); `--set
 //! trail.kind=pen` runs them with the physical Pebbles' pen, which stays the model of
 //! sections IV–VI. Their reports name the model as the parameter "trail model".
@@ -41,6 +41,7 @@
 pub mod arena;
 pub mod bootstrap;
 pub mod cleaning;
+pub mod cleaning_faults;
 mod context;
 pub mod erase;
 mod error;
@@ -55,6 +56,7 @@ pub mod physics_part;
 pub mod regular;
 pub mod report;
 pub mod saturation;
+pub mod shapes;
 pub mod team;
 pub mod team_floor;
 pub mod terrain;
@@ -87,42 +89,49 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "regular",
         source: "paper VI-A, Fig. 7",
         claim: "2 x 2.5 m arena covered in 320 s, then 329 s and 489 s for coverages 2 and 3",
-        checks: "covered fraction vs time; coverage 3 slower than coverage 1; first cover time vs the calibration band",
+        checks: "covered fraction vs time; coverage 3 slower than coverage 1; first cover time vs the calibration band; coverages 2 and 3 and their ratio 1.53x within ±25 %",
         run: regular::run,
+    },
+    Spec {
+        name: "shapes",
+        source: "paper VI-A, Fig. 3",
+        claim: "Pebbles covers terrain of different shapes multiple times without getting stuck",
+        checks: "L-shaped room, U-shaped room and office floor: every trial completes 3 coverages; no robot stuck",
+        run: shapes::run,
     },
     Spec {
         name: "no-trails",
         source: "paper VI-A",
         claim: "without trails (forward motion with obstacle avoidance) 50-60 % covered in 451 s, never complete",
-        checks: "covered fraction at 451 s; no complete coverage within the time cap",
+        checks: "covered fraction at 451 s at the world's wall margin and as a band over margins 0.2-0.4 m vs 50-60 %; no complete coverage within the time cap",
         run: no_trails::run,
     },
     Spec {
         name: "faint-pen",
         source: "paper VI-B1",
         claim: "with a nearly exhausted pen the cover time is 573 s instead of 320 s",
-        checks: "faint, uneven trails: slower than regular, still completes",
+        checks: "faint, uneven trails: still completes, slower than regular; 573 s and 1.79x within ±25 %",
         run: faint_pen::run,
     },
     Spec {
         name: "kidnap",
         source: "paper VI-B2",
         claim: "moved twice by a couple of metres: 385 s instead of 320 s, not significant",
-        checks: "completes; difference to regular with a CI",
+        checks: "completes; difference to regular below 1.5x; 385 s and 1.20x within ±25 %",
         run: kidnap::run,
     },
     Spec {
         name: "erase",
         source: "paper VI-B3",
         claim: "three 15 x 20 cm patches erased at 90 % coverage are re-covered 103 s later",
-        checks: "time from erasure until every erased patch is swept again",
+        checks: "every erased patch swept again; time from erasure to then vs 103 s within ±25 %",
         run: erase::run,
     },
     Spec {
         name: "saturation",
         source: "paper VII, Fig. 9",
         claim: "simulated Pebbles on 10 x 10 m: cover time grows to about 40x the first, peaks, settles at the random-walk level",
-        checks: "largest and last cover time over the first vs 40x; the saturated level within 2x of 40x; a peak before the end; stalled coverages and where their patches lie; the random-walk reference on a terrain saturated from the start",
+        checks: "settled level (later half of the coverages) over the first: above 1 and within 2x of 40x; the saturated-from-start level within 2x of 40x; the peak above that level; the later coverages within 1.5x of it; stalled coverages and where their patches lie",
         run: saturation::run,
     },
     Spec {
@@ -140,17 +149,24 @@ pub const EXPERIMENTS: &[Spec] = &[
         run: cleaning::run,
     },
     Spec {
+        name: "cleaning-faults",
+        source: "paper VIII",
+        claim: "with cleaning the simulated Pebbles still covers robustly when moved without realizing it and when trails are destroyed",
+        checks: "10 x 10 m with cleaning: kidnapped twice, every trial completes and the slowdown is below 1.5x; erased at 90 %, the areas are re-covered in every trial",
+        run: cleaning_faults::run,
+    },
+    Spec {
         name: "team",
         source: "journal version, grid study",
         claim: "14 robots on a 25 x 25 grid cover 2.95x faster when they share markings than when each keeps its own",
-        checks: "first cover time private / shared with a bootstrap CI, on the grid and for ten simulated Pebbles on the factory floor with and without cleaning; shared faster",
+        checks: "first cover time private / shared with a bootstrap CI, on the grid with 4- and 8-connectivity (each vs 2.95x within ±20 %) and for ten simulated Pebbles on the factory floor with and without cleaning; shared faster",
         run: team::run,
     },
     Spec {
         name: "factory",
         source: "paper VIII, Fig. 11; journal",
         claim: "10 robots with cleaning on a 25 x 25 m factory floor for 85 h: covered 35 times, 146.9 min average, none stuck",
-        checks: "coverages in 85 h, mean cover time, time to 95 % and where the last 1 % lies, robots stuck (at all and for good)",
+        checks: "coverages in 85 h, mean cover time and mean cover time over the ideal sweep time, each within 2x of the journal; time to 95 % and where the last 1 % lies; robots stuck (at all and for good)",
         run: factory::run,
     },
 ];
