@@ -1,6 +1,7 @@
 //! Trail raster: one robot-step of trail work on the 25 × 25 m factory raster (5 mm
 //! cells) — the pen's stroke, a max-hold sample of all eight proximeters and two cleaning
-//! areas, through `TrailRig` at 60 and 240 Hz — plus each part alone at every 60 Hz step.
+//! areas, through `TrailRig` at 60 and 240 Hz, and for ten robots across the floor stepped
+//! in turn — plus each part alone at every 60 Hz step.
 //! Throughput is robot-steps; the figure to read is the time per element (ns per
 //! robot-step).
 
@@ -34,7 +35,12 @@ fn path(dt: f32) -> Vec<RobotPose> {
 
 /// Cycles through `poses` (skipping the wrap-around jump's first pose).
 fn cycle(poses: Vec<RobotPose>) -> impl FnMut() -> RobotPose {
-    let mut k = 0usize;
+    cycle_from(poses, 0)
+}
+
+/// [`cycle`] from pose `start` on.
+fn cycle_from(poses: Vec<RobotPose>, start: usize) -> impl FnMut() -> RobotPose {
+    let mut k = start;
     move || {
         k = (k + 1) % poses.len();
         if k == 0 {
@@ -83,6 +89,36 @@ fn trail_step(c: &mut Criterion) {
             })
         });
     }
+
+    // Ten robots on their own loops across the floor, stepped in turn as the physics
+    // does: each robot's part of the raster has left the cache by its next step, as in
+    // the factory runs (one robot alone keeps its neighbourhood cached).
+    let mut robots: Vec<(TrailRig, _)> = (0..10)
+        .map(|k| {
+            let (dx, dy) = (-4.0 + 2.0 * (k % 5) as f32, -3.0 + 6.0 * (k / 5) as f32);
+            let poses: Vec<_> = path(DT)
+                .into_iter()
+                .map(|p| RobotPose::new(p.x + dx, p.y + dy, p.heading))
+                .collect();
+            let start = k * poses.len() / 10;
+            let rig = TrailRig::new(&params, rng::stream(k as u64, Purpose::Ink));
+            (rig, cycle_from(poses, start))
+        })
+        .collect();
+    group.throughput(Throughput::Elements(10 * STEPS as u64));
+    group.bench_function("ten_robots_step_60hz", |b| {
+        b.iter(|| {
+            for i in 0..STEPS {
+                for (rig, next) in &mut robots {
+                    rig.step(&mut raster, next(), DT);
+                    if i % 12 == 0 {
+                        black_box(rig.read(&raster));
+                    }
+                }
+            }
+        })
+    });
+    group.throughput(Throughput::Elements(STEPS as u64));
 
     // Each part applied at every 60 Hz step, without the rig's batching.
     let mut next = cycle(path(DT));
