@@ -10,11 +10,6 @@
 //! sixteen keep a row span within one or two tiles (most spans here are under sixteen
 //! cells), and an occupancy block of 2 × 2 cells within one tile.
 //!
-//! **Sums.** Beside the tiles the cells keep the sum of each tile's stored values, exact
-//! at all times (every write goes through [`Cells::for_each_piece_mut`], and the passes
-//! over the whole raster recompute them), so that a reader summing a large area (the
-//! drop model's sensor field) takes whole tiles inside it from the sums.
-//!
 //! **Padding.** Columns and rows are rounded up to whole tiles. The padding cells are
 //! never written (every writer clips to the raster), so they stay white and add nothing
 //! to sums, counts of inked cells or maxima.
@@ -40,21 +35,17 @@ pub(crate) struct Cells {
     /// Tiles along `x`.
     tiles_x: usize,
     tiles: Vec<Tile>,
-    /// The sum of each tile's stored values (64 cells of at most 65 535: under 2^22).
-    sums: Vec<u32>,
 }
 
 impl Cells {
     /// White cells for a raster of `cols` × `rows`.
     pub fn new(cols: usize, rows: usize) -> Self {
         let tiles_x = cols.div_ceil(TILE_COLS);
-        let n = tiles_x * rows.div_ceil(TILE_ROWS);
         Cells {
             cols,
             rows,
             tiles_x,
-            tiles: vec![Tile([0; TILE_LEN]); n],
-            sums: vec![0; n],
+            tiles: vec![Tile([0; TILE_LEN]); tiles_x * rows.div_ceil(TILE_ROWS)],
         }
     }
 
@@ -63,24 +54,9 @@ impl Cells {
         cols.div_ceil(TILE_COLS) * rows.div_ceil(TILE_ROWS) * std::mem::size_of::<Tile>()
     }
 
-    /// Bytes these cells occupy (the stored values; the tile sums are 3 % more).
+    /// Bytes these cells occupy.
     pub fn bytes(&self) -> usize {
         self.tiles.len() * std::mem::size_of::<Tile>()
-    }
-
-    /// The sum of the stored values of tile (`tr`, `tc`) (rows `4 tr..4 tr + 4`, columns
-    /// `16 tc..16 tc + 16`).
-    #[inline]
-    pub fn tile_sum(&self, tr: usize, tc: usize) -> u32 {
-        self.sums[tr * self.tiles_x + tc]
-    }
-
-    /// The stored values of cells `lo..=hi` of row `r`, which lie in one tile.
-    #[inline]
-    pub fn piece(&self, r: usize, lo: usize, hi: usize) -> &[u16] {
-        debug_assert!(lo / TILE_COLS == hi / TILE_COLS && hi < self.cols);
-        let (t, k) = self.at(r, lo);
-        &self.tiles[t].0[k..=k + hi - lo]
     }
 
     /// Index of the tile holding row `r` and column `c`, and of the cell within it.
@@ -138,17 +114,7 @@ impl Cells {
                 hi: hi - x0,
                 x0,
             };
-            let tile = &mut self.tiles[row_tiles + t].0;
-            let sum = |tile: &[u16; TILE_LEN]| {
-                tile[piece.range()]
-                    .iter()
-                    .map(|&v| u32::from(v))
-                    .sum::<u32>()
-            };
-            let before = sum(tile);
-            f(lo, tile, piece);
-            let s = &mut self.sums[row_tiles + t];
-            *s = *s - before + sum(tile);
+            f(lo, &mut self.tiles[row_tiles + t].0, piece);
         }
     }
 
@@ -161,27 +127,16 @@ impl Cells {
                 self.tiles[i].0[k..k + hi - lo].fill(s);
             }
         }
-        self.resum();
-    }
-
-    /// Shifts every stored value right by `k` bits (0 from 16 on): evaporation's halving.
-    pub fn shift_right(&mut self, k: u32) {
-        for v in self.tiles.iter_mut().flat_map(|t| t.0.iter_mut()) {
-            *v = v.checked_shr(k).unwrap_or(0);
-        }
-        self.resum();
-    }
-
-    /// Recomputes every tile sum, after a pass over the whole raster.
-    fn resum(&mut self) {
-        for (s, t) in self.sums.iter_mut().zip(&self.tiles) {
-            *s = t.0.iter().map(|&v| u32::from(v)).sum();
-        }
     }
 
     /// Every stored value, padding included (white), in no particular order.
     pub fn values(&self) -> impl Iterator<Item = u16> + '_ {
         self.tiles.iter().flat_map(|t| t.0.iter().copied())
+    }
+
+    /// Every stored value, padding included, for a pass that keeps white cells white.
+    pub fn values_mut(&mut self) -> impl Iterator<Item = &mut u16> + '_ {
+        self.tiles.iter_mut().flat_map(|t| t.0.iter_mut())
     }
 
     /// Calls `f(row, col)` with the lower-left cell of every block of `b` × `b` cells

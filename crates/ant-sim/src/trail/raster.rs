@@ -272,7 +272,9 @@ impl TrailRaster {
         if halvings >= 1.0 {
             let k = halvings.min(16.0) as u32;
             // One vectorised pass per half-life (see the module docs).
-            self.cells.shift_right(k);
+            for v in self.cells.values_mut() {
+                *v = v.checked_shr(k).unwrap_or(0);
+            }
             self.rebuild_occupancy();
             self.written.all();
             self.epoch_s += halvings * h;
@@ -323,11 +325,6 @@ impl TrailRaster {
 
     pub(crate) fn grid(&self) -> &Grid {
         &self.grid
-    }
-
-    /// The stored values, for readers that work tile by tile.
-    pub(crate) fn cells(&self) -> &Cells {
-        &self.cells
     }
 
     /// The one writer of cells: sets each stored value `v` of cells `c0..=c1` (clipped
@@ -402,6 +399,27 @@ impl TrailRaster {
                 self.write_span(r, c0, c1, |_, v| f(v));
             }
         }
+    }
+
+    /// Calls `f(row, first column, cells)` for the pieces of every row span of `shape`
+    /// (the cells whose centres lie in it) that may hold ink, with the stored values of
+    /// the piece, each piece within one tile, left to right; spans over white blocks are
+    /// skipped without reading them.
+    #[inline]
+    pub(crate) fn for_each_inked_span(
+        &self,
+        shape: &Shape,
+        mut f: impl FnMut(usize, usize, &[u16]),
+    ) {
+        if !self.may_hold_ink(shape) {
+            return;
+        }
+        shape.for_each_span(&self.grid, |r, c0, c1| {
+            if self.occupancy.any_in_span(r, c0, c1) {
+                self.cells
+                    .for_each_piece(r, c0, c1, |lo, piece| f(r, lo, piece));
+            }
+        });
     }
 
     /// Whether any cell near `shape` may hold ink: `false` means every cell whose centre
@@ -741,8 +759,6 @@ mod tests {
         Darken(WorldRect, f32),
         Erase(WorldRect),
         Fill(f32),
-        /// A drop of the drop model: a disc of graded density.
-        Drop([f32; 2], f32),
         /// A pen and a cleaner (full or partial removal) driven from a pose by a step.
         Drive {
             from: [f32; 3],
@@ -773,8 +789,6 @@ mod tests {
             4 => (rect(), 0.0f32..1.0).prop_map(|(r, d)| Op::Darken(r, d)),
             2 => rect().prop_map(Op::Erase),
             1 => prop_oneof![Just(0.0f32), 0.0f32..1.0].prop_map(Op::Fill),
-            2 => ((-0.05f32..0.65, -0.05f32..0.55), 0.002f32..0.03)
-                .prop_map(|((x, y), radius)| Op::Drop([x, y], radius)),
             4 => (
                 (0.0f32..0.6, 0.0f32..0.5, -3.2f32..3.2),
                 (-0.02f32..0.02, -0.02f32..0.02, -0.1f32..0.1),
@@ -805,30 +819,6 @@ mod tests {
         Ok(())
     }
 
-    /// Whether every tile sum is the sum of the tile's cells (padding included, which must
-    /// be white).
-    fn tile_sums_are_exact(r: &TrailRaster) -> Result<(), TestCaseError> {
-        use crate::trail::cells::{TILE_COLS, TILE_ROWS};
-        for tr in 0..r.rows().div_ceil(TILE_ROWS) {
-            for tc in 0..r.cols().div_ceil(TILE_COLS) {
-                let mut sum = 0u32;
-                for row in tr * TILE_ROWS..((tr + 1) * TILE_ROWS).min(r.rows()) {
-                    for col in tc * TILE_COLS..((tc + 1) * TILE_COLS).min(r.cols()) {
-                        sum += u32::from(r.cells.get(row, col));
-                    }
-                }
-                prop_assert_eq!(r.cells.tile_sum(tr, tc), sum, "tile {} {}", tr, tc);
-            }
-        }
-        let all: u64 = r.cells.values().map(u64::from).sum();
-        let real: u64 = (0..r.rows())
-            .flat_map(|row| (0..r.cols()).map(move |col| (row, col)))
-            .map(|(row, col)| u64::from(r.cells.get(row, col)))
-            .sum();
-        prop_assert_eq!(all, real, "the padding holds ink");
-        Ok(())
-    }
-
     /// The darkest cell under `shape`, scanning every span (no occupancy test).
     fn max_by_scan(r: &TrailRaster, shape: &Shape) -> u16 {
         let mut m = 0;
@@ -841,10 +831,9 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
 
-        /// After any sequence of writes — deposits, erasures, fills, drops, a pen and
-        /// cleaning areas driving about, evaporation — the occupancy map and the tile
-        /// sums agree with a scan of every cell (and the padding stays white), and
-        /// sampling with the map finds the same darkest cell as without it.
+        /// After any sequence of writes — deposits, erasures, fills, a pen and cleaning
+        /// areas driving about, evaporation — the occupancy map agrees with a scan of
+        /// every cell, and sampling with it finds the same darkest cell as without it.
         #[test]
         fn occupancy_agrees_with_the_cells(ops in prop::collection::vec(op(), 1..12), probes in prop::collection::vec(rect(), 8)) {
             use crate::trail::{Cleaner, CleaningParams, Pen, PenParams, RobotPose};
@@ -859,9 +848,6 @@ mod tests {
                     Op::Darken(rect, d) => r.darken_rect(rect, *d),
                     Op::Erase(rect) => r.erase_rect(rect),
                     Op::Fill(d) => r.fill(*d),
-                    Op::Drop(centre, radius) => {
-                        crate::trail::dropper::drop_disc(&mut r, *centre, *radius, 40_000)
-                    }
                     Op::Time(dt) => r.set_time(r.time() + dt),
                     Op::Drive { from, step, steps, removal } => {
                         let mut pen = Pen::new(&PenParams::default(), rng::stream(1, Purpose::Ink));
@@ -879,7 +865,6 @@ mod tests {
                     }
                 }
                 occupancy_is_exact(&r)?;
-                tile_sums_are_exact(&r)?;
             }
             for p in probes.iter().map(WorldRect::shape) {
                 let max = max_by_scan(&r, &p);

@@ -15,12 +15,9 @@
 //! **Cost.** The field is scanned as row spans of the raster (the crate's convex-shape scan);
 //! along a row the two diagonals are crossed at most once each, found in closed form and
 //! settled by the same arithmetic a per-cell test would use, so each span splits into at
-//! most three slices. The rows are then summed a row of raster tiles (16 × 4 cells) at a
-//! time: a tile wholly inside one partition counts through the raster's sum of the tile,
-//! without reading its cells, a blank tile not at all, and only the tiles a partition
-//! boundary or the field's edge crosses are read cell by cell.
+//! most three slices summed in tight loops, and spans over blank blocks are not read at
+//! all.
 
-use super::cells::{Cells, TILE_COLS, TILE_ROWS};
 use super::error::{TrailError, check_inside_body, check_range, wide};
 use super::pose::{Frame, RobotPose};
 use super::raster::{DARKNESS_SCALE, TrailRaster};
@@ -148,101 +145,27 @@ impl SensorField {
         let c = frame.to_world(self.center);
         let [a, b] = self.half;
         let shape = Shape::rect(c, frame.u, frame.v, a, b);
-        let mut sums = [0u64; 4];
-        if !raster.may_hold_ink(&shape) {
-            return sums;
-        }
         let g = *raster.grid();
         let classes = Classes::new(c, frame, self.half, g.x0, g.cell);
-        let cells = raster.cells();
-        let mut band = Band::default();
-        shape.for_each_span(&g, |r, c0, c1| {
-            if band.len > 0 && band.rows[0].r / TILE_ROWS != r / TILE_ROWS {
-                band.add_to(cells, &mut sums);
-                band.len = 0;
-            }
-            let row = classes.row(g.row_centre(r));
+        let mut sums = [0u64; 4];
+        raster.for_each_inked_span(&shape, |r, c0, cells| {
+            let y = g.row_centre(r);
+            let row = classes.row(y);
+            let c1 = c0 + cells.len() - 1;
             let k1 = row.first_change(0, c0, c1);
             let k2 = row.first_change(1, c0, c1);
             let (s1, s2) = (k1.min(k2), k1.max(k2));
-            band.rows[band.len] = BandRow {
-                r,
-                cuts: [c0, s1, s2, c1 + 1],
-                parts: [row.class(c0), row.class(s1), row.class(s2)].map(|p| p.index()),
-            };
-            band.len += 1;
+            for (lo, hi) in [(c0, s1), (s1, s2), (s2, c1 + 1)] {
+                if lo < hi {
+                    let part = row.class(lo);
+                    let slice = &cells[lo - c0..hi - c0];
+                    // A row of a field under 10 m holds under 2^16 cells: u32 cannot overflow.
+                    let sum: u32 = slice.iter().map(|&v| u32::from(v)).sum();
+                    sums[part.index()] += u64::from(sum);
+                }
+            }
         });
-        band.add_to(cells, &mut sums);
         sums
-    }
-}
-
-/// One row of the field in a [`Band`]: its span `cuts[0]..cuts[3]` split at the diagonals
-/// into `cuts[k]..cuts[k + 1]` (possibly empty), which lie in partition `parts[k]`.
-#[derive(Debug, Clone, Copy, Default)]
-struct BandRow {
-    r: usize,
-    cuts: [usize; 4],
-    parts: [usize; 3],
-}
-
-impl BandRow {
-    /// The partition holding all of columns `x0..=x1`, if one does.
-    #[inline]
-    fn part_holding(&self, x0: usize, x1: usize) -> Option<usize> {
-        (0..3)
-            .find(|&k| self.cuts[k] <= x0 && x1 < self.cuts[k + 1])
-            .map(|k| self.parts[k])
-    }
-}
-
-/// The field's rows within one row of tiles (up to [`TILE_ROWS`]), summed tile by tile: a
-/// tile whose cells all lie in one partition is taken from its sum without reading its
-/// cells, a white tile is skipped, and the others are read piece by piece. Every cell
-/// counts in the partition its row's cuts give it, as a scan of the rows would.
-#[derive(Debug, Clone, Copy, Default)]
-struct Band {
-    rows: [BandRow; TILE_ROWS],
-    len: usize,
-}
-
-impl Band {
-    fn add_to(&self, cells: &Cells, sums: &mut [u64; 4]) {
-        let rows = &self.rows[..self.len];
-        let Some(first) = rows.first() else {
-            return;
-        };
-        let tr = first.r / TILE_ROWS;
-        let lo = rows.iter().map(|b| b.cuts[0]).min().unwrap_or(0);
-        let hi = rows.iter().map(|b| b.cuts[3] - 1).max().unwrap_or(0);
-        for tc in lo / TILE_COLS..=hi / TILE_COLS {
-            let sum = cells.tile_sum(tr, tc);
-            if sum == 0 {
-                continue;
-            }
-            let (x0, x1) = (tc * TILE_COLS, tc * TILE_COLS + TILE_COLS - 1);
-            if rows.len() == TILE_ROWS {
-                let part = first.part_holding(x0, x1);
-                if part.is_some() && rows.iter().all(|b| b.part_holding(x0, x1) == part) {
-                    sums[part.unwrap_or(0)] += u64::from(sum);
-                    continue;
-                }
-            }
-            for b in rows {
-                for k in 0..3 {
-                    let (from, to) = (b.cuts[k].max(x0), b.cuts[k + 1].min(x1 + 1));
-                    if from < to {
-                        // A piece holds at most 16 cells: u32 cannot overflow.
-                        let s: u32 = cells
-                            .piece(b.r, from, to - 1)
-                            .iter()
-                            .map(|&v| u32::from(v))
-                            .sum();
-                        sums[b.parts[k]] += u64::from(s);
-                    }
-                }
-            }
-        }
     }
 }
 
