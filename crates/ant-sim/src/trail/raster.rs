@@ -759,6 +759,8 @@ mod tests {
         Darken(WorldRect, f32),
         Erase(WorldRect),
         Fill(f32),
+        /// A drop of the drop model: a disc of graded density.
+        Drop([f32; 2], f32),
         /// A pen and a cleaner (full or partial removal) driven from a pose by a step.
         Drive {
             from: [f32; 3],
@@ -789,6 +791,8 @@ mod tests {
             4 => (rect(), 0.0f32..1.0).prop_map(|(r, d)| Op::Darken(r, d)),
             2 => rect().prop_map(Op::Erase),
             1 => prop_oneof![Just(0.0f32), 0.0f32..1.0].prop_map(Op::Fill),
+            2 => ((-0.05f32..0.65, -0.05f32..0.55), 0.002f32..0.03)
+                .prop_map(|((x, y), radius)| Op::Drop([x, y], radius)),
             4 => (
                 (0.0f32..0.6, 0.0f32..0.5, -3.2f32..3.2),
                 (-0.02f32..0.02, -0.02f32..0.02, -0.1f32..0.1),
@@ -831,9 +835,10 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
 
-        /// After any sequence of writes — deposits, erasures, fills, a pen and cleaning
-        /// areas driving about, evaporation — the occupancy map agrees with a scan of
-        /// every cell, and sampling with it finds the same darkest cell as without it.
+        /// After any sequence of writes — deposits, erasures, fills, drops, a pen and
+        /// cleaning areas driving about, evaporation — the occupancy map agrees with a
+        /// scan of every cell, and sampling with it finds the same darkest cell as without
+        /// it.
         #[test]
         fn occupancy_agrees_with_the_cells(ops in prop::collection::vec(op(), 1..12), probes in prop::collection::vec(rect(), 8)) {
             use crate::trail::{Cleaner, CleaningParams, Pen, PenParams, RobotPose};
@@ -848,6 +853,9 @@ mod tests {
                     Op::Darken(rect, d) => r.darken_rect(rect, *d),
                     Op::Erase(rect) => r.erase_rect(rect),
                     Op::Fill(d) => r.fill(*d),
+                    Op::Drop(centre, radius) => {
+                        crate::trail::dropper::drop_disc(&mut r, *centre, *radius, 40_000)
+                    }
                     Op::Time(dt) => r.set_time(r.time() + dt),
                     Op::Drive { from, step, steps, removal } => {
                         let mut pen = Pen::new(&PenParams::default(), rng::stream(1, Purpose::Ink));
