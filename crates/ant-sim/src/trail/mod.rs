@@ -26,8 +26,6 @@
 //! views work on either.
 //! - [`view`]: [`TrailView`], a downsampled view updated only where the raster was
 //!   written since.
-//! - `cells` (internal): the raster's stored values in tiles of 16 × 4 cells, so that a
-//!   small patch of floor is a few cache lines.
 //! - `occupancy` (internal): which small blocks of the raster hold ink, so sensors and
 //!   cleaning areas over white floor read nothing.
 //!
@@ -52,7 +50,6 @@
 //! assert_eq!(rig.read(&raster), (0, 0)); // …which the robot does not sense itself
 //! ```
 
-mod cells;
 pub mod cleaning;
 pub mod dropper;
 pub mod error;

@@ -9,7 +9,7 @@
 //! fine cells only where a block under their bounding box holds ink. This is exact, not
 //! a heuristic: every write to the cells goes through [`TrailRaster`]'s one row-span
 //! writer, which keeps the bits (and the passes over the whole raster — fill, evaporation
-//! — rebuild them from the cells).
+//! — rebuild them).
 //!
 //! **Why small blocks, and bits.** Reading the raster is slow because it is large (50 MB
 //! on the factory floor): nearly every row a footprint covers is a cache miss. The map
@@ -90,10 +90,18 @@ impl Occupancy {
         row[w0] & lo_mask != 0 || row[w0 + 1..w1].iter().any(|&w| w != 0) || row[w1] & hi_mask != 0
     }
 
-    /// Clears every bit, before a rebuild from the cells after a pass that rewrote the
-    /// whole raster.
-    pub fn clear(&mut self) {
+    /// Rebuilds every bit from the cells (`cols` per row, row-major), after a pass that
+    /// rewrote the whole raster.
+    pub fn rebuild(&mut self, cells: &[u16], cols: usize) {
         self.bits.fill(0);
+        for (r, row) in cells.chunks_exact(cols).enumerate() {
+            let words = &mut self.bits[(r / BLOCK_CELLS) * self.stride..][..self.stride];
+            for (bc, block) in row.chunks(BLOCK_CELLS).enumerate() {
+                if block.iter().any(|&v| v != 0) {
+                    words[bc / 64] |= 1 << (bc % 64);
+                }
+            }
+        }
     }
 
     /// Whether any block overlapping the cell range `[x_lo, x_hi] × [y_lo, y_hi]` holds
@@ -146,5 +154,22 @@ mod tests {
         assert!(m.any_in(0.0, 0.0, 299.0, 0.0));
         assert!(m.any_in(100.0, 0.0, 150.0, 1.0));
         assert!(!m.any_in(0.0, 0.0, 139.9, 1.0) && !m.any_in(142.0, 0.0, 300.0, 1.0));
+    }
+
+    #[test]
+    fn rebuild_reads_the_cells() {
+        let (cols, rows) = (131, 5);
+        let mut cells = vec![0u16; cols * rows];
+        cells[4 * cols + 130] = 7; // block (2, 65)
+        cells[cols + 2] = 1; // block (0, 1)
+        let mut m = Occupancy::new(cols, rows);
+        m.set(3, 3, true);
+        m.rebuild(&cells, cols);
+        for r in 0..rows {
+            for c in 0..cols {
+                let want = (r / 2, c / 2) == (2, 65) || (r / 2, c / 2) == (0, 1);
+                assert_eq!(m.get(r, c), want, "{r} {c}");
+            }
+        }
     }
 }

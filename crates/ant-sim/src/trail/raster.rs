@@ -8,14 +8,12 @@
 //! by two cells, which is the coarsest raster that still represents both; the 25 × 25 m
 //! factory floor of section VIII is then 5 000 × 5 000 = 25 M cells.
 //!
-//! **Storage**: one `u16` per cell, in tiles of 16 × 4 cells (`cells`; row 0 at the
-//! bottom, `y` up; a row's piece in a tile is contiguous in `x`, so a shape is scanned
-//! as a few contiguous slices, and the rows of a small patch share cache lines). Darkness `d` in
+//! **Storage**: one `u16` per cell, row-major (row 0 at the bottom, `y` up; a row is
+//! contiguous in `x`, so a shape is scanned as a few contiguous slices). Darkness `d` in
 //! `[0, 1]` (0 white paper, 1 the darkest the ink gets) is stored as fixed point with
 //! [`DARKNESS_SCALE`] = 32 767 per unit: 15 bits of resolution, enough for faint pens and
 //! slow evaporation, and the 16th bit is headroom for evaporation (below). Two bytes per
-//! cell make the factory floor 50 MB (and 80 kB of padding to whole tiles), under the
-//! 64 MiB budget per trial
+//! cell make the factory floor 50 MB, under the 64 MiB budget per trial
 //! ([`TrailRaster::memory_bytes_for`], tested).
 //!
 //! **Saturation**: deposits add up and clamp at darkness 1 — a cell can only get so dark.
@@ -36,7 +34,6 @@
 //! goes through one row-span writer. Sensing and cleaning skip what lies over white
 //! blocks, which is most of a large terrain for a long time, without reading the cells.
 
-use super::cells::{Cells, TilePiece};
 use super::error::{TrailError, check_range, wide};
 use super::occupancy::{BLOCK_CELLS, Occupancy};
 use super::scan::{Grid, P2, Shape};
@@ -139,7 +136,7 @@ pub struct DownsampledView {
 #[derive(Debug, Clone)]
 pub struct TrailRaster {
     grid: Grid,
-    cells: Cells,
+    cells: Vec<u16>,
     /// Which blocks of cells hold ink; kept by [`Self::write_span`], the one writer.
     occupancy: Occupancy,
     /// Where the cells were last written, for views kept up to date.
@@ -167,7 +164,7 @@ impl TrailRaster {
                 cols,
                 rows,
             },
-            cells: Cells::new(cols, rows),
+            cells: vec![0; cols * rows],
             occupancy: Occupancy::new(cols, rows),
             written: Written::new(cols, rows),
             time_s: 0.0,
@@ -219,16 +216,16 @@ impl TrailRaster {
         Ok((cols as usize, rows as usize))
     }
 
-    /// Bytes a raster over `bounds` at `cell_size_m` occupies (its cells, padded to whole
-    /// tiles; the struct itself is a few dozen bytes more).
+    /// Bytes a raster over `bounds` at `cell_size_m` occupies (its cells; the struct
+    /// itself is a few dozen bytes more).
     pub fn memory_bytes_for(bounds: Bounds, cell_size_m: f32) -> Result<u64, TrailError> {
         let (c, r) = Self::shape(bounds, cell_size_m)?;
-        Ok(Cells::bytes_for(c, r) as u64)
+        Ok((c * r * std::mem::size_of::<u16>()) as u64)
     }
 
     /// Bytes this raster's cells occupy.
     pub fn memory_bytes(&self) -> u64 {
-        self.cells.bytes() as u64
+        (self.cells.len() * std::mem::size_of::<u16>()) as u64
     }
 
     /// Cells along `x`.
@@ -272,10 +269,10 @@ impl TrailRaster {
         if halvings >= 1.0 {
             let k = halvings.min(16.0) as u32;
             // One vectorised pass per half-life (see the module docs).
-            for v in self.cells.values_mut() {
+            for v in &mut self.cells {
                 *v = v.checked_shr(k).unwrap_or(0);
             }
-            self.rebuild_occupancy();
+            self.occupancy.rebuild(&self.cells, self.grid.cols);
             self.written.all();
             self.epoch_s += halvings * h;
         }
@@ -290,7 +287,8 @@ impl TrailRaster {
         if !(cx >= 0.0 && cy >= 0.0 && cx < self.grid.cols as f32 && cy < self.grid.rows as f32) {
             return 0.0;
         }
-        self.to_darkness(self.cells.get(cy as usize, cx as usize))
+        let i = cy as usize * self.grid.cols + cx as usize;
+        self.cells.get(i).map_or(0.0, |&s| self.to_darkness(s))
     }
 
     /// Darkness of the cell at (`row`, `col`); 0 outside the raster.
@@ -298,7 +296,7 @@ impl TrailRaster {
         if row >= self.grid.rows || col >= self.grid.cols {
             return 0.0;
         }
-        self.to_darkness(self.cells.get(row, col))
+        self.to_darkness(self.cells[row * self.grid.cols + col])
     }
 
     /// World centre of the cell at (`row`, `col`).
@@ -332,27 +330,30 @@ impl TrailRaster {
     #[inline]
     fn write_span(&mut self, r: usize, c0: usize, c1: usize, mut f: impl FnMut(usize, u16) -> u16) {
         const B: usize = BLOCK_CELLS;
+        let (cols, rows) = (self.grid.cols, self.grid.rows);
+        let row = &mut self.cells[r * cols..(r + 1) * cols];
+        let mut cleared = false;
         self.written.span(r, c0, c1);
-        let occupancy = &mut self.occupancy;
-        self.cells.for_each_piece_mut(r, c0, c1, |lo, tile, p| {
-            let mut cleared = false;
-            for (k, v) in tile[p.range()].iter_mut().enumerate() {
-                let old = *v;
-                *v = f(lo + k, old);
-                cleared |= old != 0 && *v == 0;
-            }
-            // Blocks lie within a tile, so a block's other row is in the same cache lines.
-            for b in p.lo / B..=p.hi / B {
-                let (x0, x1) = ((b * B).max(p.lo), (b * B + B - 1).min(p.hi));
-                let base = p.row * super::cells::TILE_COLS;
-                if tile[base + x0..=base + x1].iter().any(|&v| v != 0) {
-                    occupancy.set(r, p.x0 + b * B, true);
-                } else if cleared && !TilePiece::block_inked(tile, p.row, b * B, B) {
-                    // This part is white now, and so are the block's other cells.
-                    occupancy.set(r, p.x0 + b * B, false);
+        for (k, v) in row[c0..=c1].iter_mut().enumerate() {
+            let old = *v;
+            *v = f(c0 + k, old);
+            cleared |= old != 0 && *v == 0;
+        }
+        for b in c0 / B..=c1 / B {
+            let part =
+                &self.cells[r * cols..(r + 1) * cols][(b * B).max(c0)..=((b + 1) * B - 1).min(c1)];
+            if part.iter().any(|&v| v != 0) {
+                self.occupancy.set(r, b * B, true);
+            } else if cleared {
+                // This part is white now; the block is if its other cells are too.
+                let (r0, x0) = (r / B * B, b * B);
+                let (r1, x1) = ((r0 + B).min(rows), (x0 + B).min(cols));
+                let cells = &self.cells;
+                if (r0..r1).all(|q| cells[q * cols + x0..q * cols + x1].iter().all(|&v| v == 0)) {
+                    self.occupancy.set(r, b * B, false);
                 }
             }
-        });
+        }
     }
 
     /// Sets every stored value `v` whose cell (`row`, `col`) has its centre in `shape`
@@ -401,10 +402,9 @@ impl TrailRaster {
         }
     }
 
-    /// Calls `f(row, first column, cells)` for the pieces of every row span of `shape`
-    /// (the cells whose centres lie in it) that may hold ink, with the stored values of
-    /// the piece, each piece within one tile, left to right; spans over white blocks are
-    /// skipped without reading them.
+    /// Calls `f(row, first column, cells)` for every row span of `shape` (the cells whose
+    /// centres lie in it) that may hold ink, with the stored values of the span; spans
+    /// over white blocks are skipped without reading them.
     #[inline]
     pub(crate) fn for_each_inked_span(
         &self,
@@ -414,10 +414,10 @@ impl TrailRaster {
         if !self.may_hold_ink(shape) {
             return;
         }
+        let cols = self.grid.cols;
         shape.for_each_span(&self.grid, |r, c0, c1| {
             if self.occupancy.any_in_span(r, c0, c1) {
-                self.cells
-                    .for_each_piece(r, c0, c1, |lo, piece| f(r, lo, piece));
+                f(r, c0, &self.cells[r * cols + c0..=r * cols + c1]);
             }
         });
     }
@@ -458,14 +458,15 @@ impl TrailRaster {
         if !self.may_hold_ink(shape) {
             return 0;
         }
-        let cells = &self.cells;
+        let (cells, cols) = (&self.cells, self.grid.cols);
         let mut m = 0u16;
         shape.for_each_span_while(&self.grid, |r, c0, c1| {
             // Rows of white blocks are not read: reading the raster is what costs.
             if self.occupancy.any_in_span(r, c0, c1) {
-                cells.for_each_piece(r, c0, c1, |_, piece| {
-                    m = piece.iter().copied().fold(m, u16::max);
-                });
+                m = cells[r * cols + c0..=r * cols + c1]
+                    .iter()
+                    .copied()
+                    .fold(m, u16::max);
             }
             m < enough
         });
@@ -506,21 +507,13 @@ impl TrailRaster {
     pub fn fill(&mut self, d: f32) {
         let (s, _) = self.to_stored(d.clamp(0.0, 1.0));
         self.cells.fill(s);
-        self.rebuild_occupancy();
+        self.occupancy.rebuild(&self.cells, self.grid.cols);
         self.written.all();
-    }
-
-    /// Rebuilds the occupancy map from the cells, after a pass over the whole raster.
-    fn rebuild_occupancy(&mut self) {
-        let occupancy = &mut self.occupancy;
-        occupancy.clear();
-        self.cells
-            .for_each_inked_block(BLOCK_CELLS, |r, c| occupancy.set(r, c, true));
     }
 
     /// Total ink on the terrain: the sum of darkness times cell area, m² of full black.
     pub fn total_ink(&self) -> f64 {
-        let sum: u64 = self.cells.values().map(u64::from).sum();
+        let sum: u64 = self.cells.iter().map(|&v| u64::from(v)).sum();
         sum as f64 * f64::from(self.gain) / f64::from(DARKNESS_SCALE)
             * f64::from(self.grid.cell).powi(2)
     }
@@ -539,9 +532,8 @@ impl TrailRaster {
     }
 
     fn count_at_least(&self, s: u16) -> f64 {
-        // `s` is at least 1, so the white padding never counts.
-        let n = self.cells.values().filter(|&v| v >= s).count();
-        n as f64 / (self.grid.cols * self.grid.rows) as f64
+        let n = self.cells.iter().filter(|&&v| v >= s).count();
+        n as f64 / self.cells.len() as f64
     }
 
     /// A copy coarsened by `factor` (≥ 1) in both directions, each view cell holding the
@@ -566,38 +558,27 @@ impl TrailRaster {
     pub(crate) fn block_max(&self, f: usize) -> Vec<u16> {
         let (cols, rows) = (self.grid.cols.div_ceil(f), self.grid.rows.div_ceil(f));
         let mut max = vec![0u16; cols * rows];
-        for r in 0..self.grid.rows {
+        for (r, row) in self.cells.chunks_exact(self.grid.cols).enumerate() {
             let out = &mut max[(r / f) * cols..(r / f + 1) * cols];
-            self.cells
-                .for_each_piece(r, 0, self.grid.cols - 1, |lo, piece| {
-                    // The piece's cells by block: `c` is the first column of each part.
-                    let mut c = lo;
-                    for part in piece.chunks(f) {
-                        let first = f - c % f;
-                        let (head, tail) = part.split_at(first.min(part.len()));
-                        let o = &mut out[c / f];
-                        *o = head.iter().copied().fold(*o, u16::max);
-                        if !tail.is_empty() {
-                            let o = &mut out[c / f + 1];
-                            *o = tail.iter().copied().fold(*o, u16::max);
-                        }
-                        c += part.len();
-                    }
-                });
+            for (o, block) in out.iter_mut().zip(row.chunks(f)) {
+                *o = block.iter().copied().fold(*o, u16::max);
+            }
         }
         max
     }
 
     /// The darkest stored value of block (`br`, `bc`) of `f × f` cells.
     pub(crate) fn max_in_block(&self, br: usize, bc: usize, f: usize) -> u16 {
-        let (c0, c1) = (bc * f, ((bc + 1) * f).min(self.grid.cols) - 1);
-        let mut m = 0;
-        for r in br * f..((br + 1) * f).min(self.grid.rows) {
-            self.cells.for_each_piece(r, c0, c1, |_, piece| {
-                m = piece.iter().copied().fold(m, u16::max);
-            });
-        }
-        m
+        let cols = self.grid.cols;
+        let (c0, c1) = (bc * f, ((bc + 1) * f).min(cols));
+        (br * f..((br + 1) * f).min(self.grid.rows))
+            .map(|r| {
+                self.cells[r * cols + c0..r * cols + c1]
+                    .iter()
+                    .copied()
+                    .fold(0, u16::max)
+            })
+            .fold(0, u16::max)
     }
 
     /// A stored value as a view byte: darkness 0 to 1 as 0 to 255.
@@ -630,10 +611,7 @@ mod tests {
     fn factory_floor_fits_the_memory_budget() {
         let floor = Bounds::new([0.0, 0.0], [25.0, 25.0]);
         let bytes = TrailRaster::memory_bytes_for(floor, DEFAULT_CELL_SIZE_M).unwrap();
-        // Two bytes a cell, in tiles of 16 x 4: 313 x 1250 tiles of 128 bytes (5 008 columns
-        // with the padding).
-        assert_eq!(bytes, 313 * 1_250 * 128);
-        assert!(bytes - 5_000 * 5_000 * 2 < 100_000);
+        assert_eq!(bytes, 5_000 * 5_000 * 2);
         assert!(bytes <= MEMORY_BUDGET_BYTES, "{bytes} > 64 MiB");
         // Allocating it for real gives the same figure (and a zeroed raster).
         let r = TrailRaster::new(floor, DEFAULT_CELL_SIZE_M).unwrap();
@@ -816,7 +794,7 @@ mod tests {
             for col in 0..r.cols() {
                 let (r0, c0) = (row / B * B, col / B * B);
                 let inked = (r0..(r0 + B).min(r.rows()))
-                    .any(|q| (c0..(c0 + B).min(r.cols())).any(|c| r.cells.get(q, c) != 0));
+                    .any(|q| (c0..(c0 + B).min(r.cols())).any(|c| r.cells[q * r.cols() + c] != 0));
                 prop_assert_eq!(r.occupancy.get(row, col), inked, "cell {} {}", row, col);
             }
         }
@@ -827,7 +805,9 @@ mod tests {
     fn max_by_scan(r: &TrailRaster, shape: &Shape) -> u16 {
         let mut m = 0;
         shape.for_each_span(&r.grid, |row, c0, c1| {
-            m = (c0..=c1).fold(m, |a, c| a.max(r.cells.get(row, c)));
+            m = r.cells[row * r.cols() + c0..=row * r.cols() + c1]
+                .iter()
+                .fold(m, |a, &v| a.max(v));
         });
         m
     }
