@@ -56,7 +56,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let kidnapped = PhysicsPart::run(
         ctx,
         "with cleaning, kidnapped twice",
-        &setup(with(add_kidnaps)?, None),
+        &setup(with(kidnap::add_kidnaps)?, None),
         trials,
     )?;
     let erased = PhysicsPart::run(
@@ -197,21 +197,6 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             .collect(),
     );
     Ok(r)
-}
-
-fn add_kidnaps(w: &mut crate::world::WorldSpec) {
-    for f in kidnap::AT_COVERED {
-        w.faults.push(FaultSpec::Kidnap {
-            at: TriggerSpec {
-                time: None,
-                covered: Some(f),
-                coverage: Some(1),
-            },
-            robot: 0,
-            distance: DEFAULT_KIDNAP_DISTANCE,
-            direction: None,
-        });
-    }
 }
 
 fn add_erase(w: &mut crate::world::WorldSpec) {

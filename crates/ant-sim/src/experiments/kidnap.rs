@@ -24,26 +24,7 @@ pub const SMALL_SLOWDOWN: f64 = 1.5;
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("kidnap")?;
-    let cmp = Comparison::run(
-        ctx,
-        "kidnapped twice",
-        |w| {
-            for f in AT_COVERED {
-                w.faults.push(FaultSpec::Kidnap {
-                    at: TriggerSpec {
-                        time: None,
-                        covered: Some(f),
-                        coverage: Some(1),
-                    },
-                    robot: 0,
-                    distance: DEFAULT_KIDNAP_DISTANCE,
-                    direction: None,
-                });
-            }
-        },
-        1,
-        MAX_TIME,
-    )?;
+    let cmp = Comparison::run(ctx, "kidnapped twice", add_kidnaps, 1, MAX_TIME)?;
     let slowdown = cmp.slowdown(ctx.seed);
     let skipped: usize = cmp
         .variant
@@ -109,4 +90,20 @@ fn parameters() -> Vec<Parameter> {
             "the paper's 1.2x was not significant",
         ),
     ]
+}
+
+/// Kidnaps robot 0 of `w` at each of [`AT_COVERED`] of its first coverage.
+pub(super) fn add_kidnaps(w: &mut crate::world::WorldSpec) {
+    for f in AT_COVERED {
+        w.faults.push(FaultSpec::Kidnap {
+            at: TriggerSpec {
+                time: None,
+                covered: Some(f),
+                coverage: Some(1),
+            },
+            robot: 0,
+            distance: DEFAULT_KIDNAP_DISTANCE,
+            direction: None,
+        });
+    }
 }
