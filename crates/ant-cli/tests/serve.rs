@@ -310,6 +310,19 @@ fn connect(server: &Server) -> Ws {
     ws
 }
 
+/// Subscribes to every one of `topics` the server advertises.
+fn subscribe_all(ws: &mut Ws, topics: &[&str]) {
+    let subs: Vec<Value> = advertised(ws, topics)
+        .iter()
+        .enumerate()
+        .map(|(i, id)| json!({"id": i, "channelId": id}))
+        .collect();
+    ws.send(tungstenite::Message::text(
+        json!({"op": "subscribe", "subscriptions": subs}).to_string(),
+    ))
+    .unwrap();
+}
+
 /// Reads text messages until the channels `topics` are advertised; their ids come back.
 fn advertised(ws: &mut Ws, topics: &[&str]) -> Vec<u64> {
     let mut ids = vec![None; topics.len()];
@@ -520,16 +533,7 @@ fn rss_kib(pid: u32) -> u64 {
 fn memory_stays_flat_with_a_client_attached() {
     let server = serve(&["arena-2x2.5", "--robots", "3", "--speed", "max"], &[]);
     let mut ws = connect(&server);
-    let ids = advertised(&mut ws, &["/tf", "/trail", "/robots/readings"]);
-    let subs: Vec<Value> = ids
-        .iter()
-        .enumerate()
-        .map(|(i, id)| json!({"id": i, "channelId": id}))
-        .collect();
-    ws.send(tungstenite::Message::text(
-        json!({"op": "subscribe", "subscriptions": subs}).to_string(),
-    ))
-    .unwrap();
+    subscribe_all(&mut ws, &["/tf", "/trail", "/robots/readings"]);
     // The client reads slowly on its own thread: the server drops what it cannot take.
     let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let reader = {
@@ -584,16 +588,7 @@ fn a_stalled_client_does_not_hold_the_run_or_its_end() {
         &[],
     );
     let mut ws = connect(&server);
-    let ids = advertised(&mut ws, &["/tf", "/trail", "/robots/readings"]);
-    let subs: Vec<Value> = ids
-        .iter()
-        .enumerate()
-        .map(|(i, id)| json!({"id": i, "channelId": id}))
-        .collect();
-    ws.send(tungstenite::Message::text(
-        json!({"op": "subscribe", "subscriptions": subs}).to_string(),
-    ))
-    .unwrap();
+    subscribe_all(&mut ws, &["/tf", "/trail", "/robots/readings"]);
     post(&server, "/resume", "");
     // From here the client reads nothing; it stays connected until the server is gone.
     let deadline = Instant::now() + Duration::from_secs(120);

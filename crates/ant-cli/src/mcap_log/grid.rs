@@ -707,16 +707,7 @@ mod tests {
         let counts = log.counts();
         assert_eq!(counts[ROBOTS], outcome.steps + 1);
         assert_eq!(counts[EVENTS], 4, "three coverages and the end");
-        let mut last = BTreeMap::new();
-        for m in &log.messages {
-            let t = last.entry(m.topic.clone()).or_insert(0);
-            assert!(m.log_time >= *t, "{} goes back in time", m.topic);
-            *t = m.log_time;
-        }
-        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-        for c in summary.channels.values() {
-            assert!(c.schema.is_some(), "{}", c.topic);
-        }
+        crate::mcap_log::tests::assert_ordered_with_schemas(&log.messages, &bytes);
         // The same run gives the same bytes; another seed other bytes.
         assert_eq!(logged(&r, u64::MAX).0, bytes);
         assert_ne!(logged(&run(8), u64::MAX).0, bytes);

@@ -32,7 +32,7 @@ pub const META_RUN: &str = "antcov.run";
 pub const META_END: &str = "antcov.end";
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use std::io::Cursor;
 
     use ant_sim::command::Command;
@@ -44,6 +44,30 @@ mod tests {
     use super::reader::LogContents;
     use super::topics::{EVENTS, TickMsg, Topic};
     use super::*;
+
+    /// Every topic's log times never go back, and every channel carries its schema
+    /// (mcap's own reader sees it).
+    pub(crate) fn assert_ordered_with_schemas(messages: &[reader::Stored], bytes: &[u8]) {
+        let mut last = std::collections::BTreeMap::new();
+        for m in messages {
+            let t = last.entry(m.topic.clone()).or_insert(0);
+            assert!(m.log_time >= *t, "{} goes back in time", m.topic);
+            *t = m.log_time;
+        }
+        let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+        for c in summary.channels.values() {
+            assert!(c.schema.is_some(), "{}", c.topic);
+        }
+    }
+
+    /// The control ticks of `/robots/readings`.
+    fn ticks(log: &LogContents) -> Vec<TickMsg> {
+        log.messages
+            .iter()
+            .filter(|m| m.topic == "/robots/readings")
+            .map(|m| serde_json::from_slice(&m.data).unwrap())
+            .collect()
+    }
 
     fn scenario() -> Scenario {
         let w = World::bundled("arena-3x4.5")
@@ -117,23 +141,8 @@ mod tests {
         // 2 Hz poses over 60 s, from time 0.
         assert_eq!(counts["/tf"], 121);
         assert_eq!(log.commands().len(), 5);
-        let mut last = std::collections::BTreeMap::new();
-        for m in &log.messages {
-            let t = last.entry(m.topic.clone()).or_insert(0);
-            assert!(m.log_time >= *t, "{} goes back in time", m.topic);
-            *t = m.log_time;
-        }
-        // The schema is in the file: mcap's own reader sees every channel's.
-        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-        for c in summary.channels.values() {
-            assert!(c.schema.is_some(), "{}", c.topic);
-        }
-        let ticks: Vec<TickMsg> = log
-            .messages
-            .iter()
-            .filter(|m| m.topic == "/robots/readings")
-            .map(|m| serde_json::from_slice(&m.data).unwrap())
-            .collect();
+        assert_ordered_with_schemas(&log.messages, &bytes);
+        let ticks = ticks(&log);
         // Every control tick (5 Hz over 60 s), each with every robot there was then: two,
         // three after the robot added at 20 s, two after one is removed at 40 s.
         assert_eq!(ticks.len(), 300);
@@ -186,12 +195,7 @@ mod tests {
         spec.trail.kind = ant_sim::trail::TrailKind::Drops;
         let drops = Scenario::new(World::from_spec(spec, "test").unwrap(), 4, 1);
         let log = LogContents::read(&logged(&drops, &LogOptions::default())).unwrap();
-        let ticks: Vec<TickMsg> = log
-            .messages
-            .iter()
-            .filter(|m| m.topic == "/robots/readings")
-            .map(|m| serde_json::from_slice(&m.data).unwrap())
-            .collect();
+        let ticks = ticks(&log);
         let fields: Vec<[f64; 4]> = ticks
             .iter()
             .flat_map(|t| t.robots.iter().map(|r| r.field.expect("a field reading")))
