@@ -50,7 +50,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         spec,
         "Regular coverage of the 2 x 2.5 m arena".to_string(),
         ctx.settings(trials),
-        figure(spec.name, &part, m.first.as_ref()),
+        figure(spec.name, &part, m.first()),
     );
     r.parameters = vec![
         Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
@@ -71,16 +71,23 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
 
 /// What the trials measured beyond their cover times.
 struct Measured {
-    /// Mean first cover time, seconds.
-    first: Option<Estimate>,
+    /// Mean cover time of each coverage the paper times, seconds.
+    covers: Vec<Option<Estimate>>,
     /// Coverage 3 over coverage 1, paired by trial.
     ratio: Option<Estimate>,
 }
 
 impl Measured {
+    /// Mean first cover time.
+    fn first(&self) -> Option<&Estimate> {
+        self.covers.first().and_then(Option::as_ref)
+    }
+
     fn of(part: &PhysicsPart, seed: u64) -> Self {
         Self {
-            first: bootstrap::mean(&part.column(1), "s"),
+            covers: (1..=COVERAGES)
+                .map(|i| bootstrap::mean(&part.column(i), "s"))
+                .collect(),
             ratio: paired(part, 3, 1, seed),
         }
     }
@@ -95,7 +102,7 @@ fn rows(part: &PhysicsPart, m: &Measured, max_time: f64) -> Vec<Row> {
             quantity: format!("cover time, coverage {}", i + 1),
             paper: format!("{paper} s"),
             paper_value: Some(*paper),
-            measured: bootstrap::mean(&part.column(i + 1), "s"),
+            measured: m.covers.get(i).cloned().flatten(),
         });
     }
     let n = part.trials.len();
@@ -139,7 +146,7 @@ fn checks(part: &PhysicsPart, m: &Measured) -> Vec<Check> {
                 "first cover time within ±{:.0} % of the paper's 320 s (calibration target)",
                 CALIBRATION_BAND * 100.0
             ),
-            m.first.as_ref(),
+            m.first(),
             |e| lo <= e.value && e.value <= hi,
             |e| format!("{} s, band [{lo}, {hi}] s", fmt_ci(e)),
         ),
@@ -153,13 +160,13 @@ fn checks(part: &PhysicsPart, m: &Measured) -> Vec<Check> {
             "cover time, coverage 2",
             PAPER_COVER_TIMES[1],
             " s",
-            bootstrap::mean(&part.column(2), "s").as_ref(),
+            m.covers.get(1).and_then(Option::as_ref),
         ),
         arena::magnitude_check(
             "cover time, coverage 3",
             PAPER_COVER_TIMES[2],
             " s",
-            bootstrap::mean(&part.column(3), "s").as_ref(),
+            m.covers.get(2).and_then(Option::as_ref),
         ),
         arena::magnitude_check(
             "coverage 3 / coverage 1",
