@@ -222,6 +222,11 @@ pub struct ExperimentArgs {
     /// NAME, only writes the summary from the JSON already there.
     #[arg(long)]
     pub markdown: Option<PathBuf>,
+    /// With --markdown: show each experiment beside its run in DIR (an --out of another
+    /// `antcov experiment` run, say with `--set trail.kind=pen`), its table with a column
+    /// for each run and the other run's checks and figure after its own.
+    #[arg(long, value_name = "DIR", requires = "markdown")]
+    pub compare: Option<PathBuf>,
     /// Redraw NAME.png from every NAME.json in --out without running anything (replaces
     /// the figures there).
     #[arg(long, conflicts_with_all = ["name", "list"])]

@@ -290,7 +290,7 @@ fn markdown_summary_links_the_figures() {
     let text = std::fs::read_to_string(&md).unwrap();
     assert!(text.contains("![14 robots"), "{text}");
     assert!(text.contains("(results/team.png)"), "{text}");
-    assert!(text.contains("| node-counting | | not run | |"), "{text}");
+    assert!(text.contains("| node-counting | | not run | | |"), "{text}");
     // --replot redraws the figures from the JSON alone.
     let png = dir.join("results").join("team.png");
     std::fs::remove_file(&png).unwrap();
@@ -302,6 +302,89 @@ fn markdown_summary_links_the_figures() {
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
+}
+
+#[test]
+fn runs_record_their_time_and_markdown_compares_two_runs_side_by_side() {
+    let dir = scratch("compare");
+    let (drops, pen) = (dir.join("drops"), dir.join("pen"));
+    quick("team", &drops, &["--trials", "2", "--threads", "1"]);
+    quick(
+        "team",
+        &pen,
+        &[
+            "--trials",
+            "2",
+            "--threads",
+            "1",
+            "--set",
+            "trail.kind=\"pen\"",
+        ],
+    );
+    let time: Value =
+        serde_json::from_str(&std::fs::read_to_string(drops.join("team.time.json")).unwrap())
+            .unwrap();
+    assert_eq!(time["experiment"], "team");
+    assert_eq!(time["threads"], 1);
+    assert!(f(&time["wall_seconds"]) > 0.0, "{time}");
+
+    let md = dir.join("RESULTS.md");
+    let (d, p, m) = (
+        drops.to_str().unwrap(),
+        pen.to_str().unwrap(),
+        md.to_str().unwrap(),
+    );
+    let out = antcov(&["experiment", "--out", d, "--compare", p, "--markdown", m]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&md).unwrap();
+    // The summary has a line per run, each with its wall time.
+    assert!(
+        text.contains("| [team](#team) (trail.kind = drops) |"),
+        "{text}"
+    );
+    assert!(
+        text.contains("| [team](#team) (trail.kind = pen) |"),
+        "{text}"
+    );
+    assert_eq!(text.matches(" on 1 thread |").count(), 2, "{text}");
+    // The table has a column per run; both runs' checks and figures follow.
+    assert!(
+        text.contains("| quantity | paper | trail.kind = drops: mean [95 % CI], n | trail.kind = pen: mean [95 % CI], n |"),
+        "{text}"
+    );
+    assert!(text.contains("Checks, trail.kind = pen:"), "{text}");
+    assert!(
+        text.contains("(drops/team.png)") && text.contains("(pen/team.png)"),
+        "{text}"
+    );
+    // The grid rows (no trail model) agree between the runs; the floor rows do not.
+    let grid_row = text
+        .lines()
+        .find(|l| l.starts_with("| speed-up: first cover time private / shared, 4-connectivity"))
+        .unwrap_or_else(|| panic!("no grid row in {text}"));
+    let cells: Vec<&str> = grid_row.trim_end_matches(" |").split(" | ").collect();
+    assert_eq!(cells[2], cells[3], "{grid_row}");
+    let floor_row = text
+        .lines()
+        .find(|l| l.starts_with("| floor: speed-up private / shared"))
+        .unwrap_or_else(|| panic!("no floor row in {text}"));
+    let cells: Vec<&str> = floor_row.trim_end_matches(" |").split(" | ").collect();
+    assert_ne!(cells[2], cells[3], "{floor_row}");
+
+    // A --compare directory without reports is refused before anything runs.
+    let empty = scratch("compare-empty");
+    let out = antcov(&[
+        "experiment",
+        "--out",
+        d,
+        "--compare",
+        empty.to_str().unwrap(),
+        "--markdown",
+        m,
+        "--force",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--compare"), "{}", stderr(&out));
 }
 
 /// Whether the check whose claim starts with `starts` passed.

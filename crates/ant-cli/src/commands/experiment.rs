@@ -10,6 +10,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+use std::time::Instant;
 
 use ant_sim::experiments::{self, Context, EXPERIMENTS, Spec};
 use anyhow::Context as _;
@@ -43,13 +44,19 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     }
     let paths: Vec<PathBuf> = specs
         .iter()
-        .flat_map(|s| output::files(&args.out, s.name))
+        .flat_map(|s| {
+            let [json, csv, png] = output::files(&args.out, s.name);
+            [json, csv, png, output::timing_file(&args.out, s.name)]
+        })
         .collect();
     if !specs.is_empty() {
         output::prepare(&args.out, &paths, args.force)?;
     }
     if let Some(md) = &args.markdown {
         prepare_markdown(md, args.force)?;
+    }
+    if let Some(dir) = &args.compare {
+        check_compare(dir)?;
     }
     if args.log_dir.is_some() {
         logs::check_flags(&args.log_topics, &args.log_rate)?;
@@ -68,6 +75,11 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         );
     }
     let bars = Bars::new(&STOP, args.interrupt_after_trials);
+    // The pool size a thread count of 0 gets (the Monte Carlo pools are rayon's).
+    let threads = match args.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
     let ctx = Context {
         trials: args.trials,
         seed: args.seed,
@@ -104,7 +116,14 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             },
             ..ctx
         };
+        let started = Instant::now();
         let report = (spec.run)(&ctx).with_context(|| format!("experiment {}", spec.name));
+        let timing = output::Timing {
+            experiment: spec.name.to_string(),
+            wall_seconds: started.elapsed().as_secs_f64(),
+            threads,
+            antcov_version: env!("CARGO_PKG_VERSION").to_string(),
+        };
         if let Some(l) = trial_logs {
             let (files, errors) = l.into_outcome();
             let dir = &log_dirs[i];
@@ -125,13 +144,18 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         output::write_json(&json, &report)?;
         output::write_csv(&csv, &report)?;
         plot::draw(&report, &png)?;
+        let time = output::timing_file(&args.out, spec.name);
+        output::write_timing(&time, &timing)?;
         output::print_table(&mut stdout, &report)?;
         writeln!(stdout)?;
         warn(format_args!(
-            "wrote {}, {}, {}",
+            "{} took {}; wrote {}, {}, {}, {}",
+            spec.name,
+            timing.describe(),
             json.display(),
             csv.display(),
-            png.display()
+            png.display(),
+            time.display()
         ));
         failed_claims.extend(
             report
@@ -145,7 +169,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(md) = &args.markdown {
-        write_markdown(md, &args.out)?;
+        write_markdown(md, &args.out, args.compare.as_deref())?;
         warn(format_args!("wrote {}", md.display()));
     }
     if failed_logs > 0 && !ctx.stopped() {
@@ -220,6 +244,25 @@ fn prepare_markdown(md: &Path, force: bool) -> anyhow::Result<()> {
         .with_context(|| format!("--markdown {}: cannot write there", md.display()))
 }
 
+/// Refuses a `--compare` directory that holds no experiment's report, before anything runs.
+fn check_compare(dir: &Path) -> anyhow::Result<()> {
+    if !dir.is_dir() {
+        return Err(Usage(format!("--compare {}: not a directory", dir.display())).into());
+    }
+    if !EXPERIMENTS
+        .iter()
+        .any(|s| output::files(dir, s.name)[0].exists())
+    {
+        return Err(Usage(format!(
+            "--compare {}: no NAME.json of an experiment there (expected one of {})",
+            dir.display(),
+            experiments::names()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
 /// Redraws the figure of every report in `out`; an error if there is none.
 fn replot(out: &Path) -> anyhow::Result<()> {
     let mut redrawn = 0;
@@ -242,27 +285,45 @@ fn replot(out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes the Markdown summary of every `NAME.json` in `out` to `md`.
-fn write_markdown(md: &Path, out: &Path) -> anyhow::Result<()> {
-    let mut entries = Vec::new();
+/// The run of experiment `name` in `dir`, if there is one.
+fn entry(dir: &Path, name: &str) -> anyhow::Result<Option<output::Entry>> {
+    let [json, _, png] = output::files(dir, name);
+    if !json.exists() {
+        return Ok(None);
+    }
+    Ok(Some(output::Entry {
+        report: output::read_json(&json)?,
+        png,
+        timing: output::read_timing(&output::timing_file(dir, name))?,
+    }))
+}
+
+/// Writes the Markdown summary of every `NAME.json` in `out` to `md`, beside the run of
+/// the same experiment in `compare` where there is one.
+fn write_markdown(md: &Path, out: &Path, compare: Option<&Path>) -> anyhow::Result<()> {
+    let mut summaries = Vec::new();
     for s in EXPERIMENTS {
-        let [json, _, png] = output::files(out, s.name);
-        let entry = if json.exists() {
-            Some((output::read_json(&json)?, png))
-        } else {
-            None
+        let main = entry(out, s.name)?;
+        let other = match (compare, &main) {
+            (Some(dir), Some(_)) => entry(dir, s.name)?,
+            _ => None,
         };
-        entries.push((s.name, entry));
+        summaries.push(output::Summary {
+            name: s.name,
+            main,
+            other,
+        });
     }
     let base = md
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
+    let compared = compare.map_or(String::new(), |c| format!(" --compare {}", c.display()));
     let command = format!(
-        "antcov experiment all --out {} --markdown {}",
+        "antcov experiment --out {}{compared} --markdown {}",
         out.display(),
         md.display()
     );
-    crate::output_file::write(md, output::markdown(&entries, base, &command).as_bytes())
+    crate::output_file::write(md, output::markdown(&summaries, base, &command).as_bytes())
         .with_context(|| format!("cannot write {}", md.display()))
 }
