@@ -236,11 +236,17 @@ impl RowClasses {
 
     /// The first column in `c0..=c1` where diagonal `which`'s sign differs from its sign
     /// at `c0`, or `c1 + 1`. The sign is monotone along the row (a linear function
-    /// evaluated with monotone rounding), so the crossing worked out in closed form is
-    /// off by rounding only, and a step or two of the exact test settles it.
+    /// evaluated with monotone rounding), so when the ends agree nothing between them
+    /// differs, and otherwise the crossing worked out in closed form is off by rounding
+    /// only, and a step or two of the exact test settles it.
     #[inline]
     fn first_change(&self, which: usize, c0: usize, c1: usize) -> usize {
         let start = self.negative(which, c0);
+        if self.negative(which, c1) == start {
+            // Also the case of a crossing left of the span, where the walk below would
+            // step through every column.
+            return c1 + 1;
+        }
         let (base, slope) = (self.base[which], self.slope[which]);
         let (lo, hi) = (c0 + 1, c1 + 1);
         let guess = if slope == 0.0 {
