@@ -358,18 +358,20 @@ fn runs_record_their_time_and_markdown_compares_two_runs_side_by_side() {
         "{text}"
     );
     // The grid rows (no trail model) agree between the runs; the floor rows do not.
-    let grid_row = text
-        .lines()
-        .find(|l| l.starts_with("| speed-up: first cover time private / shared, 4-connectivity"))
-        .unwrap_or_else(|| panic!("no grid row in {text}"));
-    let cells: Vec<&str> = grid_row.trim_end_matches(" |").split(" | ").collect();
-    assert_eq!(cells[2], cells[3], "{grid_row}");
-    let floor_row = text
-        .lines()
-        .find(|l| l.starts_with("| floor: speed-up private / shared"))
-        .unwrap_or_else(|| panic!("no floor row in {text}"));
-    let cells: Vec<&str> = floor_row.trim_end_matches(" |").split(" | ").collect();
-    assert_ne!(cells[2], cells[3], "{floor_row}");
+    let cells = |starts: &str| -> Vec<String> {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(starts))
+            .unwrap_or_else(|| panic!("no row {starts:?} in {text}"));
+        line.trim_end_matches(" |")
+            .split(" | ")
+            .map(String::from)
+            .collect()
+    };
+    let grid = cells("| speed-up: first cover time private / shared, 4-connectivity");
+    assert_eq!(grid[2], grid[3], "{grid:?}");
+    let floor = cells("| floor: speed-up private / shared");
+    assert_ne!(floor[2], floor[3], "{floor:?}");
 
     // A --compare directory without reports is refused before anything runs.
     let empty = scratch("compare-empty");

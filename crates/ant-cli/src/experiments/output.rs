@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use ant_sim::experiments::report::{Estimate, Report, SCHEMA, fmt_num};
+use ant_sim::experiments::report::{Estimate, Report, Row, SCHEMA, fmt_num};
 use anyhow::Context as _;
 
 use crate::error::Usage;
@@ -326,55 +326,45 @@ fn write_checks(md: &mut String, r: &Report) {
     }
 }
 
+/// One Markdown table row of `cells`, each escaped.
+fn table_row(md: &mut String, cells: &[&str]) {
+    for c in cells {
+        md.push_str("| ");
+        md.push_str(&escape(c));
+        md.push(' ');
+    }
+    md.push_str("|\n");
+}
+
 /// The paper-vs-measured table of `main`, with a column for `other` when there is one:
 /// rows are matched by their quantity, and rows only `other` has come last.
 fn write_rows(md: &mut String, main: &Report, other: Option<(&Report, &str, &str)>) {
+    let measured = |r: &Row| fmt_estimate(r.measured.as_ref());
     let Some((other, a, b)) = other else {
-        let _ = writeln!(md, "| quantity | paper | measured: mean [95 % CI], n |");
-        let _ = writeln!(md, "|---|---|---|");
+        md.push_str("| quantity | paper | measured: mean [95 % CI], n |\n|---|---|---|\n");
         for row in &main.rows {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} |",
-                escape(&row.quantity),
-                escape(&row.paper),
-                escape(&fmt_estimate(row.measured.as_ref()))
-            );
+            table_row(md, &[&row.quantity, &row.paper, &measured(row)]);
         }
         return;
     };
-    let _ = writeln!(
+    table_row(
         md,
-        "| quantity | paper | {}: mean [95 % CI], n | {}: mean [95 % CI], n |",
-        escape(a),
-        escape(b)
+        &[
+            "quantity",
+            "paper",
+            &format!("{a}: mean [95 % CI], n"),
+            &format!("{b}: mean [95 % CI], n"),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|");
-    let find = |q: &str| other.rows.iter().find(|r| r.quantity == q);
+    md.push_str("|---|---|---|---|\n");
+    let theirs = |q: &str| other.rows.iter().find(|r| r.quantity == q);
     for row in &main.rows {
-        let theirs =
-            find(&row.quantity).map_or("-".to_string(), |r| fmt_estimate(r.measured.as_ref()));
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} |",
-            escape(&row.quantity),
-            escape(&row.paper),
-            escape(&fmt_estimate(row.measured.as_ref())),
-            escape(&theirs)
-        );
+        let t = theirs(&row.quantity).map_or("-".to_string(), measured);
+        table_row(md, &[&row.quantity, &row.paper, &measured(row), &t]);
     }
-    for row in other
-        .rows
-        .iter()
-        .filter(|r| !main.rows.iter().any(|m| m.quantity == r.quantity))
-    {
-        let _ = writeln!(
-            md,
-            "| {} | {} | - | {} |",
-            escape(&row.quantity),
-            escape(&row.paper),
-            escape(&fmt_estimate(row.measured.as_ref()))
-        );
+    let ours = |q: &str| main.rows.iter().any(|m| m.quantity == q);
+    for row in other.rows.iter().filter(|r| !ours(&r.quantity)) {
+        table_row(md, &[&row.quantity, &row.paper, "-", &measured(row)]);
     }
 }
 
