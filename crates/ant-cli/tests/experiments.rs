@@ -536,6 +536,31 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
     // Fig. 9: both curves on one plot.
     assert_eq!(&std::fs::read(&fig9).unwrap()[..4], b"\x89PNG");
     let fit: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Saved beside the report, the fit and its figure get a section of the summary.
+    std::fs::write(dir.join("calibrate.json"), &out.stdout).unwrap();
+    let md = dir.join("RESULTS.md");
+    let summary = antcov(&[
+        "experiment",
+        "--out",
+        dir.to_str().unwrap(),
+        "--markdown",
+        md.to_str().unwrap(),
+    ]);
+    assert!(summary.status.success(), "{}", stderr(&summary));
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(
+        text.contains("| [calibrate](#calibrate) (Fig. 9) | k = 170 |"),
+        "{text}"
+    );
+    assert!(text.contains("\n## calibrate\n"), "{text}");
+    assert!(text.contains("![Fig. 9](fig9.png)"), "{text}");
+    let fitted = match fit["k"].as_f64() {
+        Some(k) if fit["reason"].is_null() => {
+            format!("| fitted k | 170 (chosen by hand) | {k:.0} [")
+        }
+        _ => "| fitted k | 170 (chosen by hand) | none: ".to_string(),
+    };
+    assert!(text.contains(&fitted), "{fitted} in {text}");
     assert_eq!(fit["antcov_version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(fit["from"], from.to_str().unwrap());
     let curve: Vec<(f64, f64)> = fit["curve"]

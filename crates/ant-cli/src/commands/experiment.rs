@@ -299,7 +299,8 @@ fn entry(dir: &Path, name: &str) -> anyhow::Result<Option<output::Entry>> {
 }
 
 /// Writes the Markdown summary of every `NAME.json` in `out` to `md`, beside the run of
-/// the same experiment in `compare` where there is one.
+/// the same experiment in `compare` where there is one, and the fit in `calibrate.json`
+/// (with `fig9.png`) if `out` holds one.
 fn write_markdown(md: &Path, out: &Path, compare: Option<&Path>) -> anyhow::Result<()> {
     let mut summaries = Vec::new();
     for s in EXPERIMENTS {
@@ -318,12 +319,24 @@ fn write_markdown(md: &Path, out: &Path, compare: Option<&Path>) -> anyhow::Resu
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
+    let [fit, fig9] = output::calibration_files(out);
+    let calibration = output::read_calibration(&fit)?;
+    let fig9 = fig9.exists().then_some(fig9);
     let compared = compare.map_or(String::new(), |c| format!(" --compare {}", c.display()));
     let command = format!(
         "antcov experiment --out {}{compared} --markdown {}",
         out.display(),
         md.display()
     );
-    crate::output_file::write(md, output::markdown(&summaries, base, &command).as_bytes())
-        .with_context(|| format!("cannot write {}", md.display()))
+    crate::output_file::write(
+        md,
+        output::markdown(
+            &summaries,
+            calibration.as_ref().map(|c| (c, fig9.as_deref())),
+            base,
+            &command,
+        )
+        .as_bytes(),
+    )
+    .with_context(|| format!("cannot write {}", md.display()))
 }

@@ -243,6 +243,108 @@ pub fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     Ok(())
 }
 
+/// A fit that `antcov calibrate --json` printed (saved as `calibrate.json` beside the
+/// reports), as the Markdown summary shows it.
+#[derive(Debug, Clone, serde::Deserialize)]
+pub struct Calibration {
+    /// The `saturation.json` it read.
+    pub from: String,
+    /// The physics peak index the fit aims at.
+    pub target: Estimate,
+    /// The fitted k, if any, and its interval.
+    pub k: Option<f64>,
+    /// Interval of the fitted k.
+    pub k_ci95: [Option<f64>; 2],
+    /// When the physics did not peak, the k it implies at least.
+    pub k_lower_bound: Option<f64>,
+    /// Why no k was fitted.
+    pub reason: Option<String>,
+    /// The saturation run's trail model.
+    pub trail_model: Option<String>,
+    /// Terrain area per grid cell over one drop's area.
+    pub k_physical: Option<f64>,
+    /// Grid trials per k.
+    pub trials: u64,
+    /// Master seed.
+    pub seed: u64,
+}
+
+/// The files of a fit in `out`: `calibrate.json` and the figure `fig9.png`.
+pub fn calibration_files(out: &Path) -> [PathBuf; 2] {
+    [out.join("calibrate.json"), out.join("fig9.png")]
+}
+
+/// Reads the fit at `path`, `None` if there is none.
+pub fn read_calibration(path: &Path) -> anyhow::Result<Option<Calibration>> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = ant_sim::world::read_text(path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).map(Some).with_context(|| {
+        format!(
+            "{}: not the output of `antcov calibrate --json`",
+            path.display()
+        )
+    })
+}
+
+/// The Markdown section of a fit, with its figure if there is one.
+fn write_calibration(md: &mut String, c: &Calibration, png: Option<&Path>, base: &Path) {
+    let k = |v: Option<f64>| v.map_or("out of range".to_string(), |v| format!("{v:.0}"));
+    let fitted = match (c.k, &c.reason) {
+        (Some(v), None) => format!("{v:.0} [{}, {}]", k(c.k_ci95[0]), k(c.k_ci95[1])),
+        (_, reason) => {
+            let bound = c
+                .k_lower_bound
+                .map_or(String::new(), |lo| format!("; the run implies k > {lo:.0}"));
+            format!("none: {}{bound}", reason.as_deref().unwrap_or("no fit"))
+        }
+    };
+    let _ = write!(
+        md,
+        "\n## calibrate\n\n**Fig. 9: modified node counting fitted to the simulated \
+         Pebbles** (paper VII). `antcov calibrate --from {} --json` searched for the k of \
+         modified node counting on the 15 x 15 grid ({} trials per k, seed {}) whose cover \
+         times peak at the coverage index where the physics run peaked; the paper chose \
+         k = 170 by hand.\n\n",
+        c.from, c.trials, c.seed
+    );
+    md.push_str("| quantity | paper | measured |\n|---|---|---|\n");
+    table_row(
+        md,
+        &[
+            "physics peak (saturation index)",
+            "-",
+            &fmt_estimate(Some(&c.target)),
+        ],
+    );
+    table_row(md, &["fitted k", "170 (chosen by hand)", &fitted]);
+    if let Some(p) = c.k_physical {
+        table_row(
+            md,
+            &[
+                "physical estimate: terrain area per grid cell / drop area",
+                "-",
+                &format!("{p:.0}"),
+            ],
+        );
+    }
+    if let Some(m) = &c.trail_model {
+        table_row(md, &["trail model of the saturation run", "-", m]);
+    }
+    if let Some(png) = png {
+        let _ = write!(
+            md,
+            "\n![Fig. 9]({})\n\n*Cover time over the first cover time vs coverage index: \
+             the simulated Pebbles of the saturation run and modified node counting at the \
+             fitted k, mean with 95 % CI bands, log scale; the dashed line is the physics \
+             saturation index the fit aligns the peaks at.*\n",
+            relative(png, base)
+        );
+    }
+}
+
 /// One run of an experiment as the Markdown summary shows it.
 pub struct Entry {
     /// Its report.
@@ -392,8 +494,14 @@ fn settings_line(r: &Report) -> String {
 /// Markdown for the experiments in `summaries` (in the order given), with figure links
 /// relative to `base` (the directory of the Markdown file) and a line for each
 /// experiment that has no report. An experiment with a compared run shows both side by
-/// side: its table gets a column, and the compared run's checks and figure follow.
-pub fn markdown(summaries: &[Summary], base: &Path, command: &str) -> String {
+/// side: its table gets a column, and the compared run's checks and figure follow. A fit
+/// of `antcov calibrate` (Fig. 9) comes last.
+pub fn markdown(
+    summaries: &[Summary],
+    calibration: Option<(&Calibration, Option<&Path>)>,
+    base: &Path,
+    command: &str,
+) -> String {
     let mut md = format!(
         "# Results: the paper's claims, checked\n\n\
          Generated by `{command}` from the `NAME.json` files of `antcov experiment`; every \
@@ -440,6 +548,15 @@ pub fn markdown(summaries: &[Summary], base: &Path, command: &str) -> String {
             );
         }
     }
+    if let Some((c, _)) = calibration {
+        let fitted =
+            c.k.filter(|_| c.reason.is_none())
+                .map_or("no k fitted".to_string(), |k| format!("fitted k = {k:.0}"));
+        let _ = writeln!(
+            md,
+            "| [calibrate](#calibrate) (Fig. 9) | k = 170 | {fitted} | | |"
+        );
+    }
     for s in summaries {
         let Some(e) = &s.main else { continue };
         let r = &e.report;
@@ -485,6 +602,9 @@ pub fn markdown(summaries: &[Summary], base: &Path, command: &str) -> String {
                 wall_time(o)
             );
         }
+    }
+    if let Some((c, png)) = calibration {
+        write_calibration(&mut md, c, png, base);
     }
     md
 }
