@@ -10,7 +10,7 @@ use crate::world::schema::TrailSharing;
 
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
-use super::report::{Check, Estimate, Parameter, Row, fmt_ci, fmt_num};
+use super::report::{Check, Estimate, Parameter, Row, fmt_ci};
 use super::{Context, ExperimentError};
 
 /// The floor: the bundled factory with its ten robots (run with its cleaning and without).
@@ -70,6 +70,13 @@ fn variant(world: &World, sharing: TrailSharing, cleaning: bool) -> Result<World
     spec.run.trails = sharing;
     spec.trail.cleaning.enabled = cleaning;
     Ok(World::from_spec(spec, world.origin())?)
+}
+
+/// What a pair's notes read: its name and its two ratios.
+struct Ratios<'a> {
+    name: &'a str,
+    ratio: Option<&'a Estimate>,
+    mostly_ratio: Option<&'a Estimate>,
 }
 
 /// One floor, run with shared and with private trails, and what the pair measured.
@@ -192,6 +199,14 @@ impl Pair {
     }
 
     /// "Shared trails cover faster": the whole first coverage.
+    fn ratios(&self) -> Ratios<'_> {
+        Ratios {
+            name: self.name,
+            ratio: self.ratio.as_ref(),
+            mostly_ratio: self.mostly_ratio.as_ref(),
+        }
+    }
+
     fn faster_check(&self) -> Check {
         Check::on(
             &format!(
@@ -246,7 +261,7 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentErr
         rows,
         checks: checks(&cleaning, &bare),
         parameters: parameters(name, robots, trials),
-        notes: notes(&cleaning, &bare, name, robots, trials),
+        notes: notes(&cleaning.ratios(), &bare.ratios(), name, robots, trials),
         missing,
     })
 }
@@ -267,8 +282,40 @@ fn checks(cleaning: &Pair, bare: &Pair) -> Vec<Check> {
     ]
 }
 
+/// What a private / shared time ratio says of sharing trails, by its 95 % CI; ordered
+/// from worst to best.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Sharing {
+    /// The CI lies below 1: private trails are faster.
+    Slower,
+    /// The CI contains 1.
+    NoDifference,
+    /// The CI lies above 1: shared trails are faster, the grid study's direction.
+    Faster,
+}
+
+impl Sharing {
+    fn of(ratio: &Estimate) -> Self {
+        if ratio.ci95[0] > 1.0 {
+            Sharing::Faster
+        } else if ratio.ci95[1] < 1.0 {
+            Sharing::Slower
+        } else {
+            Sharing::NoDifference
+        }
+    }
+
+    fn says(self) -> &'static str {
+        match self {
+            Sharing::Faster => "shared trails are faster, the grid study's direction",
+            Sharing::NoDifference => "not measurably different",
+            Sharing::Slower => "shared trails are slower: the opposite of the grid study",
+        }
+    }
+}
+
 /// What the floor part runs, and what the two pairs' ratios say.
-fn notes(cleaning: &Pair, bare: &Pair, name: &str, robots: usize, trials: u64) -> Vec<String> {
+fn notes(cleaning: &Ratios, bare: &Ratios, name: &str, robots: usize, trials: u64) -> Vec<String> {
     let pct = MOSTLY_COVERED * 100.0;
     let mut notes = vec![format!(
         "Floor part: {robots} simulated Pebbles on {name} (its start poses), timed to the \
@@ -277,47 +324,34 @@ fn notes(cleaning: &Pair, bare: &Pair, name: &str, robots: usize, trials: u64) -
          trails give each robot its own raster: it draws on and senses only that one, so \
          the robots know of each other only by bumping and by their IR rangers."
     )];
-    if let (Some(c), Some(b)) = (&cleaning.ratio, &bare.ratio) {
-        let helps = |r: &Estimate| r.ci95[0] > 1.0;
-        notes.push(match (helps(c), helps(b)) {
-            (true, _) => format!(
-                "On the floor with cleaning, private trails take {}x as long as shared ones \
-                 for the whole first coverage ({} without cleaning).",
-                fmt_num(c.value),
-                fmt_ci(b)
-            ),
-            (false, true) => format!(
-                "Shared trails speed up the first coverage without cleaning (private / \
-                 shared = {}) but not with it ({}). The likely cause: a cleaning robot \
-                 wipes the trails under its cleaning areas, its team-mates' as much as its \
-                 own, so with shared trails each robot erases what the others laid wherever \
-                 it passes, and what is left tells it little about where the team has been; \
-                 with private trails it erases only its own. Reported, not tuned.",
-                fmt_ci(b),
-                fmt_ci(c)
-            ),
-            (false, false) => format!(
-                "On the floor, shared trails are not measurably faster than private ones for \
-                 the whole first coverage, with cleaning ({}) or without ({}): its length is \
-                 set by the last few patches, which the teams find as slowly with or \
-                 without each other's trails. Reported, not tuned.",
-                fmt_ci(c),
-                fmt_ci(b)
-            ),
-        });
+    if let (Some(c), Some(b)) = (cleaning.ratio, bare.ratio) {
+        notes.push(format!(
+            "First coverage, private / shared: with cleaning {} ({}), without cleaning {} \
+             ({}).",
+            fmt_ci(c),
+            Sharing::of(c).says(),
+            fmt_ci(b),
+            Sharing::of(b).says()
+        ));
+        if Sharing::of(c) < Sharing::of(b) {
+            notes.push(
+                "Sharing does worse with cleaning than without. The likely cause (not \
+                 measured here): a cleaning robot wipes the trails under its cleaning areas, \
+                 its team-mates' as much as its own, so with shared trails each robot erases \
+                 what the others laid wherever it passes and what is left tells it little \
+                 about where the team has been; with private trails it erases only its own. \
+                 Reported, not tuned."
+                    .to_string(),
+            );
+        }
     }
     for pair in [cleaning, bare] {
-        if let Some(m) = &pair.mostly_ratio {
+        if let Some(m) = pair.mostly_ratio {
             notes.push(format!(
                 "{}: to {pct} % covered, private / shared = {}: {}.",
                 pair.name,
                 fmt_ci(m),
-                if m.ci95[0] > 1.0 {
-                    "sharing trails spreads the team over the floor faster, the grid \
-                     study's direction"
-                } else {
-                    "not measurably different"
-                }
+                Sharing::of(m).says()
             ));
         }
     }
@@ -344,4 +378,68 @@ fn parameters(name: &str, robots: usize, trials: u64) -> Vec<Parameter> {
             "cap per trial, several times the slowest first coverage seen",
         ),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ratio(lo: f64, hi: f64) -> Estimate {
+        Estimate {
+            value: (lo + hi) / 2.0,
+            ci95: [lo, hi],
+            n: 16,
+            unit: "x".into(),
+            method: "test".into(),
+        }
+    }
+
+    #[test]
+    fn a_ratio_says_faster_slower_or_neither_by_its_interval() {
+        assert_eq!(Sharing::of(&ratio(1.1, 1.5)), Sharing::Faster);
+        assert_eq!(Sharing::of(&ratio(0.57, 0.86)), Sharing::Slower);
+        assert_eq!(Sharing::of(&ratio(0.89, 1.15)), Sharing::NoDifference);
+        // An interval touching 1 does not decide.
+        assert_eq!(Sharing::of(&ratio(1.0, 1.3)), Sharing::NoDifference);
+        assert_eq!(Sharing::of(&ratio(0.7, 1.0)), Sharing::NoDifference);
+        assert!(Sharing::Slower < Sharing::NoDifference && Sharing::NoDifference < Sharing::Faster);
+    }
+
+    fn pair<'a>(name: &'a str, ratio: &'a Estimate, mostly: Option<&'a Estimate>) -> Ratios<'a> {
+        Ratios {
+            name,
+            ratio: Some(ratio),
+            mostly_ratio: mostly,
+        }
+    }
+
+    #[test]
+    fn notes_say_which_way_each_ratio_points() {
+        // The drop model's factory floor: slower with cleaning, no difference without.
+        let (r, m) = (ratio(0.57, 0.86), ratio(0.67, 0.98));
+        let c = pair("floor", &r, Some(&m));
+        let (r2, m2) = (ratio(0.89, 1.15), ratio(1.1, 1.3));
+        let b = pair("floor without cleaning", &r2, Some(&m2));
+        let n = notes(&c, &b, "factory-25x25", 10, 16).join("\n");
+        assert!(
+            n.contains("with cleaning 0.715 [0.570, 0.860] (shared trails are slower"),
+            "{n}"
+        );
+        assert!(
+            n.contains("without cleaning 1.02 [0.890, 1.15] (not measurably different)"),
+            "{n}"
+        );
+        assert!(
+            n.contains("Sharing does worse with cleaning than without"),
+            "{n}"
+        );
+        assert!(n.contains("floor: to 95 % covered, private / shared = 0.825 [0.670, 0.980]: shared trails are slower"), "{n}");
+        assert!(n.contains("floor without cleaning: to 95 % covered, private / shared = 1.20 [1.10, 1.30]: shared trails are faster"), "{n}");
+        // Sharing that helps as much with cleaning as without needs no explanation.
+        let (r, r2) = (ratio(1.2, 1.6), ratio(1.1, 1.5));
+        let c = pair("floor", &r, None);
+        let b = pair("floor without cleaning", &r2, None);
+        let n = notes(&c, &b, "factory-25x25", 10, 16).join("\n");
+        assert!(!n.contains("Sharing does worse"), "{n}");
+    }
 }
