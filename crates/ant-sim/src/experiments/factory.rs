@@ -28,8 +28,9 @@ pub const PAPER_MEAN_MINUTES: f64 = 146.9;
 /// of magnitude is a claim. Fixed before the checks were first run.
 pub const FACTORY_TOLERANCE: f64 = 2.0;
 
-/// Trials: one 85-hour trial of ten robots takes one to four minutes of CPU (the physics
-/// runs at 1 400-5 000x real time), so four fit the 10-minute budget on two cores.
+/// Trials: one 85-hour trial of ten robots with drops takes about five minutes of CPU on
+/// the 2-core reference machine (four took 10 min on two threads), so four keep the
+/// experiment near ten minutes; more narrow the CI (`--trials`) at that cost each.
 pub const TRIALS: u64 = 4;
 
 /// A robot flagged stuck for longer than this, seconds, is stuck for good — far beyond a

@@ -40,7 +40,8 @@ pub const PAPER_GROWTH: f64 = 40.0;
 /// within the band.
 pub const SETTLE_TOLERANCE: f64 = 1.5;
 
-/// Trials of the run from a clean terrain: each takes up to a minute and a half of CPU.
+/// Trials of the run from a clean terrain: each takes one to two minutes of CPU with drops
+/// (with the reference trials, about eight minutes on two cores).
 pub const TRIALS: u64 = 6;
 
 /// Trials of the reference run on a terrain saturated from the start.

@@ -22,12 +22,10 @@ pub const QUICK_WORLD: &str = "arena-3x4.5";
 /// Robots in the `--quick` team.
 pub const QUICK_ROBOTS: u32 = 3;
 
-/// Trials per trail mode and cleaning setting: with 8 the ratio's 95 % CI spanned about
-/// ±17 % and the no-cleaning pair came out 1.33 [1.13, 1.52] at a 1/60 s step and
-/// 1.12 [0.95, 1.32] at 1/30 s, so the direction was not settled; 16 narrow it to about
-/// ±12 %. A ten-robot first coverage costs about 10 s of CPU at the 1/30 s step, so the
-/// 4 × 16 trials take about 5 minutes on two cores, within the ten-minute budget with the
-/// grid part.
+/// Trials per trail mode and cleaning setting: 16 put the private / shared ratio's 95 %
+/// CI at about ±20 % of it, enough to tell a ratio of 0.7 or 1.3 from 1. A ten-robot first
+/// coverage of the floor with drops takes ten to thirty seconds of CPU, so the 4 × 16
+/// trials take about ten minutes on two cores.
 pub const TRIALS: u64 = 16;
 
 /// Trials per trail mode in `--quick`.

@@ -152,12 +152,17 @@ impl SensorField {
             let y = g.row_centre(r);
             let row = classes.row(y);
             let c1 = c0 + cells.len() - 1;
-            let k1 = row.first_change(0, c0, c1);
-            let k2 = row.first_change(1, c0, c1);
-            let (s1, s2) = (k1.min(k2), k1.max(k2));
+            let start = [row.negative(0, c0), row.negative(1, c0)];
+            let k = [
+                row.first_change(0, c0, c1, start[0]),
+                row.first_change(1, c0, c1, start[1]),
+            ];
+            let (s1, s2) = (k[0].min(k[1]), k[0].max(k[1]));
             for (lo, hi) in [(c0, s1), (s1, s2), (s2, c1 + 1)] {
                 if lo < hi {
-                    let part = row.class(lo);
+                    // Each sign has flipped from its start once its first change is passed.
+                    let part =
+                        RowClasses::class_of(start[0] ^ (k[0] <= lo), start[1] ^ (k[1] <= lo));
                     let slice = &cells[lo - c0..hi - c0];
                     // A row of a field under 10 m holds under 2^16 cells: u32 cannot overflow.
                     let sum: u32 = slice.iter().map(|&v| u32::from(v)).sum();
@@ -220,13 +225,21 @@ impl Classes {
 impl RowClasses {
     #[inline(always)]
     fn negative(&self, which: usize, c: usize) -> bool {
-        self.base[which] + self.slope[which] * (c as f32) < 0.0
+        // A raster has fewer than 2^28 columns, so `u32` holds `c` exactly, and its
+        // conversion gives the same `f32` as the `usize` one in one instruction.
+        self.base[which] + self.slope[which] * (c as u32 as f32) < 0.0
     }
 
     /// The partition of column `c`'s centre.
-    #[inline]
+    #[cfg(test)]
     fn class(&self, c: usize) -> Partition {
-        match (self.negative(0, c), self.negative(1, c)) {
+        Self::class_of(self.negative(0, c), self.negative(1, c))
+    }
+
+    /// The partition of a cell centre whose diagonal functions have these signs.
+    #[inline]
+    fn class_of(negative0: bool, negative1: bool) -> Partition {
+        match (negative0, negative1) {
             (false, false) => Partition::Front,
             (true, true) => Partition::Rear,
             (true, false) => Partition::Left,
@@ -234,14 +247,13 @@ impl RowClasses {
         }
     }
 
-    /// The first column in `c0..=c1` where diagonal `which`'s sign differs from its sign
-    /// at `c0`, or `c1 + 1`. The sign is monotone along the row (a linear function
+    /// The first column in `c0..=c1` where diagonal `which`'s sign differs from `start`,
+    /// its sign at `c0`, or `c1 + 1`. The sign is monotone along the row (a linear function
     /// evaluated with monotone rounding), so when the ends agree nothing between them
     /// differs, and otherwise the crossing worked out in closed form is off by rounding
     /// only, and a step or two of the exact test settles it.
     #[inline]
-    fn first_change(&self, which: usize, c0: usize, c1: usize) -> usize {
-        let start = self.negative(which, c0);
+    fn first_change(&self, which: usize, c0: usize, c1: usize, start: bool) -> usize {
         if self.negative(which, c1) == start {
             // Also the case of a crossing left of the span, where the walk below would
             // step through every column.
