@@ -387,6 +387,16 @@ fn runs_record_their_time_and_markdown_compares_two_runs_side_by_side() {
     ]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("--compare"), "{}", stderr(&out));
+
+    // A damaged timing file is an error naming it, not a summary without it.
+    std::fs::write(drops.join("team.time.json"), "{").unwrap();
+    let out = antcov(&["experiment", "--out", d, "--markdown", m, "--force"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("team.time.json: not an experiment's timing"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 /// Whether the check whose claim starts with `starts` passed.

@@ -71,8 +71,12 @@ pub fn write_timing(path: &Path, timing: &Timing) -> anyhow::Result<()> {
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Reads the timing at `path`, `None` if there is none.
-pub fn read_timing(path: &Path) -> anyhow::Result<Option<Timing>> {
+/// Reads the JSON file at `path` as a `T` (`what` names it in errors), `None` if there
+/// is no file there.
+fn read_optional<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    what: &str,
+) -> anyhow::Result<Option<T>> {
     if !path.exists() {
         return Ok(None);
     }
@@ -80,7 +84,12 @@ pub fn read_timing(path: &Path) -> anyhow::Result<Option<Timing>> {
         .with_context(|| format!("cannot read {}", path.display()))?;
     serde_json::from_str(&text)
         .map(Some)
-        .with_context(|| format!("{}: not an experiment's timing", path.display()))
+        .with_context(|| format!("{}: not {what}", path.display()))
+}
+
+/// Reads the timing at `path`, `None` if there is none.
+pub fn read_timing(path: &Path) -> anyhow::Result<Option<Timing>> {
+    read_optional(path, "an experiment's timing")
 }
 
 /// Creates `out` if needed and makes sure files can be written there; then, unless
@@ -276,17 +285,7 @@ pub fn calibration_files(out: &Path) -> [PathBuf; 2] {
 
 /// Reads the fit at `path`, `None` if there is none.
 pub fn read_calibration(path: &Path) -> anyhow::Result<Option<Calibration>> {
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = ant_sim::world::read_text(path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text).map(Some).with_context(|| {
-        format!(
-            "{}: not the output of `antcov calibrate --json`",
-            path.display()
-        )
-    })
+    read_optional(path, "the output of `antcov calibrate --json`")
 }
 
 /// The Markdown section of a fit, with its figure if there is one.
