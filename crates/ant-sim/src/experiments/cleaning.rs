@@ -26,6 +26,11 @@ pub const PLAIN_COVERAGES: usize = 3;
 /// Trials per part: each takes about a minute of CPU for 12 coverages of 10 x 10 m.
 pub const TRIALS: u64 = 8;
 
+/// Trials per part in `--quick`: on the arena 8 take about 3 s in a release build, and
+/// with 4 the slope with cleaning minus the slope without had a 95 % CI of ±29 % per
+/// coverage, too wide to test that cleaning keeps the growth down (with 8, ±12 %).
+pub const QUICK_TRIALS: u64 = 8;
+
 /// Simulated time cap per trial, seconds: 20 times the coverages' worth at our robot's
 /// first cover time of the terrain (about 15 000 s).
 pub const MAX_TIME: f64 = 3.6e6;
@@ -38,7 +43,7 @@ pub const FLAT_SLOPE: f64 = 0.05;
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("cleaning")?;
-    let trials = ctx.trials_or(TRIALS, terrain::QUICK_TRIALS);
+    let trials = ctx.trials_or(TRIALS, QUICK_TRIALS);
     let (max_time, coverages, plain_coverages) = if ctx.quick {
         (terrain::QUICK_MAX_TIME, QUICK_COVERAGES, QUICK_COVERAGES)
     } else {
