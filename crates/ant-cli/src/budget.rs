@@ -128,15 +128,18 @@ pub fn bytes(b: f64) -> String {
     }
 }
 
-/// The worker threads a run with `threads` (0: one per core) starts, and so the trials in
-/// flight at once.
+/// The worker threads a run with `threads` (0: one per core, as the Monte Carlo pools
+/// size themselves) starts.
+pub fn worker_threads(threads: usize) -> usize {
+    match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+}
+
+/// The trials in flight at once in a run of `trials` with `threads` (0: one per core).
 pub fn in_flight(threads: usize, trials: u64) -> f64 {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    };
-    (threads as f64).min(trials as f64)
+    (worker_threads(threads) as f64).min(trials as f64)
 }
 
 #[cfg(test)]

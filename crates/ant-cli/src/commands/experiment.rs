@@ -75,11 +75,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         );
     }
     let bars = Bars::new(&STOP, args.interrupt_after_trials);
-    // The pool size a thread count of 0 gets (the Monte Carlo pools are rayon's).
-    let threads = match args.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    };
+    let threads = crate::budget::worker_threads(args.threads);
     let ctx = Context {
         trials: args.trials,
         seed: args.seed,

@@ -193,11 +193,7 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
 
     let cover_times: Vec<&[f64]> = outcomes.iter().map(|o| o.cover_times.as_slice()).collect();
     let robot_steps: u64 = outcomes.iter().map(|o| o.robot_steps).sum();
-    let threads = if plan.threads == 0 {
-        rayon_threads()
-    } else {
-        plan.threads
-    };
+    let threads = crate::budget::worker_threads(plan.threads);
     let coverages = monte_carlo::summarize_coverages(&cover_times, args.coverages);
     let summary = summarize(&coverages, &cover_times);
     let report = Report {
@@ -330,10 +326,6 @@ impl GridTrialLog {
         }
         Ok(logged)
     }
-}
-
-fn rayon_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 fn config(args: &GridArgs) -> anyhow::Result<GridConfig> {

@@ -392,11 +392,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         incomplete,
         timing: Timing {
             wall_seconds,
-            threads: if plan.threads == 0 {
-                std::thread::available_parallelism().map_or(1, |n| n.get())
-            } else {
-                plan.threads
-            },
+            threads: crate::budget::worker_threads(plan.threads),
             physics_steps_per_second: steps as f64 / wall_seconds.max(1e-9),
             sim_seconds_per_wall_second: sim_seconds / wall_seconds.max(1e-9),
         },
