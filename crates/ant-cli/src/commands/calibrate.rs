@@ -31,7 +31,6 @@ use ant_sim::experiments::report::{
 use ant_sim::experiments::saturation::{self, SaturationFindings};
 use ant_sim::experiments::{Context, node_counting, peak};
 use anyhow::Context as _;
-use serde::Serialize;
 
 use crate::cli::CalibrateArgs;
 use crate::error::usage;
@@ -45,40 +44,6 @@ const K_GRID: [u32; 15] = [2, 4, 8, 12, 16, 24, 32, 48, 64, 96, 128, 170, 256, 3
 /// past it, with ten settled coverages after.
 fn coverages(k: u32) -> usize {
     k as usize * 6 / 10 + 20
-}
-
-/// What `--json` prints.
-#[derive(Serialize)]
-struct Fit {
-    /// The antcov that fitted it.
-    antcov_version: &'static str,
-    /// The `saturation.json` it read.
-    from: String,
-    /// The physics peak index the fit aims at (mean over trials, 95 % CI).
-    target: Estimate,
-    /// Whether the physics trials peaked before their last coverage (else the target is a
-    /// lower bound of the peak, and so is the fitted k).
-    physics_peaked: Option<bool>,
-    /// `(k, peak index of the mean curve)` measured.
-    curve: Vec<(u32, f64)>,
-    /// The fitted k (None where the curve does not reach, or the physics did not peak).
-    k: Option<f64>,
-    /// Interval of the fitted k.
-    k_ci95: [Option<f64>; 2],
-    /// When the physics did not peak: the k whose peak comes at the physics' largest cover
-    /// time on average (the true k, if any, is larger).
-    k_lower_bound: Option<f64>,
-    /// Why no k was fitted, if none was.
-    reason: Option<String>,
-    /// The saturation run's trail model (its report's "trail model" parameter).
-    trail_model: Option<String>,
-    /// With drops: terrain area per grid cell over one drop's area, the physical estimate
-    /// of k (a cell holds about this many drops side by side).
-    k_physical: Option<f64>,
-    /// Trials per k.
-    trials: u64,
-    /// Master seed.
-    seed: u64,
 }
 
 /// Runs `antcov calibrate`.
@@ -177,8 +142,8 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         .iter()
         .find(|p| p.name == "trail model")
         .map(|p| p.value.clone());
-    let fit = Fit {
-        antcov_version: env!("CARGO_PKG_VERSION"),
+    let fit = output::Calibration {
+        antcov_version: env!("CARGO_PKG_VERSION").to_string(),
         from: args.from.display().to_string(),
         trail_model,
         k_physical: saturation::drops_per_cell(&report),
@@ -220,7 +185,6 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         writeln!(out)?;
         return Ok(());
     }
-    let opt = |v: Option<f64>| v.map_or("out of range".to_string(), |v| format!("{v:.0}"));
     writeln!(
         out,
         "physics peak (saturation, {}): coverage {}",
@@ -245,18 +209,13 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
             "physical estimate: terrain area per grid cell / drop area = {k:.0} (paper: 170)"
         )?;
     }
-    match (&fit.reason, fit.k) {
-        (None, Some(k)) => writeln!(
-            out,
-            "fitted k = {k:.0} [{}, {}] (paper: 170, chosen by hand)",
-            opt(fit.k_ci95[0]),
-            opt(fit.k_ci95[1])
-        )?,
-        (reason, _) => {
+    match fit.fitted() {
+        Some(k) => writeln!(out, "fitted k = {k} (paper: 170, chosen by hand)")?,
+        None => {
             writeln!(
                 out,
                 "no k fitted: {}",
-                reason.as_deref().unwrap_or("no fit")
+                fit.reason.as_deref().unwrap_or("no fit")
             )?;
             if let Some(lo) = fit.k_lower_bound {
                 writeln!(

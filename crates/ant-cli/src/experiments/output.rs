@@ -252,30 +252,50 @@ pub fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     Ok(())
 }
 
-/// A fit that `antcov calibrate --json` printed (saved as `calibrate.json` beside the
-/// reports), as the Markdown summary shows it.
-#[derive(Debug, Clone, serde::Deserialize)]
+/// A fit of `antcov calibrate`: what `--json` prints, and what the Markdown summary reads
+/// back from a `calibrate.json` saved beside the reports.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Calibration {
+    /// The antcov that fitted it.
+    pub antcov_version: String,
     /// The `saturation.json` it read.
     pub from: String,
-    /// The physics peak index the fit aims at.
+    /// The physics peak index the fit aims at (mean over trials, 95 % CI).
     pub target: Estimate,
-    /// The fitted k, if any, and its interval.
+    /// Whether the physics trials peaked before their last coverage (else the target is a
+    /// lower bound of the peak, and so is the fitted k).
+    pub physics_peaked: Option<bool>,
+    /// `(k, peak index of the mean curve)` measured.
+    pub curve: Vec<(u32, f64)>,
+    /// The fitted k (None where the curve does not reach, or the physics did not peak;
+    /// then [`Self::reason`] says why).
     pub k: Option<f64>,
     /// Interval of the fitted k.
     pub k_ci95: [Option<f64>; 2],
-    /// When the physics did not peak, the k it implies at least.
+    /// When the physics did not peak: the k whose peak comes at the physics' largest cover
+    /// time on average (the true k, if any, is larger).
     pub k_lower_bound: Option<f64>,
-    /// Why no k was fitted.
+    /// Why no k was fitted, if none was.
     pub reason: Option<String>,
-    /// The saturation run's trail model.
+    /// The saturation run's trail model (its report's "trail model" parameter).
     pub trail_model: Option<String>,
-    /// Terrain area per grid cell over one drop's area.
+    /// With drops: terrain area per grid cell over one drop's area, the physical estimate
+    /// of k (a cell holds about this many drops side by side).
     pub k_physical: Option<f64>,
-    /// Grid trials per k.
+    /// Trials per k.
     pub trials: u64,
     /// Master seed.
     pub seed: u64,
+}
+
+impl Calibration {
+    /// `22 [22, 35]`: the fitted k and its interval (an end beyond the measured k curve
+    /// reads "out of range"), or `None` when no k was fitted.
+    pub fn fitted(&self) -> Option<String> {
+        let k = |v: Option<f64>| v.map_or("out of range".to_string(), |v| format!("{v:.0}"));
+        self.k
+            .map(|v| format!("{v:.0} [{}, {}]", k(self.k_ci95[0]), k(self.k_ci95[1])))
+    }
 }
 
 /// The files of a fit in `out`: `calibrate.json` and the figure `fig9.png`.
@@ -290,16 +310,12 @@ pub fn read_calibration(path: &Path) -> anyhow::Result<Option<Calibration>> {
 
 /// The Markdown section of a fit, with its figure if there is one.
 fn write_calibration(md: &mut String, c: &Calibration, png: Option<&Path>, base: &Path) {
-    let k = |v: Option<f64>| v.map_or("out of range".to_string(), |v| format!("{v:.0}"));
-    let fitted = match (c.k, &c.reason) {
-        (Some(v), None) => format!("{v:.0} [{}, {}]", k(c.k_ci95[0]), k(c.k_ci95[1])),
-        (_, reason) => {
-            let bound = c
-                .k_lower_bound
-                .map_or(String::new(), |lo| format!("; the run implies k > {lo:.0}"));
-            format!("none: {}{bound}", reason.as_deref().unwrap_or("no fit"))
-        }
-    };
+    let fitted = c.fitted().unwrap_or_else(|| {
+        let bound = c
+            .k_lower_bound
+            .map_or(String::new(), |lo| format!("; the run implies k > {lo:.0}"));
+        format!("none: {}{bound}", c.reason.as_deref().unwrap_or("no fit"))
+    });
     let _ = write!(
         md,
         "\n## calibrate\n\n**Fig. 9: modified node counting fitted to the simulated \
@@ -549,8 +565,7 @@ pub fn markdown(
     }
     if let Some((c, _)) = calibration {
         let fitted =
-            c.k.filter(|_| c.reason.is_none())
-                .map_or("no k fitted".to_string(), |k| format!("fitted k = {k:.0}"));
+            c.k.map_or("no k fitted".to_string(), |k| format!("fitted k = {k:.0}"));
         let _ = writeln!(
             md,
             "| [calibrate](#calibrate) (Fig. 9) | k = 170 | {fitted} | | |"
