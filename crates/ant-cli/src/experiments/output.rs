@@ -496,6 +496,20 @@ fn write_figure(md: &mut String, e: &Entry, base: &Path) {
     );
 }
 
+/// The summary table's line of one run of experiment `name`, labelled when compared.
+fn summary_row(md: &mut String, name: &str, label: Option<&str>, e: &Entry) {
+    let r = &e.report;
+    let label = label.map_or(String::new(), |l| format!(" ({})", escape(l)));
+    let _ = writeln!(
+        md,
+        "| [{name}](#{name}){label} | {} | {} | {} | {} |",
+        escape(r.rows.first().map_or("", |row| row.paper.as_str())),
+        escape(&first_measured(r)),
+        check_counts(r),
+        wall_time(e)
+    );
+}
+
 fn settings_line(r: &Report) -> String {
     format!(
         "seed {}, {} trials per part{}{}",
@@ -527,40 +541,23 @@ pub fn markdown(
          not tuned away.\n\n\
          | experiment | paper | measured | checks | wall time |\n|---|---|---|---|---|\n",
     );
-    for s in summaries {
+    // Each compared pair's labels, worked out once for the summary and the sections.
+    let pair_labels: Vec<Option<(String, String)>> = summaries
+        .iter()
+        .map(|s| match (&s.main, &s.other) {
+            (Some(m), Some(o)) => Some(labels(&m.report, &o.report)),
+            _ => None,
+        })
+        .collect();
+    for (s, pair) in summaries.iter().zip(&pair_labels) {
         let name = s.name;
-        match &s.main {
-            Some(e) => {
-                let r = &e.report;
-                let label = s
-                    .other
-                    .as_ref()
-                    .map(|o| format!(" ({})", labels(r, &o.report).0));
-                let _ = writeln!(
-                    md,
-                    "| [{name}](#{name}){} | {} | {} | {} | {} |",
-                    escape(&label.unwrap_or_default()),
-                    escape(r.rows.first().map_or("", |row| row.paper.as_str())),
-                    escape(&first_measured(r)),
-                    check_counts(r),
-                    wall_time(e)
-                );
-            }
-            None => {
-                let _ = writeln!(md, "| {name} | | not run | | |");
-            }
-        }
-        if let (Some(m), Some(o)) = (&s.main, &s.other) {
-            let r = &o.report;
-            let _ = writeln!(
-                md,
-                "| [{name}](#{name}) ({}) | {} | {} | {} | {} |",
-                escape(&labels(&m.report, r).1),
-                escape(r.rows.first().map_or("", |row| row.paper.as_str())),
-                escape(&first_measured(r)),
-                check_counts(r),
-                wall_time(o)
-            );
+        let Some(main) = &s.main else {
+            let _ = writeln!(md, "| {name} | | not run | | |");
+            continue;
+        };
+        summary_row(&mut md, name, pair.as_ref().map(|p| p.0.as_str()), main);
+        if let (Some(other), Some((_, b))) = (&s.other, pair) {
+            summary_row(&mut md, name, Some(b), other);
         }
     }
     if let Some((c, _)) = calibration {
@@ -571,7 +568,7 @@ pub fn markdown(
             "| [calibrate](#calibrate) (Fig. 9) | k = 170 | {fitted} | | |"
         );
     }
-    for s in summaries {
+    for (s, pair) in summaries.iter().zip(&pair_labels) {
         let Some(e) = &s.main else { continue };
         let r = &e.report;
         let _ = write!(
@@ -579,10 +576,11 @@ pub fn markdown(
             "\n## {}\n\n**{}** ({}). Paper: {}\n\n",
             r.experiment, r.title, r.source, r.claim
         );
-        let other = s.other.as_ref().map(|o| {
-            let (a, b) = labels(r, &o.report);
-            (o, a, b)
-        });
+        let other = s
+            .other
+            .as_ref()
+            .zip(pair.as_ref())
+            .map(|(o, (a, b))| (o, a, b));
         write_rows(
             &mut md,
             r,
