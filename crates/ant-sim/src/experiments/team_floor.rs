@@ -196,7 +196,7 @@ impl Pair {
         ]
     }
 
-    /// "Shared trails cover faster": the whole first coverage.
+    /// What the notes read of this pair.
     fn ratios(&self) -> Ratios<'_> {
         Ratios {
             name: self.name,
@@ -205,6 +205,7 @@ impl Pair {
         }
     }
 
+    /// "Shared trails cover faster": the whole first coverage.
     fn faster_check(&self) -> Check {
         Check::on(
             &format!(
@@ -212,7 +213,7 @@ impl Pair {
                 self.name
             ),
             self.ratio.as_ref(),
-            |r: &&Estimate| r.ci95[0] > 1.0,
+            |r: &&Estimate| Sharing::of(r) == Sharing::Faster,
             |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
         )
     }
@@ -273,7 +274,7 @@ fn checks(cleaning: &Pair, bare: &Pair) -> Vec<Check> {
         Check::on(
             &format!("floor: shared trails reach {pct} % covered sooner than private ones"),
             cleaning.mostly_ratio.as_ref(),
-            |r: &&Estimate| r.ci95[0] > 1.0,
+            |r: &&Estimate| Sharing::of(r) == Sharing::Faster,
             |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
         ),
         bare.faster_check(),
