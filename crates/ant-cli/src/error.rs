@@ -3,6 +3,7 @@
 
 use std::fmt;
 
+use ant_log::LogError;
 use ant_sim::experiments::ExperimentError;
 use ant_sim::world::WorldError;
 
@@ -29,14 +30,15 @@ pub fn usage<T>(message: impl fmt::Display) -> anyhow::Result<T> {
     Err(Usage(message.to_string()).into())
 }
 
-/// The exit code for `e`: 130 if interrupted, 2 if any cause is a usage error (ours, an
-/// experiment refusing the run its parameters describe, or a `--set` setting that does
+/// The exit code for `e`: 130 if interrupted, 2 if any cause is a usage error (ours, a log
+/// option or output refused, an experiment refusing the run its parameters describe, or a `--set` setting that does
 /// not fit the world, like the flags it mirrors), 3 if a claim failed under
 /// `experiment --check`, 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     let setting = |w: &WorldError| matches!(w, WorldError::Setting { .. });
     let refused = |c: &(dyn std::error::Error + 'static)| {
         c.downcast_ref::<WorldError>().is_some_and(setting)
+            || matches!(c.downcast_ref::<LogError>(), Some(LogError::Invalid(_)))
             || match c.downcast_ref::<ExperimentError>() {
                 Some(ExperimentError::Invalid(_)) => true,
                 Some(ExperimentError::World(w)) => setting(w),

@@ -17,7 +17,6 @@ mod cli;
 mod commands;
 mod error;
 mod experiments;
-mod mcap_log;
 mod output_file;
 mod progress;
 mod serve;

@@ -18,9 +18,9 @@ use serde::Serialize;
 
 use crate::cli::{ConnectivityArg, GridArgs, MarkingsArg};
 use crate::error::usage;
-use crate::mcap_log::grid::{GridLogOptions, GridRun, Logged, log_run};
-use crate::mcap_log::writer::LogFile;
 use crate::progress;
+use ant_log::grid::{GridLogOptions, GridRun, Logged, log_run};
+use ant_log::writer::LogFile;
 
 use ant_core::grid::MAX_SIDE;
 
@@ -288,7 +288,7 @@ impl GridTrialLog {
             coverages: args.coverages,
             max_steps: args.max_steps,
         };
-        let (file, writer) = LogFile::create(path, args.log.force)?;
+        let (file, writer) = LogFile::create(path, args.log.force).context("--log")?;
         Ok(Self {
             run,
             options,
@@ -306,7 +306,7 @@ impl GridTrialLog {
         );
         let started = Instant::now();
         let (writer, logged) = log_run(&self.run, &self.options, self.writer, &STOP, u64::MAX)?;
-        let path = self.file.commit(writer)?;
+        let path = self.file.commit(writer).context("--log")?;
         let size = std::fs::metadata(&path).map_or(0, |m| m.len());
         crate::error::warn(format_args!(
             "log {}: trial 0, {} rounds, {} coverage(s), {:.1} MB in {:.2} s",

@@ -21,9 +21,9 @@ use serde::Serialize;
 use super::trace::Tracer;
 use crate::cli::{ControllerArg, LogArgs, MarkingsArg, SimArgs};
 use crate::error::Usage;
-use crate::mcap_log::writer::LogFile;
-use crate::mcap_log::{LogOptions, McapLog};
 use crate::progress;
+use ant_log::writer::LogFile;
+use ant_log::{LogOptions, McapLog};
 
 /// The `--log` file of the first trial, and its recorder.
 type TrialLog = (LogFile, McapLog<BufWriter<File>>);
@@ -206,7 +206,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let log = match &args.log.log {
         Some(path) => {
             let options = log_options(&args.log, scenario.world().spec().run.dt)?;
-            let (file, writer) = LogFile::create(path, args.log.force)?;
+            let (file, writer) = LogFile::create(path, args.log.force).context("--log")?;
             Some((file, McapLog::create(writer, &scenario, &options)?))
         }
         None => None,
@@ -267,7 +267,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                 let spent = log.spent();
                 let finishing = Instant::now();
                 let committed = log
-                    .finish(&sim, &crate::mcap_log::writer::end_reason(reason))
+                    .finish(&sim, &ant_log::writer::end_reason(reason))
                     .and_then(|writer| file.commit(writer));
                 match committed {
                     Ok(path) => {
@@ -290,7 +290,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                             ));
                         }
                     }
-                    Err(e) => failed.push(e),
+                    Err(e) => failed.push(anyhow::Error::from(e).context("--log")),
                 }
             }
             if let Some(t) = trace
@@ -495,7 +495,11 @@ fn estimate(world: &World, args: &SimArgs, duration: f64) -> crate::budget::Esti
 
 /// The `--log-topics` and `--log-rate` flags as log options, checked.
 fn log_options(args: &LogArgs, dt: f64) -> anyhow::Result<LogOptions> {
-    LogOptions::from_flags(&args.log_topics, &args.log_rate, dt)
+    Ok(LogOptions::from_flags(
+        &args.log_topics,
+        &args.log_rate,
+        dt,
+    )?)
 }
 
 fn coverage_info(world: &World) -> CoverageInfo {

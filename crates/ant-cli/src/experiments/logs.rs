@@ -13,8 +13,8 @@ use ant_sim::scenario::Scenario;
 use ant_sim::sim::{Event, Recorder, Simulation, StopReason};
 
 use crate::error::Usage;
-use crate::mcap_log::writer::{LogFile, end_reason};
-use crate::mcap_log::{LogOptions, McapLog};
+use ant_log::writer::{LogFile, end_reason};
+use ant_log::{LogOptions, McapLog};
 
 /// Which trials `--log-dir` logs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -48,7 +48,8 @@ pub struct ExperimentLogs {
 /// Checks `--log-topics` and `--log-rate` before anything runs (each world's own time step
 /// is checked again when its trials start).
 pub fn check_flags(topics: &[String], rates: &[String]) -> anyhow::Result<()> {
-    LogOptions::from_flags(topics, rates, ant_sim::world::schema::DEFAULT_DT).map(|_| ())
+    LogOptions::from_flags(topics, rates, ant_sim::world::schema::DEFAULT_DT)?;
+    Ok(())
 }
 
 /// Creates `DIR/NAME`, refusing one that holds files unless `force`.

@@ -17,7 +17,7 @@ use super::pace::{Clock, Rate};
 use super::record::Recording;
 use super::snapshot;
 use super::state::{EventLog, Status};
-use crate::mcap_log::publisher::Publisher;
+use ant_log::publisher::Publisher;
 
 /// Most physics steps one `POST /step` may ask for.
 pub const MAX_STEP_REQUEST: u64 = 100_000;

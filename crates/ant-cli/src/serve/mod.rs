@@ -36,8 +36,8 @@ use self::pace::Rate;
 use self::record::Recording;
 use crate::cli::ServeArgs;
 use crate::error::Usage;
-use crate::mcap_log::LogOptions;
-use crate::mcap_log::publisher::Publisher;
+use ant_log::LogOptions;
+use ant_log::publisher::Publisher;
 
 /// Requests queued for the simulation thread at most; more get 503 until it catches up.
 const QUEUE: usize = 64;

@@ -17,8 +17,8 @@ use foxglove::{Context, McapWriterHandle};
 
 use super::state::RecordingStatus;
 use crate::error::Usage;
-use crate::mcap_log::LogOptions;
-use crate::mcap_log::writer::{LogFile, Start, finish_file, start_file};
+use ant_log::LogOptions;
+use ant_log::writer::{LogFile, Start, finish_file, start_file};
 
 /// A writer that counts the bytes through it, where its owner can read them.
 #[derive(Debug)]
@@ -144,7 +144,7 @@ impl Recording {
         commands: &[(u64, Command)],
     ) -> anyhow::Result<()> {
         let path = self.path(self.next);
-        let (file, writer) = LogFile::create(&path, self.force)?;
+        let (file, writer) = LogFile::create(&path, self.force).context("--record")?;
         let start = (sim.steps() > 0).then(|| Start {
             step: sim.steps(),
             commands: commands.to_vec(),
@@ -189,7 +189,7 @@ impl Recording {
             return Ok(None);
         };
         let writer = finish_file(open.handle, sim, reason)?;
-        let path = open.file.commit(writer.inner)?;
+        let path = open.file.commit(writer.inner).context("--record")?;
         self.finished.push(path.clone());
         Ok(Some(path))
     }

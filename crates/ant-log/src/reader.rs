@@ -13,6 +13,7 @@ use mcap::records::Record;
 use super::topics::{EVENTS, LogOptions};
 use super::writer::Start;
 use super::{META_END, META_RUN};
+use crate::error::{LogError, Result};
 
 /// How a logged run ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,7 +72,7 @@ pub struct Records {
 
 impl Records {
     /// Reads `bytes`.
-    pub fn read(bytes: &[u8]) -> anyhow::Result<Self> {
+    pub fn read(bytes: &[u8]) -> Result<Self> {
         let mut topics: BTreeMap<u16, String> = BTreeMap::new();
         let mut out = Records::default();
         let records = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())?;
@@ -107,12 +108,12 @@ impl Records {
 
 impl LogContents {
     /// Reads a whole log.
-    pub fn read(bytes: &[u8]) -> anyhow::Result<Self> {
+    pub fn read(bytes: &[u8]) -> Result<Self> {
         Self::from_records(Records::read(bytes)?)
     }
 
     /// The physics log in `records`.
-    pub fn from_records(records: Records) -> anyhow::Result<Self> {
+    pub fn from_records(records: Records) -> Result<Self> {
         let Records {
             mut metadata,
             messages,
@@ -120,11 +121,14 @@ impl LogContents {
         } = records;
         let run = metadata.remove(META_RUN);
         let end = metadata.get(META_END).map(parse_end).transpose()?;
-        let run = run
-            .ok_or_else(|| anyhow::anyhow!("not an antcov log: no `{META_RUN}` metadata record"))?;
+        let run = run.ok_or_else(|| {
+            LogError::Format(format!(
+                "not an antcov log: no `{META_RUN}` metadata record"
+            ))
+        })?;
         let field = |k: &str| {
             run.get(k)
-                .ok_or_else(|| anyhow::anyhow!("the `{META_RUN}` record has no `{k}`"))
+                .ok_or_else(|| LogError::Format(format!("the `{META_RUN}` record has no `{k}`")))
         };
         let scenario = Scenario::from_json(field("scenario")?)?;
         let options: LogOptions = serde_json::from_str(field("options")?)?;
@@ -173,14 +177,18 @@ impl LogContents {
     }
 }
 
-fn parse_end(m: &BTreeMap<String, String>) -> anyhow::Result<End> {
+fn parse_end(m: &BTreeMap<String, String>) -> Result<End> {
     let get = |k: &str| {
         m.get(k)
-            .ok_or_else(|| anyhow::anyhow!("the `{META_END}` record has no `{k}`"))
+            .ok_or_else(|| LogError::Format(format!("the `{META_END}` record has no `{k}`")))
     };
     Ok(End {
-        steps: get("steps")?.parse()?,
-        time: get("time")?.parse()?,
+        steps: get("steps")?
+            .parse()
+            .map_err(|e| LogError::Format(format!("the `{META_END}` record's steps: {e}")))?,
+        time: get("time")?
+            .parse()
+            .map_err(|e| LogError::Format(format!("the `{META_END}` record's time: {e}")))?,
         reason: get("reason")?.clone(),
     })
 }
@@ -192,4 +200,9 @@ pub fn counts(messages: &[Stored]) -> BTreeMap<&str, u64> {
         *c.entry(m.topic.as_str()).or_insert(0) += 1;
     }
     c
+}
+
+/// The bytes of the log file `path`.
+pub fn read_file(path: &std::path::Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| LogError::file(path, "cannot read", e))
 }

@@ -35,7 +35,7 @@ use super::publisher::json_channel;
 use super::reader::{Records, Stored, counts};
 use super::topics::{self, EVENTS, FRACTION_SCHEMA, FractionMsg, nanos, stamp};
 use super::writer::write_options;
-use crate::error::Usage;
+use crate::error::{LogError, Result};
 
 /// Metadata record of a grid log: what rebuilds its run.
 pub const META_GRID: &str = "antcov.grid";
@@ -120,7 +120,7 @@ const MAX_EVERY: u64 = 1_000_000_000;
 impl GridLogOptions {
     /// The options `--log-topics` and `--log-rate` give (`cells=ROUNDS`,
     /// `robots=ROUNDS`), checked.
-    pub fn from_flags(topics: &[String], rates: &[String]) -> anyhow::Result<Self> {
+    pub fn from_flags(topics: &[String], rates: &[String]) -> Result<Self> {
         let mut o = Self::default();
         if !topics.is_empty() {
             o.topics = topics
@@ -130,7 +130,7 @@ impl GridLogOptions {
                         .into_iter()
                         .find(|g| g.key() == t.trim())
                         .ok_or_else(|| {
-                            Usage(format!(
+                            LogError::Invalid(format!(
                                 "--log-topics {t}: unknown topic: expected some of {}",
                                 GridTopic::ALL.map(GridTopic::key).join(", ")
                             ))
@@ -141,12 +141,12 @@ impl GridLogOptions {
         for r in rates {
             let (key, value) = r
                 .split_once('=')
-                .ok_or_else(|| Usage(format!("--log-rate {r}: expected KEY=ROUNDS")))?;
+                .ok_or_else(|| LogError::Invalid(format!("--log-rate {r}: expected KEY=ROUNDS")))?;
             let field = match key.trim() {
                 "cells" => &mut o.cells_every,
                 "robots" => &mut o.robots_every,
                 _ => {
-                    return Err(Usage(format!(
+                    return Err(LogError::Invalid(format!(
                         "--log-rate {r}: unknown rate {key}: expected cells or robots"
                     ))
                     .into());
@@ -155,7 +155,7 @@ impl GridLogOptions {
             *field = match value.trim().parse::<u64>() {
                 Ok(v) if (1..=MAX_EVERY).contains(&v) => v,
                 _ => {
-                    return Err(Usage(format!(
+                    return Err(LogError::Invalid(format!(
                         "--log-rate {r}: expected a whole number of rounds in 1..={MAX_EVERY}"
                     ))
                     .into());
@@ -200,21 +200,25 @@ pub struct GridRun {
 
 impl GridRun {
     /// The run's configuration as the engine takes it.
-    pub fn config(&self) -> anyhow::Result<GridConfig> {
+    pub fn config(&self) -> Result<GridConfig> {
         let connectivity = match self.connectivity {
             4 => Connectivity::Four,
             8 => Connectivity::Eight,
-            c => anyhow::bail!("connectivity {c}: expected 4 or 8"),
+            c => {
+                return Err(LogError::Format(format!(
+                    "connectivity {c}: expected 4 or 8"
+                )));
+            }
         };
         let rule = match (self.rule.parse::<Rule>(), self.k) {
             (Ok(Rule::ModifiedNodeCounting { .. }), Some(k)) => Rule::ModifiedNodeCounting { k },
             (Ok(rule), _) => rule,
-            (Err(e), _) => anyhow::bail!("rule: {e}"),
+            (Err(e), _) => return Err(LogError::Format(format!("rule: {e}"))),
         };
         let start: Start = self
             .start
             .parse()
-            .map_err(|e| anyhow::anyhow!("start: {e}"))?;
+            .map_err(|e| LogError::Format(format!("start: {e}")))?;
         Ok(GridConfig {
             grid: Grid::from_ascii(&self.map, connectivity)?,
             rule,
@@ -235,6 +239,7 @@ impl GridRun {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum GridEvent {
     /// Coverage `index` (from 1) completed at `round`, `cover_time` rounds after the last.
+    #[allow(missing_docs)]
     CoverageCompleted {
         round: u64,
         index: usize,
@@ -242,6 +247,7 @@ pub enum GridEvent {
     },
     /// The run stopped at `round`: `reason` is `coverages`, `step_cap`, `no_robots` or
     /// `interrupted`.
+    #[allow(missing_docs)]
     Finished { round: u64, reason: String },
 }
 
@@ -276,7 +282,7 @@ pub fn log_run<W: Write + Seek + Send + 'static>(
     writer: W,
     stop: &AtomicBool,
     until: u64,
-) -> anyhow::Result<(W, Logged)> {
+) -> Result<(W, Logged)> {
     let config = run.config()?;
     let mut sim = GridSim::new(&config, run.trial_seed)?;
     let ctx = Context::new();
@@ -358,7 +364,7 @@ struct GridPublisher {
 }
 
 impl GridPublisher {
-    fn new(ctx: &Arc<Context>, options: &GridLogOptions) -> anyhow::Result<Self> {
+    fn new(ctx: &Arc<Context>, options: &GridLogOptions) -> Result<Self> {
         let has = |t| options.has(t);
         Ok(Self {
             cells: has(GridTopic::Cells).then(|| ctx.channel_builder(CELLS).build()),
@@ -381,19 +387,14 @@ impl GridPublisher {
         })
     }
 
-    fn json(
-        buf: &mut Vec<u8>,
-        ch: &RawChannel,
-        value: &impl Serialize,
-        round: u64,
-    ) -> anyhow::Result<()> {
+    fn json(buf: &mut Vec<u8>, ch: &RawChannel, value: &impl Serialize, round: u64) -> Result<()> {
         buf.clear();
         serde_json::to_writer(&mut *buf, value)?;
         ch.log_with_meta(buf, PartialMetadata::with_log_time(nanos(round as f64)));
         Ok(())
     }
 
-    fn event(&mut self, e: &GridEvent) -> anyhow::Result<()> {
+    fn event(&mut self, e: &GridEvent) -> Result<()> {
         let round = match e {
             GridEvent::CoverageCompleted { round, .. } | GridEvent::Finished { round, .. } => {
                 *round
@@ -582,14 +583,13 @@ impl GridLogContents {
     }
 
     /// The grid log in `records`.
-    pub fn from_records(records: Records) -> anyhow::Result<Self> {
-        let meta = records
-            .metadata
-            .get(META_GRID)
-            .ok_or_else(|| anyhow::anyhow!("not a grid log: no `{META_GRID}` metadata record"))?;
+    pub fn from_records(records: Records) -> Result<Self> {
+        let meta = records.metadata.get(META_GRID).ok_or_else(|| {
+            LogError::Format(format!("not a grid log: no `{META_GRID}` metadata record"))
+        })?;
         let field = |k: &str| {
             meta.get(k)
-                .ok_or_else(|| anyhow::anyhow!("the `{META_GRID}` record has no `{k}`"))
+                .ok_or_else(|| LogError::Format(format!("the `{META_GRID}` record has no `{k}`")))
         };
         let run: GridRun = serde_json::from_str(field("run")?)?;
         let options: GridLogOptions = serde_json::from_str(field("options")?)?;
@@ -597,14 +597,19 @@ impl GridLogContents {
         let end = records
             .metadata
             .get(META_GRID_END)
-            .map(|m| -> anyhow::Result<GridEnd> {
+            .map(|m| -> Result<GridEnd> {
                 let get = |k: &str| {
-                    m.get(k)
-                        .ok_or_else(|| anyhow::anyhow!("the `{META_GRID_END}` record has no `{k}`"))
+                    m.get(k).ok_or_else(|| {
+                        LogError::Format(format!("the `{META_GRID_END}` record has no `{k}`"))
+                    })
                 };
                 Ok(GridEnd {
-                    rounds: get("rounds")?.parse()?,
-                    robot_steps: get("robot_steps")?.parse()?,
+                    rounds: get("rounds")?.parse().map_err(|e| {
+                        LogError::Format(format!("the `{META_GRID_END}` record's rounds: {e}"))
+                    })?,
+                    robot_steps: get("robot_steps")?.parse().map_err(|e| {
+                        LogError::Format(format!("the `{META_GRID_END}` record's robot_steps: {e}"))
+                    })?,
                     reason: get("reason")?.clone(),
                 })
             })
@@ -707,7 +712,7 @@ mod tests {
         let counts = log.counts();
         assert_eq!(counts[ROBOTS], outcome.steps + 1);
         assert_eq!(counts[EVENTS], 4, "three coverages and the end");
-        crate::mcap_log::tests::assert_ordered_with_schemas(&log.messages, &bytes);
+        crate::tests::assert_ordered_with_schemas(&log.messages, &bytes);
         // The same run gives the same bytes; another seed other bytes.
         assert_eq!(logged(&r, u64::MAX).0, bytes);
         assert_ne!(logged(&run(8), u64::MAX).0, bytes);

@@ -1,5 +1,8 @@
-//! MCAP logs of physics runs that open in Foxglove, read back by `antcov info` and
-//! `antcov replay`.
+//! MCAP logs of antcov runs that open in Foxglove, read back, summarised and replayed.
+//!
+//! This is the library that the `antcov` binary, its server and the Python wheel share, so a
+//! run logged from any of them reads and replays the same way. It depends on `ant-sim` for
+//! the runs and keeps MCAP and Foxglove out of it.
 //!
 //! [`McapLog`] is a [`Recorder`](ant_sim::sim::Recorder): it logs a run through a Foxglove
 //! SDK `Context` (so a live WebSocket server can be a second sink of the same topics) into
@@ -14,14 +17,24 @@
 //! - [`writer`]: the recorder and its file (written under a temporary name, renamed when
 //!   finished).
 //! - [`reader`]: what a log holds, read back with the `mcap` crate.
-//! - [`grid`]: logs of grid runs (`antcov grid --log`), their topics and reading them back.
+//! - [`grid`]: logs of grid runs, their topics and reading them back.
+//! - [`replay`]: a log's run rebuilt from what it embeds, and compared with the log.
+//! - [`info`]: the summary of a log that `antcov info` prints.
+//! - [`error`]: [`LogError`], this crate's error.
 
+// Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
+
+pub mod error;
 pub mod grid;
+pub mod info;
 pub mod publisher;
 pub mod reader;
+pub mod replay;
 pub mod topics;
 pub mod writer;
 
+pub use error::{LogError, Result};
 pub use topics::LogOptions;
 pub use writer::McapLog;
 
@@ -32,7 +45,7 @@ pub const META_RUN: &str = "antcov.run";
 pub const META_END: &str = "antcov.end";
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use std::io::Cursor;
 
     use ant_sim::command::Command;

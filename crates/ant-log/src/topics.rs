@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use ant_sim::field::short;
 
-use crate::error::Usage;
+use crate::error::{LogError, Result};
 
 /// Largest side of a logged grid, cells: a 256 × 256 trail map is 64 KB before
 /// compression, small enough to log every minute for 85 hours.
@@ -145,14 +145,14 @@ impl LogOptions {
     /// The options the `--log-topics` and `--log-rate` flags give, checked, for a run
     /// stepping `dt` seconds (poses at most once a step, grids and scenes at most every
     /// step).
-    pub fn from_flags(topics: &[String], rates: &[String], dt: f64) -> anyhow::Result<Self> {
+    pub fn from_flags(topics: &[String], rates: &[String], dt: f64) -> Result<Self> {
         let mut o = Self::default();
         if !topics.is_empty() {
             o.topics = topics
                 .iter()
                 .map(|t| {
                     Topic::parse(t.trim()).ok_or_else(|| {
-                        Usage(format!(
+                        LogError::Invalid(format!(
                             "--log-topics {t}: unknown topic: expected some of {}",
                             Topic::ALL.map(Topic::key).join(", ")
                         ))
@@ -163,24 +163,23 @@ impl LogOptions {
         for r in rates {
             let (key, value) = r
                 .split_once('=')
-                .ok_or_else(|| Usage(format!("--log-rate {r}: expected KEY=VALUE")))?;
-            let v: f64 = value
-                .trim()
-                .parse()
-                .map_err(|_| Usage(format!("--log-rate {r}: {value} is not a number")))?;
+                .ok_or_else(|| LogError::Invalid(format!("--log-rate {r}: expected KEY=VALUE")))?;
+            let v: f64 = value.trim().parse().map_err(|_| {
+                LogError::Invalid(format!("--log-rate {r}: {value} is not a number"))
+            })?;
             let (field, lo, hi) = match key.trim() {
                 "poses" => (&mut o.poses_hz, 1e-3, 1.0 / dt),
                 "grids" => (&mut o.grid_every, dt, 1e6),
                 "scene" => (&mut o.scene_every, dt, 1e6),
                 _ => {
-                    return Err(Usage(format!(
+                    return Err(LogError::Invalid(format!(
                         "--log-rate {r}: unknown rate {key}: expected poses, grids or scene"
                     ))
                     .into());
                 }
             };
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(Usage(format!(
+                return Err(LogError::Invalid(format!(
                     "--log-rate {r}: {} is out of range: expected {} to {}",
                     short(v),
                     short(lo),

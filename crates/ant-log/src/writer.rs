@@ -11,13 +11,13 @@ use std::time::Duration;
 use ant_sim::command::Command;
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::{Event, Recorder, Simulation, StopReason};
-use anyhow::Context as _;
 use foxglove::{Context, McapCompression, McapWriteOptions, McapWriterHandle};
 use serde::{Deserialize, Serialize};
 
 use super::publisher::Publisher;
 use super::topics::LogOptions;
 use super::{META_END, META_RUN};
+use crate::error::{LogError, Result};
 
 /// Logs a run into an MCAP file as it goes (see the module docs of [`super`]): a
 /// [`Publisher`] on a context whose one sink is the file.
@@ -70,7 +70,7 @@ pub fn start_file<W: Write + Seek + Send + 'static>(
     scenario: &Scenario,
     options: &LogOptions,
     start: Option<&Start>,
-) -> anyhow::Result<McapWriterHandle<W>> {
+) -> Result<McapWriterHandle<W>> {
     let handle = ctx
         .mcap_writer_with_options(write_options())
         .create(writer)?;
@@ -91,7 +91,7 @@ pub fn finish_file<W: Write + Seek + Send + 'static>(
     handle: McapWriterHandle<W>,
     sim: &Simulation,
     reason: &str,
-) -> anyhow::Result<W> {
+) -> Result<W> {
     let mut meta = BTreeMap::new();
     meta.insert("steps".to_owned(), sim.steps().to_string());
     meta.insert("time".to_owned(), format!("{}", sim.time()));
@@ -103,7 +103,7 @@ pub fn finish_file<W: Write + Seek + Send + 'static>(
 impl<W: Write + Seek + Send + 'static> McapLog<W> {
     /// A log of the run of `scenario` into `writer`, holding `options`' topics. Its
     /// [`Recorder::on_begin`] logs the start; call [`Self::finish`] after the last step.
-    pub fn create(writer: W, scenario: &Scenario, options: &LogOptions) -> anyhow::Result<Self> {
+    pub fn create(writer: W, scenario: &Scenario, options: &LogOptions) -> Result<Self> {
         Self::create_at(writer, scenario, options, None)
     }
 
@@ -113,7 +113,7 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
         scenario: &Scenario,
         options: &LogOptions,
         start: Option<&Start>,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self> {
         let ctx = Context::new();
         let handle = start_file(&ctx, writer, scenario, options, start)?;
         let publisher = Publisher::new(&ctx, scenario.world().spec().run.dt, options)?;
@@ -131,14 +131,16 @@ impl<W: Write + Seek + Send + 'static> McapLog<W> {
 
     /// Writes the end record (`reason`: why the run stopped, as [`end_reason`] spells it)
     /// and closes the file; the writer comes back.
-    pub fn finish(mut self, sim: &Simulation, reason: &str) -> anyhow::Result<W> {
+    pub fn finish(mut self, sim: &Simulation, reason: &str) -> Result<W> {
         if let Some(e) = self.publisher.take_encode_error() {
-            anyhow::bail!("log: cannot encode a message: {e}");
+            return Err(LogError::Format(format!(
+                "log: cannot encode a message: {e}"
+            )));
         }
         let handle = self
             .handle
             .take()
-            .ok_or_else(|| anyhow::anyhow!("log: already finished"))?;
+            .ok_or_else(|| LogError::Invalid("log: already finished".into()))?;
         let writer = finish_file(handle, sim, reason)?;
         drop(self.ctx);
         Ok(writer)
@@ -177,23 +179,22 @@ pub struct LogFile {
 
 impl LogFile {
     /// Starts writing the log `path`; refuses an existing file unless `force`.
-    pub fn create(path: &Path, force: bool) -> anyhow::Result<(Self, BufWriter<File>)> {
+    pub fn create(path: &Path, force: bool) -> Result<(Self, BufWriter<File>)> {
         if path.exists() && !force {
-            return Err(crate::error::Usage(format!(
-                "--log {}: the file exists: pass --force to overwrite it",
+            return Err(LogError::Invalid(format!(
+                "{}: the file exists: pass --force to overwrite it",
                 path.display()
-            ))
-            .into());
+            )));
         }
         let name = path
             .file_name()
-            .ok_or_else(|| anyhow::anyhow!("--log {}: not a file name", path.display()))?;
+            .ok_or_else(|| LogError::Invalid(format!("{}: not a file name", path.display())))?;
         let mut tmp_name = std::ffi::OsString::from(".");
         tmp_name.push(name);
         tmp_name.push(format!(".{}.tmp", std::process::id()));
         let tmp = path.with_file_name(tmp_name);
-        let file = File::create(&tmp)
-            .with_context(|| format!("--log {}: cannot create the file", path.display()))?;
+        let file =
+            File::create(&tmp).map_err(|e| LogError::file(path, "cannot create the file", e))?;
         Ok((
             Self {
                 path: path.to_owned(),
@@ -209,14 +210,20 @@ impl LogFile {
     }
 
     /// Flushes `writer` to disk and renames the file into place.
-    pub fn commit(self, writer: BufWriter<File>) -> anyhow::Result<PathBuf> {
-        let file = writer
-            .into_inner()
-            .map_err(|e| anyhow::anyhow!("--log {}: {}", self.path.display(), e.error()))?;
-        file.sync_all()
-            .with_context(|| format!("--log {}: cannot write", self.path.display()))?;
+    pub fn commit(self, writer: BufWriter<File>) -> Result<PathBuf> {
+        let file = match writer.into_inner() {
+            Ok(f) => f,
+            Err(e) => {
+                let _ = std::fs::remove_file(&self.tmp);
+                return Err(LogError::file(&self.path, "cannot write", e.into_error()));
+            }
+        };
+        if let Err(e) = file.sync_all() {
+            let _ = std::fs::remove_file(&self.tmp);
+            return Err(LogError::file(&self.path, "cannot write", e));
+        }
         std::fs::rename(&self.tmp, &self.path)
-            .with_context(|| format!("--log {}: cannot rename into place", self.path.display()))?;
+            .map_err(|e| LogError::file(&self.path, "cannot rename into place", e))?;
         Ok(self.path)
     }
 }

@@ -13,6 +13,7 @@ use foxglove::messages::{FrameTransforms, Grid, Log, SceneUpdate};
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
 
 use super::topics::{self, LogOptions, Topic};
+use crate::error::Result;
 
 /// The channels of a run; `None` for a topic not published.
 struct Channels {
@@ -67,7 +68,7 @@ pub(super) fn json_channel(
     topic: &str,
     schema_name: &str,
     schema: &'static str,
-) -> anyhow::Result<Arc<RawChannel>> {
+) -> Result<Arc<RawChannel>> {
     Ok(ctx
         .channel_builder(topic)
         .message_encoding("json")
@@ -78,10 +79,10 @@ pub(super) fn json_channel(
 impl Publisher {
     /// The channels of `options`' topics on `ctx`, for a run stepping `dt` seconds.
     /// [`Recorder::on_begin`] (or [`Self::publish_all`]) logs the state first.
-    pub fn new(ctx: &Arc<Context>, dt: f64, options: &LogOptions) -> anyhow::Result<Self> {
+    pub fn new(ctx: &Arc<Context>, dt: f64, options: &LogOptions) -> Result<Self> {
         let steps = |seconds: f64| ((seconds / dt).round() as u64).max(1);
         let has = |t| options.has(t);
-        let json = |t: Topic, name, schema| -> anyhow::Result<_> {
+        let json = |t: Topic, name, schema| -> Result<_> {
             has(t)
                 .then(|| json_channel(ctx, t.name(), name, schema))
                 .transpose()
