@@ -145,6 +145,12 @@ impl PyController {
             ant_sim::world::schema::ControllerKind::NoTrails => {
                 Box::new(Baseline::new(params.clone()).map_err(bad)?)
             }
+            ant_sim::world::schema::ControllerKind::External => {
+                return Err(value_error(
+                    "kind",
+                    "\"external\": a Controller runs \"pebbles\" or \"no-trails\"",
+                ));
+            }
         };
         Ok(Self { inner, params })
     }

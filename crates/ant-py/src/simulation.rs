@@ -8,6 +8,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ant_core::controller::{CONTROL_HZ, Command, Controller, Readings};
 use ant_sim::command::{Applied, Command as SimCommand};
 use ant_sim::sim::{RobotId, Simulation, StopReason, Until};
+use ant_sim::world::schema::ControllerKind;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -21,21 +22,6 @@ use crate::world::PyScenario;
 
 /// Steps above which `step` runs on a worker thread that Ctrl-C can stop.
 const INLINE_STEPS: u64 = 2_000;
-
-/// A controller that returns the last action Python set (zero before the first), for
-/// the step API: `set_actions` also drives the robots with it at once
-/// (`Simulation::set_command`), so its tick only keeps it; the readings it is given are
-/// kept by the simulation (`last_tick`).
-struct External {
-    action: Arc<Mutex<Command>>,
-}
-
-impl Controller for External {
-    fn tick(&mut self, _readings: &Readings) -> Command {
-        self.action.lock().map_or(Command::default(), |a| *a)
-    }
-    fn reset(&mut self) {}
-}
 
 /// A controller that calls a Python callable `policy(readings) -> command` at each tick.
 /// An exception is kept (the first one), the robot is given a stop command, and the run
@@ -72,14 +58,14 @@ impl Controller for Callback {
 /// One trial of the simulated robots, stepped from Python.
 ///
 /// Built from a `Scenario`; change it while it runs only with `apply(command)` (a dict
-/// shaped like the Rust `Command`'s JSON), so that the scenario plus the commands in
-/// `events()` rebuild the run — except for `set_controller` and `take_control`, which
-/// put controllers written in Python in place.
+/// shaped like the Rust `Command`'s JSON), `set_controller`, `take_control` and
+/// `set_actions`: each is recorded as commands, so that the scenario plus the commands in
+/// `events()` rebuild the run.
 #[pyclass(name = "Simulation", module = "antcov._native")]
 pub struct PySimulation {
     inner: Mutex<Simulation>,
-    /// Robots driven by actions set from Python, in id order, with their action slots.
-    external: Vec<(RobotId, Arc<Mutex<Command>>)>,
+    /// Robots driven by actions set from Python, in id order.
+    external: Vec<RobotId>,
     error: Arc<Mutex<Option<PyErr>>>,
     abort: Arc<AtomicBool>,
 }
@@ -119,12 +105,8 @@ impl PySimulation {
 
 /// `n` steps, stopping early once `abort` is set.
 fn step_n(sim: &mut Simulation, n: u64, abort: &AtomicBool) {
-    for _ in 0..n {
-        if abort.load(Ordering::Relaxed) {
-            return;
-        }
-        sim.step();
-    }
+    let at = sim.steps().saturating_add(n);
+    sim.run(&Until::at_step(at).interrupt(abort), &mut ());
 }
 
 #[pymethods]
@@ -355,31 +337,29 @@ impl PySimulation {
             abort: Arc::clone(&self.abort),
         };
         self.sim()?
-            .replace_controller(id, Box::new(c))
+            .attach_controller(id, Box::new(c))
             .map_err(Error::from)?;
         Ok(())
     }
 
-    /// Puts every robot now in the run under external control: from then on each robot
-    /// follows the last action given by `set_actions` (standing still until then).
+    /// Puts every robot now in the run under external control (a recorded command that
+    /// gives it the `external` controller): from then on each robot follows the last
+    /// action given by `set_actions` (standing still until then).
     fn take_control(&mut self) -> PyResult<()> {
-        let mut slots = Vec::new();
-        {
+        let ids: Vec<RobotId> = {
             let mut sim = self.sim()?;
             let ids: Vec<RobotId> = sim.robot_ids().collect();
-            for id in ids {
-                let action = Arc::new(Mutex::new(Command::default()));
-                sim.replace_controller(
-                    id,
-                    Box::new(External {
-                        action: Arc::clone(&action),
-                    }),
-                )
+            for id in &ids {
+                sim.apply(SimCommand::SetController {
+                    robot: Some(id.0),
+                    controller: ControllerKind::External,
+                    params: None,
+                })
                 .map_err(Error::from)?;
-                slots.push((id, action));
             }
-        }
-        self.external = slots;
+            ids
+        };
+        self.external = ids;
         Ok(())
     }
 
@@ -388,6 +368,8 @@ impl PySimulation {
     /// back off), in the order of `take_control`'s robots. They drive the robots from the
     /// next physics step on, until the next `set_actions`: an answer to the readings of
     /// the last tick (`observations`) with no delay, as the built-in controller's is.
+    /// Each is recorded as a `drive` command; a non-finite value is refused (CommandError)
+    /// and no robot's action changes.
     fn set_actions(&self, actions: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
         let mut sim = self.sim()?;
         let a = actions.as_array();
@@ -401,18 +383,21 @@ impl PySimulation {
                 ),
             ));
         }
-        for ((id, slot), row) in self.external.iter().zip(a.rows()) {
-            let command = Command {
-                heading: row[0],
-                speed: row[1],
-                reverse: row[2] != 0.0,
-            };
-            if let Ok(mut c) = slot.lock() {
-                *c = command;
-            }
+        if let Some(v) = a.iter().find(|v| !v.is_finite()) {
+            return Err(crate::errors::CommandError::new_err(format!(
+                "actions: {v} is not a finite number"
+            )));
+        }
+        for (id, row) in self.external.iter().zip(a.rows()) {
             // A robot removed since `take_control` has nothing to drive.
             if sim.pose(*id).is_some() {
-                sim.set_command(*id, command).map_err(Error::from)?;
+                sim.apply(SimCommand::Drive {
+                    robot: id.0,
+                    heading: row[0],
+                    speed: row[1],
+                    reverse: row[2] != 0.0,
+                })
+                .map_err(Error::from)?;
             }
         }
         Ok(())
@@ -449,7 +434,7 @@ impl PySimulation {
         let mut ir = Array2::from_elem((n, 6), f64::INFINITY);
         let mut trail = Array2::zeros((n, 2));
         let mut bump = Array1::from_elem(n, f64::NAN);
-        for (i, (id, _)) in self.external.iter().enumerate() {
+        for (i, id) in self.external.iter().enumerate() {
             if let Some((r, _)) = sim.last_tick(*id) {
                 for (j, d) in r.ir.iter().enumerate() {
                     ir[(i, j)] = d.unwrap_or(f64::INFINITY);
@@ -473,7 +458,7 @@ impl PySimulation {
     /// The robots under external control, in order.
     #[getter]
     fn controlled(&self) -> Vec<u32> {
-        self.external.iter().map(|(id, _)| id.0).collect()
+        self.external.iter().map(|id| id.0).collect()
     }
 
     /// Simulated time, seconds.

@@ -115,14 +115,15 @@ pub(crate) fn configured(
     ))
 }
 
-/// `"pebbles"` or `"no-trails"`.
+/// `"pebbles"`, `"no-trails"` or `"external"`.
 pub(crate) fn controller_kind(c: &str) -> PyResult<ControllerKind> {
     match c {
         "pebbles" => Ok(ControllerKind::Pebbles),
         "no-trails" => Ok(ControllerKind::NoTrails),
+        "external" => Ok(ControllerKind::External),
         c => Err(value_error(
             "controller",
-            format!("{c:?}: expected \"pebbles\" or \"no-trails\""),
+            format!("{c:?}: expected \"pebbles\", \"no-trails\" or \"external\""),
         )),
     }
 }

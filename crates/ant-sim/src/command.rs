@@ -68,6 +68,21 @@ pub enum Command {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         params: Option<Box<PebblesParams>>,
     },
+    /// Drive one robot with a motion command from the next physics step on, as if its
+    /// controller had just answered: the action of a controller outside the simulation.
+    /// A robot under an [`External`](ControllerKind::External) controller keeps it until
+    /// the next; any other controller's next tick replaces it.
+    Drive {
+        /// Which robot.
+        robot: u32,
+        /// Direction to turn the nose towards, radians relative to the robot.
+        heading: f64,
+        /// Speed, m/s (the tracks' limits apply).
+        speed: f64,
+        /// Back off instead of going forward.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        reverse: bool,
+    },
     /// Set every trail cell of every raster to `darkness` (0 ..= 1): 1 saturates the
     /// terrain, as the paper did to measure a random walk's cover time; 0 clears it.
     FillTrails {
@@ -98,15 +113,22 @@ impl std::fmt::Display for Command {
             Self::SetController {
                 robot, controller, ..
             } => {
-                let kind = match controller {
-                    ControllerKind::Pebbles => "pebbles",
-                    ControllerKind::NoTrails => "no-trails",
-                };
+                let kind = controller.name();
                 match robot {
                     Some(r) => write!(f, "robot {r} controller {kind}"),
                     None => write!(f, "every robot's controller {kind}"),
                 }
             }
+            Self::Drive {
+                robot,
+                heading,
+                speed,
+                reverse,
+            } => write!(
+                f,
+                "drive robot {robot}: heading {heading} rad, speed {speed} m/s{}",
+                if *reverse { ", reverse" } else { "" }
+            ),
             Self::FillTrails { darkness } => write!(f, "fill trails to darkness {darkness}"),
         }
     }

@@ -52,7 +52,7 @@ fn biased_pose_after(world: &World, slip: f64, bias: f64, seed: u64, time: f64) 
     spec.robot.ir.noise_std = 0.0;
     let world = World::from_spec(spec, "open").unwrap();
     let mut sim = Simulation::new(&Scenario::new(world, seed, 0)).unwrap();
-    sim.replace_controller(RobotId(0), Box::new(Straight))
+    sim.attach_controller(RobotId(0), Box::new(Straight))
         .unwrap();
     sim.run(&Until::time(time), &mut ());
     sim.pose(RobotId(0)).unwrap()

@@ -344,7 +344,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let report = Report {
         antcov_version: env!("CARGO_PKG_VERSION"),
         world: world.origin().to_string(),
-        controller: controller_name(world.spec().run.controller),
+        controller: world.spec().run.controller.name(),
         trails: match world.spec().run.trails {
             TrailSharing::Shared => "shared",
             TrailSharing::Private => "private",
@@ -515,13 +515,6 @@ fn coverage_info(world: &World) -> CoverageInfo {
     }
 }
 
-fn controller_name(kind: ControllerKind) -> &'static str {
-    match kind {
-        ControllerKind::Pebbles => "pebbles",
-        ControllerKind::NoTrails => "no-trails",
-    }
-}
-
 /// The world with the command line's overrides applied.
 fn configure(args: &SimArgs) -> anyhow::Result<World> {
     configure_world(
@@ -607,7 +600,7 @@ fn fraction_series(results: &[TrialOutcome], every: f64) -> FractionSeries {
 
 fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     // The no-trails controller senses no trails, so whose trails it senses does not apply.
-    let trails = if r.controller == controller_name(ControllerKind::NoTrails) {
+    let trails = if r.controller == ControllerKind::NoTrails.name() {
         String::new()
     } else {
         format!(", {} trails", r.trails)

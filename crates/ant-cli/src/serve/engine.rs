@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use ant_sim::command::{Applied, Command};
-use ant_sim::sim::Simulation;
+use ant_sim::sim::{Simulation, Until};
 use foxglove::Context;
 use serde_json::json;
 use tokio::sync::oneshot;
@@ -313,14 +313,14 @@ impl Engine {
     /// Takes up to `n` steps, for at most about [`BATCH`] of wall time.
     fn take_steps(&mut self, n: u64) -> u64 {
         let begun = Instant::now();
-        let mut taken = 0;
-        while taken < n {
-            self.sim.step_with(&mut self.publisher);
-            taken += 1;
-            if taken % 16 == 0 && begun.elapsed() >= BATCH {
-                break;
-            }
+        let from = self.sim.steps();
+        let end = from.saturating_add(n);
+        // Sixteen steps at a time, so that a slow world still answers within a batch.
+        while self.sim.steps() < end && begun.elapsed() < BATCH {
+            let next = end.min(self.sim.steps() + 16);
+            self.sim.run(&Until::at_step(next), &mut self.publisher);
         }
+        let taken = self.sim.steps() - from;
         if self.paused {
             self.pending -= taken.min(self.pending);
         }

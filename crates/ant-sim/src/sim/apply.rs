@@ -50,6 +50,20 @@ impl Simulation {
                     .map_err(|e| CommandError::Params(e.to_string()))?;
                 Applied::Done
             }
+            Command::Drive {
+                robot,
+                heading,
+                speed,
+                reverse,
+            } => {
+                let command = ant_core::controller::Command {
+                    heading,
+                    speed,
+                    reverse,
+                };
+                self.drive(RobotId(robot), command);
+                Applied::Done
+            }
             Command::FillTrails { darkness } => {
                 for raster in &mut self.rasters {
                     raster.fill(darkness as f32);
@@ -103,6 +117,16 @@ impl Simulation {
                     p.validate()
                         .map_err(|e| CommandError::Params(format!("params: {e}")))?;
                 }
+            }
+            Command::Drive {
+                robot,
+                heading,
+                speed,
+                ..
+            } => {
+                robot_in_run("robot", *robot)?;
+                field::finite("heading", *heading)?;
+                field::finite("speed", *speed)?;
             }
             Command::FillTrails { darkness } => {
                 field::non_negative("darkness", *darkness, "")?;

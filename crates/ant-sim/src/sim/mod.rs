@@ -134,11 +134,26 @@ impl Models {
     }
 }
 
+/// What decides a robot's command at each control tick.
+enum Control {
+    /// A controller of the run's inputs (the world's, or one a command set).
+    Own(Box<dyn Controller + Send>),
+    /// An external controller's last [`Drive`](crate::command::Command::Drive) command.
+    Held(Command),
+    /// A controller the caller attached ([`Simulation::attach_controller`]): not an input
+    /// a scenario holds, so each new answer is recorded as a `Drive` command.
+    Outside {
+        controller: Box<dyn Controller + Send>,
+        /// Its last recorded answer.
+        last: Command,
+    },
+}
+
 /// What one robot is doing.
 struct RobotState {
     id: RobotId,
     body: BodyId,
-    controller: Box<dyn Controller + Send>,
+    control: Control,
     rig: TrailRig,
     /// Index of the raster it draws on and senses in `Simulation::rasters`.
     raster: usize,
@@ -199,6 +214,8 @@ pub struct Simulation {
     progress: (usize, f64),
     /// When `progress` last changed, seconds.
     last_progress: f64,
+    /// New answers of attached controllers at this step's ticks, recorded after the step.
+    answers: Vec<(RobotId, Command)>,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -286,6 +303,7 @@ impl Simulation {
             per_second: (1.0 / dt).round().max(1.0) as u64,
             progress: (0, 0.0),
             last_progress: 0.0,
+            answers: Vec::new(),
             models,
         };
         for pose in sim.scenario.world().start_poses(seed)? {
@@ -299,14 +317,12 @@ impl Simulation {
         Ok(sim)
     }
 
-    fn new_controller(
-        kind: ControllerKind,
-        params: &PebblesParams,
-    ) -> Result<Box<dyn Controller + Send>, CoreError> {
+    fn new_control(kind: ControllerKind, params: &PebblesParams) -> Result<Control, CoreError> {
         let p = params.clone();
         Ok(match kind {
-            ControllerKind::Pebbles => Box::new(Pebbles::new(p)?),
-            ControllerKind::NoTrails => Box::new(Baseline::new(p)?),
+            ControllerKind::Pebbles => Control::Own(Box::new(Pebbles::new(p)?)),
+            ControllerKind::NoTrails => Control::Own(Box::new(Baseline::new(p)?)),
+            ControllerKind::External => Control::Held(Command::default()),
         })
     }
 
@@ -334,14 +350,14 @@ impl Simulation {
             // The paper's baseline moves "without laying trails" (VI-A).
             rig.lift();
         }
-        let controller = Self::new_controller(
+        let control = Self::new_control(
             self.scenario.world().spec().run.controller,
             &self.models.controller,
         )?;
         self.robots.push(RobotState {
             id,
             body,
-            controller,
+            control,
             rig,
             raster,
             tracks: Tracks::default(),
@@ -506,13 +522,14 @@ impl Simulation {
         });
     }
 
-    /// One physics step (see the module docs for what it does).
+    /// One physics step (see the module docs for what it does), through
+    /// [`run`](Self::run).
     pub fn step(&mut self) {
-        self.step_with(&mut ());
+        self.run(&Until::at_step(self.steps + 1), &mut ());
     }
 
-    /// One physics step, shown to `recorder`.
-    pub fn step_with<R: Recorder>(&mut self, recorder: &mut R) {
+    /// One physics step, shown to `recorder`: the body of [`run`](Self::run)'s loop.
+    pub(crate) fn step_with<R: Recorder>(&mut self, recorder: &mut R) {
         let dt = self.dt;
         for r in &mut self.robots {
             let k = if r.failed { 0.0 } else { self.speed_factor };
@@ -564,6 +581,9 @@ impl Simulation {
         }
         self.show_events(recorder);
         recorder.on_step(self);
+        if !self.answers.is_empty() {
+            self.record_answers();
+        }
     }
 
     /// Shows `recorder` the events it has not seen: those of commands applied since the
@@ -660,7 +680,18 @@ impl Simulation {
                     tie: (rng::bits(&mut r.tie_rng) >> 32) as u32,
                 }),
             };
-            let cmd = r.controller.tick(&readings);
+            let cmd = match &mut r.control {
+                Control::Own(c) => c.tick(&readings),
+                Control::Held(c) => *c,
+                Control::Outside { controller, last } => {
+                    let c = sanitize(controller.tick(&readings));
+                    if c != *last {
+                        *last = c;
+                        self.answers.push((r.id, c));
+                    }
+                    c
+                }
+            };
             r.last = Some((readings, cmd));
             r.drive(cmd, &drive, &chassis);
             if let Some(change) = r.stuck.sample(Point::new(r.pose.x, r.pose.y), now) {
@@ -710,7 +741,7 @@ impl Simulation {
     ) -> Result<(), CoreError> {
         for r in &mut self.robots {
             if id.is_none_or(|id| r.id == id) {
-                r.controller = Self::new_controller(kind, params)?;
+                r.control = Self::new_control(kind, params)?;
                 if kind == ControllerKind::NoTrails {
                     r.rig.lift();
                 } else {
@@ -721,30 +752,61 @@ impl Simulation {
         Ok(())
     }
 
-    /// Replaces robot `id`'s controller with one written in Rust by the caller (a test,
-    /// a user's own rule), from its next control tick. This is outside the command path:
-    /// a run that uses it is not rebuilt by its scenario and commands alone.
-    pub fn replace_controller(
+    /// Gives robot `id` a controller written by the caller (a test, a user's own rule, a
+    /// Python policy) from its next control tick. It is recorded as the command that
+    /// makes the robot's controller [`External`](ControllerKind::External), and each new
+    /// answer of the controller as a [`Drive`](crate::command::Command::Drive) command at
+    /// its step, so the scenario and the recorded commands still rebuild the run.
+    pub fn attach_controller(
         &mut self,
         id: RobotId,
         controller: Box<dyn Controller + Send>,
-    ) -> Result<(), SimError> {
-        let i = self.index(id).ok_or(SimError::UnknownRobot(id.0))?;
-        self.robots[i].controller = controller;
+    ) -> Result<(), crate::command::CommandError> {
+        self.apply(crate::command::Command::SetController {
+            robot: Some(id.0),
+            controller: ControllerKind::External,
+            params: None,
+        })?;
+        if let Some(i) = self.index(id) {
+            self.robots[i].control = Control::Outside {
+                controller,
+                last: Command::default(),
+            };
+        }
         Ok(())
     }
 
-    /// Drives robot `id` with `command` from the next physics step, as if its controller
-    /// had just returned it: for a controller outside the simulation (a policy that reads
-    /// [`last_tick`](Self::last_tick) at a control tick and answers before the next
-    /// step), with no period of delay. The controller's next tick replaces it, so an
-    /// external controller's own tick should return the same command. Like
-    /// [`replace_controller`](Self::replace_controller) this is outside the command path.
-    pub fn set_command(&mut self, id: RobotId, command: Command) -> Result<(), SimError> {
-        let i = self.index(id).ok_or(SimError::UnknownRobot(id.0))?;
+    /// Drives robot `id` (checked to be in the run) with `command` from the next physics
+    /// step, as if its controller had just returned it.
+    fn drive(&mut self, id: RobotId, command: Command) {
         let (drive, chassis) = (self.models.controller.drive, self.models.robot.chassis());
-        self.robots[i].drive(command, &drive, &chassis);
-        Ok(())
+        if let Some(i) = self.index(id) {
+            let r = &mut self.robots[i];
+            let cmd = sanitize(command);
+            match &mut r.control {
+                Control::Own(_) => {}
+                Control::Held(c) => *c = cmd,
+                Control::Outside { last, .. } => *last = cmd,
+            }
+            r.drive(cmd, &drive, &chassis);
+        }
+    }
+
+    /// Records the answers of attached controllers at this step's ticks as `Drive`
+    /// commands, after the step: where a replay applies them.
+    fn record_answers(&mut self) {
+        for k in 0..self.answers.len() {
+            let (id, c) = self.answers[k];
+            self.push(EventKind::Command {
+                command: crate::command::Command::Drive {
+                    robot: id.0,
+                    heading: c.heading,
+                    speed: c.speed,
+                    reverse: c.reverse,
+                },
+            });
+        }
+        self.answers.clear();
     }
 
     /// Whether a body of the robot's footprint grown by `clearance` fits at `pose`: centre

@@ -1,7 +1,7 @@
 //! Rebuilding a run from what it was given: its [`Scenario`] and the commands recorded in
 //! its events, applied again at their steps.
 
-use super::{Event, EventKind, Recorder, Simulation};
+use super::{Event, EventKind, Recorder, Simulation, Until};
 use crate::command::{Command, CommandError};
 use crate::scenario::Scenario;
 
@@ -83,9 +83,7 @@ impl Simulation {
                 });
             }
             previous = *step;
-            while self.steps() < *step {
-                self.step_with(recorder);
-            }
+            self.run(&Until::at_step(*step), recorder);
             self.apply(command.clone())
                 .map_err(|source| ReplayError::Refused {
                     index,
@@ -93,9 +91,7 @@ impl Simulation {
                     source,
                 })?;
         }
-        while self.steps() < steps {
-            self.step_with(recorder);
-        }
+        self.run(&Until::at_step(steps), recorder);
         self.show_events(recorder);
         Ok(())
     }

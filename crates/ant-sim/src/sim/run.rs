@@ -1,11 +1,14 @@
 //! The one step loop: [`Simulation::run`] steps until an [`Until`] says stop, and says
 //! why ([`StopReason`]).
 //!
+//! Every way of advancing a simulation goes through it: trials, the step API, replays and
+//! the server each build an [`Until`] (a step to reach, a time cap, coverages, a flag).
+//!
 //! Checked before every step, in this order: the coverages asked for, the covered
-//! fraction asked for, the time cap. Checked after every whole simulated second (cheap
-//! checks every step would cost more than they save): the interrupt flag, the caller's
-//! predicate, and the stall rule (no coverage progress, counted in whole seconds, see
-//! [`Simulation::last_progress`]).
+//! fraction asked for, the time cap and the step asked for. Checked after every step: the
+//! interrupt flag (one relaxed load). Checked after every whole simulated second (these
+//! cost more than they would save every step): the caller's predicate, and the stall rule
+//! (no coverage progress, counted in whole seconds, see [`Simulation::last_progress`]).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -18,6 +21,8 @@ use super::{Recorder, Simulation};
 pub struct Until<'a> {
     /// Simulated time at which the run stops in any case, seconds.
     pub max_time: f64,
+    /// Stop at this physics step (counted from the run's start), if sooner.
+    pub at_step: Option<u64>,
     /// Stop once this many coverages have completed.
     pub coverages: Option<usize>,
     /// Stop once the coverage in progress has this covered fraction (0 < f ≤ 1).
@@ -26,7 +31,7 @@ pub struct Until<'a> {
     pub stall: Option<f64>,
     /// Stop once this holds (checked every simulated second).
     pub when: Option<&'a (dyn Fn(&Simulation) -> bool + Sync)>,
-    /// Stop once this is set (checked every simulated second): Ctrl-C, a server's pause.
+    /// Stop once this is set (checked after every step): Ctrl-C, an aborting caller.
     pub interrupt: Option<&'a AtomicBool>,
 }
 
@@ -34,6 +39,7 @@ impl std::fmt::Debug for Until<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Until")
             .field("max_time", &self.max_time)
+            .field("at_step", &self.at_step)
             .field("coverages", &self.coverages)
             .field("covered", &self.covered)
             .field("stall", &self.stall)
@@ -48,11 +54,20 @@ impl<'a> Until<'a> {
     pub fn time(max_time: f64) -> Self {
         Self {
             max_time,
+            at_step: None,
             coverages: None,
             covered: None,
             stall: None,
             when: None,
             interrupt: None,
+        }
+    }
+
+    /// At physics step `step` (counted from the run's start), with no time cap of its own.
+    pub fn at_step(step: u64) -> Self {
+        Self {
+            at_step: Some(step),
+            ..Self::time(f64::INFINITY)
         }
     }
 
@@ -95,7 +110,7 @@ pub enum StopReason {
     Coverages,
     /// The coverage in progress reached the requested covered fraction.
     Covered,
-    /// The time cap was reached first.
+    /// The time cap, or the step asked for, was reached first.
     TimeCap,
     /// No coverage progress for the stall time.
     Stalled,
@@ -109,7 +124,8 @@ impl Simulation {
     /// Steps until `until` says so; `recorder` sees every step and event.
     pub fn run<R: Recorder>(&mut self, until: &Until<'_>, recorder: &mut R) -> StopReason {
         // Compare step counts, not accumulated floats, so the cap is exact.
-        let max_steps = (until.max_time / self.dt).round().max(0.0) as u64;
+        let max_steps = ((until.max_time / self.dt).round().max(0.0) as u64)
+            .min(until.at_step.unwrap_or(u64::MAX));
         let per_second = self.per_second;
         let covered = until.covered.unwrap_or(f64::INFINITY);
         loop {
@@ -126,10 +142,10 @@ impl Simulation {
                 return StopReason::TimeCap;
             }
             self.step_with(recorder);
+            if until.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                return StopReason::Interrupted;
+            }
             if self.steps.is_multiple_of(per_second) {
-                if until.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
-                    return StopReason::Interrupted;
-                }
                 if until.when.is_some_and(|p| p(self)) {
                     return StopReason::Predicate;
                 }

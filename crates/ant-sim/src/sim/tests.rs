@@ -114,7 +114,7 @@ fn ir_readings_match_the_distances_to_the_walls() {
         let mut m = quiet();
         m.robot.ir.max_range = max_range;
         let mut sim = Simulation::new(&scenario(&with_models(&w, m), 1)).unwrap();
-        sim.replace_controller(RobotId(0), forward(0.0)).unwrap();
+        sim.attach_controller(RobotId(0), forward(0.0)).unwrap();
         run(&mut sim, 0.2);
         (
             sim.last_tick(RobotId(0)).unwrap().0,
@@ -149,7 +149,7 @@ fn ir_readings_match_the_distances_to_the_walls() {
 fn a_robot_driving_into_a_wall_bumps_at_its_front() {
     let w = world("arena-2x2.5", Some(&[(1.0, 1.0, 0.0)]));
     let mut sim = Simulation::new(&scenario(&with_models(&w, quiet()), 1)).unwrap();
-    sim.replace_controller(RobotId(0), forward(0.2)).unwrap();
+    sim.attach_controller(RobotId(0), forward(0.2)).unwrap();
     run(&mut sim, 8.0);
     let p = sim.pose(RobotId(0)).unwrap();
     assert!((p.x - (2.0 - 0.205)).abs() < 0.01, "{p:?}");
@@ -435,24 +435,42 @@ fn a_robot_can_get_the_no_trails_controller_and_back() {
     assert!(e.to_string().starts_with("params: "), "{e}");
 }
 
+/// The `drive` command of `command` for robot `robot`.
+fn drive(robot: u32, command: Command) -> crate::command::Command {
+    crate::command::Command::Drive {
+        robot,
+        heading: command.heading,
+        speed: command.speed,
+        reverse: command.reverse,
+    }
+}
+
 #[test]
 fn a_command_set_from_outside_drives_the_robot_from_the_next_step() {
     let w = world("arena-2x2.5", Some(&[(1.0, 1.25, 0.0)]));
     let mut sim = Simulation::new(&scenario(&with_models(&w, quiet()), 1)).unwrap();
-    sim.replace_controller(RobotId(0), forward(0.0)).unwrap();
+    sim.attach_controller(RobotId(0), forward(0.0)).unwrap();
     let start = sim.pose(RobotId(0)).unwrap();
     let go = Command {
         heading: 0.0,
         speed: 0.2,
         reverse: false,
     };
-    sim.set_command(RobotId(0), go).unwrap();
+    sim.apply(drive(0, go)).unwrap();
     sim.step();
     assert!(sim.pose(RobotId(0)).unwrap().x > start.x);
-    assert!(matches!(
-        sim.set_command(RobotId(4), go),
-        Err(SimError::UnknownRobot(4))
-    ));
+    let e = sim.apply(drive(4, go)).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("robot = 4 is not a robot in the run"),
+        "{e}"
+    );
+    let nan = Command {
+        heading: f64::NAN,
+        ..go
+    };
+    let e = sim.apply(drive(0, nan)).unwrap_err();
+    assert!(e.to_string().starts_with("heading"), "{e}");
 }
 
 #[test]
@@ -463,7 +481,11 @@ fn pebbles_answering_from_outside_at_each_tick_follows_the_built_in_run() {
     let mut outside = Simulation::new(&s).unwrap();
     // The robot's own controller says stop; every tick's answer is replaced before a step.
     outside
-        .replace_controller(RobotId(0), forward(0.0))
+        .apply(crate::command::Command::SetController {
+            robot: Some(0),
+            controller: ControllerKind::External,
+            params: None,
+        })
         .unwrap();
     let mut pebbles = Pebbles::new(w.spec().controller.clone()).unwrap();
     for _ in 0..600 {
@@ -471,9 +493,7 @@ fn pebbles_answering_from_outside_at_each_tick_follows_the_built_in_run() {
         outside.step();
         if outside.steps().is_multiple_of(outside.control_every) {
             let (readings, _) = outside.last_tick(RobotId(0)).unwrap();
-            outside
-                .set_command(RobotId(0), pebbles.tick(&readings))
-                .unwrap();
+            outside.apply(drive(0, pebbles.tick(&readings))).unwrap();
         }
         assert_eq!(built_in.pose(RobotId(0)), outside.pose(RobotId(0)));
     }
@@ -525,4 +545,36 @@ fn a_channel_recorder_forwards_every_event_or_counts_what_a_full_channel_drops()
     // A receiver that hung up stops nothing.
     drop(rx);
     run_with(&mut bounded);
+}
+
+#[test]
+fn a_run_with_an_attached_controller_replays_from_its_recorded_commands() {
+    let w = world("arena-2x2.5", None);
+    let s = scenario(&w, 3);
+    let mut sim = Simulation::new(&s).unwrap();
+    sim.run(&Until::time(5.0), &mut ());
+    let pebbles = Pebbles::new(w.spec().controller.clone()).unwrap();
+    sim.attach_controller(RobotId(0), Box::new(pebbles))
+        .unwrap();
+    sim.run(&Until::time(60.0), &mut ());
+    let commands = replay::recorded_commands(sim.events());
+    // The attach, then one drive per new answer at 5 Hz over 55 s.
+    assert!(matches!(
+        commands[0].1,
+        RunCommand::SetController {
+            controller: ControllerKind::External,
+            ..
+        }
+    ));
+    let drives = commands
+        .iter()
+        .filter(|(_, c)| matches!(c, RunCommand::Drive { .. }))
+        .count();
+    assert!((100..=275).contains(&drives), "{drives} drives");
+    let again = Simulation::replay(&s, &commands, sim.steps(), &mut ()).unwrap();
+    assert_eq!(again.pose(RobotId(0)), sim.pose(RobotId(0)));
+    assert_eq!(again.last_tick(RobotId(0)), sim.last_tick(RobotId(0)));
+    assert_eq!(again.events(), sim.events());
+    assert_eq!(again.trail().total_ink(), sim.trail().total_ink());
+    assert!(sim.trail().total_ink() > 0.0);
 }

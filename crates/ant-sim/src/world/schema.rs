@@ -327,6 +327,21 @@ pub enum ControllerKind {
     Pebbles,
     /// The paper's baseline: forward motion with obstacle avoidance, no trails (VI-A).
     NoTrails,
+    /// A controller outside the simulation (a learner, the step API, a network client):
+    /// the robot follows the last [`Drive`](crate::command::Command::Drive) command it
+    /// was given and stands still before the first. Its pen stays down.
+    External,
+}
+
+impl ControllerKind {
+    /// The name world files and commands use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Pebbles => "pebbles",
+            Self::NoTrails => "no-trails",
+            Self::External => "external",
+        }
+    }
 }
 
 /// Whose trails a robot senses.
