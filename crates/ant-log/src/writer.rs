@@ -227,3 +227,56 @@ impl LogFile {
         Ok(self.path)
     }
 }
+
+/// A run logged into a file: a [`McapLog`] on a [`LogFile`], so the file appears under
+/// its name only once finished. The recorder of a run stepped from Python, and of a
+/// Monte Carlo run's first trial.
+#[derive(Debug)]
+pub struct FileLog {
+    file: LogFile,
+    log: McapLog<BufWriter<File>>,
+}
+
+impl FileLog {
+    /// Starts the log `path` of the run of `scenario` (refusing an existing file unless
+    /// `force`), holding `options`' topics. Show it the start with
+    /// [`Recorder::on_begin`].
+    pub fn create(
+        path: &Path,
+        force: bool,
+        scenario: &Scenario,
+        options: &LogOptions,
+    ) -> Result<Self> {
+        let (file, writer) = LogFile::create(path, force)?;
+        let log = McapLog::create(writer, scenario, options)?;
+        Ok(Self { file, log })
+    }
+
+    /// The name the file gets when finished.
+    pub fn path(&self) -> &Path {
+        self.file.path()
+    }
+
+    /// Shows the log the events since the last step (commands applied after it), writes
+    /// the end record (`reason`, as [`end_reason`] spells a stop) and renames the file
+    /// into place.
+    pub fn finish(mut self, sim: &mut Simulation, reason: &str) -> Result<PathBuf> {
+        sim.show_events(&mut self.log);
+        let writer = self.log.finish(sim, reason)?;
+        self.file.commit(writer)
+    }
+}
+
+impl Recorder for FileLog {
+    fn on_begin(&mut self, sim: &Simulation) {
+        self.log.on_begin(sim);
+    }
+
+    fn on_step(&mut self, sim: &Simulation) {
+        self.log.on_step(sim);
+    }
+
+    fn on_event(&mut self, sim: &Simulation, event: &Event) {
+        self.log.on_event(sim, event);
+    }
+}

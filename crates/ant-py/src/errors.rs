@@ -29,6 +29,18 @@ create_exception!(
     "A command was refused; nothing changed."
 );
 create_exception!(antcov, SimError, AntcovError, "A run could not be set up.");
+create_exception!(
+    antcov,
+    LogError,
+    AntcovError,
+    "An MCAP log could not be written, read or replayed."
+);
+create_exception!(
+    antcov,
+    ReplayMismatch,
+    LogError,
+    "A replay does not reproduce its log; the message names the first difference."
+);
 
 /// Adds the exception classes to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -38,6 +50,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", py.get_type::<ScenarioError>())?;
     m.add("CommandError", py.get_type::<CommandError>())?;
     m.add("SimError", py.get_type::<SimError>())?;
+    m.add("LogError", py.get_type::<LogError>())?;
+    m.add("ReplayMismatch", py.get_type::<ReplayMismatch>())?;
     Ok(())
 }
 
@@ -81,6 +95,15 @@ impl From<ant_sim::sim::SimError> for Error {
 impl From<ant_sim::monte_carlo::MonteCarloError> for Error {
     fn from(e: ant_sim::monte_carlo::MonteCarloError) -> Self {
         Self(SimError::new_err(e.to_string()))
+    }
+}
+
+impl From<ant_log::LogError> for Error {
+    fn from(e: ant_log::LogError) -> Self {
+        match e {
+            ant_log::LogError::Differs(m) => Self(ReplayMismatch::new_err(m)),
+            other => Self(LogError::new_err(other.to_string())),
+        }
     }
 }
 

@@ -3,7 +3,8 @@
 //! Thin wrappers over the engine: the grid and physics Monte Carlo runs
 //! ([`runs`]), worlds and scenarios ([`world`]), one steppable simulation with its
 //! numpy views and external controllers ([`simulation`]), and the Pebbles controller on
-//! its own ([`controller`]), the paper's experiments by name ([`experiment`]). Engine errors become the exception tree of [`errors`];
+//! its own ([`controller`]), the paper's experiments by name ([`experiment`]), and MCAP
+//! logs read and replayed ([`logs`], over the `ant-log` library the CLI uses). Engine errors become the exception tree of [`errors`];
 //! plain data crosses the boundary as JSON-shaped dicts ([`convert`]). Long calls release
 //! the GIL and stop on Ctrl-C ([`interrupt`]).
 //!
@@ -17,6 +18,7 @@ pub mod convert;
 pub mod errors;
 pub mod experiment;
 pub mod interrupt;
+pub mod logs;
 pub mod runs;
 pub mod simulation;
 pub mod world;
@@ -35,6 +37,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::grid, m)?)?;
     m.add_function(wrap_pyfunction!(runs::sim, m)?)?;
     m.add_function(wrap_pyfunction!(runs::summarize, m)?)?;
+    m.add_function(wrap_pyfunction!(logs::info, m)?)?;
+    m.add_function(wrap_pyfunction!(logs::replay, m)?)?;
     m.add_function(wrap_pyfunction!(world::bundled_worlds, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::experiment, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::experiments, m)?)?;

@@ -233,7 +233,7 @@ pub fn grid<'py>(
 #[pyo3(signature = (
     world, robots = None, controller = None, trails = None, coverages = None,
     duration = None, sample_every = 5.0, set = None, trials = 1, seed = None, threads = 0,
-    first_trial = 0
+    first_trial = 0, log = None, force = false, log_topics = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sim<'py>(
@@ -250,6 +250,9 @@ pub fn sim<'py>(
     seed: Option<i128>,
     threads: i128,
     first_trial: i128,
+    log: Option<PathBuf>,
+    force: bool,
+    log_topics: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let world = configured(world, set, robots, controller, trails)?;
     let coverages = coverages
@@ -277,16 +280,38 @@ pub fn sim<'py>(
     let first = in_range("first_trial", first_trial, 0, i128::from(u32::MAX))?;
     let scenario = Scenario::new(world, seed, first);
     Simulation::new(&scenario).map_err(Error::from)?;
+    // The first trial's log, as `antcov sim --log` writes it.
+    let first_log = log
+        .as_deref()
+        .map(|path| crate::logs::create(path, force, &scenario, log_topics))
+        .transpose()?;
+    let first_log = std::sync::Mutex::new(first_log);
+    let log_error = std::sync::Mutex::new(None);
 
     let p = plan(trials, seed, threads);
     let results = interruptible(py, |stop: &AtomicBool| {
         let until = Until::time(max_time).coverages(coverages).interrupt(stop);
         monte_carlo::run(&p, Some(stop), &|| {}, |t| {
             let scenario = scenario.with_trial(first + t.index);
-            Simulation::trial(&scenario, &until, sample_every, &mut ()).map(|(outcome, _)| outcome)
+            let mut log = if t.index == 0 {
+                first_log.lock().ok().and_then(|mut l| l.take())
+            } else {
+                None
+            };
+            let (outcome, mut sim) = Simulation::trial(&scenario, &until, sample_every, &mut log)?;
+            if let Some(log) = log {
+                let reason = ant_log::writer::end_reason(outcome.stop);
+                if let (Err(e), Ok(mut slot)) = (log.finish(&mut sim, &reason), log_error.lock()) {
+                    *slot = Some(e);
+                }
+            }
+            Ok::<_, ant_sim::sim::SimError>(outcome)
         })
     })?
     .map_err(Error::from)?;
+    if let Some(e) = log_error.into_inner().ok().flatten() {
+        return Err(Error::from(e).into());
+    }
     let mut done = Vec::with_capacity(results.len());
     for r in results {
         let r = r.ok_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"))?;

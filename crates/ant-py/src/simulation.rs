@@ -19,6 +19,9 @@ use crate::convert::{from_py, to_py};
 use crate::errors::{Error, value_error};
 use crate::interrupt::interruptible_with;
 use crate::world::PyScenario;
+use ant_log::writer::FileLog;
+use ant_sim::sim::Recorder as _;
+use std::path::PathBuf;
 
 /// Steps above which `step` runs on a worker thread that Ctrl-C can stop.
 const INLINE_STEPS: u64 = 2_000;
@@ -68,9 +71,21 @@ pub struct PySimulation {
     external: Vec<RobotId>,
     error: Arc<Mutex<Option<PyErr>>>,
     abort: Arc<AtomicBool>,
+    /// The MCAP log being written, if one was asked for.
+    log: Mutex<Option<FileLog>>,
+    /// The last actions `set_actions` recorded, per robot under external control.
+    actions: Mutex<Vec<[f64; 3]>>,
 }
 
 impl PySimulation {
+    fn log(&self) -> PyResult<MutexGuard<'_, Option<FileLog>>> {
+        self.log.try_lock().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err(
+                "the simulation's log is busy in another call",
+            )
+        })
+    }
+
     fn sim(&self) -> PyResult<MutexGuard<'_, Simulation>> {
         self.inner.try_lock().map_err(|_| {
             pyo3::exceptions::PyRuntimeError::new_err(
@@ -103,23 +118,72 @@ impl PySimulation {
     }
 }
 
-/// `n` steps, stopping early once `abort` is set.
-fn step_n(sim: &mut Simulation, n: u64, abort: &AtomicBool) {
+/// `n` steps shown to `log`, stopping early once `abort` is set.
+fn step_n(sim: &mut Simulation, n: u64, abort: &AtomicBool, log: &mut Option<FileLog>) {
     let at = sim.steps().saturating_add(n);
-    sim.run(&Until::at_step(at).interrupt(abort), &mut ());
+    sim.run(&Until::at_step(at).interrupt(abort), log);
 }
 
 #[pymethods]
 impl PySimulation {
+    /// A trial of `scenario`; with `log`, the run is logged to that MCAP file (refusing an
+    /// existing file unless `force`; `log_topics` as `antcov sim --log-topics`, None = all)
+    /// until `close_log()` or the end of a `with` block, and `antcov replay` rebuilds it.
     #[new]
-    fn new(scenario: &Bound<'_, PyScenario>) -> PyResult<Self> {
-        let sim = Simulation::new(&scenario.get().inner).map_err(Error::from)?;
+    #[pyo3(signature = (scenario, log = None, force = false, log_topics = None))]
+    fn new(
+        scenario: &Bound<'_, PyScenario>,
+        log: Option<PathBuf>,
+        force: bool,
+        log_topics: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        let scenario = &scenario.get().inner;
+        let sim = Simulation::new(scenario).map_err(Error::from)?;
+        let log = match log {
+            Some(path) => {
+                let mut log = crate::logs::create(&path, force, scenario, log_topics)?;
+                log.on_begin(&sim);
+                Some(log)
+            }
+            None => None,
+        };
         Ok(Self {
             inner: Mutex::new(sim),
             external: Vec::new(),
             error: Arc::new(Mutex::new(None)),
             abort: Arc::new(AtomicBool::new(false)),
+            log: Mutex::new(log),
+            actions: Mutex::new(Vec::new()),
         })
+    }
+
+    /// Finishes the log (its end record says `reason`) and renames it into place; returns
+    /// its path, or None when the run has no log (or it was closed already).
+    #[pyo3(signature = (reason = "closed"))]
+    fn close_log(&self, py: Python<'_>, reason: &str) -> PyResult<Option<PathBuf>> {
+        let Some(log) = self.log()?.take() else {
+            return Ok(None);
+        };
+        let mut guard = self.sim()?;
+        let sim: &mut Simulation = &mut guard;
+        let path = py.detach(|| log.finish(sim, reason)).map_err(Error::from)?;
+        Ok(Some(path))
+    }
+
+    /// The file the log is written to (under a temporary name until closed), or None.
+    #[getter]
+    fn log_path(&self) -> PyResult<Option<PathBuf>> {
+        Ok(self.log()?.as_ref().map(|l| l.path().to_owned()))
+    }
+
+    fn __enter__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+
+    #[pyo3(signature = (*_exc))]
+    fn __exit__(&self, py: Python<'_>, _exc: &Bound<'_, pyo3::types::PyTuple>) -> PyResult<bool> {
+        self.close_log(py, "closed")?;
+        Ok(false)
     }
 
     /// Takes `n` physics steps (`dt` each) without the GIL; Ctrl-C stops a long call and
@@ -129,12 +193,14 @@ impl PySimulation {
         let n = crate::runs::in_range("n", n, 0, i128::from(u64::MAX))?;
         let mut guard = self.sim()?;
         let sim: &mut Simulation = &mut guard;
+        let mut log = self.log()?;
+        let log = &mut *log;
         self.abort.store(false, Ordering::Relaxed);
         let abort = &*self.abort;
         if n <= INLINE_STEPS {
-            py.detach(|| step_n(sim, n, abort));
+            py.detach(|| step_n(sim, n, abort, log));
         } else {
-            interruptible_with(py, abort, |stop| step_n(sim, n, stop))?;
+            interruptible_with(py, abort, |stop| step_n(sim, n, stop, log))?;
         }
         self.raise_callback_error()
     }
@@ -188,7 +254,9 @@ impl PySimulation {
         }
         u = u.stall(stall);
         let abort = &*self.abort;
-        let reason = interruptible_with(py, abort, |stop| sim.run(&u.interrupt(stop), &mut ()))?;
+        let mut log = self.log()?;
+        let log = &mut *log;
+        let reason = interruptible_with(py, abort, |stop| sim.run(&u.interrupt(stop), log))?;
         self.raise_callback_error()?;
         Ok(match to_py(py, &reason)?.extract::<String>() {
             Ok(s) => s,
@@ -359,6 +427,9 @@ impl PySimulation {
             }
             ids
         };
+        if let Ok(mut a) = self.actions.lock() {
+            *a = vec![[0.0; 3]; ids.len()];
+        }
         self.external = ids;
         Ok(())
     }
@@ -388,17 +459,24 @@ impl PySimulation {
                 "actions: {v} is not a finite number"
             )));
         }
-        for (id, row) in self.external.iter().zip(a.rows()) {
-            // A robot removed since `take_control` has nothing to drive.
-            if sim.pose(*id).is_some() {
-                sim.apply(SimCommand::Drive {
-                    robot: id.0,
-                    heading: row[0],
-                    speed: row[1],
-                    reverse: row[2] != 0.0,
-                })
-                .map_err(Error::from)?;
+        let mut last = self.actions.lock().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err("the actions are busy in another call")
+        })?;
+        for ((id, row), held) in self.external.iter().zip(a.rows()).zip(last.iter_mut()) {
+            let action = [row[0], row[1], if row[2] != 0.0 { 1.0 } else { 0.0 }];
+            // An unchanged action is held already; a robot removed since `take_control`
+            // has nothing to drive.
+            if action == *held || sim.pose(*id).is_none() {
+                continue;
             }
+            sim.apply(SimCommand::Drive {
+                robot: id.0,
+                heading: action[0],
+                speed: action[1],
+                reverse: action[2] != 0.0,
+            })
+            .map_err(Error::from)?;
+            *held = action;
         }
         Ok(())
     }
@@ -412,7 +490,9 @@ impl PySimulation {
         let every = Self::control_every(sim);
         let n = every - sim.steps() % every;
         let abort = &*self.abort;
-        py.detach(|| step_n(sim, n, abort));
+        let mut log = self.log()?;
+        let log = &mut *log;
+        py.detach(|| step_n(sim, n, abort, log));
         self.raise_callback_error()
     }
 

@@ -134,15 +134,18 @@ pub struct FaultLimits {
     pub width: f64,
     /// Height of the terrain's bounding box, metres.
     pub height: f64,
+    /// The trail model the robots carry: a pen-only fault is refused with drops.
+    pub trail: crate::trail::TrailKind,
 }
 
 impl FaultLimits {
-    /// The limits of `terrain`.
-    pub fn of(terrain: &crate::world::Terrain) -> Self {
+    /// The limits of `terrain`, for robots carrying the `trail` model.
+    pub fn of(terrain: &crate::world::Terrain, trail: crate::trail::TrailKind) -> Self {
         let b = terrain.bounds();
         Self {
             width: b.max.x - b.min.x,
             height: b.max.y - b.min.y,
+            trail,
         }
     }
 
@@ -213,6 +216,14 @@ pub fn check(
             }
         }
         FaultSpec::FaintPen { ink, .. } => {
+            if limits.trail != crate::trail::TrailKind::Pen {
+                return Err(FieldError::new(
+                    format!("{path}.kind"),
+                    format!(
+                        "{path}.kind = \"faint_pen\" needs the pen: this run's trail.kind is \"drops\", whose robots have no pen to run faint (expected trail.kind = \"pen\", or another fault)"
+                    ),
+                ));
+            }
             if let Some(ink) = ink {
                 let ip = format!("{path}.ink");
                 field::finite(&ip, *ink)?;

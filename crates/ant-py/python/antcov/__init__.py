@@ -9,6 +9,9 @@ The same engine as the ``antcov`` command line:
 - :class:`Controller` is the Pebbles controller on its own (readings in, command out);
 - :class:`ParallelEnv` is a step API shaped like PettingZoo's parallel API;
 - :func:`experiment` runs one of the paper's experiments and returns its report;
+- :func:`info` and :func:`replay` read and rebuild MCAP logs (``sim(..., log=PATH)``,
+  ``Simulation(scenario, log=PATH)`` and ``ParallelEnv(..., log=PATH)`` write them), as
+  ``antcov info`` and ``antcov replay`` do;
 - :mod:`antcov.distributed` runs trials and sweeps as Ray tasks (extra ``antcov[ray]``).
 
 Every error is an :class:`AntcovError`; bad arguments raise ValueError or TypeError
@@ -25,6 +28,8 @@ from ._native import (
     AntcovError,
     CommandError,
     Controller,
+    LogError,
+    ReplayMismatch,
     Scenario,
     ScenarioError,
     SimError,
@@ -33,6 +38,8 @@ from ._native import (
     WorldError,
     bundled_worlds,
     experiments,
+    info,
+    replay,
 )
 from .env import ParallelEnv
 from .results import ExperimentReport, GridResult, RunResult, SimResult, summarize
@@ -45,7 +52,9 @@ __all__ = [
     "Controller",
     "ExperimentReport",
     "GridResult",
+    "LogError",
     "ParallelEnv",
+    "ReplayMismatch",
     "RunResult",
     "Scenario",
     "ScenarioError",
@@ -59,6 +68,8 @@ __all__ = [
     "experiment",
     "experiments",
     "grid",
+    "info",
+    "replay",
     "sim",
     "summarize",
 ]
@@ -129,6 +140,9 @@ def sim(
     seed: int | None = None,
     threads: int = 0,
     first_trial: int = 0,
+    log: str | PathLike[str] | None = None,
+    force: bool = False,
+    log_topics: Sequence[str] | None = None,
 ) -> SimResult:
     """Runs trials of the simulated robots in a world, like ``antcov sim``.
 
@@ -137,7 +151,9 @@ def sim(
     ``coverages`` and ``duration`` override the world file; ``set`` changes fields as
     ``--set`` does (a dict ``{"robot.track_slip": 0.1}`` or ``["robot.track_slip=0.1"]``).
     ``seed`` defaults to the world's ``run.seed``. ``info["covered_fraction"]`` holds
-    each trial's covered fraction every ``sample_every`` seconds.
+    each trial's covered fraction every ``sample_every`` seconds. ``log`` writes the first
+    trial as an MCAP log (refusing an existing file unless ``force``; ``log_topics`` as
+    ``--log-topics``), replayable with :func:`replay`.
     """
     report = _native.sim(
         world,
@@ -152,6 +168,9 @@ def sim(
         seed=seed,
         threads=threads,
         first_trial=first_trial,
+        log=log,
+        force=force,
+        log_topics=list(log_topics) if log_topics is not None else None,
     )
     return SimResult._from_native(report)
 

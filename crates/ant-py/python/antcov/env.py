@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections import abc
 from os import PathLike
+from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -43,6 +44,11 @@ class ParallelEnv:
     Reward: the area newly covered by the team in the step (square metres), the same for
     every agent. Termination: ``coverages`` coverages completed; truncation: simulated
     time reached ``duration`` (default: the world's ``run.duration``).
+
+    ``log``: each episode is written as an MCAP log, the first to ``log``, episode ``k``
+    to ``STEM-k.SUFFIX`` beside it (an existing file is refused unless ``force``); every
+    action is a recorded command, so ``antcov replay --verify`` rebuilds the episode. A
+    log is finished at the next ``reset()`` or at ``close()``.
     """
 
     metadata: dict[str, Any] = {"name": "antcov_parallel_v0", "render_modes": []}
@@ -58,6 +64,8 @@ class ParallelEnv:
         coverages: int = 1,
         duration: float | None = None,
         set: Mapping[str, Any] | Sequence[str] | None = None,
+        log: str | PathLike[str] | None = None,
+        force: bool = False,
     ) -> None:
         if isinstance(world, World):
             if set is not None:
@@ -84,6 +92,9 @@ class ParallelEnv:
         self._area = 0.0
         self._spaces: tuple[Any, Any] | None = None
         self._actions: np.ndarray | None = None
+        self._log = Path(log) if log is not None else None
+        self._force = force
+        self._episode = 0
 
     @property
     def unwrapped(self) -> "ParallelEnv":
@@ -125,7 +136,10 @@ class ParallelEnv:
         the first observations."""
         if seed is not None:
             self.seed = int(seed)
-        self.sim = Simulation(Scenario(self.world, seed=self.seed, trial=self.trial))
+        self._close_log()
+        scenario = Scenario(self.world, seed=self.seed, trial=self.trial)
+        self.sim = Simulation(scenario, log=self._episode_log(), force=self._force)
+        self._episode += 1
         self.sim.take_control()
         self._actions = None
         self.sim.control_step()
@@ -198,8 +212,20 @@ class ParallelEnv:
         return None
 
     def close(self) -> None:
-        """Drops the simulation."""
+        """Finishes the episode's log, if any, and drops the simulation."""
+        self._close_log()
         self.sim = None
+
+    def _episode_log(self) -> Path | None:
+        if self._log is None:
+            return None
+        if self._episode == 0:
+            return self._log
+        return self._log.with_name(f"{self._log.stem}-{self._episode}{self._log.suffix}")
+
+    def _close_log(self) -> None:
+        if self.sim is not None:
+            self.sim.close_log("closed")
 
 
 def _action_row(agent: str, action: Any) -> tuple[float, float, float]:

@@ -12,11 +12,21 @@ impl Simulation {
     /// no event.
     pub fn apply(&mut self, command: Command) -> Result<Applied, CommandError> {
         self.check_command(&command)?;
-        // A new robot's pose is settled first: it is the one check that needs a draw.
-        let new_pose = match &command {
-            Command::AddRobot { at } => Some(self.new_robot_pose(at.as_ref())?),
+        // Everything that can still fail happens before the event: a new robot's pose
+        // (the one check that needs a draw) and its body, and the controllers a
+        // SetController builds.
+        let added = match &command {
+            Command::AddRobot { at } => Some(self.new_robot(at.as_ref())?),
             _ => None,
         };
+        if let Command::SetController {
+            controller, params, ..
+        } = &command
+        {
+            let params = params.as_deref().unwrap_or(&self.models.controller);
+            Self::new_control(*controller, params)
+                .map_err(|e| CommandError::Params(e.to_string()))?;
+        }
         self.push(EventKind::Command {
             command: command.clone(),
         });
@@ -28,8 +38,11 @@ impl Simulation {
                 self.faults.schedule(fault);
                 Applied::Scheduled
             }
-            Command::AddRobot { .. } => match new_pose {
-                Some(pose) => Applied::RobotAdded(self.add_robot_at(pose)?),
+            Command::AddRobot { .. } => match added {
+                Some((id, pose)) => {
+                    self.robot_added(id, pose);
+                    Applied::RobotAdded(id)
+                }
                 None => Applied::Done,
             },
             Command::RemoveRobot { robot } => {
@@ -90,7 +103,8 @@ impl Simulation {
         };
         match command {
             Command::InjectFault { fault } | Command::ScheduleFault { fault } => {
-                let limits = FaultLimits::of(self.scenario.world().terrain());
+                let limits =
+                    FaultLimits::of(self.scenario.world().terrain(), self.models.trail.kind);
                 fault::check(fault, "fault", limits, &robot_in_run)?;
             }
             Command::AddRobot { at: Some(p) } => {
@@ -134,6 +148,23 @@ impl Simulation {
             }
         }
         Ok(())
+    }
+
+    /// A new robot's body placed at [`Self::new_robot_pose`], with its id; a failure
+    /// leaves the placement stream as it was.
+    fn new_robot(
+        &mut self,
+        at: Option<&crate::world::schema::RobotStart>,
+    ) -> Result<(RobotId, Pose), CommandError> {
+        let saved = self.place_rng.clone();
+        let pose = self.new_robot_pose(at)?;
+        match self.spawn(pose) {
+            Ok(id) => Ok((id, pose)),
+            Err(e) => {
+                self.place_rng = saved;
+                Err(CommandError::Params(e.to_string()))
+            }
+        }
     }
 
     /// The pose for a new robot: `at` if the body fits there, else a random free pose;

@@ -7,7 +7,6 @@ use serde::{Deserialize, Serialize};
 use super::RobotId;
 use crate::command::Command;
 use crate::fault::{FaultEffect, SkipReason};
-use crate::geometry::Pose;
 use crate::world::schema::FaultSpec;
 
 /// Something that happened in a run.
@@ -74,8 +73,11 @@ pub enum EventKind {
     RobotAdded {
         /// Its id.
         robot: RobotId,
-        /// Where.
-        pose: Pose,
+        /// Where, heading in degrees: the units of [`Command::AddRobot`]'s `at` and of
+        /// the world file's starts.
+        ///
+        /// [`Command::AddRobot`]: crate::command::Command::AddRobot
+        at: crate::world::schema::RobotStart,
     },
     /// A robot left the run.
     RobotRemoved {
@@ -108,13 +110,10 @@ impl std::fmt::Display for EventKind {
                 write!(f, "robot {} stuck at ({:.2}, {:.2})", robot.0, at[0], at[1])
             }
             Self::Unstuck { robot } => write!(f, "robot {} moving again", robot.0),
-            Self::RobotAdded { robot, pose } => write!(
+            Self::RobotAdded { robot, at } => write!(
                 f,
                 "robot {} added at ({:.2}, {:.2}), heading {:.0}°",
-                robot.0,
-                pose.x,
-                pose.y,
-                pose.heading.to_degrees()
+                robot.0, at.x, at.y, at.heading
             ),
             Self::RobotRemoved { robot } => write!(f, "robot {} removed", robot.0),
         }

@@ -710,15 +710,17 @@ impl Simulation {
         }
     }
 
-    /// Adds a robot at `pose` (already checked to be free) and records it.
-    fn add_robot_at(&mut self, pose: Pose) -> Result<RobotId, crate::command::CommandError> {
-        let id = self
-            .spawn(pose)
-            .map_err(|e| crate::command::CommandError::Params(e.to_string()))?;
+    /// Sweeps the patches under robot `id`, just spawned at `pose`, and records its
+    /// arrival.
+    fn robot_added(&mut self, id: RobotId, pose: Pose) {
         let i = self.robots.len() - 1;
         self.sweep(i, true);
-        self.push(EventKind::RobotAdded { robot: id, pose });
-        Ok(id)
+        let at = crate::world::schema::RobotStart {
+            x: pose.x,
+            y: pose.y,
+            heading: pose.heading.to_degrees(),
+        };
+        self.push(EventKind::RobotAdded { robot: id, at });
     }
 
     /// Removes a robot (checked to be in the run) and records it; its trails stay.

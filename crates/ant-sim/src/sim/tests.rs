@@ -578,3 +578,27 @@ fn a_run_with_an_attached_controller_replays_from_its_recorded_commands() {
     assert_eq!(again.trail().total_ink(), sim.trail().total_ink());
     assert!(sim.trail().total_ink() > 0.0);
 }
+
+#[test]
+fn a_pen_only_fault_is_refused_under_drops_and_leaves_no_event() {
+    let mut spec = world("arena-2x2.5", None).spec().clone();
+    spec.trail.kind = crate::trail::TrailKind::Drops;
+    let drops = World::from_spec(spec.clone(), "test").unwrap();
+    let mut sim = Simulation::new(&scenario(&drops, 1)).unwrap();
+    let faint = FaultSpec::FaintPen {
+        at: TriggerSpec::default(),
+        robot: Some(0),
+        ink: Some(0.5),
+    };
+    let before = sim.events().len();
+    let e = sim
+        .apply(RunCommand::InjectFault {
+            fault: faint.clone(),
+        })
+        .unwrap_err();
+    assert!(e.to_string().contains("needs the pen"), "{e}");
+    assert_eq!(sim.events().len(), before);
+    spec.faults.push(faint);
+    let e = World::from_spec(spec, "test").unwrap_err().to_string();
+    assert!(e.contains("faults[0].kind"), "{e}");
+}

@@ -640,7 +640,7 @@ pub(crate) fn faults(
             ))
         }
     };
-    let limits = FaultLimits::of(terrain);
+    let limits = FaultLimits::of(terrain, spec.trail.kind);
     for (i, f) in spec.faults.iter().enumerate() {
         fault::check(f, &format!("faults[{i}]"), limits, &robot_ok).map_err(|e| at(map, e))?;
     }
