@@ -1,5 +1,6 @@
 //! Physics: one rapier step with 1 and 10 robots in a 25 × 25 m hall of 50 walls, the
-//! six IR ray casts of one control tick, patch bookkeeping, and the full simulation (the
+//! six IR ray casts of one control tick (against the wall grid, and through rapier's
+//! query pipeline for comparison), patch bookkeeping, and the full simulation (the
 //! bundled 10-robot factory floor and the 2 × 2.5 m arena) in simulated seconds per
 //! wall-clock second — the target is 5 000 (the paper's 85 hours in a minute). The
 //! factory also runs from 3 600 s on, when an hour of trails lies on the floor and the
@@ -63,20 +64,31 @@ fn physics_step<M: Measurement>(c: &mut Criterion<M>) {
             })
         });
     }
-    group.bench_function("ir_rays_10_robots", |b| {
-        let (mut p, ids) = world(10);
-        p.step();
-        let rays: Vec<(Point, f64)> = (0..6)
-            .map(|k| (Point::new(0.1, 0.0), f64::from(k) * 1.0))
-            .collect();
-        let mut out = [None; 6];
-        b.iter(|| {
-            for &id in &ids {
-                p.cast_rays(id, &rays, 0.6, &mut out);
-                black_box(&out);
-            }
-        })
-    });
+    // The wall grid's casts, and the same casts through rapier's query pipeline (its BVH
+    // of every collider), which give the same distances.
+    for (label, bvh) in [
+        ("ir_rays_10_robots", false),
+        ("ir_rays_10_robots_bvh", true),
+    ] {
+        group.bench_function(label, |b| {
+            let (mut p, ids) = world(10);
+            p.step();
+            let rays: Vec<(Point, f64)> = (0..6)
+                .map(|k| (Point::new(0.1, 0.0), f64::from(k) * 1.0))
+                .collect();
+            let mut out = [None; 6];
+            b.iter(|| {
+                for &id in &ids {
+                    if bvh {
+                        p.cast_rays_bvh(id, &rays, 0.6, &mut out);
+                    } else {
+                        p.cast_rays(id, &rays, 0.6, &mut out);
+                    }
+                    black_box(&out);
+                }
+            })
+        });
+    }
     group.finish();
 }
 

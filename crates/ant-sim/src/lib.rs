@@ -10,6 +10,8 @@
 //! - [`monte_carlo`]: trials on rayon from per-trial seeds, identical for any thread
 //!   count, and the per-coverage summary every command prints.
 //! - [`physics`]: the rapier2d world of walls and velocity-driven robot bodies.
+//! - [`wall_grid`]: the static walls in a grid of cells, built once per world, that the
+//!   IR rays are cast against.
 //! - [`robot`]: the simulated Pebbles III's body, tracks and rangers as parameters.
 //! - [`sim`]: the runner — one trial stepped in simulated time until a stop rule holds,
 //!   its structured events and the recorders that watch it.
@@ -38,4 +40,5 @@ pub mod scenario;
 pub mod sim;
 pub mod stuck;
 pub mod trail;
+pub mod wall_grid;
 pub mod world;

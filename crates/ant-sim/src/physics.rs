@@ -13,14 +13,22 @@
 //! - **Walls are standalone segment colliders**, so the broad phase only pairs a robot with
 //!   the walls near it.
 //! - **Rays only on request.** The infrared rangers are ray casts that exclude the robot's
-//!   own body; the runner casts them at control ticks only, because ray casts cost more
-//!   than a physics step.
+//!   own body; the runner casts them at control ticks only.
+//! - **Rays against a wall grid, not the BVH.** A ray is tested only against the walls of
+//!   the [`WallGrid`] cells it crosses (the grid is built once per world and shared by its
+//!   trials) and the robots near it, with the very ray–shape routine rapier's query
+//!   pipeline runs on each collider, so the distances are rapier's to the bit
+//!   ([`Physics::cast_rays_bvh`] is the pipeline's own cast, kept as the reference). The
+//!   pipeline's walk of a BVH over every collider cost more than the tests themselves.
 //! - **Determinism.** rapier's `enhanced-determinism` feature is on (workspace dependency)
 //!   and `parallel` off; bodies never sleep; robots live in slots indexed in insertion
 //!   order, so iteration order never depends on a hash.
 
+use std::sync::Arc;
+
 use crate::geometry::{Point, Pose, Segment};
 use crate::robot::RobotParams;
+use crate::wall_grid::{self, Box2, WallGrid};
 use rapier2d::prelude::*;
 
 /// Contact distance (metres) at or below which a contact counts as a bump: the solver
@@ -42,6 +50,8 @@ struct Slot {
     turn: f32,
     /// Half extents of the body and the corner radius, for overlap tests.
     half: (f64, f64, f64),
+    /// Radius of the circle around the body's centre that holds the body, for culling rays.
+    radius: f32,
     /// The deepest touching contact after the last step: body-frame point and outward
     /// normal of the robot's surface there.
     contact: Option<(Vector, Vector)>,
@@ -61,6 +71,9 @@ pub struct Physics {
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
     slots: Vec<Option<Slot>>,
+    /// The walls for ray casts, and the collider of each (same order).
+    grid: Arc<WallGrid>,
+    wall_colliders: Vec<ColliderHandle>,
 }
 
 impl std::fmt::Debug for Physics {
@@ -146,6 +159,12 @@ fn primed_pipeline(params: &IntegrationParameters) -> PhysicsPipeline {
 impl Physics {
     /// A world of fixed `walls` stepped `dt` seconds at a time.
     pub fn new(walls: &[Segment], dt: f64) -> Self {
+        Self::with_walls(Arc::new(WallGrid::new(walls)), dt)
+    }
+
+    /// A world of the fixed walls of `grid` (shared, e.g. by the trials of one world),
+    /// stepped `dt` seconds at a time.
+    pub fn with_walls(grid: Arc<WallGrid>, dt: f64) -> Self {
         let params = IntegrationParameters {
             dt: dt as f32,
             // rapier's solver iterations are substeps, each integrating every body. The
@@ -155,9 +174,13 @@ impl Physics {
             ..IntegrationParameters::default()
         };
         let mut colliders = ColliderSet::new();
-        for w in walls {
-            colliders.insert(ColliderBuilder::segment(vector(w.a), vector(w.b)).friction(0.3));
-        }
+        let wall_colliders = grid
+            .walls()
+            .iter()
+            .map(|w| {
+                colliders.insert(ColliderBuilder::segment(vector(w.a), vector(w.b)).friction(0.3))
+            })
+            .collect();
         Self {
             pipeline: primed_pipeline(&params),
             params,
@@ -171,6 +194,8 @@ impl Physics {
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
             slots: Vec::new(),
+            grid,
+            wall_colliders,
         }
     }
 
@@ -203,6 +228,7 @@ impl Physics {
             forward: 0.0,
             turn: 0.0,
             half: (hx, hy, r),
+            radius: hx.hypot(hy) as f32,
             contact: None,
         };
         self.slots.push(Some(slot));
@@ -349,6 +375,11 @@ impl Physics {
     /// from robot `id`, ignoring its own body, and writes the distance to the first wall
     /// or robot within `max_range` (or `None`) into `out`. Returns `false` (and leaves
     /// `out` alone) when there is no such robot.
+    ///
+    /// Each ray is tested against the walls of the grid cells its path crosses and the
+    /// robots whose bounding circle reaches the path's box, with rapier's own test of
+    /// each shape; the nearest hit short of `max_range` is what rapier's query pipeline
+    /// returns ([`Self::cast_rays_bvh`]), bit for bit.
     pub fn cast_rays(
         &self,
         id: BodyId,
@@ -359,32 +390,81 @@ impl Physics {
         let Some(s) = self.slot(id) else {
             return false;
         };
-        let rb = &self.bodies[s.body];
-        let pos = *rb.position();
+        let pos = *self.bodies[s.body].position();
+        let limit = max_range as f32;
+        for ((origin, angle), o) in rays.iter().zip(out.iter_mut()) {
+            let ray = self.ray(&pos, *origin, *angle);
+            let end = ray.origin + ray.dir * limit;
+            let path: Box2 = [
+                ray.origin.x.min(end.x) - wall_grid::PAD,
+                ray.origin.y.min(end.y) - wall_grid::PAD,
+                ray.origin.x.max(end.x) + wall_grid::PAD,
+                ray.origin.y.max(end.y) + wall_grid::PAD,
+            ];
+            // `best` only ever shrinks; a shape's distance does not depend on the bound it
+            // is given, only whether it is reported, so the minimum is the pipeline's.
+            let mut best = limit;
+            let mut test = |co: &Collider| {
+                if let Some(t) = co.shape().cast_ray(co.position(), &ray, best, true) {
+                    best = best.min(t);
+                }
+            };
+            self.grid.for_each_near(&path, |w| {
+                test(&self.colliders[self.wall_colliders[w]]);
+            });
+            for other in self.slots.iter().flatten() {
+                if other.body == s.body {
+                    continue;
+                }
+                let co = &self.colliders[other.collider];
+                let c = co.position().translation;
+                let r = other.radius + wall_grid::PAD;
+                if c.x + r >= path[0]
+                    && c.x - r <= path[2]
+                    && c.y + r >= path[1]
+                    && c.y - r <= path[3]
+                {
+                    test(co);
+                }
+            }
+            // The pipeline reports only hits strictly short of the range.
+            *o = (best < limit).then_some(f64::from(best));
+        }
+        true
+    }
+
+    /// The ray of a ranger at body-frame `origin` pointing `angle` radians off the heading
+    /// of a body at `pos`, in the world frame.
+    fn ray(&self, pos: &rapier2d::math::Pose, origin: Point, angle: f64) -> Ray {
+        let from = pos.transform_point(vector(origin));
+        let dir = pos
+            .rotation
+            .transform_vector(Vector::new(angle.cos() as f32, angle.sin() as f32));
+        Ray::new(from, dir)
+    }
+
+    /// [`Self::cast_rays`] through rapier's query pipeline, which walks a BVH of every
+    /// collider: the reference the wall grid is tested against, and the benches' baseline.
+    pub fn cast_rays_bvh(
+        &self,
+        id: BodyId,
+        rays: &[(Point, f64)],
+        max_range: f64,
+        out: &mut [Option<f64>],
+    ) -> bool {
+        let Some(s) = self.slot(id) else {
+            return false;
+        };
+        let pos = *self.bodies[s.body].position();
         let qp = self.broad_phase.as_query_pipeline(
             self.narrow_phase.query_dispatcher(),
             &self.bodies,
             &self.colliders,
             QueryFilter::default().exclude_rigid_body(s.body),
         );
-        // Most of the time nothing is within reach of any ray: one box query then
-        // answers all of them (the rays start on the body, so they stay within its
-        // circumradius plus the range of the centre).
-        let (hx, hy, _) = s.half;
-        let reach = (hx.hypot(hy) + max_range) as f32;
-        let centre = pos.translation;
-        let sensed = Aabb::new(centre - Vector::splat(reach), centre + Vector::splat(reach));
-        if qp.intersect_aabb_conservative(sensed).next().is_none() {
-            out.iter_mut().for_each(|o| *o = None);
-            return true;
-        }
         for ((origin, angle), o) in rays.iter().zip(out.iter_mut()) {
-            let from = pos.transform_point(vector(*origin));
-            let dir = pos
-                .rotation
-                .transform_vector(Vector::new(angle.cos() as f32, angle.sin() as f32));
             *o = qp
-                .cast_ray(&Ray::new(from, dir), max_range as f32, true)
+                .cast_ray(&self.ray(&pos, *origin, *angle), max_range as f32, true)
                 .map(|(_, toi)| f64::from(toi));
         }
         true
@@ -560,5 +640,98 @@ mod tests {
         assert!(!w.remove_robot(b));
         assert_eq!(w.robot_count(), 1);
         assert_eq!(w.pose(b), None);
+    }
+    /// The wall grid's casts against rapier's query pipeline on 10 000 random rays in every
+    /// bundled world, with its robots and ten more placed at random: rays from anywhere on
+    /// a probe body (inside obstacles and other bodies too), in any direction, up to 2 m.
+    #[test]
+    fn grid_rays_equal_rapier_rays_in_every_bundled_world() {
+        use ant_core::rng::{self, Purpose};
+        const RAYS: usize = 10_000;
+        for (name, _) in crate::world::BUNDLED {
+            let world = crate::world::World::bundled(name).unwrap();
+            let mut w = Physics::with_walls(Arc::clone(world.wall_grid()), 1.0 / 30.0);
+            let robot = RobotParams::default();
+            let mut rng = rng::stream(17, Purpose::User);
+            let b = world.terrain().bounds();
+            let at = |rng: &mut ant_core::rng::Rng| {
+                Pose::new(
+                    b.min.x + rng::unit(rng) * b.width(),
+                    b.min.y + rng::unit(rng) * b.height(),
+                    rng::unit(rng) * 2.0 * PI,
+                )
+            };
+            let mut robots = world.start_poses(world.spec().run.seed).unwrap();
+            for &p in &robots {
+                w.add_robot(&robot, p);
+            }
+            while robots.len() < world.robot_count() + 10 {
+                let p = at(&mut rng);
+                if world.terrain().is_free(Point::new(p.x, p.y))
+                    && !w.shape_overlaps(&robot, p, 0.0)
+                {
+                    robots.push(p);
+                    w.add_robot(&robot, p);
+                }
+            }
+            let probe = w.add_robot(&robot, Pose::new(b.min.x, b.min.y, 0.0));
+            w.step();
+            let (mut hits, mut robot_hits, mut sensed) = (0, 0, [None; 1]);
+            for k in 0..RAYS {
+                // Half the probes near another robot, so that bodies are hit too.
+                let pose = if k % 2 == 0 {
+                    at(&mut rng)
+                } else {
+                    let q = robots[rng::below(&mut rng, robots.len() as u32) as usize];
+                    let (r, a) = (
+                        0.3 + 0.5 * rng::unit(&mut rng),
+                        rng::unit(&mut rng) * 2.0 * PI,
+                    );
+                    Pose::new(
+                        q.x + r * a.cos(),
+                        q.y + r * a.sin(),
+                        rng::unit(&mut rng) * 2.0 * PI,
+                    )
+                };
+                w.set_pose(probe, pose);
+                let origin = Point::new(
+                    (rng::unit(&mut rng) - 0.5) * robot.length,
+                    (rng::unit(&mut rng) - 0.5) * robot.width,
+                );
+                let ray = [(origin, rng::unit(&mut rng) * 2.0 * PI)];
+                let range = 0.05 + 1.95 * rng::unit(&mut rng);
+                let mut want = [None];
+                assert!(w.cast_rays(probe, &ray, range, &mut sensed));
+                assert!(w.cast_rays_bvh(probe, &ray, range, &mut want));
+                // Bit for bit, which is more than within 1 mm.
+                assert_eq!(
+                    sensed.map(|d| d.map(f64::to_bits)),
+                    want.map(|d| d.map(f64::to_bits)),
+                    "{name}: ray {k} from {pose:?} {ray:?} range {range}: {sensed:?} vs {want:?}"
+                );
+                if let Some(d) = want[0] {
+                    hits += 1;
+                    // A hit short of every wall is a body.
+                    let from = pose.to_world(origin);
+                    let far = Point::new(
+                        from.x + d * (pose.heading + ray[0].1).cos(),
+                        from.y + d * (pose.heading + ray[0].1).sin(),
+                    );
+                    if world
+                        .terrain()
+                        .walls()
+                        .iter()
+                        .all(|s| s.distance_to(far) > 1e-3)
+                    {
+                        robot_hits += 1;
+                    }
+                }
+            }
+            assert!(hits > RAYS / 10, "{name}: {hits} hits");
+            assert!(
+                robot_hits > RAYS / 100,
+                "{name}: {robot_hits} hits on bodies"
+            );
+        }
     }
 }

@@ -257,8 +257,7 @@ impl Simulation {
         {
             return Err(SimError::Dt { dt });
         }
-        let walls = world.terrain().walls();
-        let physics = Physics::new(walls, dt);
+        let physics = Physics::with_walls(std::sync::Arc::clone(world.wall_grid()), dt);
         let first = new_raster(world, &models.trail)?;
         let coverage = world.patches().coverage()?;
         let layout = models.controller.layout.to_array();

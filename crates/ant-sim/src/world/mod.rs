@@ -27,6 +27,7 @@ pub(crate) mod terrain;
 mod validate;
 
 use std::path::Path;
+use std::sync::Arc;
 
 use ant_core::controller::obstacle_avoidance::{SensorLayout, on_body};
 use ant_core::rng::{self, Purpose};
@@ -41,6 +42,7 @@ pub use terrain::{Terrain, WallSource};
 use crate::geometry::{OrientedRect, Point, Pose};
 use crate::patches::{PatchGrid, REACH_HEADINGS};
 use crate::robot::RobotParams;
+use crate::wall_grid::WallGrid;
 use error::SourceMap;
 
 /// How many random poses are tried per randomly placed robot before giving up.
@@ -74,6 +76,11 @@ impl Default for Body {
 }
 
 /// A validated world: the file as written ([`Self::spec`]) plus what was derived from it.
+///
+/// The structures derived from the geometry alone — the coverage patches and the wall grid
+/// the rays are cast against — are built once and shared (`Arc`) by every clone and every
+/// trial, and by a world derived from this one ([`Self::with_run`],
+/// [`Self::with_robot_count`], settings) whose geometry and coverage rule are unchanged.
 #[derive(Debug, Clone)]
 pub struct World {
     origin: String,
@@ -81,7 +88,8 @@ pub struct World {
     terrain: Terrain,
     body: Body,
     listed: Vec<Pose>,
-    patches: PatchGrid,
+    patches: Arc<PatchGrid>,
+    wall_grid: Arc<WallGrid>,
 }
 
 /// Reads and validates the world file at `path`.
@@ -122,10 +130,7 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
 /// Parses and validates a world file's text; `origin` names it in errors (a path, or
 /// `<bundled arena-2x2.5>`).
 pub fn parse(text: &str, origin: &str) -> Result<World, WorldError> {
-    let map = SourceMap::new(origin, text);
-    validate::schema_version(&map)?;
-    let spec: WorldSpec = toml::from_str(text).map_err(|e| map.parse_error(&e))?;
-    World::build(spec, &map)
+    parse_like(text, origin, None)
 }
 
 /// [`parse`], then with `settings` written into the text's tables (`robot.track_slip =
@@ -149,7 +154,16 @@ pub fn parse_with(text: &str, origin: &str, settings: &[Setting]) -> Result<Worl
         s.apply(&mut table).map_err(&fail)?;
     }
     let changed = toml::to_string(&table).map_err(|e| fail(e.to_string()))?;
-    parse(&changed, origin).map_err(|e| e.under_settings(origin, described.clone()))
+    parse_like(&changed, origin, Some(&world))
+        .map_err(|e| e.under_settings(origin, described.clone()))
+}
+
+/// [`parse`], sharing the derived structures of `prior` where they would come out the same.
+fn parse_like(text: &str, origin: &str, prior: Option<&World>) -> Result<World, WorldError> {
+    let map = SourceMap::new(origin, text);
+    validate::schema_version(&map)?;
+    let spec: WorldSpec = toml::from_str(text).map_err(|e| map.parse_error(&e))?;
+    World::build(spec, &map, prior)
 }
 
 /// A world by file path or, when no such file exists and the name has no `/`, by bundled
@@ -177,7 +191,13 @@ pub fn resolve_path(path: &Path, settings: &[Setting]) -> Result<World, WorldErr
 impl World {
     /// A world from a spec built in code (no file, so errors carry no line numbers).
     pub fn from_spec(spec: WorldSpec, origin: &str) -> Result<Self, WorldError> {
-        Self::build(spec, &SourceMap::new(origin, ""))
+        Self::build(spec, &SourceMap::new(origin, ""), None)
+    }
+
+    /// [`Self::from_spec`] for a spec derived from this world's: what depends only on
+    /// unchanged parts (terrain, body, coverage rule, listed starts) is shared, not rebuilt.
+    fn derive(&self, spec: WorldSpec) -> Result<Self, WorldError> {
+        Self::build(spec, &SourceMap::new(&self.origin, ""), Some(self))
     }
 
     /// A bundled world by name (see [`BUNDLED`]).
@@ -206,7 +226,11 @@ impl World {
         }
     }
 
-    fn build(mut spec: WorldSpec, map: &SourceMap<'_>) -> Result<Self, WorldError> {
+    fn build(
+        mut spec: WorldSpec,
+        map: &SourceMap<'_>,
+        prior: Option<&World>,
+    ) -> Result<Self, WorldError> {
         // The default ranger layout sits on the default 0.41 × 0.30 m body; a world that
         // resizes the robot but keeps that layout gets it moved onto its own body.
         if spec.controller.layout == SensorLayout::default() {
@@ -228,7 +252,19 @@ impl World {
             &terrain,
             u32::try_from(robots).unwrap_or(u32::MAX),
         )?;
-        let patches = PatchGrid::new(&terrain, &spec.coverage, body, &listed);
+        // The patch grid is a function of these four alone (and costs more to build than
+        // the rest of a world together), the wall grid of the terrain alone.
+        let same_terrain = prior.filter(|w| w.terrain == terrain);
+        let patches = match same_terrain {
+            Some(w) if w.body == body && w.listed == listed && w.spec.coverage == spec.coverage => {
+                Arc::clone(&w.patches)
+            }
+            _ => Arc::new(PatchGrid::new(&terrain, &spec.coverage, body, &listed)),
+        };
+        let wall_grid = match same_terrain {
+            Some(w) => Arc::clone(&w.wall_grid),
+            None => Arc::new(WallGrid::new(terrain.walls())),
+        };
         if patches.counts().coverable == 0 {
             return Err(map.invalid(
                 "coverage",
@@ -246,6 +282,7 @@ impl World {
             body,
             listed,
             patches,
+            wall_grid,
         };
         if world.spec.random_robots.is_some() {
             world.place(world.spec.run.seed, map)?;
@@ -276,6 +313,11 @@ impl World {
     /// The coverage patches and their rule.
     pub fn patches(&self) -> &PatchGrid {
         &self.patches
+    }
+
+    /// The walls bucketed for ray casts ([`crate::physics::Physics::with_walls`]), shared.
+    pub fn wall_grid(&self) -> &Arc<WallGrid> {
+        &self.wall_grid
     }
 
     /// The listed start poses (radians).
@@ -311,7 +353,7 @@ impl World {
                 clearance,
             });
         }
-        Self::from_spec(spec, &self.origin)
+        self.derive(spec)
     }
 
     /// The same world with another controller and/or trail sharing (`--controller`,
@@ -331,7 +373,7 @@ impl World {
         if let Some(t) = trails {
             spec.run.trails = t;
         }
-        Self::from_spec(spec, &self.origin)
+        self.derive(spec)
     }
 
     /// Every robot's start pose for a trial whose seed is `seed`: the listed poses, then
@@ -408,5 +450,51 @@ impl World {
             }
         }
         Ok(poses)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::schema::ControllerKind;
+
+    /// The patch grid's classes and reached configurations.
+    fn grid_of(w: &World) -> (Vec<crate::patches::PatchClass>, Vec<u8>) {
+        let p = w.patches();
+        (
+            (0..p.len()).map(|i| p.class(i)).collect(),
+            p.reach().to_vec(),
+        )
+    }
+
+    /// A fresh build of `w`'s spec, sharing nothing.
+    fn fresh(w: &World) -> World {
+        World::from_spec(w.spec().clone(), "fresh").unwrap()
+    }
+
+    #[test]
+    fn derived_worlds_share_the_grids_only_when_their_inputs_are_unchanged() {
+        let w = World::bundled("offices").unwrap();
+        let run = w.with_run(Some(ControllerKind::NoTrails), None).unwrap();
+        assert!(Arc::ptr_eq(&w.patches, &run.patches));
+        assert!(Arc::ptr_eq(&w.wall_grid, &run.wall_grid));
+        assert!(Arc::ptr_eq(&w.patches, &w.clone().patches));
+
+        // One listed robot fewer: another reachability fill, the same walls.
+        let one = w.with_robot_count(1).unwrap();
+        assert!(!Arc::ptr_eq(&w.patches, &one.patches));
+        assert!(Arc::ptr_eq(&w.wall_grid, &one.wall_grid));
+        assert_eq!(grid_of(&one), grid_of(&fresh(&one)));
+
+        // A setting of the coverage rule is applied to a second parse of the file, which
+        // must not take the first parse's patches.
+        let margin: Setting = "coverage.wall_margin=0.5".parse().unwrap();
+        let m = World::bundled_with("offices", &[margin]).unwrap();
+        assert_ne!(m.patches().counts(), w.patches().counts());
+        assert_eq!(grid_of(&m), grid_of(&fresh(&m)));
+        let slip: Setting = "robot.track_slip=0.1".parse().unwrap();
+        let s = World::bundled_with("offices", &[slip]).unwrap();
+        assert_eq!(grid_of(&s), grid_of(&w));
+        assert_eq!(s.wall_grid, w.wall_grid);
     }
 }
