@@ -15,6 +15,7 @@ use ant_sim::robot::RobotParams;
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::{Simulation, Until};
 use ant_sim::world::World;
+use ant_sim::world::schema::ControllerKind;
 use criterion::measurement::Measurement;
 use criterion::{Criterion, Throughput};
 use std::hint::black_box;
@@ -100,22 +101,32 @@ fn full_sim<M: Measurement>(c: &mut Criterion<M>) {
     // The bundled worlds at their own step (the default 1/30 s), and the factory at 0.1 s:
     // the step decides the cost of everything done per step (rapier, contacts, control);
     // the trail work goes with the area swept and barely changes.
-    for (name, dt, from) in [
-        ("factory-25x25", None, 60.0),
-        ("factory-25x25", None, 3600.0),
-        ("factory-25x25", Some(0.1), 60.0),
-        ("arena-2x2.5", None, 60.0),
+    // The factory with trails off (`--controller no-trails`) is the floor: physics, rays
+    // and patches without any trail work.
+    for (name, dt, from, trails) in [
+        ("factory-25x25", None, 60.0, true),
+        ("factory-25x25", None, 3600.0, true),
+        ("factory-25x25", None, 60.0, false),
+        ("factory-25x25", Some(0.1), 60.0, true),
+        ("arena-2x2.5", None, 60.0, true),
     ] {
         let mut spec = World::bundled(name).expect("bundled world").spec().clone();
         if let Some(dt) = dt {
             spec.run.dt = dt;
+        }
+        if !trails {
+            spec.run.controller = ControllerKind::NoTrails;
         }
         let world = World::from_spec(spec, name).expect("world");
         let mut sim = Simulation::new(&Scenario::new(world.clone(), 1, 0)).expect("simulation");
         let steps = (1.0 / sim.dt()).round() as u64;
         // Past the start, so the trails and patches are not blank.
         sim.run(&Until::time(from), &mut ());
-        let label = format!("{name}_dt{:.4}_from{from}s_sim_second", sim.dt());
+        let label = format!(
+            "{name}{}_dt{:.4}_from{from}s_sim_second",
+            if trails { "" } else { "_no_trails" },
+            sim.dt()
+        );
         group.bench_function(label, |b| {
             b.iter(|| {
                 for _ in 0..steps {

@@ -392,15 +392,22 @@ impl Physics {
         };
         let pos = *self.bodies[s.body].position();
         let limit = max_range as f32;
+        // Every ray stays within `reach` of the centre; robots farther off are not tested.
+        let centre = pos.translation;
+        let reach = rays
+            .iter()
+            .map(|(o, _)| o.x.hypot(o.y) as f32)
+            .fold(0.0f32, f32::max)
+            + limit
+            + wall_grid::PAD;
+        let robots_near = self.slots.iter().flatten().any(|o| {
+            o.body != s.body
+                && (self.colliders[o.collider].position().translation - centre).length()
+                    <= reach + o.radius
+        });
         for ((origin, angle), o) in rays.iter().zip(out.iter_mut()) {
             let ray = self.ray(&pos, *origin, *angle);
             let end = ray.origin + ray.dir * limit;
-            let path: Box2 = [
-                ray.origin.x.min(end.x) - wall_grid::PAD,
-                ray.origin.y.min(end.y) - wall_grid::PAD,
-                ray.origin.x.max(end.x) + wall_grid::PAD,
-                ray.origin.y.max(end.y) + wall_grid::PAD,
-            ];
             // `best` only ever shrinks; a shape's distance does not depend on the bound it
             // is given, only whether it is reported, so the minimum is the pipeline's.
             let mut best = limit;
@@ -409,22 +416,33 @@ impl Physics {
                     best = best.min(t);
                 }
             };
-            self.grid.for_each_near(&path, |w| {
-                test(&self.colliders[self.wall_colliders[w]]);
-            });
-            for other in self.slots.iter().flatten() {
-                if other.body == s.body {
-                    continue;
-                }
-                let co = &self.colliders[other.collider];
-                let c = co.position().translation;
-                let r = other.radius + wall_grid::PAD;
-                if c.x + r >= path[0]
-                    && c.x - r <= path[2]
-                    && c.y + r >= path[1]
-                    && c.y - r <= path[3]
-                {
-                    test(co);
+            let from = [ray.origin.x, ray.origin.y];
+            if self.grid.clearance(from) <= limit + wall_grid::PAD {
+                self.grid.for_each_crossing(from, [end.x, end.y], |w| {
+                    test(&self.colliders[self.wall_colliders[w]]);
+                });
+            }
+            if robots_near {
+                let path: Box2 = [
+                    ray.origin.x.min(end.x),
+                    ray.origin.y.min(end.y),
+                    ray.origin.x.max(end.x),
+                    ray.origin.y.max(end.y),
+                ];
+                for other in self.slots.iter().flatten() {
+                    if other.body == s.body {
+                        continue;
+                    }
+                    let co = &self.colliders[other.collider];
+                    let c = co.position().translation;
+                    let r = other.radius + wall_grid::PAD;
+                    if c.x + r >= path[0]
+                        && c.x - r <= path[2]
+                        && c.y + r >= path[1]
+                        && c.y - r <= path[3]
+                    {
+                        test(co);
+                    }
                 }
             }
             // The pipeline reports only hits strictly short of the range.

@@ -7,7 +7,10 @@
 //! the ray could hit: a wall is listed in every cell it passes through (cells grown by
 //! [`PAD`]), and [`WallGrid::for_each_near`] visits every cell a query box overlaps. A hit
 //! point lies on the wall and inside the ray's box, so the cell holding it is visited and
-//! lists the wall.
+//! lists the wall. [`WallGrid::for_each_crossing`] further drops a wall when both ends of
+//! the ray lie on the same side of its line, farther than [`SIDE_EPS`] from it; and each
+//! cell keeps a lower bound of its distance to the nearest wall
+//! ([`WallGrid::clearance`]), so a ray that starts in open floor tests nothing.
 //!
 //! Boxes are in `f32`, the precision of the physics, and grown by [`PAD`] so that rounding
 //! of ray ends and wall ends (some micrometres at 25 m) cannot drop a wall.
@@ -22,6 +25,14 @@ pub const CELL: f64 = 0.5;
 /// coordinates of any world (1 µm at 10 m), far below a cell.
 pub const PAD: f32 = 1e-3;
 
+/// How far from a wall's line both ends of a ray may lie, on one side, before the wall is
+/// dropped, metres: a hundred times the `f32` rounding of a hit point at 25 m.
+pub const SIDE_EPS: f64 = 1e-4;
+
+/// Up to what distance the cells' clearance is worked out, metres; beyond it a cell's
+/// clearance reads as this (a ray longer than it tests the walls on its path).
+pub const CLEARANCE_CAP: f64 = 1.0;
+
 /// An axis-aligned box in `f32`: `[min x, min y, max x, max y]`.
 pub type Box2 = [f32; 4];
 
@@ -31,6 +42,12 @@ pub struct WallGrid {
     walls: Vec<Segment>,
     /// Each wall's bounding box, grown by [`PAD`].
     boxes: Vec<Box2>,
+    /// Each wall's line as unit normal and offset (`n · p = c`), from its `f32` ends; all
+    /// zero for a wall of no length, which is then never dropped by side.
+    lines: Vec<[f64; 3]>,
+    /// Per cell, a lower bound of the distance from any of its points to any wall, capped
+    /// at [`CLEARANCE_CAP`].
+    clear: Vec<f32>,
     origin: [f64; 2],
     inv: f64,
     nx: usize,
@@ -122,6 +139,44 @@ impl WallGrid {
                 }
             }
         }
+        let lines = walls
+            .iter()
+            .map(|s| {
+                let (ax, ay) = (f64::from(s.a.x as f32), f64::from(s.a.y as f32));
+                let (bx, by) = (f64::from(s.b.x as f32), f64::from(s.b.y as f32));
+                let len = (bx - ax).hypot(by - ay);
+                if len > 0.0 {
+                    let (nx, ny) = ((ay - by) / len, (bx - ax) / len);
+                    [nx, ny, nx * ax + ny * ay]
+                } else {
+                    [0.0; 3]
+                }
+            })
+            .collect();
+        // A wall within CLEARANCE_CAP of a cell's centre, plus the half diagonal, passes
+        // through a cell within `rings` of it.
+        let half_diagonal = cell * std::f64::consts::FRAC_1_SQRT_2;
+        let rings = ((CLEARANCE_CAP + half_diagonal) / cell).ceil() as usize + 1;
+        let mut clear = vec![CLEARANCE_CAP as f32; nx * ny];
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = Point::new(
+                    origin[0] + (i as f64 + 0.5) * cell,
+                    origin[1] + (j as f64 + 0.5) * cell,
+                );
+                let mut d = CLEARANCE_CAP + half_diagonal;
+                for jj in j.saturating_sub(rings)..(j + rings + 1).min(ny) {
+                    for ii in i.saturating_sub(rings)..(i + rings + 1).min(nx) {
+                        for &w in &lists[jj * nx + ii] {
+                            d = d.min(walls[w as usize].distance_to(c));
+                        }
+                    }
+                }
+                // Less a margin for the f32 ends and f32 queries.
+                let bound = (d - half_diagonal - f64::from(PAD)).clamp(0.0, CLEARANCE_CAP);
+                clear[j * nx + i] = bound as f32;
+            }
+        }
         let mut start = Vec::with_capacity(lists.len() + 1);
         let mut items = Vec::new();
         for l in &lists {
@@ -132,6 +187,8 @@ impl WallGrid {
         Self {
             walls: walls.to_vec(),
             boxes,
+            lines,
+            clear,
             origin,
             inv: 1.0 / cell,
             nx,
@@ -139,6 +196,44 @@ impl WallGrid {
             start,
             items,
         }
+    }
+
+    /// The cell holding `p`, if on the grid.
+    fn cell_of(&self, p: [f32; 2]) -> Option<usize> {
+        let i = (f64::from(p[0]) - self.origin[0]) * self.inv;
+        let j = (f64::from(p[1]) - self.origin[1]) * self.inv;
+        // Truncation is the floor for the non-negative values let through (no libm call);
+        // NaN fails the comparisons.
+        (i >= 0.0 && j >= 0.0 && i < self.nx as f64 && j < self.ny as f64)
+            .then(|| j as usize * self.nx + i as usize)
+    }
+
+    /// A lower bound of the distance from `p` to the nearest wall, at most
+    /// [`CLEARANCE_CAP`]; 0 off the grid (and for NaN).
+    pub fn clearance(&self, p: [f32; 2]) -> f32 {
+        self.cell_of(p).map_or(0.0, |c| self.clear[c])
+    }
+
+    /// Calls `f` with the index of every wall the segment `from`–`to` may touch: those
+    /// [`Self::for_each_near`] gives for its box grown by [`PAD`], less those whose line
+    /// has both ends on one side, farther than [`SIDE_EPS`]. A wall may come more than
+    /// once.
+    pub fn for_each_crossing(&self, from: [f32; 2], to: [f32; 2], mut f: impl FnMut(usize)) {
+        let path: Box2 = [
+            from[0].min(to[0]) - PAD,
+            from[1].min(to[1]) - PAD,
+            from[0].max(to[0]) + PAD,
+            from[1].max(to[1]) + PAD,
+        ];
+        let (fx, fy) = (f64::from(from[0]), f64::from(from[1]));
+        let (tx, ty) = (f64::from(to[0]), f64::from(to[1]));
+        self.for_each_near(&path, |w| {
+            let [nx, ny, c] = self.lines[w];
+            let (d0, d1) = (nx * fx + ny * fy - c, nx * tx + ny * ty - c);
+            if !((d0 > SIDE_EPS && d1 > SIDE_EPS) || (d0 < -SIDE_EPS && d1 < -SIDE_EPS)) {
+                f(w);
+            }
+        });
     }
 
     /// The walls, in the order given.
@@ -156,9 +251,16 @@ impl WallGrid {
     /// among them. A wall may come more than once (once per such cell).
     pub fn for_each_near(&self, query: &Box2, mut f: impl FnMut(usize)) {
         let cell = |v: f32, o: f64, n: usize| -> Option<usize> {
-            let c = ((f64::from(v) - o) * self.inv).floor();
-            // Cells off the grid clamp to its edge (its walls then fail the box test).
-            (!c.is_nan()).then(|| (c.max(0.0) as usize).min(n - 1))
+            let c = (f64::from(v) - o) * self.inv;
+            // Cells off the grid clamp to its edge (its walls then fail the box test);
+            // truncation is the floor from 1 up.
+            if c.is_nan() {
+                None
+            } else if c < 1.0 {
+                Some(0)
+            } else {
+                Some((c as usize).min(n - 1))
+            }
         };
         let (Some(i0), Some(i1), Some(j0), Some(j1)) = (
             cell(query[0], self.origin[0], self.nx),
@@ -235,6 +337,48 @@ mod tests {
     }
 
     #[test]
+    fn clearance_is_a_lower_bound_and_crossing_keeps_every_wall_a_segment_touches() {
+        let walls: Vec<Segment> = (0..30)
+            .map(|k| {
+                let a = f64::from(k) * 0.61;
+                let (x, y) = (1.0 + 0.7 * f64::from(k % 6), 1.0 + 0.9 * f64::from(k % 5));
+                let l = 0.05 + 0.3 * f64::from(k % 4);
+                seg(x, y, x + l * a.cos(), y + l * a.sin())
+            })
+            .collect();
+        let g = WallGrid::with_cell(&walls, 0.5);
+        let mut open = 0;
+        for k in 0..4000 {
+            let t = f64::from(k);
+            let p = Point::new(
+                -1.0 + (t * 0.618_034).fract() * 8.0,
+                -1.0 + (t * 0.414_214).fract() * 8.0,
+            );
+            let near = walls
+                .iter()
+                .map(|w| w.distance_to(p))
+                .fold(f64::INFINITY, f64::min);
+            let c = f64::from(g.clearance([p.x as f32, p.y as f32]));
+            assert!(c <= near, "clearance {c} at {p:?}, wall at {near}");
+            assert!(c <= CLEARANCE_CAP);
+            open += usize::from(c > 0.2);
+            // A short segment from p: every wall it touches is kept.
+            let q = Point::new(p.x + 0.3 * (t * 0.7).cos(), p.y + 0.3 * (t * 0.7).sin());
+            let path = Segment::new(p, q);
+            let mut kept = Vec::new();
+            g.for_each_crossing([p.x as f32, p.y as f32], [q.x as f32, q.y as f32], |w| {
+                kept.push(w)
+            });
+            for (w, s) in walls.iter().enumerate() {
+                if path.intersects(s) {
+                    assert!(kept.contains(&w), "wall {w} dropped for {path:?}");
+                }
+            }
+        }
+        assert!(open > 400, "only {open} points in open floor");
+    }
+
+    #[test]
     fn boxes_off_the_grid_and_empty_grids_find_nothing() {
         let g = WallGrid::new(&[seg(0.0, 0.0, 1.0, 0.0)]);
         assert!(near(&g, [-50.0, -50.0, -40.0, -40.0]).is_empty());
@@ -242,5 +386,7 @@ mod tests {
         assert!(near(&g, [f32::NAN, 0.0, 1.0, 1.0]).is_empty());
         let e = WallGrid::new(&[]);
         assert!(near(&e, [0.0, 0.0, 1.0, 1.0]).is_empty());
+        assert_eq!(g.clearance([100.0, 0.0]), 0.0);
+        assert_eq!(g.clearance([f32::NAN, 0.0]), 0.0);
     }
 }
