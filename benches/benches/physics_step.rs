@@ -1,5 +1,6 @@
 //! Physics: one rapier step with 1 and 10 robots in a 25 × 25 m hall of 50 walls, the
-//! six IR ray casts of one control tick, patch bookkeeping, and the full simulation (the
+//! six IR ray casts of one control tick (against the wall grid, and through rapier's
+//! query pipeline for comparison), patch bookkeeping, and the full simulation (the
 //! bundled 10-robot factory floor and the 2 × 2.5 m arena) in simulated seconds per
 //! wall-clock second — the target is 5 000 (the paper's 85 hours in a minute). The
 //! factory also runs from 3 600 s on, when an hour of trails lies on the floor and the
@@ -14,6 +15,7 @@ use ant_sim::robot::RobotParams;
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::{Simulation, Until};
 use ant_sim::world::World;
+use ant_sim::world::schema::ControllerKind;
 use criterion::measurement::Measurement;
 use criterion::{Criterion, Throughput};
 use std::hint::black_box;
@@ -63,20 +65,31 @@ fn physics_step<M: Measurement>(c: &mut Criterion<M>) {
             })
         });
     }
-    group.bench_function("ir_rays_10_robots", |b| {
-        let (mut p, ids) = world(10);
-        p.step();
-        let rays: Vec<(Point, f64)> = (0..6)
-            .map(|k| (Point::new(0.1, 0.0), f64::from(k) * 1.0))
-            .collect();
-        let mut out = [None; 6];
-        b.iter(|| {
-            for &id in &ids {
-                p.cast_rays(id, &rays, 0.6, &mut out);
-                black_box(&out);
-            }
-        })
-    });
+    // The wall grid's casts, and the same casts through rapier's query pipeline (its BVH
+    // of every collider), which give the same distances.
+    for (label, bvh) in [
+        ("ir_rays_10_robots", false),
+        ("ir_rays_10_robots_bvh", true),
+    ] {
+        group.bench_function(label, |b| {
+            let (mut p, ids) = world(10);
+            p.step();
+            let rays: Vec<(Point, f64)> = (0..6)
+                .map(|k| (Point::new(0.1, 0.0), f64::from(k) * 1.0))
+                .collect();
+            let mut out = [None; 6];
+            b.iter(|| {
+                for &id in &ids {
+                    if bvh {
+                        p.cast_rays_bvh(id, &rays, 0.6, &mut out);
+                    } else {
+                        p.cast_rays(id, &rays, 0.6, &mut out);
+                    }
+                    black_box(&out);
+                }
+            })
+        });
+    }
     group.finish();
 }
 
@@ -88,22 +101,32 @@ fn full_sim<M: Measurement>(c: &mut Criterion<M>) {
     // The bundled worlds at their own step (the default 1/30 s), and the factory at 0.1 s:
     // the step decides the cost of everything done per step (rapier, contacts, control);
     // the trail work goes with the area swept and barely changes.
-    for (name, dt, from) in [
-        ("factory-25x25", None, 60.0),
-        ("factory-25x25", None, 3600.0),
-        ("factory-25x25", Some(0.1), 60.0),
-        ("arena-2x2.5", None, 60.0),
+    // The factory with trails off (`--controller no-trails`) is the floor: physics, rays
+    // and patches without any trail work.
+    for (name, dt, from, trails) in [
+        ("factory-25x25", None, 60.0, true),
+        ("factory-25x25", None, 3600.0, true),
+        ("factory-25x25", None, 60.0, false),
+        ("factory-25x25", Some(0.1), 60.0, true),
+        ("arena-2x2.5", None, 60.0, true),
     ] {
         let mut spec = World::bundled(name).expect("bundled world").spec().clone();
         if let Some(dt) = dt {
             spec.run.dt = dt;
+        }
+        if !trails {
+            spec.run.controller = ControllerKind::NoTrails;
         }
         let world = World::from_spec(spec, name).expect("world");
         let mut sim = Simulation::new(&Scenario::new(world.clone(), 1, 0)).expect("simulation");
         let steps = (1.0 / sim.dt()).round() as u64;
         // Past the start, so the trails and patches are not blank.
         sim.run(&Until::time(from), &mut ());
-        let label = format!("{name}_dt{:.4}_from{from}s_sim_second", sim.dt());
+        let label = format!(
+            "{name}{}_dt{:.4}_from{from}s_sim_second",
+            if trails { "" } else { "_no_trails" },
+            sim.dt()
+        );
         group.bench_function(label, |b| {
             b.iter(|| {
                 for _ in 0..steps {
