@@ -61,7 +61,7 @@ def test_a_parallel_env_driven_by_random_actions_replays(cli: Path, tmp_path: Pa
 
 def test_a_python_controller_is_recorded_and_replays(cli: Path, tmp_path: Path) -> None:
     log = tmp_path / "policy.mcap"
-    world = antcov.World.bundled("arena-2x2.5")
+    world = antcov.World.load("arena-2x2.5")
     pebbles = antcov.Controller()
     with antcov.Simulation(antcov.Scenario(world, seed=5), log=log) as sim:
         sim.run(until=3.0)
