@@ -512,7 +512,7 @@ fn saturation_grows_and_cleaning_stays_flat() {
 fn factory_team_runs_without_getting_stuck() {
     let dir = scratch("factory");
     let v = quick("factory", &dir, &[]);
-    assert!(check(&v, "no robot gets stuck"), "{}", v["checks"]);
+    assert!(check(&v, "no trial with a robot stuck"), "{}", v["checks"]);
     assert!(check(&v, "no robot stays stuck"), "{}", v["checks"]);
     assert_eq!(f(&row(&v, "robots that got stuck")["value"]), 0.0);
 }

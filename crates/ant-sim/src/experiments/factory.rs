@@ -4,7 +4,7 @@
 //! floor was covered 35 times, 146.9 minutes per coverage on average.
 
 use super::bootstrap;
-use super::physics_part::{PhysicsPart, PhysicsSetup, TAIL_PLACE, TAIL_START};
+use super::physics_part::{PhysicsPart, PhysicsSetup, PhysicsTrial, TAIL_PLACE, TAIL_START};
 use super::report::Estimate;
 use super::report::{Check, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci};
 use super::{Context, ExperimentError, spec};
@@ -21,12 +21,21 @@ pub const PAPER_COVERAGES: f64 = 35.0;
 /// The journal's mean cover time, minutes.
 pub const PAPER_MEAN_MINUTES: f64 = 146.9;
 
-/// How far the coverages in 85 h, the mean cover time and the clock-free ratio may lie
-/// from the journal's and still match: a factor of 2 either way (the CI of the mean
-/// overlapping `[paper / 2, paper · 2]`). The floor plan is our reconstruction of Fig. 11
-/// (the paper gives no dimensions) and the minutes are TeamBots' clock, so only the order
-/// of magnitude is a claim. Fixed before the checks were first run.
-pub const FACTORY_TOLERANCE: f64 = 2.0;
+/// What the rows in TeamBots' clock say instead of a verdict. The journal's coverages in
+/// 85 h and its minutes are TeamBots' time, and "the cover times of Pebbles cannot be
+/// compared to the cover times in simulation since the simulation uses its own clock,
+/// which does not correspond to actual time" (paper VII): they are shown beside ours and
+/// checked against nothing.
+pub const NOT_COMPARABLE: &str = "not comparable: TeamBots' clock";
+
+/// How long the coverage still in progress at the end may have run, in units of the
+/// trial's longest completed cover time, and still count as on its way rather than
+/// stalled: 2. A coverage that takes twice the longest one before it has not merely been
+/// slow; fixed before the check was first run.
+pub const UNFINISHED_TOLERANCE: f64 = 2.0;
+
+/// Fewest completed coverages a trial needs for its cover-time slope.
+pub const SLOPE_COVERAGES: usize = 3;
 
 /// Trials: one 85-hour trial of ten robots with drops takes about five minutes of CPU on
 /// the 2-core reference machine (four took 10 min on two threads), so four keep the
@@ -77,12 +86,15 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     );
     r.parameters = parameters(robots, hours);
     r.parameters.push(ctx.trail_parameter());
-    r.rows = rows(&part, &m, hours, ctx.quick);
+    r.rows = rows(&part, &m, hours);
+    r.rows.extend(clock_free_rows(&part));
     r.rows.insert(2, ideal.row(&m));
-    r.checks = checks(&m, part.trials.len(), part.trials_with_stuck());
-    r.checks.extend(magnitude_checks(&m, &ideal, ctx.quick));
+    r.checks = checks(&part, &m);
+    if !ctx.quick {
+        r.checks.extend(clock_free_checks(&part));
+    }
     r.series = vec![minutes(&part)];
-    r.notes = notes(&part);
+    r.notes = notes(&part, ctx.quick);
     r.notes.push(ideal.note());
     r.set_missing(part.missing().into_iter().collect());
     Ok(r)
@@ -138,10 +150,10 @@ impl IdealSweep {
                        speed))"
                 .into(),
             paper: format!(
-                "{} (journal's 146.9 min over the same ideal time)",
+                "{} (journal's 146.9 min over the same ideal time; {NOT_COMPARABLE})",
                 super::report::fmt_num(self.paper_ratio())
             ),
-            paper_value: Some(self.paper_ratio()),
+            paper_value: None,
             measured: self.ratios(m),
         }
     }
@@ -152,9 +164,8 @@ impl IdealSweep {
              {} robots x {} m body width x {} m/s top speed = {:.1} min, every robot sweeping \
              new floor all the time. The journal's ratio takes the same ideal time, which \
              assumes TeamBots' Pebbles had our robot's width and speed in TeamBots' seconds and \
-             a floor of our area (the paper gives none of these): with those assumptions it \
-             is the journal's minutes rescaled, and its check agrees with the mean cover \
-             time's.",
+             a floor of our area (the paper gives none of these): it is the journal's \
+             minutes rescaled, in TeamBots' clock like them, so it is shown and not checked.",
             self.area,
             self.robots,
             self.width,
@@ -162,54 +173,6 @@ impl IdealSweep {
             self.minutes()
         )
     }
-}
-
-/// The journal's coverages in 85 h, its mean cover time and its clock-free ratio, each
-/// within [`FACTORY_TOLERANCE`] (not in `--quick`, whose hour has no coverage).
-fn magnitude_checks(m: &Measured, ideal: &IdealSweep, quick: bool) -> Vec<Check> {
-    let t = FACTORY_TOLERANCE;
-    let within = |what: &str, paper: f64, unit: &str, e: Option<Estimate>| {
-        let (lo, hi) = (paper / t, paper * t);
-        let claim = format!(
-            "{what}: the journal's {}{unit}, CI overlapping [{}, {}]{unit}",
-            super::report::fmt_num(paper),
-            super::report::fmt_num(lo),
-            super::report::fmt_num(hi)
-        );
-        if quick {
-            return Check {
-                claim,
-                passed: None,
-                detail: "not evaluated in --quick: one hour is less than one coverage".into(),
-            };
-        }
-        Check::on(
-            &claim,
-            e,
-            |e| e.ci95[1] >= lo && e.ci95[0] <= hi,
-            |e| format!("{}{unit}", fmt_ci(e)),
-        )
-    };
-    vec![
-        within(
-            "coverages in 85 h",
-            PAPER_COVERAGES,
-            "",
-            bootstrap::mean(&m.counts, "coverages"),
-        ),
-        within(
-            "mean cover time",
-            PAPER_MEAN_MINUTES,
-            " min",
-            bootstrap::mean(&m.means, "min"),
-        ),
-        within(
-            "mean cover time / ideal sweep time",
-            ideal.paper_ratio(),
-            "x",
-            ideal.ratios(m),
-        ),
-    ]
 }
 
 /// What the trials measured, one value per trial.
@@ -330,19 +293,19 @@ fn parameters(robots: usize, hours: f64) -> Vec<Parameter> {
 }
 
 /// Coverages in the time, cover times, the floor's tail, stuck robots.
-fn rows(part: &PhysicsPart, m: &Measured, hours: f64, quick: bool) -> Vec<Row> {
+fn rows(part: &PhysicsPart, m: &Measured, hours: f64) -> Vec<Row> {
     let n = part.trials.len();
     vec![
         Row {
             quantity: format!("coverages completed in {hours} h"),
-            paper: "35 (journal)".into(),
-            paper_value: (!quick).then_some(PAPER_COVERAGES),
+            paper: format!("{PAPER_COVERAGES} in 85 h (journal; {NOT_COMPARABLE})"),
+            paper_value: None,
             measured: bootstrap::mean(&m.counts, "coverages"),
         },
         Row {
             quantity: "mean cover time".into(),
-            paper: "146.9 min (journal)".into(),
-            paper_value: Some(PAPER_MEAN_MINUTES),
+            paper: format!("{PAPER_MEAN_MINUTES} min (journal; {NOT_COMPARABLE})"),
+            paper_value: None,
             measured: bootstrap::mean(&m.means, "min"),
         },
         Row {
@@ -400,14 +363,10 @@ fn rows(part: &PhysicsPart, m: &Measured, hours: f64, quick: bool) -> Vec<Row> {
 }
 
 /// Nobody gets stuck, and nobody stays stuck.
-fn checks(m: &Measured, n: usize, with_stuck: usize) -> Vec<Check> {
+fn checks(part: &PhysicsPart, m: &Measured) -> Vec<Check> {
+    let n = part.trials.len();
     vec![
-        Check::on(
-            "no robot gets stuck",
-            (n > 0).then_some(with_stuck),
-            |&k| k == 0,
-            |k| format!("{k} of {n} trials had a stuck robot"),
-        ),
+        super::terrain::no_stuck_check(&[part]),
         Check::on(
             &format!("no robot stays stuck: none for over {STUCK_LONG} s"),
             (n > 0).then_some(m.stuck_long),
@@ -422,9 +381,119 @@ fn checks(m: &Measured, n: usize, with_stuck: usize) -> Vec<Check> {
     ]
 }
 
+/// The coverage still in progress at the end of `t`, in units of its longest completed
+/// cover time; `None` without a completed coverage.
+fn unfinished_over_longest(t: &PhysicsTrial) -> Option<f64> {
+    let longest = t.cover_times.iter().copied().fold(0.0, f64::max);
+    let done: f64 = t.cover_times.iter().sum();
+    (longest > 0.0).then(|| (t.end_time - done).max(0.0) / longest)
+}
+
+/// Per trial with [`SLOPE_COVERAGES`] coverages, the least-squares slope of its cover
+/// times on the coverage index over their mean: the change per coverage as a share of
+/// the cover time, free of any clock.
+fn trial_slopes(part: &PhysicsPart) -> Vec<f64> {
+    part.trials
+        .iter()
+        .filter(|t| t.cover_times.len() >= SLOPE_COVERAGES)
+        .map(|t| relative_slope(&t.cover_times))
+        .collect()
+}
+
+/// Least-squares slope of `y` on its index over the mean of `y` (`y` has two or more
+/// positive values).
+fn relative_slope(y: &[f64]) -> f64 {
+    let n = y.len() as f64;
+    let mx = (n - 1.0) / 2.0;
+    let my = y.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (i, v) in y.iter().enumerate() {
+        let dx = i as f64 - mx;
+        sxy += dx * (v - my);
+        sxx += dx * dx;
+    }
+    sxy / sxx / my
+}
+
+/// The clock-free rows: how far along the unfinished coverage was, and the cover time's
+/// slope over the run.
+fn clock_free_rows(part: &PhysicsPart) -> Vec<Row> {
+    let unfinished: Vec<f64> = part
+        .trials
+        .iter()
+        .filter_map(unfinished_over_longest)
+        .collect();
+    vec![
+        Row {
+            quantity: "time the coverage in progress at the end had run / the trial's \
+                       longest completed cover time"
+                .into(),
+            paper: "every coverage completes".into(),
+            paper_value: None,
+            measured: bootstrap::mean(&unfinished, "x"),
+        },
+        Row {
+            quantity: "slope of the cover time over the coverages, per coverage as a share of \
+                       the trial's mean cover time"
+                .into(),
+            paper: "constant with cleaning (Fig. 10's terrain)".into(),
+            paper_value: Some(0.0),
+            measured: bootstrap::signed_mean(&trial_slopes(part), "per coverage")
+                .map(|e| super::terrain::percent(&e)),
+        },
+    ]
+}
+
+/// The factory's claims that need no clock, each with its tolerance: every coverage
+/// completes (the one in progress at the end has run at most [`UNFINISHED_TOLERANCE`]
+/// times the trial's longest, and every trial completed one), and the cover time does
+/// not grow over the run (the 95 % CI of the mean relative slope reaches 0 or below).
+fn clock_free_checks(part: &PhysicsPart) -> Vec<Check> {
+    let n = part.trials.len();
+    let stalled = (n > 0).then(|| {
+        part.trials
+            .iter()
+            .filter(|t| unfinished_over_longest(t).is_none_or(|r| r > UNFINISHED_TOLERANCE))
+            .count()
+    });
+    let worst = part
+        .trials
+        .iter()
+        .filter_map(unfinished_over_longest)
+        .fold(0.0, f64::max);
+    vec![
+        Check::on(
+            &format!(
+                "every coverage completes: in every trial the coverage in progress at the end \
+                 has run at most {UNFINISHED_TOLERANCE}x the trial's longest cover time"
+            ),
+            stalled,
+            |&k| k == 0,
+            |&k| {
+                format!(
+                    "{k} of {n} trials with a coverage stalled or none completed (largest \
+                     ratio {worst:.2}x)"
+                )
+            },
+        ),
+        Check::on(
+            "the cover time does not grow over the run: its slope per coverage not \
+             significantly above 0 (95 % CI of the mean relative slope reaching 0)",
+            bootstrap::signed_mean(&trial_slopes(part), "per coverage"),
+            |e| e.ci95[0] <= 0.0,
+            |e| {
+                format!(
+                    "{} % of the cover time per coverage",
+                    fmt_ci(&super::terrain::percent(e))
+                )
+            },
+        ),
+    ]
+}
+
 /// What stuck means, how far the minutes compare, where the last of the floor lay, and
 /// where robots got stuck.
-fn notes(part: &PhysicsPart) -> Vec<String> {
+fn notes(part: &PhysicsPart, quick: bool) -> Vec<String> {
     let mut notes = vec![
         format!(
             "Stuck: a robot whose net displacement over the world's stuck window stays below \
@@ -432,17 +501,27 @@ fn notes(part: &PhysicsPart) -> Vec<String> {
              and a robot stuck for good is one flagged for longer than {STUCK_LONG} s without \
              moving off."
         ),
-        "The journal's 146.9 min are TeamBots' clock, which \"does not correspond to actual \
-         time\" (paper VII), and the floor plan is ours, so the minutes compare only roughly; \
-         the number of coverages in 85 h scales with them."
-            .to_string(),
+        format!(
+            "The journal's 35 coverages and 146.9 min are TeamBots' clock, which \"does not \
+             correspond to actual time\" (paper VII), and the floor plan is ours: those rows \
+             say \"{NOT_COMPARABLE}\" and decide nothing. What is checked needs no clock: no \
+             robot stuck, every coverage completed (the last one at most \
+             {UNFINISHED_TOLERANCE}x the longest before it when the run ends), and the cover \
+             time's relative slope over the trials with {SLOPE_COVERAGES} or more coverages \
+             not significantly above 0."
+        ),
     ];
+    if quick {
+        notes.push(
+            "--quick: one simulated hour completes no coverage, so only the stuck checks are \
+             made."
+                .to_string(),
+        );
+    }
     if let Some(tail) = tail_note(part) {
         notes.push(tail);
     }
-    if let Some(stuck) = part.stuck_note() {
-        notes.push(stuck);
-    }
+    notes.extend(super::terrain::stuck_summary(part, SQUARE));
     notes
 }
 
@@ -498,4 +577,60 @@ fn tail_note(part: &PhysicsPart) -> Option<String> {
         100.0 * share as f64 / total as f64,
         listed.join("; ")
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trial(cover_times: &[f64], end_time: f64) -> PhysicsTrial {
+        let mut t = crate::experiments::terrain::tests::trial(&[], &[], end_time);
+        t.cover_times = cover_times.to_vec();
+        t
+    }
+
+    #[test]
+    fn relative_slopes_of_lines() {
+        assert_eq!(relative_slope(&[5.0, 5.0, 5.0]), 0.0);
+        // 10, 11, 12: slope 1, mean 11.
+        assert!((relative_slope(&[10.0, 11.0, 12.0]) - 1.0 / 11.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn clock_free_checks_catch_a_stalled_coverage_and_a_growing_cover_time() {
+        let part = |trials| crate::experiments::terrain::tests::part("f", trials);
+        // Flat cover times, the last coverage well under way: both pass.
+        let flat = part(vec![
+            trial(&[100.0, 110.0, 90.0, 100.0], 450.0),
+            trial(&[95.0, 105.0, 100.0, 100.0], 420.0),
+            trial(&[105.0, 95.0, 100.0, 100.0], 480.0),
+        ]);
+        let c = clock_free_checks(&flat);
+        assert_eq!(
+            [c[0].passed, c[1].passed],
+            [Some(true), Some(true)],
+            "{c:?}"
+        );
+        // A coverage in progress for 3x the longest one: stalled.
+        let stalled = part(vec![
+            trial(&[100.0, 110.0, 90.0, 100.0], 450.0),
+            trial(&[100.0, 100.0, 100.0], 300.0 + 330.0),
+        ]);
+        let c = clock_free_checks(&stalled);
+        assert_eq!(c[0].passed, Some(false));
+        assert!(c[0].detail.starts_with("1 of 2 trials"), "{}", c[0].detail);
+        // No coverage at all fails too.
+        assert_eq!(
+            clock_free_checks(&part(vec![trial(&[], 100.0)]))[0].passed,
+            Some(false)
+        );
+        // Cover times growing in every trial: the slope's CI lies above 0.
+        let growing = part(vec![
+            trial(&[100.0, 120.0, 140.0, 160.0], 600.0),
+            trial(&[90.0, 115.0, 130.0, 150.0], 560.0),
+            trial(&[110.0, 125.0, 150.0, 170.0], 630.0),
+        ]);
+        let c = clock_free_checks(&growing);
+        assert_eq!(c[1].passed, Some(false), "{}", c[1].detail);
+    }
 }

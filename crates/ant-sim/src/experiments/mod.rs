@@ -166,7 +166,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "factory",
         source: "paper VIII, Fig. 11; journal",
         claim: "10 robots with cleaning on a 25 x 25 m factory floor for 85 h: covered 35 times, 146.9 min average, none stuck",
-        checks: "coverages in 85 h, mean cover time and mean cover time over the ideal sweep time, each within 2x of the journal; time to 95 % and where the last 1 % lies; robots stuck (at all and for good)",
+        checks: "no trial with a robot stuck, none stuck for good; every coverage completes (the one in progress at the end has run at most 2x the longest); the cover time's slope over the run not significantly above 0; coverages in 85 h, mean cover time and its ratio over the ideal sweep time shown beside the journal's as not comparable (TeamBots' clock); time to 95 % and where the last 1 % lies",
         run: factory::run,
     },
 ];

@@ -110,9 +110,13 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.rows
         .extend(reference_rows(&reference, &m, budget.ref_max_time));
     r.checks = checks(&m);
+    r.checks.push(terrain::no_stuck_check(&[&part, &reference]));
     r.series = vec![part.cover_time_series()];
     r.series.extend(unfinished_series(&part));
     r.notes = notes(&part, &reference, &m.place, budget.stall_time);
+    let square = terrain::stuck_square(ctx);
+    r.notes.extend(terrain::stuck_summary(&part, square));
+    r.notes.extend(terrain::stuck_summary(&reference, square));
     if let Some(note) = level_note(
         &m,
         world.spec().robot.track_slip,
@@ -700,8 +704,6 @@ fn notes(
             },
         ));
     }
-    notes.extend(part.stuck_note());
-    notes.extend(reference.stuck_note());
     notes
 }
 

@@ -256,11 +256,26 @@ pub fn run(ctx: &Context, paper_speedup: f64) -> Result<FloorTeam, ExperimentErr
         .flat_map(|p| [p.shared.missing(), p.private.missing()])
         .flatten()
         .collect();
+    let parts = [
+        &cleaning.shared,
+        &cleaning.private,
+        &bare.shared,
+        &bare.private,
+    ];
+    let mut checks = checks(&cleaning, &bare);
+    checks.push(super::terrain::no_stuck_check(&parts));
+    let mut notes = notes(&cleaning.ratios(), &bare.ratios(), name, robots, trials);
+    let square = if ctx.quick { 0.5 } else { 2.5 };
+    notes.extend(
+        parts
+            .iter()
+            .filter_map(|p| super::terrain::stuck_summary(p, square)),
+    );
     Ok(FloorTeam {
         rows,
-        checks: checks(&cleaning, &bare),
+        checks,
         parameters: parameters(name, robots, trials),
-        notes: notes(&cleaning.ratios(), &bare.ratios(), name, robots, trials),
+        notes,
         missing,
     })
 }
