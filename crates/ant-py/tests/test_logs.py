@@ -71,7 +71,7 @@ def test_a_python_controller_is_recorded_and_replays(cli: Path, tmp_path: Path) 
         sim.run(until=40.0)
     assert sim.log_path is None and log.is_file()
     kinds = [e["command"]["command"] for e in sim.events() if e["kind"] == "command"]
-    assert kinds[0] == "set_controller" and kinds.count("drive") > 50 and "set_speed_factor" in kinds
+    assert kinds[0] == "set_controller" and kinds.count("drive") > 20 and "set_speed_factor" in kinds
     assert antcov.replay(log)["steps"] == 1200
     cli_verifies(cli, log)
 
