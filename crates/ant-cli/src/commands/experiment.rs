@@ -4,8 +4,9 @@
 //!
 //! Ctrl-C stops a run cleanly: trials that have not started are skipped, the finished ones
 //! are summarised and written as usual (marked incomplete, with what is missing), and the
-//! command exits with 130. A second Ctrl-C exits at once. With `--check` a failed claim
-//! makes it exit with 3 once everything is written.
+//! command exits with 130. A second Ctrl-C exits at once. With `--check` a failed claim,
+//! or one that a complete run could not decide (too few trials, not measured, not
+//! applicable), makes it exit with 3 once everything is written.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -153,13 +154,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             png.display(),
             time.display()
         ));
-        failed_claims.extend(
-            report
-                .checks
-                .iter()
-                .filter(|c| c.passed == Some(false))
-                .map(|c| format!("{}: {}", spec.name, c.claim)),
-        );
+        failed_claims.extend(unsettled(spec.name, &report));
         if !report.complete {
             incomplete.push(format!("{} ({})", spec.name, report.missing.join("; ")));
         }
@@ -185,13 +180,36 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     }
     if args.check && !failed_claims.is_empty() {
         return Err(ClaimsFailed(format!(
-            "--check: {} claim(s) failed: {}",
+            "--check: {} claim(s) failed or not decided: {}",
             failed_claims.len(),
             failed_claims.join("; ")
         ))
         .into());
     }
     Ok(())
+}
+
+/// The claims of `report` that make `--check` fail, as `NAME: claim (why)`: every failed
+/// check, and every check not decided for any reason but an interruption (an interrupted
+/// run exits 130 on its own).
+fn unsettled(name: &str, report: &experiments::Report) -> Vec<String> {
+    use experiments::report::{Reason, Verdict};
+    report
+        .checks
+        .iter()
+        .filter_map(|c| match &c.verdict {
+            Verdict::Pass
+            | Verdict::NotDecided {
+                reason: Reason::Interrupted,
+            } => None,
+            Verdict::Fail => Some(format!("{name}: {} (failed)", c.claim)),
+            Verdict::NotDecided { reason } => Some(format!(
+                "{name}: {} (not decided: {})",
+                c.claim,
+                reason.describe()
+            )),
+        })
+        .collect()
 }
 
 /// The experiments `name` asks for: one, or every one for `all`.

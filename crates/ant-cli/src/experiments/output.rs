@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use ant_sim::experiments::report::{Estimate, Report, Row, SCHEMA, fmt_num};
+use ant_sim::experiments::report::{Check, Estimate, Report, Row, SCHEMA, Verdict, fmt_num};
 use anyhow::Context as _;
 
 use crate::error::Usage;
@@ -196,11 +196,12 @@ pub fn fmt_estimate(e: Option<&Estimate>) -> String {
     }
 }
 
-fn mark(passed: Option<bool>) -> &'static str {
-    match passed {
-        Some(true) => "pass",
-        Some(false) => "FAIL",
-        None => "not evaluated",
+/// `pass`, `FAIL` or `not decided: REASON`.
+fn mark(c: &Check) -> String {
+    match &c.verdict {
+        Verdict::Pass => "pass".to_string(),
+        Verdict::Fail => "FAIL".to_string(),
+        Verdict::NotDecided { reason } => format!("not decided: {}", reason.describe()),
     }
 }
 
@@ -244,7 +245,7 @@ pub fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         )?;
     }
     for c in &r.checks {
-        writeln!(out, "  [{}] {}: {}", mark(c.passed), c.claim, c.detail)?;
+        writeln!(out, "  [{}] {}: {}", mark(c), c.claim, c.detail)?;
     }
     if !r.complete {
         writeln!(out, "  INTERRUPTED, not measured: {}", r.missing.join("; "))?;
@@ -403,18 +404,23 @@ fn labels(main: &Report, other: &Report) -> (String, String) {
     }
 }
 
-/// `passed/decided pass[, K not evaluated][, interrupted]`.
+/// `P pass[, F FAIL][, U not decided][, I interrupted]`: each check counted once.
 fn check_counts(r: &Report) -> String {
-    let passed = r.checks.iter().filter(|c| c.passed == Some(true)).count();
-    let decided = r.checks.iter().filter(|c| c.passed.is_some()).count();
-    let open = r.checks.len() - decided;
-    let open = if open > 0 {
-        format!(", {open} not evaluated")
-    } else {
-        String::new()
-    };
-    let interrupted = if r.complete { "" } else { ", interrupted" };
-    format!("{passed}/{decided} pass{open}{interrupted}")
+    let t = r.tally();
+    let mut s = format!("{} pass", t.pass);
+    for (k, what) in [
+        (t.fail, "FAIL"),
+        (t.not_decided, "not decided"),
+        (t.interrupted, "not decided (interrupted)"),
+    ] {
+        if k > 0 {
+            let _ = write!(s, ", {k} {what}");
+        }
+    }
+    if !r.complete && t.interrupted == 0 {
+        s.push_str(", interrupted");
+    }
+    s
 }
 
 fn first_measured(r: &Report) -> String {
@@ -432,7 +438,7 @@ fn wall_time(e: &Entry) -> String {
 /// The checks of `r` as a Markdown list.
 fn write_checks(md: &mut String, r: &Report) {
     for c in &r.checks {
-        let _ = writeln!(md, "- **{}**: {} ({})", mark(c.passed), c.claim, c.detail);
+        let _ = writeln!(md, "- **{}**: {} ({})", mark(c), c.claim, c.detail);
     }
     if !r.complete {
         let _ = writeln!(
@@ -538,7 +544,9 @@ pub fn markdown(
          with each), and each wall time is the run's own (`NAME.time.json`). Rerun one \
          experiment with `antcov experiment NAME`, or all with `antcov experiment all`. A \
          FAIL is a claim of the paper that our model does not reproduce; it is reported, \
-         not tuned away.\n\n\
+         not tuned away. A check is \"not decided\" when the run cannot settle it, with \
+         the reason (too few trials for its interval to fall inside or outside the \
+         claim's margin, trials that did not finish, not measured, not applicable).\n\n\
          | experiment | paper | measured | checks | wall time |\n|---|---|---|---|---|\n",
     );
     // Each compared pair's labels, worked out once for the summary and the sections.

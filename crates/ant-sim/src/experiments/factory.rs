@@ -177,11 +177,11 @@ fn magnitude_checks(m: &Measured, ideal: &IdealSweep, quick: bool) -> Vec<Check>
             super::report::fmt_num(hi)
         );
         if quick {
-            return Check {
-                claim,
-                passed: None,
-                detail: "not evaluated in --quick: one hour is less than one coverage".into(),
-            };
+            return Check::not_decided(
+                &claim,
+                super::report::Reason::NotApplicable,
+                "not evaluated in --quick: one hour is less than one coverage".into(),
+            );
         }
         Check::on(
             &claim,

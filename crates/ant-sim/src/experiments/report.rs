@@ -12,7 +12,7 @@ use super::Spec;
 pub use super::saturation::SaturationFindings;
 
 /// Version of the JSON layout; bumped when a field changes meaning.
-pub const SCHEMA: u32 = 1;
+pub const SCHEMA: u32 = 2;
 
 /// The outcome of one experiment.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -78,9 +78,34 @@ impl Report {
     }
 
     /// Records what an interrupted run did not measure (nothing: the report is complete).
+    /// In an incomplete report a check whose figure was not measured is put down to the
+    /// interruption; call it after the checks are in.
     pub fn set_missing(&mut self, missing: Vec<String>) {
         self.complete = missing.is_empty();
         self.missing = missing;
+        if !self.complete {
+            for c in &mut self.checks {
+                if c.reason() == Some(&Reason::NotMeasured) {
+                    *c = Check::not_evaluated(&c.claim);
+                }
+            }
+        }
+    }
+
+    /// How many checks passed, failed and were not decided.
+    pub fn tally(&self) -> Tally {
+        let mut t = Tally::default();
+        for c in &self.checks {
+            match &c.verdict {
+                Verdict::Pass => t.pass += 1,
+                Verdict::Fail => t.fail += 1,
+                Verdict::NotDecided {
+                    reason: Reason::Interrupted,
+                } => t.interrupted += 1,
+                Verdict::NotDecided { .. } => t.not_decided += 1,
+            }
+        }
+        t
     }
 }
 
@@ -108,6 +133,19 @@ impl Figure {
 pub enum Findings {
     /// The `saturation` experiment's (`antcov calibrate` fits k to them).
     Saturation(SaturationFindings),
+}
+
+/// The checks of a report counted by outcome.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Tally {
+    /// Passed.
+    pub pass: usize,
+    /// Failed.
+    pub fail: usize,
+    /// Not decided for a reason other than an interruption.
+    pub not_decided: usize,
+    /// Not decided because the run was interrupted.
+    pub interrupted: usize,
 }
 
 /// Run settings.
@@ -174,20 +212,84 @@ pub struct Estimate {
     pub method: String,
 }
 
-/// A claim's direction, tested.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+/// A claim of the paper, tested on the measurements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Check {
     /// What must hold.
     pub claim: String,
-    /// Whether it held (None: not evaluated, the run was interrupted first).
-    pub passed: Option<bool>,
-    /// The numbers it was decided on.
+    /// Whether it held, or why it could not be decided.
+    pub verdict: Verdict,
+    /// The numbers it was decided on (or what was missing).
     pub detail: String,
+}
+
+/// The outcome of a [`Check`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "outcome", rename_all = "kebab-case")]
+pub enum Verdict {
+    /// The measurements show the claim.
+    Pass,
+    /// They show it does not hold (or fail to show a direction the claim needs).
+    Fail,
+    /// They cannot decide it, for `reason`.
+    NotDecided {
+        /// Why.
+        reason: Reason,
+    },
+}
+
+/// Why a [`Check`] was not decided.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Reason {
+    /// The run was interrupted before it measured what the check needs.
+    Interrupted,
+    /// The figure the check rests on was not measured, though the run was complete
+    /// (no trial got that far).
+    NotMeasured,
+    /// Too few trials for the test: `n` ran (or finished), and its interval is too wide
+    /// to lie inside or outside the claim's margin (`needed`: the fewest the test can
+    /// use at all, when `n` is below it).
+    TooFewTrials {
+        /// Trials the figure rests on.
+        n: usize,
+        /// The fewest the test works with, if `n` is below it.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        needed: Option<usize>,
+    },
+    /// Too many trials did not finish within the time cap for the estimate to decide.
+    Unfinished {
+        /// Trials that did not finish.
+        unfinished: usize,
+        /// Trials that ran.
+        n: usize,
+    },
+    /// The check does not apply to this run (the detail says why).
+    NotApplicable,
+}
+
+impl Reason {
+    /// A few words for a table: `too few trials (n = 4)`.
+    pub fn describe(&self) -> String {
+        match self {
+            Reason::Interrupted => "interrupted".to_string(),
+            Reason::NotMeasured => "not measured".to_string(),
+            Reason::TooFewTrials { n, needed: None } => format!("too few trials (n = {n})"),
+            Reason::TooFewTrials {
+                n,
+                needed: Some(k),
+            } => format!("too few trials (n = {n}, the test needs {k})"),
+            Reason::Unfinished { unfinished, n } => {
+                format!("{unfinished} of {n} trials did not finish")
+            }
+            Reason::NotApplicable => "not applicable".to_string(),
+        }
+    }
 }
 
 impl Check {
     /// The check `claim` decided by `passed` on `e`, with `detail` saying on what; not
-    /// evaluated if `e` was not measured.
+    /// decided ([`Reason::NotMeasured`]) if `e` was not measured.
     pub fn on<E>(
         claim: &str,
         e: Option<E>,
@@ -197,19 +299,82 @@ impl Check {
         match e {
             Some(e) => Self {
                 claim: claim.to_string(),
-                passed: Some(passed(&e)),
+                verdict: if passed(&e) {
+                    Verdict::Pass
+                } else {
+                    Verdict::Fail
+                },
                 detail: detail(&e),
             },
-            None => Self::not_evaluated(claim),
+            None => Self::not_decided(claim, Reason::NotMeasured, "not measured".to_string()),
+        }
+    }
+
+    /// The check `claim` with the verdict `decide` gives `e` (not decided, not measured,
+    /// if `e` was not measured).
+    pub fn decided<E>(
+        claim: &str,
+        e: Option<E>,
+        decide: impl FnOnce(&E) -> Verdict,
+        detail: impl FnOnce(&E) -> String,
+    ) -> Self {
+        match e {
+            Some(e) => Self {
+                claim: claim.to_string(),
+                verdict: decide(&e),
+                detail: detail(&e),
+            },
+            None => Self::not_decided(claim, Reason::NotMeasured, "not measured".to_string()),
+        }
+    }
+
+    /// A check not decided for `reason`, `detail` saying more.
+    pub fn not_decided(claim: &str, reason: Reason, detail: String) -> Self {
+        Self {
+            claim: claim.to_string(),
+            verdict: Verdict::NotDecided { reason },
+            detail,
         }
     }
 
     /// A check that an interrupted run could not decide.
     pub fn not_evaluated(claim: &str) -> Self {
-        Self {
-            claim: claim.to_string(),
-            passed: None,
-            detail: "not measured (interrupted)".to_string(),
+        Self::not_decided(
+            claim,
+            Reason::Interrupted,
+            "not measured (interrupted)".to_string(),
+        )
+    }
+
+    /// `Some(true)` if it passed, `Some(false)` if it failed, `None` if not decided.
+    pub fn passed(&self) -> Option<bool> {
+        match self.verdict {
+            Verdict::Pass => Some(true),
+            Verdict::Fail => Some(false),
+            Verdict::NotDecided { .. } => None,
+        }
+    }
+
+    /// Why it was not decided, if it was not.
+    pub fn reason(&self) -> Option<&Reason> {
+        match &self.verdict {
+            Verdict::NotDecided { reason } => Some(reason),
+            _ => None,
+        }
+    }
+}
+
+/// Whether an interval `ci` lies inside the margin `[lo, hi]` of an equality claim: pass
+/// if it lies wholly inside (equivalent within the margin), fail if wholly outside (a
+/// different magnitude), else not decided: more trials narrow it (`n` it rests on).
+pub fn equivalence(ci: [f64; 2], lo: f64, hi: f64, n: usize) -> Verdict {
+    if lo <= ci[0] && ci[1] <= hi {
+        Verdict::Pass
+    } else if ci[1] < lo || ci[0] > hi {
+        Verdict::Fail
+    } else {
+        Verdict::NotDecided {
+            reason: Reason::TooFewTrials { n, needed: None },
         }
     }
 }
@@ -449,5 +614,98 @@ mod tests {
         assert!(text.contains("\"mean\":null"), "{text}");
         let back: Point = serde_json::from_str(&text).unwrap();
         assert!(back.mean.is_nan() && back.ci95[1] == 2.0);
+    }
+
+    #[test]
+    fn verdicts_round_trip_with_their_reasons() {
+        let checks = vec![
+            Check::on("a", Some(2), |&x| x > 1, |x| format!("{x}")),
+            Check::on("b", Some(0), |&x| x > 1, |x| format!("{x}")),
+            Check::on("c", None::<i32>, |&x| x > 1, |x| format!("{x}")),
+            Check::not_decided(
+                "d",
+                Reason::TooFewTrials {
+                    n: 4,
+                    needed: Some(6),
+                },
+                "median 300 s".into(),
+            ),
+        ];
+        let text = serde_json::to_string(&checks).unwrap();
+        assert!(text.contains(r#""verdict":{"outcome":"pass"}"#), "{text}");
+        assert!(text.contains(r#""verdict":{"outcome":"fail"}"#), "{text}");
+        assert!(
+            text.contains(r#"{"outcome":"not-decided","reason":{"kind":"not-measured"}}"#),
+            "{text}"
+        );
+        assert!(
+            text.contains(r#""reason":{"kind":"too-few-trials","n":4,"needed":6}"#),
+            "{text}"
+        );
+        let back: Vec<Check> = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, checks);
+        assert_eq!(
+            back.iter().map(Check::passed).collect::<Vec<_>>(),
+            [Some(true), Some(false), None, None]
+        );
+        assert_eq!(
+            checks[3].reason().map(Reason::describe).as_deref(),
+            Some("too few trials (n = 4, the test needs 6)")
+        );
+    }
+
+    #[test]
+    fn a_missing_figure_is_put_down_to_an_interruption_only_in_an_incomplete_report() {
+        let settings = Settings {
+            seed: 1,
+            trials: 2,
+            quick: true,
+            set: Vec::new(),
+        };
+        let figure = Figure::bands("t", String::new(), "x", "y");
+        let mut r = Report::new(&super::super::EXPERIMENTS[0], "t".into(), settings, figure);
+        r.checks = vec![
+            Check::on("measured", Some(1), |_| true, |_| String::new()),
+            Check::on("absent", None::<i32>, |_| true, |_| String::new()),
+        ];
+        r.set_missing(Vec::new());
+        assert_eq!(r.checks[1].reason(), Some(&Reason::NotMeasured));
+        assert_eq!(
+            r.tally(),
+            Tally {
+                pass: 1,
+                not_decided: 1,
+                ..Tally::default()
+            }
+        );
+        r.set_missing(vec!["part: 1 of 2 trials".into()]);
+        assert_eq!(r.checks[1].reason(), Some(&Reason::Interrupted));
+        assert_eq!(r.checks[0].verdict, Verdict::Pass);
+        assert_eq!(
+            r.tally(),
+            Tally {
+                pass: 1,
+                interrupted: 1,
+                ..Tally::default()
+            }
+        );
+    }
+
+    #[test]
+    fn equivalence_passes_inside_fails_outside_and_waits_on_the_edge() {
+        assert_eq!(equivalence([0.95, 1.05], 0.9, 1.1, 50), Verdict::Pass);
+        assert_eq!(equivalence([1.2, 1.3], 0.9, 1.1, 50), Verdict::Fail);
+        assert_eq!(equivalence([0.5, 0.8], 0.9, 1.1, 50), Verdict::Fail);
+        assert_eq!(
+            equivalence([1.0, 1.2], 0.9, 1.1, 8),
+            Verdict::NotDecided {
+                reason: Reason::TooFewTrials { n: 8, needed: None }
+            }
+        );
+        // A CI as wide as the margin's both sides is not a pass either.
+        assert!(matches!(
+            equivalence([0.8, 1.2], 0.9, 1.1, 3),
+            Verdict::NotDecided { .. }
+        ));
     }
 }
