@@ -1,6 +1,7 @@
 //! Summary statistics of repeated trials: n, mean, standard deviation, median and a 95 %
 //! confidence interval of the mean (Student's t, on a scale that keeps it inside the
-//! quantity's [`Range`]).
+//! quantity's [`Range`]); and the Kaplan-Meier median of times that some trials did not
+//! reach before they stopped ([`kaplan_meier_median`]).
 
 use serde::Serialize;
 
@@ -132,6 +133,47 @@ pub fn t_975(df: usize) -> f64 {
     }
 }
 
+/// One trial's time to an event (a coverage completing), or, if the trial stopped first
+/// (its time cap), how long it was watched without the event: a censored time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observed {
+    /// Time to the event, or to the end of the watch.
+    pub time: f64,
+    /// Whether the event happened (false: censored at `time`).
+    pub finished: bool,
+}
+
+/// The Kaplan-Meier median of `obs`: the first time at which the estimated share of
+/// trials still without the event is at most one half. `None` if it never falls that far
+/// (too many trials were censored before half had finished), or if `obs` is empty.
+/// Without censoring it is the lower median (the `ceil(n / 2)`-th smallest time). `obs`
+/// is sorted in place (events before censorings at the same time, the usual convention),
+/// so that a caller looping over resamples reuses one buffer.
+pub fn kaplan_meier_median(obs: &mut [Observed]) -> Option<f64> {
+    obs.sort_by(|a, b| a.time.total_cmp(&b.time).then(b.finished.cmp(&a.finished)));
+    let mut at_risk = obs.len() as f64;
+    let mut surviving = 1.0_f64;
+    let mut i = 0;
+    while i < obs.len() {
+        let t = obs[i].time;
+        let (mut events, mut left) = (0.0, 0.0);
+        while i < obs.len() && obs[i].time == t {
+            events += f64::from(u8::from(obs[i].finished));
+            left += 1.0;
+            i += 1;
+        }
+        if events > 0.0 {
+            surviving *= 1.0 - events / at_risk;
+            // 1e-9: a product of fractions that is one half exactly in rational terms.
+            if surviving <= 0.5 + 1e-9 {
+                return Some(t);
+            }
+        }
+        at_risk -= left;
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,5 +250,34 @@ mod tests {
         assert!((t_975(31) - 2.0395).abs() < 1e-3);
         assert!((t_975(120) - 1.9799).abs() < 1e-3);
         assert!((t_975(100_000) - 1.96).abs() < 1e-3);
+    }
+
+    fn obs(v: &[(f64, bool)]) -> Vec<Observed> {
+        v.iter()
+            .map(|&(time, finished)| Observed { time, finished })
+            .collect()
+    }
+
+    #[test]
+    fn kaplan_meier_median_by_hand() {
+        // No censoring: the lower median.
+        let mut o = obs(&[(4.0, true), (1.0, true), (3.0, true), (2.0, true)]);
+        assert_eq!(kaplan_meier_median(&mut o), Some(2.0));
+        let mut o = obs(&[(5.0, true), (1.0, true), (3.0, true)]);
+        assert_eq!(kaplan_meier_median(&mut o), Some(3.0));
+        // 1 finishes, 2 is censored, then 3 and 4 finish: S = 3/4 after 1, then
+        // 3/4 · 1/2 = 3/8 after 3 (two at risk), so the median is 3.
+        let mut o = obs(&[(1.0, true), (2.0, false), (3.0, true), (4.0, true)]);
+        assert_eq!(kaplan_meier_median(&mut o), Some(3.0));
+        // Two of four censored at the cap: S = 3/4 after 1, 3/4 · 2/3 = 1/2 after 2.
+        let mut o = obs(&[(1.0, true), (2.0, true), (9.0, false), (9.0, false)]);
+        assert_eq!(kaplan_meier_median(&mut o), Some(2.0));
+        // Three of four censored: no median.
+        let mut o = obs(&[(1.0, true), (9.0, false), (9.0, false), (9.0, false)]);
+        assert_eq!(kaplan_meier_median(&mut o), None);
+        assert_eq!(kaplan_meier_median(&mut []), None);
+        // An event and a censoring at the same time: the event counts first.
+        let mut o = obs(&[(2.0, false), (2.0, true)]);
+        assert_eq!(kaplan_meier_median(&mut o), Some(2.0));
     }
 }

@@ -4,9 +4,11 @@
 
 use crate::world::{World, WorldSpec};
 
-use super::bootstrap;
+use super::bootstrap::{self, CensoredMedian, MEDIAN_MIN_TRIALS};
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
-use super::report::{Check, Corner, Estimate, Figure, Reference, Report, Row, fmt_ci};
+use super::report::{
+    Check, Corner, Figure, Reason, Reference, Report, Row, Verdict, equivalence, fmt_ci, fmt_num,
+};
 use super::{Context, ExperimentError, Spec};
 
 /// The bundled world of the paper's arena.
@@ -34,28 +36,113 @@ pub const SAMPLING: Sampling = Sampling {
 /// were first run.
 pub const MAGNITUDE_TOLERANCE: f64 = super::regular::CALIBRATION_BAND;
 
-/// The check that `e`'s mean lies within [`MAGNITUDE_TOLERANCE`] of the paper's `paper`
-/// (in `unit`): `what` names the quantity.
-pub fn magnitude_check(what: &str, paper: f64, unit: &str, e: Option<&Estimate>) -> Check {
+/// The check that the median `m` (of a cover time, or a ratio of two) is the paper's
+/// `paper` (in `unit`) within [`MAGNITUDE_TOLERANCE`]: an equivalence test, passed when
+/// the median's 95 % CI lies inside the band, failed when it lies outside, else not
+/// decided. `what` names the quantity.
+pub fn magnitude_check(what: &str, paper: f64, unit: &str, m: Option<&CensoredMedian>) -> Check {
     let (lo, hi) = (
         paper * (1.0 - MAGNITUDE_TOLERANCE),
         paper * (1.0 + MAGNITUDE_TOLERANCE),
     );
-    Check::on(
+    band_check(
         &format!(
-            "{what}: the paper's {paper}{unit}, mean within ±{:.0} %",
+            "{what}: the paper's {paper}{unit}, median's 95 % CI within ±{:.0} %",
             100.0 * MAGNITUDE_TOLERANCE
         ),
-        e,
-        |e| lo <= e.value && e.value <= hi,
-        |e| {
-            format!(
-                "{}{unit}, band [{}, {}]{unit}",
-                fmt_ci(e),
-                super::report::fmt_num(lo),
-                super::report::fmt_num(hi)
-            )
+        m,
+        [lo, hi],
+        unit,
+    )
+}
+
+/// The check that the median `m`'s 95 % CI lies inside `band` (in `unit`): pass inside,
+/// fail wholly outside, else not decided (too few trials, or too many unfinished for the
+/// interval to end).
+pub fn band_check(claim: &str, m: Option<&CensoredMedian>, band: [f64; 2], unit: &str) -> Check {
+    let [lo, hi] = band;
+    let Some(m) = m else {
+        return Check::not_decided(claim, Reason::NotMeasured, "not measured".into());
+    };
+    let detail = format!(
+        "{}, band [{}, {}]{unit}",
+        describe_median(m, unit),
+        fmt_num(lo),
+        fmt_num(hi)
+    );
+    if m.n < MEDIAN_MIN_TRIALS {
+        let reason = Reason::TooFewTrials {
+            n: m.n,
+            needed: Some(MEDIAN_MIN_TRIALS),
+        };
+        return Check::not_decided(claim, reason, detail);
+    }
+    let verdict = match (m.value, equivalence(m.ci95, lo, hi, m.n)) {
+        (_, Verdict::Fail) => Verdict::Fail,
+        (Some(_), Verdict::Pass) => Verdict::Pass,
+        _ if !m.ci95[1].is_finite() || m.value.is_none() => Verdict::NotDecided {
+            reason: Reason::Unfinished {
+                unfinished: m.unfinished,
+                n: m.n,
+            },
         },
+        (_, v) => v,
+    };
+    Check {
+        claim: claim.to_string(),
+        verdict,
+        detail,
+    }
+}
+
+/// The check `claim` on the median `m`, passed when `passed` holds for its 95 % CI (not
+/// decided below [`MEDIAN_MIN_TRIALS`] trials, or if it was not measured).
+pub fn median_check(
+    claim: &str,
+    m: Option<&CensoredMedian>,
+    passed: impl FnOnce([f64; 2]) -> bool,
+    detail: impl FnOnce(&str) -> String,
+) -> Check {
+    let Some(m) = m else {
+        return Check::not_decided(claim, Reason::NotMeasured, "not measured".into());
+    };
+    let shown = detail(&describe_median(m, "x"));
+    if m.n < MEDIAN_MIN_TRIALS {
+        let reason = Reason::TooFewTrials {
+            n: m.n,
+            needed: Some(MEDIAN_MIN_TRIALS),
+        };
+        return Check::not_decided(claim, reason, shown);
+    }
+    Check {
+        claim: claim.to_string(),
+        verdict: if passed(m.ci95) {
+            Verdict::Pass
+        } else {
+            Verdict::Fail
+        },
+        detail: shown,
+    }
+}
+
+/// `median 330 [300, 360] s (5 of 6 finished)`, an end beyond the watch as `>`.
+pub fn describe_median(m: &CensoredMedian, unit: &str) -> String {
+    let end = |v: f64| {
+        if v.is_finite() {
+            fmt_num(v)
+        } else {
+            "beyond the watch".to_string()
+        }
+    };
+    let value = m
+        .value
+        .map_or("beyond the watch".to_string(), |v| format!("{}{unit}", fmt_num(v)));
+    format!(
+        "median {value} [{}, {}]{unit} ({} of {} trials unfinished)",
+        end(m.ci95[0]),
+        end(m.ci95[1]),
+        m.unfinished,
+        m.n
     )
 }
 
@@ -110,15 +197,22 @@ impl Comparison {
         self.regular.planned
     }
 
-    /// The variant's mean first cover time over the regular one's (independent samples:
-    /// the same seeds drive different runs once the variant changes anything).
-    pub fn slowdown(&self, seed: u64) -> Option<Estimate> {
-        bootstrap::ratio_of_means(
-            &self.variant.column(1),
-            &self.regular.column(1),
+    /// The variant's median first cover time over the regular one's, trials that did not
+    /// finish counted (independent samples: the same seeds drive different runs once the
+    /// variant changes anything).
+    pub fn slowdown(&self, seed: u64) -> Option<CensoredMedian> {
+        bootstrap::median_ratio(
+            &self.variant.observed(1),
+            &self.regular.observed(1),
+            false,
             &mut bootstrap::rng(seed, 20),
-            "x",
         )
+    }
+
+    /// The median first cover time of `part` (one of the two), trials that did not finish
+    /// counted.
+    pub fn first_cover(part: &PhysicsPart, seed: u64) -> Option<CensoredMedian> {
+        bootstrap::censored_median(&part.observed(1), &mut bootstrap::rng(seed, 21))
     }
 
     /// Rows: the variant's and the regular first cover times and their ratio, each beside
@@ -129,19 +223,19 @@ impl Comparison {
                 quantity: format!("first cover time, {}", self.variant.label),
                 paper: format!("{paper_variant} s"),
                 paper_value: Some(paper_variant),
-                measured: bootstrap::mean(&self.variant.column(1), "s"),
+                measured: Self::first_cover(&self.variant, seed).and_then(|m| m.estimate("s")),
             },
             Row {
                 quantity: "first cover time, regular".into(),
                 paper: format!("{PAPER_REGULAR} s"),
                 paper_value: Some(PAPER_REGULAR),
-                measured: bootstrap::mean(&self.regular.column(1), "s"),
+                measured: Self::first_cover(&self.regular, seed).and_then(|m| m.estimate("s")),
             },
             Row {
                 quantity: format!("{} / regular", self.variant.label),
                 paper: format!("{:.2}x", paper_variant / PAPER_REGULAR),
                 paper_value: Some(paper_variant / PAPER_REGULAR),
-                measured: self.slowdown(seed),
+                measured: self.slowdown(seed).and_then(|m| m.estimate("x")),
             },
             Row {
                 quantity: format!(
@@ -169,7 +263,7 @@ impl Comparison {
         what: &str,
         references: Vec<Reference>,
     ) -> Report {
-        let slowdown = self.slowdown(ctx.seed);
+        let slowdown = self.slowdown(ctx.seed).and_then(|m| m.estimate("x"));
         let mut figure = Figure::bands(
             spec.name,
             format!(
@@ -180,7 +274,7 @@ impl Comparison {
                 slowdown
                     .as_ref()
                     .map(|r| format!(
-                        " The {} runs take {}x as long.",
+                        " The {} runs take {}x as long (median).",
                         self.variant.label,
                         fmt_ci(r)
                     ))
@@ -209,7 +303,7 @@ impl Comparison {
                 &format!("first cover time, {}", self.variant.label),
                 paper_variant,
                 " s",
-                bootstrap::mean(&self.variant.column(1), "s").as_ref(),
+                Self::first_cover(&self.variant, seed).as_ref(),
             ),
             magnitude_check(
                 &format!("{} / regular", self.variant.label),
@@ -237,5 +331,85 @@ impl Comparison {
             .into_iter()
             .flatten()
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ant_core::stats::Observed;
+
+    fn times(v: &[f64], unfinished: usize, cap: f64) -> Vec<Observed> {
+        let mut o: Vec<Observed> = v
+            .iter()
+            .map(|&time| Observed {
+                time,
+                finished: true,
+            })
+            .collect();
+        o.extend((0..unfinished).map(|_| Observed {
+            time: cap,
+            finished: false,
+        }));
+        o
+    }
+
+    fn median(o: &[Observed]) -> CensoredMedian {
+        bootstrap::censored_median(o, &mut bootstrap::rng(1, 0)).unwrap()
+    }
+
+    #[test]
+    fn magnitude_checks_pass_inside_the_band_fail_outside_and_say_why_not_otherwise() {
+        // 320 s ± 25 %: [240, 400] s.
+        let tight: Vec<f64> = (0..40).map(|i| 310.0 + f64::from(i % 5)).collect();
+        let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&tight, 0, 1e4))));
+        assert_eq!(c.verdict, Verdict::Pass, "{c:?}");
+        let slow: Vec<f64> = tight.iter().map(|t| t + 200.0).collect();
+        let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&slow, 0, 1e4))));
+        assert_eq!(c.verdict, Verdict::Fail, "{c:?}");
+        // Ten fast trials and thirty that never finished: the mean of the finished ones
+        // would pass; the median and its whole interval lie beyond the cap, and it fails.
+        let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&tight[..10], 30, 1e4))));
+        assert_eq!(c.verdict, Verdict::Fail, "{c:?}");
+        assert!(c.detail.contains("30 of 40 trials unfinished"), "{}", c.detail);
+        // Just over half unfinished: the median is beyond the cap, but resamples with
+        // fewer unfinished reach into the band, so the check waits for more trials.
+        let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&tight, 41, 1e4))));
+        assert_eq!(
+            c.reason(),
+            Some(&Reason::Unfinished {
+                unfinished: 41,
+                n: 81
+            }),
+            "{c:?}"
+        );
+        // A third unfinished (20 of 60): well below half, so every resample keeps its
+        // median among the finished trials, and it passes.
+        let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&tight, 20, 1e4))));
+        assert_eq!(c.verdict, Verdict::Pass, "{c:?}");
+        // Just under half unfinished: resamples often lose the median, so the interval
+        // runs past the cap and the check waits for more trials.
+        let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&tight[..8], 7, 1e4))));
+        assert_eq!(
+            c.verdict,
+            Verdict::NotDecided {
+                reason: Reason::Unfinished {
+                    unfinished: 7,
+                    n: 15
+                }
+            },
+            "{c:?}"
+        );
+        // Four trials are too few for any 95 % interval of a median.
+        let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&tight[..4], 0, 1e4))));
+        assert_eq!(
+            c.reason(),
+            Some(&Reason::TooFewTrials {
+                n: 4,
+                needed: Some(MEDIAN_MIN_TRIALS)
+            })
+        );
+        let c = magnitude_check("t", 320.0, " s", None);
+        assert_eq!(c.reason(), Some(&Reason::NotMeasured));
     }
 }

@@ -3,7 +3,7 @@
 //! fixed seed so that the interval is as reproducible as the measurement.
 
 use ant_core::rng::{self, Purpose, Rng};
-use ant_core::stats::{Range, Summary};
+use ant_core::stats::{Observed, Range, Summary, kaplan_meier_median};
 
 use super::report::Estimate;
 
@@ -86,6 +86,158 @@ pub fn paired_ratio(a: &[f64], b: &[f64], rng: &mut Rng, unit: &str) -> Option<E
         unit: unit.to_string(),
         method: format!(
             "ratio of means of paired per-trial values, percentile bootstrap over trials ({RESAMPLES} resamples)"
+        ),
+    })
+}
+
+/// Fewest trials a median's interval is taken on: with 5 or fewer, even the range of the
+/// sample covers the median with less than 95 % (1 − 2 · 0.5ⁿ < 0.95 for n ≤ 5), so no
+/// 95 % interval of a median exists.
+pub const MEDIAN_MIN_TRIALS: usize = 6;
+
+/// A Kaplan-Meier median of times some trials did not reach (or a ratio of two), with a
+/// percentile-bootstrap interval. An end of the interval is infinite where the resampled
+/// median lies beyond every time watched (more than half its trials unfinished).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CensoredMedian {
+    /// The estimate; `None` if more than half the trials had not finished when they
+    /// stopped (the median lies beyond what was watched).
+    pub value: Option<f64>,
+    /// 95 % interval (an end may be infinite, see above).
+    pub ci95: [f64; 2],
+    /// Trials it rests on.
+    pub n: usize,
+    /// Of those, trials that did not finish.
+    pub unfinished: usize,
+    /// What it is, for [`Estimate::method`].
+    pub method: String,
+    /// The largest finite resampled value: what a table shows for an infinite end.
+    pub largest_finite: f64,
+}
+
+impl CensoredMedian {
+    /// As a table's estimate (`None` when the median was not reached): an infinite end
+    /// of the interval is shown as the longest value seen, which it lies beyond, and the
+    /// method says so.
+    pub fn estimate(&self, unit: &str) -> Option<Estimate> {
+        let value = self.value?;
+        let mut method = self.method.clone();
+        let mut ci95 = self.ci95;
+        if !ci95[1].is_finite() {
+            ci95[1] = self.largest_finite.max(value);
+            method += "; the interval's upper end lies beyond what the trials watched and \
+                       is shown as the largest finite resampled value";
+        }
+        Some(Estimate {
+            value,
+            ci95,
+            n: self.n,
+            unit: unit.to_string(),
+            method,
+        })
+    }
+}
+
+fn largest_finite(values: &[f64]) -> f64 {
+    values
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, f64::max)
+}
+
+/// The Kaplan-Meier median of `obs` (a coverage's cover time, with the trials that did
+/// not complete it censored at the time they spent on it), with a percentile-bootstrap
+/// interval over trials. `None` for no trials.
+pub fn censored_median(obs: &[Observed], rng: &mut Rng) -> Option<CensoredMedian> {
+    if obs.is_empty() {
+        return None;
+    }
+    let n = obs.len();
+    let mut buf = obs.to_vec();
+    let value = kaplan_meier_median(&mut buf);
+    let mut idx = Vec::new();
+    let mut medians: Vec<f64> = (0..RESAMPLES)
+        .map(|_| {
+            resample(rng, n, &mut idx);
+            buf.clear();
+            buf.extend(idx.iter().map(|&i| obs[i]));
+            kaplan_meier_median(&mut buf).unwrap_or(f64::INFINITY)
+        })
+        .collect();
+    let unfinished = obs.iter().filter(|o| !o.finished).count();
+    let largest_finite = largest_finite(&medians);
+    Some(CensoredMedian {
+        value,
+        largest_finite,
+        ci95: percentile_ci(&mut medians),
+        n,
+        unfinished,
+        method: format!(
+            "Kaplan-Meier median over trials ({} of {n} finished; the rest counted as \
+             taking longer than the time they ran), percentile bootstrap ({RESAMPLES} \
+             resamples)",
+            n - unfinished
+        ),
+    })
+}
+
+/// The Kaplan-Meier median of `a` over that of `b`, with a percentile-bootstrap interval:
+/// `paired` when `a[i]` and `b[i]` are the same trial's (resampled together), else two
+/// independent samples. A resample whose numerator median lies beyond the watch counts
+/// as an infinite ratio; one whose denominator does is left out. `None` without trials or
+/// if the denominator's median was not reached.
+pub fn median_ratio(
+    a: &[Observed],
+    b: &[Observed],
+    paired: bool,
+    rng: &mut Rng,
+) -> Option<CensoredMedian> {
+    if a.is_empty() || b.is_empty() || (paired && a.len() != b.len()) {
+        return None;
+    }
+    let ratio = |ma: Option<f64>, mb: Option<f64>| match (ma, mb) {
+        (_, None) => f64::NAN,
+        (None, Some(_)) => f64::INFINITY,
+        (Some(x), Some(y)) => x / y,
+    };
+    let (mut ba, mut bb) = (a.to_vec(), b.to_vec());
+    let mb = kaplan_meier_median(&mut bb)?;
+    let value = kaplan_meier_median(&mut ba).map(|ma| ma / mb);
+    let (mut ia, mut ib) = (Vec::new(), Vec::new());
+    let mut ratios: Vec<f64> = (0..RESAMPLES)
+        .map(|_| {
+            resample(rng, a.len(), &mut ia);
+            if paired {
+                ib.clone_from(&ia);
+            } else {
+                resample(rng, b.len(), &mut ib);
+            }
+            ba.clear();
+            ba.extend(ia.iter().map(|&i| a[i]));
+            bb.clear();
+            bb.extend(ib.iter().map(|&i| b[i]));
+            ratio(kaplan_meier_median(&mut ba), kaplan_meier_median(&mut bb))
+        })
+        .collect();
+    let unfinished = a.iter().chain(b).filter(|o| !o.finished).count();
+    let n = a.len().min(b.len());
+    let largest_finite = largest_finite(&ratios);
+    Some(CensoredMedian {
+        value,
+        largest_finite,
+        ci95: percentile_ci(&mut ratios),
+        n,
+        unfinished,
+        method: format!(
+            "ratio of Kaplan-Meier medians ({} of {} and {} of {} finished; the rest \
+             counted as taking longer than the time they ran), percentile bootstrap over \
+             trials{} ({RESAMPLES} resamples)",
+            a.iter().filter(|o| o.finished).count(),
+            a.len(),
+            b.iter().filter(|o| o.finished).count(),
+            b.len(),
+            if paired { ", pairs kept together" } else { "" }
         ),
     })
 }
@@ -227,6 +379,61 @@ mod tests {
         let half = proportion(50, 100).unwrap();
         assert!((half.ci95[0] - 40.4).abs() < 0.1 && (half.ci95[1] - 59.6).abs() < 0.1);
         assert!(proportion(0, 0).is_none());
+    }
+
+    fn finished(v: &[f64]) -> Vec<Observed> {
+        v.iter()
+            .map(|&time| Observed {
+                time,
+                finished: true,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn censored_median_counts_the_trials_that_did_not_finish() {
+        // Nine trials: four finish in 100-130 s, five run to the 1000 s cap. The mean of
+        // the finished ones says 115 s; the median lies among the unfinished: not reached.
+        let mut obs = finished(&[100.0, 110.0, 120.0, 130.0]);
+        obs.extend((0..5).map(|_| Observed {
+            time: 1000.0,
+            finished: false,
+        }));
+        let m = censored_median(&obs, &mut rng(1, 0)).unwrap();
+        assert_eq!((m.value, m.n, m.unfinished), (None, 9, 5));
+        assert_eq!(m.ci95[1], f64::INFINITY);
+        assert!(m.estimate("s").is_none());
+        // One unfinished of seven: the median is the fourth time, 130 s.
+        let mut obs = finished(&[100.0, 110.0, 120.0, 130.0, 140.0, 150.0]);
+        obs.push(Observed {
+            time: 1000.0,
+            finished: false,
+        });
+        let m = censored_median(&obs, &mut rng(1, 0)).unwrap();
+        assert_eq!(m.value, Some(130.0));
+        assert!(m.ci95[0] >= 100.0 && m.ci95[0] <= 130.0, "{m:?}");
+        let e = m.estimate("s").unwrap();
+        assert!(e.ci95.iter().all(|v| v.is_finite()), "{e:?}");
+        assert!(e.method.contains("6 of 7 finished"), "{}", e.method);
+    }
+
+    #[test]
+    fn median_ratio_of_scaled_samples() {
+        let b = finished(&[10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0]);
+        let a: Vec<Observed> = b
+            .iter()
+            .map(|o| Observed {
+                time: 2.0 * o.time,
+                ..*o
+            })
+            .collect();
+        let m = median_ratio(&a, &b, true, &mut rng(1, 0)).unwrap();
+        assert_eq!(m.value, Some(2.0));
+        assert_eq!(m.ci95, [2.0, 2.0]);
+        let m = median_ratio(&a, &b, false, &mut rng(1, 0)).unwrap();
+        assert_eq!(m.value, Some(2.0));
+        assert!(m.ci95[0] < 2.0 && m.ci95[1] > 2.0, "{m:?}");
+        assert!(median_ratio(&a, &b[1..], true, &mut rng(1, 0)).is_none());
     }
 
     #[test]

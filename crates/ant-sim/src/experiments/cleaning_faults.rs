@@ -11,11 +11,12 @@ use crate::world::schema::{
     EraseOver, FaultSpec, TriggerSpec,
 };
 
+use super::arena;
 use super::bootstrap;
 use super::erase::{self, recovery};
-use super::kidnap::{self, SMALL_SLOWDOWN};
+use super::kidnap::{self, SMALL_SLOWDOWN, skipped_kidnaps, unless_skipped};
 use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::report::{Check, Figure, FigureStyle, Parameter, Report, Row, fmt_ci};
+use super::report::{Check, Figure, FigureStyle, Parameter, Report, Row};
 use super::{Context, ExperimentError, spec, terrain};
 
 /// Trials per part: a first coverage of the 10 x 10 m terrain takes seconds of CPU.
@@ -68,12 +69,22 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         ),
         trials,
     )?;
-    let slowdown = bootstrap::ratio_of_means(
-        &kidnapped.column(1),
-        &regular.column(1),
+    let slowdown = bootstrap::median_ratio(
+        &kidnapped.observed(1),
+        &regular.observed(1),
+        false,
         &mut bootstrap::rng(ctx.seed, 30),
-        "x",
     );
+    let (skipped, scheduled) = skipped_kidnaps(&kidnapped);
+    let erases_skipped = erased
+        .trials
+        .iter()
+        .filter(|t| {
+            t.events
+                .iter()
+                .any(|e| matches!(e.kind, crate::sim::EventKind::FaultSkipped { .. }))
+        })
+        .count();
     let times: Vec<f64> = erased
         .trials
         .iter()
@@ -126,19 +137,21 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: "kidnapped / undisturbed, first cover time, with cleaning".into(),
             paper: "robust (no number)".into(),
             paper_value: None,
-            measured: slowdown.clone(),
+            measured: slowdown.as_ref().and_then(|e| e.estimate("x")),
         },
         Row {
             quantity: "first cover time, with cleaning".into(),
             paper: "not comparable (TeamBots' own clock)".into(),
             paper_value: None,
-            measured: bootstrap::mean(&regular.column(1), "s"),
+            measured: arena::Comparison::first_cover(&regular, ctx.seed)
+                .and_then(|e| e.estimate("s")),
         },
         Row {
             quantity: "first cover time, with cleaning, kidnapped twice".into(),
             paper: "not comparable (TeamBots' own clock)".into(),
             paper_value: None,
-            measured: bootstrap::mean(&kidnapped.column(1), "s"),
+            measured: arena::Comparison::first_cover(&kidnapped, ctx.seed)
+                .and_then(|e| e.estimate("s")),
         },
         Row {
             quantity: "kidnapped trials completing the first coverage".into(),
@@ -160,23 +173,34 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         },
     ];
     r.checks = vec![
-        Check::on(
-            "kidnapped with cleaning: every trial completes the first coverage",
-            (nk > 0).then(|| kidnapped.not_completed(1)),
-            |&k| k == 0,
-            |k| format!("{k} of {nk} did not"),
+        unless_skipped(
+            Check::on(
+                "kidnapped with cleaning: every trial completes the first coverage",
+                (nk > 0).then(|| kidnapped.not_completed(1)),
+                |&k| k == 0,
+                |k| format!("{k} of {nk} did not"),
+            ),
+            skipped,
+            scheduled,
         ),
-        Check::on(
-            &format!("kidnapped with cleaning: the difference is small, below {SMALL_SLOWDOWN}x"),
-            slowdown.as_ref(),
-            |e| e.ci95[1] < SMALL_SLOWDOWN,
-            |e| format!("kidnapped / undisturbed = {}", fmt_ci(e)),
+        unless_skipped(
+            arena::band_check(
+                &format!(
+                    "kidnapped with cleaning: the difference is small, kidnapped / \
+                     undisturbed median's 95 % CI below {SMALL_SLOWDOWN}x"
+                ),
+                slowdown.as_ref(),
+                [0.0, SMALL_SLOWDOWN],
+                "x",
+            ),
+            skipped,
+            scheduled,
         ),
         Check::on(
             "erased with cleaning: the areas are re-covered in every trial",
             (ne > 0).then_some(times.len()),
             |&k| k == ne,
-            |k| format!("{k} of {ne} trials"),
+            |k| format!("{k} of {ne} trials ({erases_skipped} erases skipped)"),
         ),
     ];
     r.series = vec![regular.cover_time_series(), kidnapped.cover_time_series()];
@@ -186,6 +210,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
          is not the only unmarked ground; re-covered means every coverable patch under the \
          sheets has been swept by the body again."
             .to_string(),
+        format!(
+            "Kidnaps skipped for want of a free pose: {skipped} of {scheduled} (the kidnap \
+             checks fail if more than {:.0} % are); erases skipped: {erases_skipped} of {ne}.",
+            100.0 * kidnap::MAX_SKIPPED_SHARE
+        ),
     ];
     for p in [&regular, &kidnapped, &erased] {
         r.notes.extend(p.stuck_note());

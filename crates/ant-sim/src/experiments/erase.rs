@@ -11,10 +11,10 @@ use crate::world::schema::{
 };
 
 use super::arena::{self, MAX_TIME, QUICK_TRIALS, TRIALS, WORLD};
-use super::bootstrap;
-use super::physics_part::{PhysicsPart, PhysicsSetup};
+use super::bootstrap::{self, CensoredMedian};
+use super::physics_part::{PhysicsPart, PhysicsSetup, PhysicsTrial};
 use super::report::{
-    Check, Corner, Estimate, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
+    Check, Corner, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
 };
 use super::{Context, ExperimentError, spec};
 
@@ -36,6 +36,27 @@ pub(crate) fn recovery(events: &[Event]) -> Option<f64> {
     })
 }
 
+/// The time from the erase to the re-covering of `trial`'s erased patches if it got
+/// there, else (censored) the time it ran after the erase; `None` if nothing was erased.
+pub(crate) fn observed_recovery(trial: &PhysicsTrial) -> Option<ant_core::stats::Observed> {
+    if let Some(time) = recovery(&trial.events) {
+        return Some(ant_core::stats::Observed {
+            time,
+            finished: true,
+        });
+    }
+    trial.events.iter().find_map(|e| match &e.kind {
+        EventKind::Fault {
+            fault: FaultSpec::Erase { .. },
+            ..
+        } => Some(ant_core::stats::Observed {
+            time: trial.end_time - e.time,
+            finished: false,
+        }),
+        _ => None,
+    })
+}
+
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("erase")?;
@@ -48,7 +69,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         stop_when: Some(|events| recovery(events).is_some()),
     };
     let part = PhysicsPart::run(ctx, "erased at 90 %", &setup, trials)?;
-    let m = Measured::of(&part);
+    let m = Measured::of(&part, ctx.seed);
     let mut r = Report::new(
         spec,
         "Erased trails: time to re-cover three 15 x 20 cm areas".to_string(),
@@ -61,7 +82,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: "time from erase to all three areas swept again".into(),
             paper: format!("{PAPER_RECOVERY} s"),
             paper_value: Some(PAPER_RECOVERY),
-            measured: m.mean.clone(),
+            measured: m.median.as_ref().and_then(|e| e.estimate("s")),
         },
         Row {
             quantity: "trials in which the areas were re-covered".into(),
@@ -81,7 +102,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         "time to re-cover the erased areas",
         PAPER_RECOVERY,
         " s",
-        m.mean.as_ref(),
+        m.median.as_ref(),
     ));
     r.series = vec![recovery_curve(&m)];
     r.notes = vec![
@@ -144,12 +165,13 @@ struct Measured {
     times: Vec<f64>,
     /// Trials whose erase was skipped.
     skipped: usize,
-    /// Mean of `times`.
-    mean: Option<Estimate>,
+    /// Median time to re-cover, the trials that did not get there counted as slower than
+    /// the time they ran after the erase.
+    median: Option<CensoredMedian>,
 }
 
 impl Measured {
-    fn of(part: &PhysicsPart) -> Self {
+    fn of(part: &PhysicsPart, seed: u64) -> Self {
         let times: Vec<f64> = part
             .trials
             .iter()
@@ -164,9 +186,10 @@ impl Measured {
                     .any(|e| matches!(e.kind, EventKind::FaultSkipped { .. }))
             })
             .count();
+        let observed: Vec<_> = part.trials.iter().filter_map(observed_recovery).collect();
         Self {
             n: part.trials.len(),
-            mean: bootstrap::mean(&times, "s"),
+            median: bootstrap::censored_median(&observed, &mut bootstrap::rng(seed, 40)),
             times,
             skipped,
         }
@@ -204,9 +227,10 @@ fn figure(name: &str, m: &Measured) -> Figure {
              seconds since they were erased at 90 % of the first coverage, over {} trials \
              with a 95 % Wilson band; dashed: the paper's 103 s.{}",
             m.n,
-            m.mean
+            m.median
                 .as_ref()
-                .map(|e| format!(" Mean time to re-cover: {} s.", fmt_ci(e)))
+                .and_then(|e| e.estimate("s"))
+                .map(|e| format!(" Median time to re-cover: {} s.", fmt_ci(&e)))
                 .unwrap_or_default()
         ),
         "seconds since the erase",

@@ -4,8 +4,8 @@
 
 use crate::world::schema::{FaultSpec, TriggerSpec};
 
-use super::arena::{Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
-use super::report::{Check, Parameter, Reference, Report, fmt_ci};
+use super::arena::{self, Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
+use super::report::{Parameter, Reference, Report};
 use super::{Context, ExperimentError, spec};
 
 /// The paper's first cover time with the faint pen, seconds.
@@ -58,14 +58,16 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.rows = cmp.rows(ctx.seed, PAPER_FAINT, MAX_TIME);
     r.checks = vec![
         cmp.completes("still covers: every faint-pen trial completes the first coverage"),
-        Check::on(
-            "slower than with the regular pen",
+        arena::median_check(
+            "slower than with the regular pen: faint / regular median's 95 % CI above 1",
             slowdown.as_ref(),
-            |e| e.ci95[0] > 1.0,
-            |e| format!("faint / regular = {}", fmt_ci(e)),
+            |ci| ci[0] > 1.0,
+            |e| format!("faint / regular = {e}"),
         ),
     ];
     r.checks.extend(cmp.magnitude_checks(ctx.seed, PAPER_FAINT));
+    let missing = std::mem::take(&mut r.missing);
+    r.set_missing(missing);
     r.notes = vec![
         "The faint pen is the trail model's: lower ink, pressure that varies with speed and \
          along the line (ant_sim::trail::pen), so trails are faint and uneven as the paper \
@@ -73,7 +75,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             .to_string(),
     ];
     let paper_ratio = PAPER_FAINT / PAPER_REGULAR;
-    if let Some(e) = slowdown.as_ref().filter(|e| e.ci95[1] < paper_ratio) {
+    if let Some(e) = slowdown
+        .as_ref()
+        .and_then(|e| e.estimate("x"))
+        .filter(|e| e.ci95[1] < paper_ratio)
+    {
         r.notes.push(format!(
             "Why {:.2}x and not the paper's {paper_ratio:.2}x: the faint ink level is set by a \
              rule, not fitted to 573 s: one faint pass reads below the proximeters' threshold \

@@ -5,8 +5,9 @@
 use crate::world::schema::DEFAULT_KIDNAP_DISTANCE;
 use crate::world::schema::{FaultSpec, TriggerSpec};
 
-use super::arena::{Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
-use super::report::{Check, Parameter, Reference, Report, fmt_ci};
+use super::arena::{self, Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
+use super::physics_part::PhysicsPart;
+use super::report::{Check, Parameter, Reference, Report, Verdict};
 use super::{Context, ExperimentError, spec};
 
 /// The paper's first cover time with two kidnaps, seconds.
@@ -21,22 +22,57 @@ pub const AT_COVERED: [f64; 2] = [1.0 / 3.0, 2.0 / 3.0];
 /// one and called the difference not significant; half as slow again is clearly more.
 pub const SMALL_SLOWDOWN: f64 = 1.5;
 
+/// Most kidnaps that may be skipped (for want of a free pose) with the claim still tested:
+/// a tenth of those scheduled. Past it the kidnapped runs are mostly undisturbed ones, and
+/// a check that they cope would pass on nothing.
+pub const MAX_SKIPPED_SHARE: f64 = 0.1;
+
+/// Kidnaps skipped in `part`'s trials, and kidnaps scheduled ([`AT_COVERED`] per trial).
+pub(super) fn skipped_kidnaps(part: &PhysicsPart) -> (usize, usize) {
+    let skipped = part
+        .trials
+        .iter()
+        .flat_map(|t| &t.events)
+        .filter(|e| {
+            matches!(
+                &e.kind,
+                crate::sim::EventKind::FaultSkipped {
+                    fault: FaultSpec::Kidnap { .. },
+                    ..
+                }
+            )
+        })
+        .count();
+    (skipped, AT_COVERED.len() * part.trials.len())
+}
+
+/// `check` failed if more than [`MAX_SKIPPED_SHARE`] of the `scheduled` kidnaps were
+/// skipped (too few happened to test it); its detail says how many were.
+pub(super) fn unless_skipped(mut check: Check, skipped: usize, scheduled: usize) -> Check {
+    let too_many = skipped as f64 > MAX_SKIPPED_SHARE * scheduled as f64;
+    check.detail += &format!(
+        "; {skipped} of {scheduled} kidnaps skipped{}",
+        if too_many {
+            format!(
+                ", more than {:.0} %: too few kidnaps to test the claim",
+                100.0 * MAX_SKIPPED_SHARE
+            )
+        } else {
+            String::new()
+        }
+    );
+    if too_many {
+        check.verdict = Verdict::Fail;
+    }
+    check
+}
+
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("kidnap")?;
     let cmp = Comparison::run(ctx, "kidnapped twice", add_kidnaps, 1, MAX_TIME)?;
     let slowdown = cmp.slowdown(ctx.seed);
-    let skipped: usize = cmp
-        .variant
-        .trials
-        .iter()
-        .map(|t| {
-            t.events
-                .iter()
-                .filter(|e| matches!(e.kind, crate::sim::EventKind::FaultSkipped { .. }))
-                .count()
-        })
-        .sum();
+    let (skipped, scheduled) = skipped_kidnaps(&cmp.variant);
     let mut r = cmp.report(
         spec,
         ctx,
@@ -51,22 +87,36 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.rows = cmp.rows(ctx.seed, PAPER_KIDNAP, MAX_TIME);
     r.checks = vec![
         cmp.completes("copes: every kidnapped trial completes the first coverage"),
-        Check::on(
-            &format!("the difference is small: below {SMALL_SLOWDOWN}x"),
+        arena::band_check(
+            &format!(
+                "the difference is small: kidnapped / regular median's 95 % CI below \
+                 {SMALL_SLOWDOWN}x"
+            ),
             slowdown.as_ref(),
-            |e| e.ci95[1] < SMALL_SLOWDOWN,
-            |e| format!("kidnapped / regular = {}", fmt_ci(e)),
+            [0.0, SMALL_SLOWDOWN],
+            "x",
         ),
     ];
     r.checks
         .extend(cmp.magnitude_checks(ctx.seed, PAPER_KIDNAP));
+    r.checks = r
+        .checks
+        .into_iter()
+        .map(|c| unless_skipped(c, skipped, scheduled))
+        .collect();
+    let missing = std::mem::take(&mut r.missing);
+    r.set_missing(missing);
     r.notes = vec![
         "A kidnap lifts the body to a free pose the given distance away, keeping the heading \
          if the body fits so; its controller, pen and proximeters are not told and do not \
          sweep the jump (ant_sim::fault). Where no pose that far fits in the small arena, \
          half the distance is tried; if nothing fits the move is skipped and counted."
             .to_string(),
-        format!("Kidnaps skipped for want of a free pose: {skipped}."),
+        format!(
+            "Kidnaps skipped for want of a free pose: {skipped} of {scheduled}; every check \
+             fails if more than {:.0} % are.",
+            100.0 * MAX_SKIPPED_SHARE
+        ),
     ];
     Ok(r)
 }

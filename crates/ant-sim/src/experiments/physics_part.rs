@@ -307,6 +307,32 @@ impl PhysicsPart {
             .collect()
     }
 
+    /// Coverage `index` (1-based) of every trial that began it: its cover time if the trial
+    /// completed it, else the time the trial spent on it before it stopped (censored).
+    /// Trials that never began it are left out.
+    pub fn observed(&self, index: usize) -> Vec<ant_core::stats::Observed> {
+        self.observed_all(index).into_iter().flatten().collect()
+    }
+
+    /// [`Self::observed`] per trial in trial order, `None` for a trial that never began
+    /// coverage `index`.
+    pub fn observed_all(&self, index: usize) -> Vec<Option<ant_core::stats::Observed>> {
+        self.trials
+            .iter()
+            .map(|t| match t.cover_times.get(index - 1) {
+                Some(&time) => Some(ant_core::stats::Observed {
+                    time,
+                    finished: true,
+                }),
+                None if t.cover_times.len() == index - 1 => Some(ant_core::stats::Observed {
+                    time: t.end_time - t.cover_times.iter().sum::<f64>(),
+                    finished: false,
+                }),
+                None => None,
+            })
+            .collect()
+    }
+
     /// Trials that did not complete coverage `index` before the time cap.
     pub fn not_completed(&self, index: usize) -> usize {
         self.trials

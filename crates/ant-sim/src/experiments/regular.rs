@@ -7,7 +7,7 @@
 //! the default robot parameters (DESIGN section 7), reported here, never forced.
 
 use super::arena::{self, MAX_TIME, SAMPLING, WORLD};
-use super::bootstrap;
+use super::bootstrap::{self, CensoredMedian};
 use super::physics_part::{PhysicsPart, PhysicsSetup};
 use super::report::{Check, Corner, Estimate, Figure, Parameter, Reference, Report, Row, fmt_ci};
 use super::{Context, ExperimentError, spec};
@@ -50,7 +50,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         spec,
         "Regular coverage of the 2 x 2.5 m arena".to_string(),
         ctx.settings(trials),
-        figure(spec.name, &part, m.first()),
+        figure(spec.name, &part, m.first().as_ref()),
     );
     r.parameters = vec![
         Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
@@ -71,22 +71,35 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
 
 /// What the trials measured beyond their cover times.
 struct Measured {
-    /// Mean cover time of each coverage the paper times, seconds.
-    covers: Vec<Option<Estimate>>,
-    /// Coverage 3 over coverage 1, paired by trial.
-    ratio: Option<Estimate>,
+    /// Median cover time of each coverage the paper times, seconds, the trials that did
+    /// not complete it counted as slower than the time they spent on it.
+    covers: Vec<Option<CensoredMedian>>,
+    /// Median coverage 3 over median coverage 1, paired by trial.
+    ratio: Option<CensoredMedian>,
 }
 
 impl Measured {
-    /// Mean first cover time.
-    fn first(&self) -> Option<&Estimate> {
-        self.covers.first().and_then(Option::as_ref)
+    /// Median first cover time.
+    fn first(&self) -> Option<Estimate> {
+        self.covers
+            .first()
+            .and_then(Option::as_ref)
+            .and_then(|m| m.estimate("s"))
+    }
+
+    fn cover(&self, i: usize) -> Option<&CensoredMedian> {
+        self.covers.get(i).and_then(Option::as_ref)
     }
 
     fn of(part: &PhysicsPart, seed: u64) -> Self {
         Self {
             covers: (1..=COVERAGES)
-                .map(|i| bootstrap::mean(&part.column(i), "s"))
+                .map(|i| {
+                    bootstrap::censored_median(
+                        &part.observed(i),
+                        &mut bootstrap::rng(seed, 10 + i as u64),
+                    )
+                })
                 .collect(),
             ratio: paired(part, 3, 1, seed),
         }
@@ -102,7 +115,16 @@ fn rows(part: &PhysicsPart, m: &Measured, max_time: f64) -> Vec<Row> {
             quantity: format!("cover time, coverage {}", i + 1),
             paper: format!("{paper} s"),
             paper_value: Some(*paper),
-            measured: m.covers.get(i).cloned().flatten(),
+            measured: m.cover(i).and_then(|c| c.estimate("s")),
+        });
+        rows.push(Row {
+            quantity: format!("trials completing coverage {}", i + 1),
+            paper: "all".into(),
+            paper_value: Some(100.0),
+            measured: bootstrap::proportion(
+                part.trials.len() - part.not_completed(i + 1),
+                part.trials.len(),
+            ),
         });
     }
     let n = part.trials.len();
@@ -111,7 +133,7 @@ fn rows(part: &PhysicsPart, m: &Measured, max_time: f64) -> Vec<Row> {
             quantity: "coverage 3 / coverage 1".into(),
             paper: format!("{:.2}x", PAPER_COVER_TIMES[2] / PAPER_COVER_TIMES[0]),
             paper_value: Some(PAPER_COVER_TIMES[2] / PAPER_COVER_TIMES[0]),
-            measured: m.ratio.clone(),
+            measured: m.ratio.as_ref().and_then(|r| r.estimate("x")),
         },
         Row {
             quantity: "trials in which the robot got stuck".into(),
@@ -129,8 +151,8 @@ fn rows(part: &PhysicsPart, m: &Measured, max_time: f64) -> Vec<Row> {
     rows
 }
 
-/// Every trial completes, the first cover time is in the calibration band, and the
-/// third coverage is slower than the first.
+/// Every trial completes, the first cover time is in the calibration band, the third
+/// coverage is slower than the first, and the paper's later cover times.
 fn checks(part: &PhysicsPart, m: &Measured) -> Vec<Check> {
     let lo = PAPER_COVER_TIMES[0] * (1.0 - CALIBRATION_BAND);
     let hi = PAPER_COVER_TIMES[0] * (1.0 + CALIBRATION_BAND);
@@ -141,32 +163,33 @@ fn checks(part: &PhysicsPart, m: &Measured) -> Vec<Check> {
             |&n| n == 0,
             |n| format!("{n} of {} trials did not", part.trials.len()),
         ),
-        Check::on(
+        arena::band_check(
             &format!(
-                "first cover time within ±{:.0} % of the paper's 320 s (calibration target)",
+                "first cover time within ±{:.0} % of the paper's 320 s (calibration target): \
+                 the median's 95 % CI inside the band",
                 CALIBRATION_BAND * 100.0
             ),
-            m.first(),
-            |e| lo <= e.value && e.value <= hi,
-            |e| format!("{} s, band [{lo}, {hi}] s", fmt_ci(e)),
+            m.cover(0),
+            [lo, hi],
+            " s",
         ),
-        Check::on(
+        arena::median_check(
             "trails saturate: coverage 3 slower than coverage 1",
             m.ratio.as_ref(),
-            |r| r.ci95[0] > 1.0,
-            |r| format!("coverage 3 / coverage 1 = {}", fmt_ci(r)),
+            |ci| ci[0] > 1.0,
+            |r| format!("coverage 3 / coverage 1 = {r}"),
         ),
         arena::magnitude_check(
             "cover time, coverage 2",
             PAPER_COVER_TIMES[1],
             " s",
-            m.covers.get(1).and_then(Option::as_ref),
+            m.cover(1),
         ),
         arena::magnitude_check(
             "cover time, coverage 3",
             PAPER_COVER_TIMES[2],
             " s",
-            m.covers.get(2).and_then(Option::as_ref),
+            m.cover(2),
         ),
         arena::magnitude_check(
             "coverage 3 / coverage 1",
@@ -210,14 +233,15 @@ fn notes(part: &PhysicsPart) -> Vec<String> {
     notes
 }
 
-/// Mean cover time of coverage `a` over that of coverage `b`, paired by trial.
-fn paired(part: &PhysicsPart, a: usize, b: usize, seed: u64) -> Option<Estimate> {
-    let both: Vec<&[f64]> = part
-        .cover_times()
-        .into_iter()
-        .filter(|t| t.len() >= a.max(b))
+/// Median cover time of coverage `a` over that of coverage `b` (`a` > `b`), paired by
+/// trial, over the trials that began coverage `a` (and so completed `b`).
+fn paired(part: &PhysicsPart, a: usize, b: usize, seed: u64) -> Option<CensoredMedian> {
+    let began: Vec<usize> = (0..part.trials.len())
+        .filter(|&i| part.trials[i].cover_times.len() + 1 >= a.max(b))
         .collect();
-    let xa: Vec<f64> = both.iter().map(|t| t[a - 1]).collect();
-    let xb: Vec<f64> = both.iter().map(|t| t[b - 1]).collect();
-    bootstrap::paired_ratio(&xa, &xb, &mut bootstrap::rng(seed, 10), "x")
+    let pick = |k: usize| -> Vec<ant_core::stats::Observed> {
+        let all = part.observed_all(k);
+        began.iter().filter_map(|&i| all[i]).collect()
+    };
+    bootstrap::median_ratio(&pick(a), &pick(b), true, &mut bootstrap::rng(seed, 10))
 }
