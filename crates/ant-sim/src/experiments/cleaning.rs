@@ -8,7 +8,9 @@
 
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, RunOptions};
-use super::report::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
+use super::report::{
+    Check, Estimate, Figure, Parameter, Report, Row, equivalence, fmt_ci, fmt_num,
+};
 use super::saturation::STALL_TIME;
 use super::terrain::{self, percent};
 use super::{Context, ExperimentError, spec};
@@ -292,17 +294,20 @@ fn rows(
     ]
 }
 
-/// The cover time stays constant, and cleaning keeps the terrain from saturating.
+/// The cover time stays constant, and grows more slowly than without cleaning. (How
+/// much of the terrain reads as trail with and without cleaning is a row, not a check:
+/// cleaning removes ink, so less reads as trail by construction.)
 fn checks(m: &Measured) -> Vec<Check> {
     vec![
-        Check::on(
+        Check::decided(
             &format!(
                 "the cover time stays constant: after the first coverage it changes by less \
-                 than {} % per coverage",
+                 than {} % per coverage (95 % CI inside ±{} %)",
+                FLAT_SLOPE * 100.0,
                 FLAT_SLOPE * 100.0
             ),
             m.later.as_ref(),
-            |e| -FLAT_SLOPE < e.ci95[0] && e.ci95[1] < FLAT_SLOPE,
+            |e| equivalence(e.ci95, -FLAT_SLOPE, FLAT_SLOPE, e.n),
             |e| format!("{} % per coverage", fmt_ci(&percent(e))),
         ),
         Check::on(
@@ -311,13 +316,6 @@ fn checks(m: &Measured) -> Vec<Check> {
             m.slope_gap.as_ref(),
             |e| e.ci95[1] < 0.0,
             |e| format!("{} % per coverage", fmt_ci(&percent(e))),
-        ),
-        Check::on(
-            "cleaning keeps the terrain from saturating: less of it reads as trail than \
-             without cleaning",
-            m.share.as_ref().zip(m.plain_share.as_ref()),
-            |(a, b)| a.ci95[1] < b.ci95[0],
-            |(a, b)| format!("{} % with cleaning vs {} % without", fmt_ci(a), fmt_ci(b)),
         ),
     ]
 }

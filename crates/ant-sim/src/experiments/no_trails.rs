@@ -8,7 +8,7 @@ use crate::world::schema::ControllerKind;
 use super::arena::{self, Comparison, PAPER_REGULAR, SAMPLING, WORLD};
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::report::{Check, Estimate, Parameter, Reference, Report, Row, fmt_ci};
+use super::report::{Check, Estimate, Parameter, Reference, Report, Row, equivalence, fmt_ci};
 use super::{Context, ExperimentError, spec};
 
 /// When the paper measured the baseline's coverage, seconds.
@@ -230,7 +230,9 @@ fn rows(cmp: &Comparison, m: &Measured) -> Vec<Row> {
     rows
 }
 
-/// Trails help, the baseline rarely completes, and the paper's 50-60 %.
+/// Trails help, the baseline rarely completes, and the paper's 50-60 % at the world's own
+/// wall margin (the other margins are reported as rows: how much the share depends on
+/// the margin, which the paper does not give, is a sensitivity, not a claim).
 fn checks(m: &Measured) -> Vec<Check> {
     let n = m.n;
     vec![
@@ -251,21 +253,14 @@ fn checks(m: &Measured) -> Vec<Check> {
             |&k| 2 * k < n,
             |k| format!("{k} of {n} completed"),
         ),
-        Check::on(
-            "the paper's 50-60 % at 451 s, at the world's wall margin",
+        Check::decided(
+            "the paper's 50-60 % at 451 s, at the world's wall margin: the mean's 95 % CI \
+             inside 50-60 %",
             m.base_est.as_ref(),
-            |e| PAPER_COVERED[0] <= e.value && e.value <= PAPER_COVERED[1],
-            |e| format!("{} %", fmt_ci(e)),
-        ),
-        Check::on(
-            &format!(
-                "the paper's 50-60 % at 451 s within the band over wall margins {WALL_MARGINS:?} m"
-            ),
-            m.band.as_ref(),
-            |e| e.ci95[0] <= PAPER_COVERED[1] && e.ci95[1] >= PAPER_COVERED[0],
+            |e| equivalence(e.ci95, PAPER_COVERED[0], PAPER_COVERED[1], e.n),
             |e| {
                 format!(
-                    "band {} %; per margin {}",
+                    "{} %; other wall margins (a sensitivity, not a check): {}",
                     fmt_ci(e),
                     m.by_margin
                         .iter()

@@ -11,7 +11,9 @@ use ant_core::rules::{DEFAULT_K, Rule};
 use super::bootstrap::{self, RESAMPLES};
 use super::grid_part::{self, GridPart, MAX_STEPS};
 use super::peak::Peak;
-use super::report::{Check, Estimate, Figure, Parameter, Report, Row, fmt_ci, fmt_num};
+use super::report::{
+    Check, Estimate, Figure, Parameter, Report, Row, equivalence, fmt_ci, fmt_num,
+};
 use super::{Context, ExperimentError, spec};
 
 /// Side of the square grid, cells (paper VII: "an obstacle-free grid of size 15 by 15
@@ -36,9 +38,12 @@ pub const QUICK_TRIALS: u64 = 16;
 /// The settled level is the mean of the last this many coverages of each trial.
 pub const SETTLE_WINDOW: usize = 20;
 
-/// Tolerance of the "settles at the random-walk level" check, in standard errors of the
-/// difference: a genuine random walk fails it with probability 0.3 %.
-pub const SETTLE_TOLERANCE_SE: f64 = 3.0;
+/// Equivalence margin of the "settles at the random-walk level" check, as a share of the
+/// random-walk level: the settled level minus it must have its 95 % CI inside ±10 % of it
+/// (two one-sided tests at 2.5 % each). The paper shows the levels on Fig. 9's log scale,
+/// where a tenth is 0.04 decades, no wider than its lines; a larger gap would be visible.
+/// Fixed before the check was first run with it.
+pub const SETTLE_MARGIN: f64 = 0.1;
 
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
@@ -77,6 +82,8 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         m.settle_from,
     );
     r.notes = notes(trials, runs.iter().map(|r| r.hit_cap).sum());
+    let missing = std::mem::take(&mut r.missing);
+    r.set_missing(missing);
     Ok(r)
 }
 
@@ -315,9 +322,9 @@ fn parameters(coverages: usize) -> Vec<Parameter> {
             "the last coverages of each trial, averaged per trial",
         ),
         Parameter::new(
-            "settle_tolerance_se",
-            SETTLE_TOLERANCE_SE,
-            "a true random walk fails the check 0.3 % of the time",
+            "settle_margin",
+            format!("±{:.0} % of the random-walk level", 100.0 * SETTLE_MARGIN),
+            "equivalence margin: on Fig. 9's log scale no wider than a line",
         ),
         Parameter::new(
             "max_steps",
@@ -359,21 +366,22 @@ fn checks(
                 )
             },
         ),
-        Check::on(
-            "it settles at the random-walk level",
-            // The CI half-width is t·SE; recover the SE to apply the tolerance in SEs.
-            diff.map(|d| {
-                (
-                    d,
-                    (d.ci95[1] - d.ci95[0]) / 2.0 / ant_core::stats::t_975(d.n - 1),
-                )
-            }),
-            |(d, se)| d.value.abs() <= SETTLE_TOLERANCE_SE * se,
-            |(d, se)| {
+        Check::decided(
+            &format!(
+                "it settles at the random-walk level: settled minus random-walk level, 95 % \
+                 CI inside ±{:.0} % of that level",
+                100.0 * SETTLE_MARGIN
+            ),
+            diff.zip(rw),
+            |(d, r)| {
+                let m = SETTLE_MARGIN * r.value;
+                equivalence(d.ci95, -m, m, d.n)
+            },
+            |(d, r)| {
                 format!(
-                    "settled - random walk = {} rounds, {:.1} standard errors (tolerance {SETTLE_TOLERANCE_SE})",
-                    fmt_num(d.value),
-                    d.value.abs() / se
+                    "settled - random walk = {} rounds, margin ±{} rounds",
+                    fmt_ci(d),
+                    fmt_num(SETTLE_MARGIN * r.value)
                 )
             },
         ),
