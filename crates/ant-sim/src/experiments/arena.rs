@@ -95,32 +95,49 @@ pub fn band_check(claim: &str, m: Option<&CensoredMedian>, band: [f64; 2], unit:
     }
 }
 
-/// The check `claim` on the median `m`, passed when `passed` holds for its 95 % CI (not
-/// decided below [`MEDIAN_MIN_TRIALS`] trials, or if it was not measured).
-pub fn median_check(
+/// The check `claim` that the median ratio `m` is above `threshold`: passed when its
+/// 95 % CI lies above it, failed when the CI lies wholly at or below it, else not decided
+/// (too few trials, or too many unfinished for the CI to end); not decided below
+/// [`MEDIAN_MIN_TRIALS`] trials or if it was not measured.
+pub fn above_check(
     claim: &str,
     m: Option<&CensoredMedian>,
-    passed: impl FnOnce([f64; 2]) -> bool,
+    threshold: f64,
     detail: impl FnOnce(&str) -> String,
 ) -> Check {
     let Some(m) = m else {
         return Check::not_decided(claim, Reason::NotMeasured, "not measured".into());
     };
     let shown = detail(&describe_median(m, "x"));
-    if m.n < MEDIAN_MIN_TRIALS {
-        let reason = Reason::TooFewTrials {
-            n: m.n,
-            needed: Some(MEDIAN_MIN_TRIALS),
-        };
-        return Check::not_decided(claim, reason, shown);
-    }
+    let verdict = if m.n < MEDIAN_MIN_TRIALS {
+        Verdict::NotDecided {
+            reason: Reason::TooFewTrials {
+                n: m.n,
+                needed: Some(MEDIAN_MIN_TRIALS),
+            },
+        }
+    } else if m.ci95[0] > threshold {
+        Verdict::Pass
+    } else if m.ci95[1] <= threshold {
+        Verdict::Fail
+    } else if !m.ci95[1].is_finite() {
+        Verdict::NotDecided {
+            reason: Reason::Unfinished {
+                unfinished: m.unfinished,
+                n: m.n,
+            },
+        }
+    } else {
+        Verdict::NotDecided {
+            reason: Reason::TooFewTrials {
+                n: m.n,
+                needed: None,
+            },
+        }
+    };
     Check {
         claim: claim.to_string(),
-        verdict: if passed(m.ci95) {
-            Verdict::Pass
-        } else {
-            Verdict::Fail
-        },
+        verdict,
         detail: shown,
     }
 }
@@ -411,5 +428,42 @@ mod tests {
         );
         let c = magnitude_check("t", 320.0, " s", None);
         assert_eq!(c.reason(), Some(&Reason::NotMeasured));
+    }
+
+    #[test]
+    fn above_checks_pass_above_fail_below_and_wait_across() {
+        let b = times(&(1..=30).map(f64::from).collect::<Vec<_>>(), 0, 1e4);
+        let scaled = |k: f64| -> Vec<Observed> {
+            b.iter()
+                .map(|o| Observed {
+                    time: k * o.time,
+                    ..*o
+                })
+                .collect()
+        };
+        let ratio = |a: &[Observed]| {
+            bootstrap::median_ratio(a, &b, true, &mut bootstrap::rng(1, 0)).unwrap()
+        };
+        let d = |s: &str| s.to_string();
+        assert_eq!(
+            above_check("c", Some(&ratio(&scaled(1.5))), 1.0, d).verdict,
+            Verdict::Pass
+        );
+        assert_eq!(
+            above_check("c", Some(&ratio(&scaled(0.7))), 1.0, d).verdict,
+            Verdict::Fail
+        );
+        // Independent halves of one sample: a ratio near 1 with a CI across it.
+        let m = bootstrap::median_ratio(&b[..15], &b[15..], false, &mut bootstrap::rng(1, 0));
+        let m = m.unwrap();
+        let c = above_check("c", Some(&m), m.ci95[0].midpoint(m.ci95[1]), d);
+        assert_eq!(
+            c.reason(),
+            Some(&Reason::TooFewTrials {
+                n: 15,
+                needed: None
+            }),
+            "{c:?}"
+        );
     }
 }

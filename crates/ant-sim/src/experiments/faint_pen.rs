@@ -58,10 +58,10 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.rows = cmp.rows(ctx.seed, PAPER_FAINT, MAX_TIME);
     r.checks = vec![
         cmp.completes("still covers: every faint-pen trial completes the first coverage"),
-        arena::median_check(
+        arena::above_check(
             "slower than with the regular pen: faint / regular median's 95 % CI above 1",
             slowdown.as_ref(),
-            |ci| ci[0] > 1.0,
+            1.0,
             |e| format!("faint / regular = {e}"),
         ),
     ];

@@ -8,8 +8,9 @@
 //! [`EXPERIMENTS`] is the one list of them (name, the paper's claim, what is checked, the
 //! function that runs it). An experiment is a plain function from a [`Context`] to a
 //! [`Report`]: a new one is a file here and a line in the list. No experiment reports a
-//! number it did not measure; a claim it cannot check yet is a check marked "not
-//! evaluated" with the reason. The [`Context`] says how to run (trials, seed, threads,
+//! number it did not measure; a check it cannot decide is marked "not decided" with the
+//! reason (too few trials, trials that did not finish, not measured, not applicable,
+//! interrupted). The [`Context`] says how to run (trials, seed, threads,
 //! `--set` settings), whom to tell about progress ([`Observer`]) and when to stop (an
 //! interrupt flag: trials that have not started are skipped and the report says what is
 //! missing).
@@ -89,7 +90,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "regular",
         source: "paper VI-A, Fig. 7",
         claim: "2 x 2.5 m arena covered in 320 s, then 329 s and 489 s for coverages 2 and 3",
-        checks: "covered fraction vs time; coverage 3 slower than coverage 1; first cover time vs the calibration band; coverages 2 and 3 and their ratio 1.53x within ±25 %",
+        checks: "covered fraction vs time; coverage 3 slower than coverage 1; median cover times (unfinished trials counted, Kaplan-Meier) of coverages 1-3 and their ratio 1.53x, 95 % CI inside ±25 % of the paper's",
         run: regular::run,
     },
     Spec {
@@ -103,28 +104,28 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "no-trails",
         source: "paper VI-A",
         claim: "without trails (forward motion with obstacle avoidance) 50-60 % covered in 451 s, never complete",
-        checks: "covered fraction at 451 s at the world's wall margin and as a band over margins 0.2-0.4 m vs 50-60 %; no complete coverage within the time cap",
+        checks: "covered fraction at 451 s at the world's wall margin, 95 % CI inside 50-60 % (margins 0.2-0.4 m reported as a sensitivity); trails help; most trials do not complete within the time cap",
         run: no_trails::run,
     },
     Spec {
         name: "faint-pen",
         source: "paper VI-B1",
         claim: "with a nearly exhausted pen the cover time is 573 s instead of 320 s",
-        checks: "faint, uneven trails: still completes, slower than regular; 573 s and 1.79x within ±25 %",
+        checks: "faint, uneven trails: still completes, slower than regular; median 573 s and 1.79x, 95 % CI inside ±25 %",
         run: faint_pen::run,
     },
     Spec {
         name: "kidnap",
         source: "paper VI-B2",
         claim: "moved twice by a couple of metres: 385 s instead of 320 s, not significant",
-        checks: "completes; difference to regular below 1.5x; 385 s and 1.20x within ±25 %",
+        checks: "completes; median ratio to regular, 95 % CI below 1.5x; median 385 s and 1.20x, CI inside ±25 %; each fails if over a tenth of the kidnaps were skipped",
         run: kidnap::run,
     },
     Spec {
         name: "erase",
         source: "paper VI-B3",
         claim: "three 15 x 20 cm patches erased at 90 % coverage are re-covered 103 s later",
-        checks: "every erased patch swept again; time from erasure to then vs 103 s within ±25 %",
+        checks: "every erased patch swept again; median time from erasure to then (unfinished counted), 95 % CI inside ±25 % of 103 s",
         run: erase::run,
     },
     Spec {
@@ -138,21 +139,21 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "node-counting",
         source: "paper VII, Fig. 9",
         claim: "modified node counting (k = 170) on a 15 x 15 grid: cover time rises, peaks, then settles at the random-walk level; node counting stays small",
-        checks: "peak above the first coverage and above random walk; late coverages within error of random walk; node counting flat",
+        checks: "peak above the first coverage and above random walk; settled minus random-walk level, 95 % CI inside ±10 % of that level; node counting below random walk",
         run: node_counting::run,
     },
     Spec {
         name: "cleaning",
         source: "paper VIII, Fig. 10",
         claim: "with robot-mounted cleaning areas the cover time on 10 x 10 m stays small and constant over many coverages",
-        checks: "relative slope of cover time over coverages 2- within 5 % per coverage; the slope with cleaning below the slope without over the same coverages (CI of the difference below 0); less of the terrain reads as trail than without cleaning",
+        checks: "relative slope of cover time over coverages 2-, 95 % CI inside ±5 % per coverage; the slope with cleaning below the slope without over the same coverages (CI of the difference below 0)",
         run: cleaning::run,
     },
     Spec {
         name: "cleaning-faults",
         source: "paper VIII",
         claim: "with cleaning the simulated Pebbles still covers robustly when moved without realizing it and when trails are destroyed",
-        checks: "10 x 10 m with cleaning: kidnapped twice, every trial completes and the slowdown is below 1.5x; erased at 90 %, the areas are re-covered in every trial",
+        checks: "10 x 10 m with cleaning: kidnapped twice, every trial completes and the median slowdown's 95 % CI is below 1.5x (each fails if over a tenth of the kidnaps were skipped); erased at 90 %, the areas are re-covered in every trial",
         run: cleaning_faults::run,
     },
     Spec {

@@ -173,10 +173,11 @@ fn checks(part: &PhysicsPart, m: &Measured) -> Vec<Check> {
             [lo, hi],
             " s",
         ),
-        arena::median_check(
-            "trails saturate: coverage 3 slower than coverage 1",
+        arena::above_check(
+            "trails saturate: coverage 3 slower than coverage 1 (median ratio's 95 % CI \
+             above 1)",
             m.ratio.as_ref(),
-            |ci| ci[0] > 1.0,
+            1.0,
             |r| format!("coverage 3 / coverage 1 = {r}"),
         ),
         arena::magnitude_check(
