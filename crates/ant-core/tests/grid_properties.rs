@@ -240,8 +240,13 @@ proptest! {
 
     #[test]
     fn malformed_maps_are_errors_not_panics(text in "[.#x \\n\\r]{0,40}") {
-        if let Err(e) = Grid::from_ascii(&text, Connectivity::Four) {
-            prop_assert!(!e.to_string().is_empty());
+        match Grid::from_ascii(&text, Connectivity::Four) {
+            // Accepted: no character but '.', '#' and line ends, one free cell per '.'.
+            Ok(g) => {
+                prop_assert!(!text.contains(['x', ' ']), "{:?}", text);
+                prop_assert_eq!(g.free_cells(), text.matches('.').count());
+            }
+            Err(e) => prop_assert!(!e.to_string().is_empty()),
         }
     }
 
@@ -274,10 +279,17 @@ proptest! {
             start: Start::Cell { x, y },
             faults: vec![fault],
         };
-        if let Ok(mut sim) = GridSim::new(&config, 1) {
-            sim.run(2, 20);
-            let _ = sim.apply(&fault);
-            sim.step();
+        match GridSim::new(&config, 1) {
+            // Accepted: it runs, and every robot stays on a coverable cell.
+            Ok(mut sim) => {
+                sim.run(2, 20);
+                let _ = sim.apply(&fault);
+                sim.step();
+                for &p in sim.positions() {
+                    prop_assert!(sim.coverage().coverable()[p]);
+                }
+            }
+            Err(e) => prop_assert!(!e.to_string().is_empty()),
         }
     }
 }
@@ -355,6 +367,7 @@ fn vertex_ant_walk_covers_within_n_times_diameter() {
                     GridSim::new(&GridConfig::new(grid.clone(), Rule::VertexAntWalk), seed)
                         .unwrap();
                 let out = sim.run(5, 1_000_000);
+                assert_eq!(out.cover_times.len(), 5, "{map:?} {conn}: {out:?}");
                 for &c in &out.cover_times {
                     assert!(
                         c <= n * d,
