@@ -43,12 +43,11 @@ fn first_cover(w: &World, seed: u64, at: f64, cap: f64) -> (Option<f64>, f64) {
 /// Paper VI-A: Pebbles covered the 2 × 2.5 m arena in 320 s; moving forward with
 /// obstacle avoidance only it "covered about 50-60 percent of the terrain in 451 seconds
 /// but never covered the terrain completely in a reasonable amount of time". Here, over
-/// five seeds: Pebbles completes within 1500 s (a few trials of the 2 × 2.5 m arena take
-/// longer than 451 s: the mean is about 330 s, see the regular experiment), the baseline
-/// does not complete by 451 s, and it covers less by then. (With the default parameters
-/// the baseline reaches about 90 % at 451 s, not the paper's 50-60 %, and with slipping
-/// tracks some of its trials do complete after a few thousand seconds: see the
-/// no-trails experiment.)
+/// five seeds: Pebbles completes within 1500 s (some trials take longer than 451 s; the
+/// regular experiment measures the cover time), the baseline does not complete by 451 s,
+/// and it covers less by then. (How much the baseline covers at 451 s, against the
+/// paper's 50-60 %, and whether some of its trials complete later, is the no-trails
+/// experiment's to measure.)
 #[test]
 fn the_no_trail_baseline_covers_less_in_the_same_time() {
     let pebbles = world("arena-2x2.5", None, ControllerKind::Pebbles);
