@@ -151,9 +151,9 @@ pub fn describe_median(m: &CensoredMedian, unit: &str) -> String {
             "beyond the watch".to_string()
         }
     };
-    let value = m
-        .value
-        .map_or("beyond the watch".to_string(), |v| format!("{}{unit}", fmt_num(v)));
+    let value = m.value.map_or("beyond the watch".to_string(), |v| {
+        format!("{}{unit}", fmt_num(v))
+    });
     format!(
         "median {value} [{}, {}]{unit} ({} of {} trials unfinished)",
         end(m.ci95[0]),
@@ -386,9 +386,18 @@ mod tests {
         assert_eq!(c.verdict, Verdict::Fail, "{c:?}");
         // Ten fast trials and thirty that never finished: the mean of the finished ones
         // would pass; the median and its whole interval lie beyond the cap, and it fails.
-        let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&tight[..10], 30, 1e4))));
+        let c = magnitude_check(
+            "t",
+            320.0,
+            " s",
+            Some(&median(&times(&tight[..10], 30, 1e4))),
+        );
         assert_eq!(c.verdict, Verdict::Fail, "{c:?}");
-        assert!(c.detail.contains("30 of 40 trials unfinished"), "{}", c.detail);
+        assert!(
+            c.detail.contains("30 of 40 trials unfinished"),
+            "{}",
+            c.detail
+        );
         // Just over half unfinished: the median is beyond the cap, but resamples with
         // fewer unfinished reach into the band, so the check waits for more trials.
         let c = magnitude_check("t", 320.0, " s", Some(&median(&times(&tight, 41, 1e4))));

@@ -275,10 +275,9 @@ impl Reason {
             Reason::Interrupted => "interrupted".to_string(),
             Reason::NotMeasured => "not measured".to_string(),
             Reason::TooFewTrials { n, needed: None } => format!("too few trials (n = {n})"),
-            Reason::TooFewTrials {
-                n,
-                needed: Some(k),
-            } => format!("too few trials (n = {n}, the test needs {k})"),
+            Reason::TooFewTrials { n, needed: Some(k) } => {
+                format!("too few trials (n = {n}, the test needs {k})")
+            }
             Reason::Unfinished { unfinished, n } => {
                 format!("{unfinished} of {n} trials did not finish")
             }
