@@ -77,6 +77,29 @@ fn series(v: &Value, name: &str) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
+/// The check whose claim starts with `starts`.
+fn check_of<'a>(v: &'a Value, starts: &str) -> &'a Value {
+    v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["claim"].as_str().unwrap().starts_with(starts))
+        .unwrap_or_else(|| panic!("no check {starts:?} in {}", v["checks"]))
+}
+
+/// `pass`, `fail` or `not-decided: KIND` of the check whose claim starts with `starts`.
+fn verdict(v: &Value, starts: &str) -> String {
+    outcome(check_of(v, starts))
+}
+
+fn outcome(c: &Value) -> String {
+    let v = &c["verdict"];
+    match v["outcome"].as_str().unwrap() {
+        "not-decided" => format!("not-decided: {}", v["reason"]["kind"].as_str().unwrap()),
+        o => o.to_string(),
+    }
+}
+
 #[test]
 fn node_counting_rises_peaks_and_settles_at_the_random_walk_level() {
     let dir = scratch("node-counting");
@@ -99,16 +122,33 @@ fn node_counting_rises_peaks_and_settles_at_the_random_walk_level() {
         "peak {peak:?} vs random walk up to {rw_max_hi}"
     );
     assert!(peak_at + 10 < mnc.len(), "peak at coverage {}", peak_at + 1);
-    // Settle: the last coverages are within 3 standard errors of the random-walk level.
+    // Settle: the difference's CI lies inside ±10 % of the random-walk level, read off
+    // the rows (the margin is the experiment's stated one).
     let d = row(&v, "settled level - random-walk level");
-    let half = (f(&d["ci95"][1]) - f(&d["ci95"][0])) / 2.0;
-    let se = half / 2.13; // t quantile for n = 16 trials
-    assert!(f(&d["value"]).abs() < 3.0 * se, "difference {d}");
+    let level = row(&v, "random-walk level");
+    let margin = 0.1 * f(&level["value"]);
+    assert!(
+        -margin <= f(&d["ci95"][0]) && f(&d["ci95"][1]) <= margin,
+        "difference {d} vs margin {margin}"
+    );
     // Node counting stays far below the random walk at the end.
     let nc_late = nc[nc.len() - 1].0;
     assert!(nc_late < 0.5 * rw[rw.len() - 1].0, "{nc_late}");
-    for c in v["checks"].as_array().unwrap() {
-        assert_eq!(c["passed"], true, "{c}");
+    // The quick run of seed 1, a committed reference (grid trials are bit-reproducible):
+    // the random-walk level 3774 rounds, the peak at coverage 68.
+    assert!((f(&level["value"]) - 3774.0).abs() < 1.0, "{level}");
+    assert_eq!(
+        f(&row(&v, "modified NC peak coverage index")["value"]),
+        68.0
+    );
+    for claim in [
+        "the cover time rises",
+        "the peak is above the random-walk level",
+        "the peak comes before the settled window",
+        "it settles at the random-walk level",
+        "node counting stays small",
+    ] {
+        assert_eq!(verdict(&v, claim), "pass", "{claim}: {}", v["checks"]);
     }
 }
 
@@ -133,14 +173,13 @@ fn team_shared_markings_beat_private_ones() {
         &v,
         "speed-up: first cover time private / shared, 8-connectivity",
     );
-    assert!(f(&ratio8["value"]) > 0.0, "{ratio8}");
+    // The quick run of seed 1 (grid trials are bit-reproducible): 2.32x and 2.78x, both
+    // inside the journal's ±20 % band.
+    assert!((f(&ratio["value"]) - 2.32).abs() < 0.005, "{ratio}");
+    assert!((f(&ratio8["value"]) - 2.78).abs() < 0.005, "{ratio8}");
     for c in ["4-connectivity", "8-connectivity"] {
         let claim = format!("the journal's 2.95x, {c}");
-        let found =
-            v["checks"].as_array().unwrap().iter().any(|x| {
-                x["claim"].as_str().unwrap().starts_with(&claim) && x["passed"].is_boolean()
-            });
-        assert!(found, "{claim}: {}", v["checks"]);
+        assert_eq!(verdict(&v, &claim), "pass", "{claim}");
     }
     // The physics part: three robots in the quick arena, three trials per trail mode,
     // all complete (three trials cannot decide the direction; the full run does).
@@ -401,13 +440,7 @@ fn runs_record_their_time_and_markdown_compares_two_runs_side_by_side() {
 
 /// Whether the check whose claim starts with `starts` passed.
 fn check(v: &Value, starts: &str) -> bool {
-    let c = v["checks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["claim"].as_str().unwrap().starts_with(starts))
-        .unwrap_or_else(|| panic!("no check {starts:?} in {}", v["checks"]));
-    c["passed"] == true
+    verdict(v, starts) == "pass"
 }
 
 #[test]
@@ -416,12 +449,20 @@ fn regular_coverage_completes_and_its_curve_only_rises() {
     let v = quick("regular", &dir, &[]);
     assert!(check(&v, "every trial completes the first coverage"));
     let first = row(&v, "cover time, coverage 1");
-    assert!(f(&first["value"]) > 0.0 && first["unit"] == "s", "{first}");
+    assert_eq!(first["unit"], "s");
     // Each trial's covered fraction of the first coverage never falls, so neither does
     // the mean; it starts low and ends at 100 % once every trial is done.
     let curve = series(&v, "simulated Pebbles");
     assert!(curve.windows(2).all(|w| w[1].0 >= w[0].0 - 1e-9));
     assert!(curve[0].0 < 20.0 && (curve[curve.len() - 1].0 - 100.0).abs() < 1e-9);
+    // The median first cover time comes before the mean curve reads 100 % (sample i is
+    // at i + 1 s): by then every trial, so more than half, had finished.
+    let done = curve.iter().position(|p| p.0 > 100.0 - 1e-9).unwrap() as f64 + 1.0;
+    assert!(
+        f(&first["value"]) > 20.0 && f(&first["value"]) <= done,
+        "{first} vs all done at {done} s"
+    );
+    assert_eq!(f(&row(&v, "trials completing coverage 1")["value"]), 100.0);
 }
 
 #[test]
@@ -459,11 +500,17 @@ fn erased_areas_are_re_covered() {
         v["checks"]
     );
     let t = row(&v, "time from erase");
-    assert!(f(&t["value"]) > 0.0, "{t}");
     // The share of re-covered trials only grows with time since the erase.
     let curve = series(&v, "erased areas");
     assert!(curve.windows(2).all(|w| w[1].0 >= w[0].0));
     assert_eq!(curve[curve.len() - 1].0, 100.0);
+    // Every trial re-covered, so the median is the ceil(n / 2)-th recovery time: the
+    // curve (share re-covered by whole second s) first reaches 50 % within a second of it.
+    let half = curve.iter().position(|p| p.0 >= 50.0).unwrap() as f64;
+    assert!(
+        (f(&t["value"]) - half).abs() <= 1.0,
+        "{t} vs the curve at 50 % at {half} s"
+    );
 }
 
 #[test]
@@ -493,11 +540,21 @@ fn saturation_grows_and_cleaning_stays_flat() {
     );
     calibrate_fits_k_to_the_physics_peak(&dir);
     let clean = quick("cleaning", &dir, &[]);
-    // With cleaning much less of the terrain reads as trail than without.
+    // Less of the terrain reading as trail with cleaning is a row, not a check: cleaning
+    // removes ink, so it holds by construction.
     assert!(
-        check(&clean, "cleaning keeps the terrain from saturating"),
+        clean["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|c| !c["claim"].as_str().unwrap().contains("reads as trail")),
         "{}",
         clean["checks"]
+    );
+    // Eight quick trials give a slope CI too wide for the ±5 % margin: not decided.
+    assert_eq!(
+        verdict(&clean, "the cover time stays constant"),
+        "not-decided: too-few-trials"
     );
     // And the cover time grows more slowly with cleaning than without it, significantly
     // (the quick run's 8 trials suffice for that, not for the full run's 5 % band).
@@ -662,48 +719,113 @@ fn set_changes_the_worlds_of_an_experiment_and_is_recorded() {
     );
 }
 
-/// `--check` exits 3 exactly when a claim's check failed, after writing the report, and
-/// names each failed claim; without it the same run exits 0.
+/// `--check` exits 3 when a claim's check failed or a complete run could not decide it,
+/// after writing the report, naming each such claim and why; it exits 0 when every check
+/// passed; without `--check` the same runs exit 0.
 #[test]
-fn check_exits_3_exactly_when_a_claim_fails() {
-    let mut seen = [false; 2];
-    for name in ["node-counting", "no-trails"] {
-        let dir = scratch(&format!("check-{name}"));
+fn check_exits_3_exactly_when_a_claim_fails_or_is_not_decided() {
+    // Every check of the quick node-counting run passes (pinned above).
+    let dir = scratch("check-pass");
+    let d = dir.to_str().unwrap();
+    let out = antcov(&[
+        "experiment",
+        "node-counting",
+        "--quick",
+        "--out",
+        d,
+        "--check",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+
+    // A robot four times too slow: with six trials the first cover time's interval lies
+    // wholly above the ±25 % band (fail); with four no 95 % interval of a median exists
+    // (not decided, naming n), and coverage 3 is reached by few trials.
+    let slow = ["--set", "robot.max_track_speed=0.08"];
+    for (trials, first) in [("6", "fail"), ("4", "not-decided: too-few-trials")] {
+        let dir = scratch(&format!("check-slow-{trials}"));
         let d = dir.to_str().unwrap();
-        let out = antcov(&["experiment", name, "--quick", "--out", d, "--check"]);
-        let text = std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap();
-        let v: Value = serde_json::from_str(&text).unwrap();
-        let failed: Vec<&str> = v["checks"]
+        let args = [
+            &[
+                "experiment",
+                "regular",
+                "--quick",
+                "--trials",
+                trials,
+                "--out",
+                d,
+            ][..],
+            &slow,
+        ]
+        .concat();
+        let out = antcov(&[&args[..], &["--check"]].concat());
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(3), "{trials}: {err}");
+        let v: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("regular.json")).unwrap())
+                .unwrap();
+        assert_eq!(v["complete"], true);
+        assert_eq!(
+            verdict(&v, "first cover time within"),
+            first,
+            "{}",
+            v["checks"]
+        );
+        assert_eq!(verdict(&v, "every trial completes"), "pass");
+        let unsettled: Vec<&Value> = v["checks"]
             .as_array()
             .unwrap()
             .iter()
-            .filter(|c| c["passed"] == false)
-            .map(|c| c["claim"].as_str().unwrap())
+            .filter(|c| outcome(c) != "pass")
             .collect();
-        let err = stderr(&out);
-        if failed.is_empty() {
-            assert_eq!(out.status.code(), Some(0), "{name}: {err}");
-        } else {
-            assert_eq!(out.status.code(), Some(3), "{name}: {err}");
+        assert!(unsettled.len() >= 3, "{}", v["checks"]);
+        assert!(
+            err.contains(&format!(
+                "{} claim(s) failed or not decided",
+                unsettled.len()
+            )),
+            "{err}"
+        );
+        for c in unsettled {
+            assert_ne!(outcome(c), "not-decided: interrupted", "{c}");
+            let claim = c["claim"].as_str().unwrap();
             assert!(
-                err.contains(&format!("{} claim(s) failed", failed.len())),
-                "{err}"
-            );
-            for claim in &failed {
-                assert!(err.contains(&format!("{name}: {claim}")), "{claim}: {err}");
-            }
-            let again = antcov(&["experiment", name, "--quick", "--out", d, "--force"]);
-            assert!(
-                again.status.success(),
-                "{name} without --check: {}",
-                stderr(&again)
+                err.contains(&format!("regular: {claim} (")),
+                "{claim}: {err}"
             );
         }
-        seen[usize::from(!failed.is_empty())] = true;
+        if trials == "4" {
+            assert!(
+                err.contains("(not decided: too few trials (n = 4, the test needs 6))"),
+                "{err}"
+            );
+        }
+        let again = antcov(&[&args[..], &["--force"]].concat());
+        assert!(
+            again.status.success(),
+            "without --check: {}",
+            stderr(&again)
+        );
+        // The summary counts each outcome once.
+        let md = dir.join("RESULTS.md");
+        let out = antcov(&["experiment", "--out", d, "--markdown", md.to_str().unwrap()]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = std::fs::read_to_string(&md).unwrap();
+        let t = |o: &str| {
+            v["checks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|c| outcome(c).starts_with(o))
+                .count()
+        };
+        let mut counts = format!("| {} pass", t("pass"));
+        if t("fail") > 0 {
+            counts += &format!(", {} FAIL", t("fail"));
+        }
+        counts += &format!(", {} not decided |", t("not-decided"));
+        assert!(text.contains(&counts), "{counts} in {text}");
+        assert!(text.contains("- **not decided: too few trials"), "{text}");
     }
-    // One of the two passes every check in its quick version and the other does not, so
-    // both ways out are tested.
-    assert_eq!(seen, [true, true]);
 }
 
 #[test]
@@ -713,22 +835,16 @@ fn rooms_of_other_shapes_are_covered() {
     for world in ["l-room", "u-room", "offices"] {
         let done = row(&v, &format!("{world}: trials completing"));
         assert_eq!(done["n"], 2, "{done}");
+        // Every quick trial covers its room within the cap, and no robot gets stuck.
         let t = row(&v, &format!("{world}: cover time, coverage 1"));
-        assert!(t.is_null() || f(&t["value"]) > 0.0, "{t}");
-        // Both checks of each world are decided.
+        assert!(f(&t["value"]) > 0.0 && f(&t["ci95"][1]) < 60_000.0, "{t}");
         for claim in ["every trial completes", "no robot gets stuck"] {
-            let c = v["checks"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|c| {
-                    c["claim"]
-                        .as_str()
-                        .unwrap()
-                        .starts_with(&format!("{world}: {claim}"))
-                })
-                .unwrap_or_else(|| panic!("{world}: {claim}: {}", v["checks"]));
-            assert!(c["passed"].is_boolean(), "{c}");
+            assert_eq!(
+                verdict(&v, &format!("{world}: {claim}")),
+                "pass",
+                "{world}: {claim}: {}",
+                v["checks"]
+            );
         }
     }
 }
