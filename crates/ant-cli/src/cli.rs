@@ -212,9 +212,11 @@ pub struct ExperimentArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
-    /// Exit with 3 when a claim's check fails (after writing every report), so that a
-    /// pipeline can gate on the paper's claims; without it a FAIL is reported and the exit
-    /// code is 0. Checks that could not be evaluated do not count as failed.
+    /// Exit with 3 when a claim's check fails or a complete run could not decide it (too
+    /// few trials, unfinished trials, not measured, not applicable), after writing every
+    /// report, so that a pipeline can gate on the paper's claims; without it a FAIL is
+    /// reported and the exit code is 0. A check left undecided by Ctrl-C does not count
+    /// (the run exits 130).
     #[arg(long)]
     pub check: bool,
     /// Also write a Markdown summary of every NAME.json in --out to this file, figures

@@ -18,7 +18,8 @@ pub struct Usage(pub String);
 #[error("{0}")]
 pub struct Interrupted(pub String);
 
-/// A claim's check failed under `antcov experiment --check`; everything was written.
+/// A claim's check failed, or a complete run could not decide it, under `antcov
+/// experiment --check`; everything was written.
 /// `main` exits with 3, so that a pipeline can tell it from a run that failed (1).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]

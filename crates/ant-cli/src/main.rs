@@ -4,7 +4,7 @@
 //! This file is the one place that turns an outcome into an exit code:
 //! 0 success, 1 runtime error (a file that cannot be read or is malformed, a run that
 //! failed), 2 usage error (a flag or parameter outside its valid range; clap's own
-//! parse errors exit 2 as well), 3 when a claim failed under `experiment --check`,
+//! parse errors exit 2 as well), 3 when a claim failed or was not decided under `experiment --check`,
 //! 130 after Ctrl-C or SIGTERM stopped an experiment or a
 //! simulation (what had finished is written). A closed stdout (`antcov grid --json |
 //! head`) is not an error, and a closed stderr does not change the exit code.
