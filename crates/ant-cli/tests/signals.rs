@@ -245,8 +245,11 @@ fn an_experiment_stopped_by_signals_leaves_only_complete_files() {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        std::thread::sleep(Duration::from_millis(1500 + 300 * i as u64));
+        let mut child = child;
+        wait_for_reports(&d, 1 + i % 2, &mut child);
         signal(&child, first);
+        // The pause between the two signals is the point: it moves where the second one
+        // lands among the writes (at once, mid-write, after them).
         std::thread::sleep(Duration::from_millis(delay_ms));
         // The process may have finished its writes and exited already.
         let _ = Command::new("kill")
@@ -254,10 +257,45 @@ fn an_experiment_stopped_by_signals_leaves_only_complete_files() {
             .status();
         let out = child.wait_with_output().unwrap();
         assert_eq!(out.status.code(), Some(130), "{first} then {second}");
-        written += assert_complete_files(&d);
+        let files = assert_complete_files(&d);
+        // The reports waited for, each with its CSV, PNG and timing, are among them.
+        assert!(
+            files >= 4 * (1 + i % 2),
+            "{first} then {second}: {files} files"
+        );
+        written += files;
     }
-    assert!(
-        written > 0,
-        "some experiment wrote its files before the signals"
-    );
+    assert!(written > 0);
+}
+
+/// Waits (up to two minutes) until `d` holds the files of `k` finished experiments (each
+/// one's `NAME.time.json`, written after its report, CSV and PNG), so that a signal comes
+/// after some experiments finished; fails if `child` ends first.
+fn wait_for_reports(d: &Path, k: usize, child: &mut Child) {
+    let start = Instant::now();
+    loop {
+        let reports = std::fs::read_dir(d)
+            .map(|r| {
+                r.filter_map(Result::ok)
+                    .filter(|e| {
+                        let n = e.file_name().to_string_lossy().into_owned();
+                        !n.starts_with('.') && n.ends_with(".time.json")
+                    })
+                    .count()
+            })
+            .unwrap_or(0);
+        if reports >= k {
+            return;
+        }
+        assert!(
+            child.try_wait().expect("antcov is waitable").is_none(),
+            "antcov ended before writing {k} report(s)"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no {k} report(s) in {}",
+            d.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
