@@ -720,6 +720,17 @@ fn case(label: String, args: Vec<String>, names: Vec<String>, needs_line: bool) 
     }
 }
 
+/// Cases that must never exit 0: a world with a field the schema does not have
+/// (`deny_unknown_fields`), bytes that are not a world, nothing at all. Every other kind
+/// may be accepted for a reason its generator allows: a flag value drawn from a list
+/// that holds valid values too, an edit that leaves a world valid (a removed optional
+/// line, a repeated comment, a number still in range).
+const NEVER_VALID: &[&str] = &[
+    "world: unknown field",
+    "world: binary garbage",
+    "world: empty or blank",
+];
+
 /// What one run did.
 struct Run {
     class: Class,
@@ -773,6 +784,13 @@ fn run(case: &Case, dir: &Path) -> Run {
         };
     }
     match code {
+        Some(0) if NEVER_VALID.contains(&case.label.as_str()) => Run {
+            class: Class::Failure,
+            detail: format!(
+                "exit 0 for a case no reading of which is valid; stdout {}",
+                String::from_utf8_lossy(&std::fs::read(&out).unwrap_or_default()).trim()
+            ),
+        },
         Some(0) => Run {
             class: Class::Accepted,
             detail: String::new(),
@@ -877,9 +895,31 @@ fn generated_bad_inputs_are_rejected_cleanly_or_run() {
             );
         }
     }
+    // How many of each kind were accepted, so a reader sees what exit 0 was for.
+    let mut by_label: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+    for (i, class, _) in &results {
+        if *class == Class::Accepted {
+            *by_label.entry(cases[*i].label.as_str()).or_default() += 1;
+        }
+    }
     eprintln!(
         "bad inputs (seed {seed}): {count} cases: {rejected} rejected cleanly, {accepted} \
-         accepted and finished, {vague} vague rejections, {failed} failures{report}"
+         accepted and finished ({by_label:?}), {vague} vague rejections, {failed} \
+         failures{report}"
     );
     assert_eq!(vague + failed, 0, "{report}");
+    // The generator makes bad inputs: most of them must be rejected, and each kind that
+    // can never be valid was generated and rejected at least once at the default count.
+    assert!(
+        rejected > accepted,
+        "{rejected} rejected, {accepted} accepted"
+    );
+    if count >= 300 {
+        for label in NEVER_VALID {
+            assert!(
+                cases.iter().any(|c| c.label == *label),
+                "no {label:?} case among {count}"
+            );
+        }
+    }
 }
