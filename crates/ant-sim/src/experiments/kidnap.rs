@@ -157,3 +157,86 @@ pub(super) fn add_kidnaps(w: &mut crate::world::WorldSpec) {
         });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::physics_part::PhysicsTrial;
+
+    #[test]
+    fn kidnap_checks_fail_when_too_many_kidnaps_were_skipped() {
+        let passing = || Check::on("copes", Some(0), |&k| k == 0, |k| format!("{k} did not"));
+        // 2 of 20 skipped: a tenth, still tested.
+        let c = unless_skipped(passing(), 2, 20);
+        assert_eq!(c.verdict, Verdict::Pass);
+        assert!(
+            c.detail.ends_with("; 2 of 20 kidnaps skipped"),
+            "{}",
+            c.detail
+        );
+        // 3 of 20: too few kidnaps happened for the claim to be tested.
+        let c = unless_skipped(passing(), 3, 20);
+        assert_eq!(c.verdict, Verdict::Fail);
+        assert!(
+            c.detail.contains("too few kidnaps to test the claim"),
+            "{}",
+            c.detail
+        );
+        // Every kidnap skipped fails even a check that was not decided.
+        let undecided = Check::on("small", None::<f64>, |_| true, |_| String::new());
+        assert_eq!(unless_skipped(undecided, 8, 8).verdict, Verdict::Fail);
+    }
+
+    #[test]
+    fn skipped_kidnaps_are_counted_from_the_events() {
+        let kidnap = FaultSpec::Kidnap {
+            at: TriggerSpec::default(),
+            robot: 0,
+            distance: 2.0,
+            direction: None,
+        };
+        let event = |kind| crate::sim::Event {
+            step: 0,
+            time: 1.0,
+            kind,
+        };
+        let skipped = |fault: &FaultSpec| {
+            event(crate::sim::EventKind::FaultSkipped {
+                fault: fault.clone(),
+                reason: crate::fault::SkipReason::NoSuchRobot,
+            })
+        };
+        let faint = FaultSpec::FaintPen {
+            at: TriggerSpec::default(),
+            robot: None,
+            ink: None,
+        };
+        let trial = |events| PhysicsTrial {
+            cover_times: vec![],
+            fraction: vec![],
+            stuck: crate::experiments::physics_part::StuckLog::default(),
+            events,
+            final_fraction: 0.0,
+            end_time: 1.0,
+            last_progress: 0.0,
+            stalled: false,
+            tail_start: vec![],
+            tail_patches: vec![],
+            uncovered: vec![],
+            trail_share: 0.0,
+            uncovered_trail_share: 0.0,
+        };
+        let part = PhysicsPart {
+            label: "k".into(),
+            planned: 3,
+            trials: vec![
+                trial(vec![skipped(&kidnap), skipped(&kidnap)]),
+                trial(vec![skipped(&faint)]),
+                trial(vec![]),
+            ],
+            sample: None,
+        };
+        // Two kidnaps skipped of six scheduled; the skipped faint pen is not a kidnap.
+        assert_eq!(skipped_kidnaps(&part), (2, 6));
+    }
+}
