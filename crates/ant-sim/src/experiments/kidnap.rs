@@ -5,8 +5,9 @@
 use crate::world::schema::DEFAULT_KIDNAP_DISTANCE;
 use crate::world::schema::{FaultSpec, TriggerSpec};
 
-use super::arena::{Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
-use super::report::{Check, Parameter, Reference, Report, fmt_ci};
+use super::arena::{self, Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
+use super::physics_part::PhysicsPart;
+use super::report::{Check, Parameter, Reference, Report, Verdict};
 use super::{Context, ExperimentError, spec};
 
 /// The paper's first cover time with two kidnaps, seconds.
@@ -21,22 +22,57 @@ pub const AT_COVERED: [f64; 2] = [1.0 / 3.0, 2.0 / 3.0];
 /// one and called the difference not significant; half as slow again is clearly more.
 pub const SMALL_SLOWDOWN: f64 = 1.5;
 
+/// Most kidnaps that may be skipped (for want of a free pose) with the claim still tested:
+/// a tenth of those scheduled. Past it the kidnapped runs are mostly undisturbed ones, and
+/// a check that they cope would pass on nothing.
+pub const MAX_SKIPPED_SHARE: f64 = 0.1;
+
+/// Kidnaps skipped in `part`'s trials, and kidnaps scheduled ([`AT_COVERED`] per trial).
+pub(super) fn skipped_kidnaps(part: &PhysicsPart) -> (usize, usize) {
+    let skipped = part
+        .trials
+        .iter()
+        .flat_map(|t| &t.events)
+        .filter(|e| {
+            matches!(
+                &e.kind,
+                crate::sim::EventKind::FaultSkipped {
+                    fault: FaultSpec::Kidnap { .. },
+                    ..
+                }
+            )
+        })
+        .count();
+    (skipped, AT_COVERED.len() * part.trials.len())
+}
+
+/// `check` failed if more than [`MAX_SKIPPED_SHARE`] of the `scheduled` kidnaps were
+/// skipped (too few happened to test it); its detail says how many were.
+pub(super) fn unless_skipped(mut check: Check, skipped: usize, scheduled: usize) -> Check {
+    let too_many = skipped as f64 > MAX_SKIPPED_SHARE * scheduled as f64;
+    check.detail += &format!(
+        "; {skipped} of {scheduled} kidnaps skipped{}",
+        if too_many {
+            format!(
+                ", more than {:.0} %: too few kidnaps to test the claim",
+                100.0 * MAX_SKIPPED_SHARE
+            )
+        } else {
+            String::new()
+        }
+    );
+    if too_many {
+        check.verdict = Verdict::Fail;
+    }
+    check
+}
+
 /// Runs the experiment.
 pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let spec = spec("kidnap")?;
     let cmp = Comparison::run(ctx, "kidnapped twice", add_kidnaps, 1, MAX_TIME)?;
     let slowdown = cmp.slowdown(ctx.seed);
-    let skipped: usize = cmp
-        .variant
-        .trials
-        .iter()
-        .map(|t| {
-            t.events
-                .iter()
-                .filter(|e| matches!(e.kind, crate::sim::EventKind::FaultSkipped { .. }))
-                .count()
-        })
-        .sum();
+    let (skipped, scheduled) = skipped_kidnaps(&cmp.variant);
     let mut r = cmp.report(
         spec,
         ctx,
@@ -51,22 +87,36 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.rows = cmp.rows(ctx.seed, PAPER_KIDNAP, MAX_TIME);
     r.checks = vec![
         cmp.completes("copes: every kidnapped trial completes the first coverage"),
-        Check::on(
-            &format!("the difference is small: below {SMALL_SLOWDOWN}x"),
+        arena::band_check(
+            &format!(
+                "the difference is small: kidnapped / regular median's 95 % CI below \
+                 {SMALL_SLOWDOWN}x"
+            ),
             slowdown.as_ref(),
-            |e| e.ci95[1] < SMALL_SLOWDOWN,
-            |e| format!("kidnapped / regular = {}", fmt_ci(e)),
+            [0.0, SMALL_SLOWDOWN],
+            "x",
         ),
     ];
     r.checks
         .extend(cmp.magnitude_checks(ctx.seed, PAPER_KIDNAP));
+    r.checks = r
+        .checks
+        .into_iter()
+        .map(|c| unless_skipped(c, skipped, scheduled))
+        .collect();
+    let missing = std::mem::take(&mut r.missing);
+    r.set_missing(missing);
     r.notes = vec![
         "A kidnap lifts the body to a free pose the given distance away, keeping the heading \
          if the body fits so; its controller, pen and proximeters are not told and do not \
          sweep the jump (ant_sim::fault). Where no pose that far fits in the small arena, \
          half the distance is tried; if nothing fits the move is skipped and counted."
             .to_string(),
-        format!("Kidnaps skipped for want of a free pose: {skipped}."),
+        format!(
+            "Kidnaps skipped for want of a free pose: {skipped} of {scheduled}; every check \
+             fails if more than {:.0} % are.",
+            100.0 * MAX_SKIPPED_SHARE
+        ),
     ];
     Ok(r)
 }
@@ -105,5 +155,88 @@ pub(super) fn add_kidnaps(w: &mut crate::world::WorldSpec) {
             distance: DEFAULT_KIDNAP_DISTANCE,
             direction: None,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::physics_part::PhysicsTrial;
+
+    #[test]
+    fn kidnap_checks_fail_when_too_many_kidnaps_were_skipped() {
+        let passing = || Check::on("copes", Some(0), |&k| k == 0, |k| format!("{k} did not"));
+        // 2 of 20 skipped: a tenth, still tested.
+        let c = unless_skipped(passing(), 2, 20);
+        assert_eq!(c.verdict, Verdict::Pass);
+        assert!(
+            c.detail.ends_with("; 2 of 20 kidnaps skipped"),
+            "{}",
+            c.detail
+        );
+        // 3 of 20: too few kidnaps happened for the claim to be tested.
+        let c = unless_skipped(passing(), 3, 20);
+        assert_eq!(c.verdict, Verdict::Fail);
+        assert!(
+            c.detail.contains("too few kidnaps to test the claim"),
+            "{}",
+            c.detail
+        );
+        // Every kidnap skipped fails even a check that was not decided.
+        let undecided = Check::on("small", None::<f64>, |_| true, |_| String::new());
+        assert_eq!(unless_skipped(undecided, 8, 8).verdict, Verdict::Fail);
+    }
+
+    #[test]
+    fn skipped_kidnaps_are_counted_from_the_events() {
+        let kidnap = FaultSpec::Kidnap {
+            at: TriggerSpec::default(),
+            robot: 0,
+            distance: 2.0,
+            direction: None,
+        };
+        let event = |kind| crate::sim::Event {
+            step: 0,
+            time: 1.0,
+            kind,
+        };
+        let skipped = |fault: &FaultSpec| {
+            event(crate::sim::EventKind::FaultSkipped {
+                fault: fault.clone(),
+                reason: crate::fault::SkipReason::NoSuchRobot,
+            })
+        };
+        let faint = FaultSpec::FaintPen {
+            at: TriggerSpec::default(),
+            robot: None,
+            ink: None,
+        };
+        let trial = |events| PhysicsTrial {
+            cover_times: vec![],
+            fraction: vec![],
+            stuck: crate::experiments::physics_part::StuckLog::default(),
+            events,
+            final_fraction: 0.0,
+            end_time: 1.0,
+            last_progress: 0.0,
+            stalled: false,
+            tail_start: vec![],
+            tail_patches: vec![],
+            uncovered: vec![],
+            trail_share: 0.0,
+            uncovered_trail_share: 0.0,
+        };
+        let part = PhysicsPart {
+            label: "k".into(),
+            planned: 3,
+            trials: vec![
+                trial(vec![skipped(&kidnap), skipped(&kidnap)]),
+                trial(vec![skipped(&faint)]),
+                trial(vec![]),
+            ],
+            sample: None,
+        };
+        // Two kidnaps skipped of six scheduled; the skipped faint pen is not a kidnap.
+        assert_eq!(skipped_kidnaps(&part), (2, 6));
     }
 }
