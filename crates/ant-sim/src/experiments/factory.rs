@@ -476,19 +476,39 @@ fn clock_free_checks(part: &PhysicsPart) -> Vec<Check> {
                 )
             },
         ),
-        Check::on(
-            "the cover time does not grow over the run: its slope per coverage not \
-             significantly above 0 (95 % CI of the mean relative slope reaching 0)",
-            bootstrap::signed_mean(&trial_slopes(part), "per coverage"),
-            |e| e.ci95[0] <= 0.0,
-            |e| {
-                format!(
-                    "{} % of the cover time per coverage",
-                    fmt_ci(&super::terrain::percent(e))
-                )
-            },
-        ),
+        not_growing(&trial_slopes(part)),
     ]
+}
+
+/// Whether the mean relative slope's 95 % CI reaches 0 or below; a single slope has no
+/// interval, so fewer than two trials leave the check undecided.
+fn not_growing(slopes: &[f64]) -> Check {
+    let claim = "the cover time does not grow over the run: its slope per coverage not \
+                 significantly above 0 (95 % CI of the mean relative slope reaching 0)";
+    if slopes.len() < 2 {
+        return Check::not_decided(
+            claim,
+            super::report::Reason::TooFewTrials {
+                n: slopes.len(),
+                needed: Some(2),
+            },
+            format!(
+                "{} trial(s) with {SLOPE_COVERAGES} or more coverages: a slope's interval needs two",
+                slopes.len()
+            ),
+        );
+    }
+    Check::on(
+        claim,
+        bootstrap::signed_mean(slopes, "per coverage"),
+        |e| e.ci95[0] <= 0.0,
+        |e| {
+            format!(
+                "{} % of the cover time per coverage",
+                fmt_ci(&super::terrain::percent(e))
+            )
+        },
+    )
 }
 
 /// What stuck means, how far the minutes compare, where the last of the floor lay, and
@@ -587,6 +607,22 @@ mod tests {
         let mut t = crate::experiments::terrain::tests::trial(&[], &[], end_time);
         t.cover_times = cover_times.to_vec();
         t
+    }
+
+    #[test]
+    fn one_slope_leaves_the_growth_check_undecided() {
+        let one = not_growing(&[0.25]);
+        assert!(matches!(
+            one.verdict,
+            super::super::report::Verdict::NotDecided { .. }
+        ));
+        let flat = not_growing(&[0.1, -0.1, 0.05, -0.05]);
+        assert!(matches!(flat.verdict, super::super::report::Verdict::Pass));
+        let growing = not_growing(&[0.20, 0.25, 0.22, 0.24]);
+        assert!(matches!(
+            growing.verdict,
+            super::super::report::Verdict::Fail
+        ));
     }
 
     #[test]
