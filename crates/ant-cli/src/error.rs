@@ -80,3 +80,36 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
                 .is_some_and(|j| j.io_error_kind() == Some(BrokenPipe))
     })
 }
+
+/// A write to stdout that failed, named as such; the `io::Error` around it keeps the
+/// kind, so that a closed pipe is still told from a full disk.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write to stdout: {0}")]
+pub struct StdoutFailed(pub std::io::Error);
+
+/// Standard output for results: its write errors say it was stdout that failed.
+#[derive(Debug)]
+pub struct Stdout(std::io::StdoutLock<'static>);
+
+/// Locks standard output for results (see [`Stdout`]).
+pub fn stdout() -> Stdout {
+    Stdout(std::io::stdout().lock())
+}
+
+fn stdout_failed(e: std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), StdoutFailed(e))
+}
+
+impl std::io::Write for Stdout {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(buf).map_err(stdout_failed)
+    }
+
+    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        self.0.write_all(buf).map_err(stdout_failed)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush().map_err(stdout_failed)
+    }
+}

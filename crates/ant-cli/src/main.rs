@@ -25,18 +25,45 @@ mod signals;
 
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::Parser as _;
 
 fn main() -> ExitCode {
-    let cli = cli::Cli::parse();
-    match commands::run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+    let outcome = match cli::Cli::try_parse() {
+        Ok(cli) => commands::run(cli).map(|()| ExitCode::SUCCESS),
+        Err(e) => parse_failure(&e),
+    };
+    // What is still buffered goes out now, so that its failure is reported too.
+    let outcome = outcome.and_then(|code| {
+        std::io::Write::flush(&mut error::stdout())?;
+        Ok(code)
+    });
+    match outcome {
+        Ok(code) => code,
         Err(e) => {
             if error::is_broken_pipe(&e) {
                 return ExitCode::SUCCESS;
             }
             error::warn(format_args!("antcov: {}", error::one_line(&e)));
             ExitCode::from(error::exit_code(&e))
+        }
+    }
+}
+
+/// `--help` and `--version` (printed on stdout, exit 0, or an error if stdout cannot
+/// take them) and parse errors (printed on stderr, exit 2) as clap reports them.
+fn parse_failure(e: &clap::Error) -> anyhow::Result<ExitCode> {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            e.print()
+                .and_then(|()| std::io::Write::flush(&mut std::io::stdout()))
+                .map_err(|io| std::io::Error::new(io.kind(), error::StdoutFailed(io)))?;
+            Ok(ExitCode::SUCCESS)
+        }
+        // A parse error goes to stderr, whose failure changes nothing.
+        _ => {
+            let _ = e.print();
+            Ok(ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)))
         }
     }
 }

@@ -48,6 +48,9 @@ fn coverages(k: u32) -> usize {
 
 /// Runs `antcov calibrate`.
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
+    if let Some(path) = &args.figure {
+        crate::output_file::refuse_special_log("--figure", path)?;
+    }
     let most = K_GRID.iter().map(|&k| coverages(k)).max().unwrap_or(0);
     crate::budget::Estimate::default()
         .add(
@@ -179,7 +182,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         plot::draw(&fig, path)?;
         crate::error::warn(format_args!("wrote {}", path.display()));
     }
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::error::stdout();
     if args.run.json {
         serde_json::to_writer_pretty(&mut out, &fit)?;
         writeln!(out)?;

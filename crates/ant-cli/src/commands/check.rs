@@ -11,7 +11,7 @@ use crate::cli::CheckArgs;
 pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let results = world::check(&args.worlds);
     let bad = results.iter().filter(|r| r.is_err()).count();
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::error::stdout();
     if args.json {
         let list: Vec<_> = results
             .iter()

@@ -26,7 +26,7 @@ static STOP: AtomicBool = AtomicBool::new(false);
 /// Runs `antcov experiment`.
 pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     if args.list {
-        return print_list(&mut std::io::stdout().lock()).map_err(Into::into);
+        return print_list(&mut crate::error::stdout()).map_err(Into::into);
     }
     if args.replot {
         replot(&args.out)?;
@@ -86,7 +86,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         settings: &args.set,
         logs: &(),
     };
-    let mut stdout = std::io::stdout().lock();
+    let mut stdout = crate::error::stdout();
     let mut not_run = Vec::new();
     let mut incomplete = Vec::new();
     let mut failed_logs = 0;
@@ -220,6 +220,7 @@ fn print_list(out: &mut impl Write) -> std::io::Result<()> {
 }
 
 fn prepare_markdown(md: &Path, force: bool) -> anyhow::Result<()> {
+    crate::output_file::refuse_special(md).context("--markdown")?;
     if !force && md.exists() {
         return Err(Usage(format!(
             "{} exists: pass --force to overwrite it",

@@ -242,7 +242,7 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
             "internal error: the logged trial's cover times differ from trial 0's: please report it"
         );
     }
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::error::stdout();
     if args.trials.run.json {
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
@@ -288,6 +288,7 @@ impl GridTrialLog {
             coverages: args.coverages,
             max_steps: args.max_steps,
         };
+        crate::output_file::refuse_special_log("--log", path)?;
         let (file, writer) = LogFile::create(path, args.log.force)?;
         Ok(Self {
             run,

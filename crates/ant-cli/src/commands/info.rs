@@ -82,7 +82,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         events: log.events.len(),
         messages: log.counts(),
     };
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::error::stdout();
     if args.json {
         serde_json::to_writer_pretty(&mut out, &info)?;
         writeln!(out)?;
@@ -178,7 +178,7 @@ fn grid_info(args: &InfoArgs, log: &GridLogContents) -> anyhow::Result<()> {
         cover_times: log.cover_times(),
         messages: log.counts(),
     };
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::error::stdout();
     if args.json {
         serde_json::to_writer_pretty(&mut out, &info)?;
         writeln!(out)?;

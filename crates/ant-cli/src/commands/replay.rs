@@ -2,7 +2,7 @@
 //! for a grid log, its embedded run), check that it logs the same messages (`--verify`),
 //! or write the rebuilt log (`--log`).
 
-use std::io::Cursor;
+use std::io::{Cursor, Write as _};
 
 use ant_sim::sim::{Recorder as _, Simulation};
 use anyhow::Context as _;
@@ -23,7 +23,10 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         std::fs::read(&args.log).with_context(|| format!("cannot read {}", args.log.display()))?;
     let records = Records::read(&bytes).with_context(|| format!("{}", args.log.display()))?;
     let out = match &args.out {
-        Some(p) => Some(LogFile::create(p, args.force)?),
+        Some(p) => {
+            crate::output_file::refuse_special_log("--log", p)?;
+            Some(LogFile::create(p, args.force)?)
+        }
         None => None,
     };
     if GridLogContents::is_grid(&records) {
@@ -32,12 +35,13 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         let rebuilt = rebuild_grid(&original)?;
         if args.verify {
             verify_grid(&original, &bytes, &rebuilt)?;
-            println!(
+            writeln!(
+                crate::error::stdout(),
                 "{}: replay identical ({} messages, {} rounds)",
                 args.log.display(),
                 original.messages.len(),
                 original.last_round()
-            );
+            )?;
         }
         return write_out(out, &rebuilt);
     }
@@ -46,12 +50,13 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     let rebuilt = rebuild(&original)?;
     if args.verify {
         verify(&original, &bytes, &rebuilt)?;
-        println!(
+        writeln!(
+            crate::error::stdout(),
             "{}: replay identical ({} messages, {} steps)",
             args.log.display(),
             original.messages.len(),
             original.last_step()
-        );
+        )?;
     }
     write_out(out, &rebuilt)
 }
@@ -64,7 +69,7 @@ fn write_out(
     if let Some((file, mut writer)) = out {
         std::io::Write::write_all(&mut writer, rebuilt)?;
         let path = file.commit(writer)?;
-        println!("wrote {}", path.display());
+        writeln!(crate::error::stdout(), "wrote {}", path.display())?;
     }
     Ok(())
 }
@@ -238,7 +243,7 @@ fn same_ending<E: PartialEq + std::fmt::Debug>(
 
 #[cfg(test)]
 mod tests {
-    use std::io::Cursor;
+    use std::io::{Cursor, Write as _};
     use std::sync::atomic::AtomicBool;
 
     use super::*;

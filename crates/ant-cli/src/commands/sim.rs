@@ -206,6 +206,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let log = match &args.log.log {
         Some(path) => {
             let options = log_options(&args.log, scenario.world().spec().run.dt)?;
+            crate::output_file::refuse_special_log("--log", path)?;
             let (file, writer) = LogFile::create(path, args.log.force)?;
             Some((file, McapLog::create(writer, &scenario, &options)?))
         }
@@ -397,7 +398,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             sim_seconds_per_wall_second: sim_seconds / wall_seconds.max(1e-9),
         },
     };
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::error::stdout();
     if args.trials.json {
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;

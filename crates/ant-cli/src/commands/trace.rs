@@ -41,6 +41,7 @@ impl Tracer {
     /// Starts writing `path` (an error if it exists or cannot be created there), a row
     /// per robot every `every` (> 0) seconds.
     pub fn create(path: &Path, every: f64) -> anyhow::Result<Self> {
+        crate::output_file::refuse_special_log("--trace", path)?;
         if path.symlink_metadata().is_ok() {
             return Err(exists(path));
         }

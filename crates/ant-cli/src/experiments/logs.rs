@@ -119,6 +119,7 @@ impl ExperimentLogs {
             w.taken.insert(p.clone());
             p
         };
+        crate::output_file::refuse_special_log("--log-dir", &path)?;
         let (file, writer) = LogFile::create(&path, self.force)?;
         let log = McapLog::create(writer, scenario, &options)?;
         Ok(Box::new(OneTrial {

@@ -100,6 +100,10 @@ pub fn prepare(out: &Path, paths: &[PathBuf], force: bool) -> anyhow::Result<()>
         .with_context(|| format!("--out: cannot create output directory {}", out.display()))?;
     crate::output_file::check_writable(&out.join("probe"))
         .with_context(|| format!("--out: cannot write to output directory {}", out.display()))?;
+    for p in paths {
+        crate::output_file::refuse_special(p)
+            .with_context(|| format!("--out {}", out.display()))?;
+    }
     if let Some(p) = paths.iter().find(|p| !force && p.exists()) {
         return Err(Usage(format!(
             "{} exists: pass --force to overwrite it, or choose another --out",

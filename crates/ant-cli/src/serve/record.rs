@@ -144,6 +144,7 @@ impl Recording {
         commands: &[(u64, Command)],
     ) -> anyhow::Result<()> {
         let path = self.path(self.next);
+        crate::output_file::refuse_special_log("--record", &path)?;
         let (file, writer) = LogFile::create(&path, self.force)?;
         let start = (sim.steps() > 0).then(|| Start {
             step: sim.steps(),
