@@ -611,3 +611,163 @@ fn a_stalled_client_does_not_hold_the_run_or_its_end() {
     );
     drop(ws);
 }
+
+/// The server's connection cap and header timeout (`MAX_CONNECTIONS`, `HEADER_TIMEOUT`
+/// in `serve/http.rs`).
+const MAX_CONNECTIONS: usize = 256;
+const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The host and port of the HTTP API.
+fn http_addr(server: &Server) -> String {
+    server.http.trim_start_matches("http://").to_owned()
+}
+
+/// Whether the server closed `stream` (a read gives end of file or an error) within
+/// `wait`.
+fn closed_within(stream: &mut TcpStream, wait: Duration) -> bool {
+    stream.set_read_timeout(Some(wait)).unwrap();
+    let mut buf = [0u8; 256];
+    match stream.read(&mut buf) {
+        Ok(0) => true,
+        Ok(_) => closed_within(stream, wait),
+        Err(e) => !matches!(
+            e.kind(),
+            std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+        ),
+    }
+}
+
+#[test]
+fn slow_and_idle_connections_are_closed_and_the_api_stays_up() {
+    use std::io::Write as _;
+    let server = serve(&["arena-2x2.5", "--paused"], &[]);
+    let addr = http_addr(&server);
+    // Five clients trickling a header line each second (slowloris) and one that says
+    // nothing after a request on a kept-alive connection.
+    let mut slow: Vec<TcpStream> = (0..5)
+        .map(|_| {
+            let mut c = TcpStream::connect(&addr).unwrap();
+            c.write_all(b"GET /health HTTP/1.1\r\nHost: x\r\n").unwrap();
+            c
+        })
+        .collect();
+    let mut idle = TcpStream::connect(&addr).unwrap();
+    idle.write_all(b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n")
+        .unwrap();
+    let start = Instant::now();
+    let mut open = vec![true; slow.len()];
+    // Bounded: at most the timeout and a few seconds more.
+    while open.iter().any(|&o| o) && start.elapsed() < HEADER_TIMEOUT + Duration::from_secs(5) {
+        for (c, o) in slow.iter_mut().zip(open.iter_mut()) {
+            if *o && c.write_all(b"X-Slow: 1\r\n").is_err() {
+                *o = false;
+            }
+        }
+        // The API answers meanwhile.
+        assert_eq!(get(&server, "/health")["ok"], true);
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let took = start.elapsed();
+    assert!(
+        open.iter().all(|&o| !o),
+        "slow clients still connected after {took:?}"
+    );
+    assert!(took >= HEADER_TIMEOUT - Duration::from_secs(1), "{took:?}");
+    assert!(closed_within(&mut idle, Duration::from_secs(5)));
+}
+
+#[test]
+fn connections_beyond_the_cap_get_a_json_503_and_the_api_recovers() {
+    let server = serve(&["arena-2x2.5", "--paused"], &[]);
+    let addr = http_addr(&server);
+    let held: Vec<TcpStream> = (0..MAX_CONNECTIONS)
+        .map(|_| TcpStream::connect(&addr).unwrap())
+        .collect();
+    // Let the server take them all before the ones over the cap come.
+    std::thread::sleep(Duration::from_millis(300));
+    for _ in 0..8 {
+        let mut c = TcpStream::connect(&addr).unwrap();
+        c.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        let mut answer = String::new();
+        let _ = c.read_to_string(&mut answer);
+        assert!(answer.starts_with("HTTP/1.1 503"), "{answer:?}");
+        let body = answer.split("\r\n\r\n").nth(1).unwrap_or_default();
+        let v: Value = serde_json::from_str(body).expect("a JSON body");
+        assert!(v["error"].as_str().unwrap().contains("connections"), "{v}");
+    }
+    drop(held);
+    // The slots come back as soon as the clients go.
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let (code, v) = call(&server, "/health", None, None);
+        if code == 200 {
+            assert_eq!(v["ok"], true);
+            break;
+        }
+        assert!(Instant::now() < deadline, "{code} {v}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn oversized_requests_get_json_errors_and_snapshots_are_bounded() {
+    let server = serve(&["arena-2x2.5", "--paused"], &[]);
+    let big = format!("[{}]", vec!["1"; 40_000].join(","));
+    let (code, v) = call(&server, "/commands", Some(&big), None);
+    assert_eq!(code, 413, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("65536"), "{v}");
+    let response = agent()
+        .get(format!("{}/health", server.http))
+        .header("X-Big", "b".repeat(20_000))
+        .call()
+        .unwrap();
+    assert_eq!(response.status().as_u16(), 431);
+    let v: Value = response.into_body().read_json().unwrap();
+    assert!(v["error"].as_str().unwrap().contains("16384"), "{v}");
+    // Snapshots at once: each is the state or a JSON 503, never anything else.
+    let answers: Vec<(u16, Value)> = std::thread::scope(|s| {
+        let calls: Vec<_> = (0..6)
+            .map(|_| s.spawn(|| call(&server, "/snapshot/state.json", None, None)))
+            .collect();
+        calls.into_iter().map(|c| c.join().unwrap()).collect()
+    });
+    for (code, v) in &answers {
+        match code {
+            200 => assert!(v["scenario"].is_object(), "{v}"),
+            503 => assert!(v["error"].as_str().unwrap().contains("snapshots"), "{v}"),
+            _ => panic!("{code} {v}"),
+        }
+    }
+    assert!(answers.iter().any(|(c, _)| *c == 200));
+}
+
+#[test]
+fn a_token_file_must_be_a_small_regular_file() {
+    let d = dir("token");
+    let fifo = d.join("token.fifo");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let long = d.join("token.long");
+    std::fs::write(&long, "t".repeat(10_000)).unwrap();
+    for (file, says) in [(&fifo, "not a regular file"), (&long, "10000 bytes")] {
+        let start = Instant::now();
+        let out = antcov(&[
+            "serve",
+            "arena-2x2.5",
+            "--port",
+            "0",
+            "--token-file",
+            s(file),
+        ]);
+        assert_eq!(out.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--token-file") && err.contains(says), "{err}");
+        assert!(start.elapsed() < Duration::from_secs(10));
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -2,7 +2,15 @@
 //! shared status and events, or pass a request to the simulation thread through a
 //! bounded queue and wait for its reply. Every error is a JSON `{"error": ...}` with a
 //! 4xx or 5xx status; no request can stop the server.
+//!
+//! No client can hold the server either: [`serve`] caps the connections at
+//! [`MAX_CONNECTIONS`] (one more is told 503 and closed), closes one that sends no
+//! complete request head within [`HEADER_TIMEOUT`] (also between requests on a kept-alive
+//! connection) or no complete body within [`BODY_TIMEOUT`], and answers a head over
+//! [`MAX_HEAD`] with 431 and a body over [`MAX_BODY`] with 413. Snapshots, which hold a
+//! copy of the whole state while they are built, run [`MAX_SNAPSHOTS`] at a time.
 
+use std::future::Future;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::sync::mpsc::{SyncSender, TrySendError};
@@ -11,7 +19,7 @@ use std::time::Duration;
 use ant_sim::command::Command;
 use axum::Json;
 use axum::Router;
-use axum::body::Bytes;
+use axum::body::{Body, Bytes};
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{DefaultBodyLimit, Query, Request as HttpRequest, State};
 use axum::http::{StatusCode, header};
@@ -20,7 +28,9 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use serde::Deserialize;
 use serde_json::json;
-use tokio::sync::oneshot;
+use tokio::io::{AsyncReadExt as _, AsyncWriteExt as _};
+use tokio::net::{TcpListener, TcpStream};
+use tokio::sync::{Semaphore, oneshot, watch};
 
 use super::engine::{Envelope, MAX_COMMANDS, MAX_STEP_REQUEST, Reply, Request, Shared};
 use super::pace::Rate;
@@ -28,6 +38,39 @@ use super::state::EVENT_PAGE_MAX;
 
 /// Largest request body, bytes: a hundred commands fit many times over.
 pub const MAX_BODY: usize = 64 * 1024;
+
+/// Most bytes of a body over [`MAX_BODY`] read (and dropped) before the 413 is sent.
+const DRAIN_MAX: usize = 1024 * 1024;
+
+/// Largest request head (request line and headers), bytes; a larger one gets 431.
+pub const MAX_HEAD: usize = 16 * 1024;
+
+/// Most headers one request may carry; more get 431.
+pub const MAX_HEADERS: usize = 64;
+
+/// What the HTTP parser itself holds at most before it gives up with its own bare 431:
+/// well above [`MAX_HEAD`] and [`MAX_HEADERS`], so that every head a client could mean
+/// gets the JSON answer.
+const PARSER_BUFFER: usize = 256 * 1024;
+const PARSER_HEADERS: usize = 1024;
+
+/// Connections served at once; one more is answered 503 and closed, so idle
+/// connections cannot use up the process's file descriptors.
+pub const MAX_CONNECTIONS: usize = 256;
+
+/// Connections beyond [`MAX_CONNECTIONS`] being told 503 at once; more are closed
+/// without an answer.
+const MAX_REFUSING: usize = 64;
+
+/// Time a client has to send a request's head, and on a kept-alive connection the time
+/// it may stay idle before its next request.
+pub const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// Time a client has to send a request's body once its head is in.
+pub const BODY_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// Snapshots (`/snapshot/...`) being built at once; more get 503.
+pub const MAX_SNAPSHOTS: usize = 2;
 
 /// Longest a request waits for the simulation thread (stepping 100 000 steps of a large
 /// world takes a while).
@@ -42,6 +85,20 @@ pub struct Api {
     pub requests: SyncSender<Envelope>,
     /// The token control requests must carry, if one is set.
     pub token: Option<Arc<str>>,
+    /// Permits for snapshots in progress ([`MAX_SNAPSHOTS`]).
+    pub snapshots: Arc<Semaphore>,
+}
+
+impl Api {
+    /// The handlers' state; `token`: what control requests must carry, if anything.
+    pub fn new(shared: Arc<Shared>, requests: SyncSender<Envelope>, token: Option<String>) -> Self {
+        Self {
+            shared,
+            requests,
+            token: token.map(Arc::from),
+            snapshots: Arc::new(Semaphore::new(MAX_SNAPSHOTS)),
+        }
+    }
 }
 
 /// An error response.
@@ -74,7 +131,170 @@ pub fn router(api: Api) -> Router {
         .fallback(not_found)
         .layer(middleware::from_fn_with_state(api.clone(), authorize))
         .layer(DefaultBodyLimit::max(MAX_BODY))
+        .layer(middleware::from_fn(bounded))
         .with_state(api)
+}
+
+/// The 503 a connection beyond [`MAX_CONNECTIONS`] gets, whatever it asked.
+fn too_many_connections() -> Vec<u8> {
+    let body = json!({
+        "error": format!(
+            "the server has {MAX_CONNECTIONS} connections open, its most: try again later"
+        )
+    })
+    .to_string();
+    format!(
+        "HTTP/1.1 503 Service Unavailable\r\ncontent-type: application/json\r\n\
+         content-length: {}\r\nretry-after: 1\r\nconnection: close\r\n\r\n{body}",
+        body.len()
+    )
+    .into_bytes()
+}
+
+/// Serves `router` on `listener` until `quit` resolves (connections then finish the
+/// request they are on), with the bounds in the module docs.
+pub async fn serve(listener: TcpListener, router: Router, quit: impl Future<Output = ()>) {
+    let open = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+    let refusing = Arc::new(Semaphore::new(MAX_REFUSING));
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let mut builder = hyper::server::conn::http1::Builder::new();
+    builder
+        .timer(hyper_util::rt::TokioTimer::new())
+        .header_read_timeout(HEADER_TIMEOUT)
+        .max_buf_size(PARSER_BUFFER)
+        .max_headers(PARSER_HEADERS);
+    let builder = Arc::new(builder);
+    tokio::pin!(quit);
+    loop {
+        let stream = tokio::select! {
+            () = &mut quit => break,
+            accepted = listener.accept() => match accepted {
+                Ok((stream, _)) => stream,
+                // Out of descriptors or a connection reset before it was taken: wait a
+                // little rather than spin, and go on.
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(20)).await;
+                    continue;
+                }
+            },
+        };
+        let Ok(permit) = Arc::clone(&open).try_acquire_owned() else {
+            if let Ok(permit) = Arc::clone(&refusing).try_acquire_owned() {
+                tokio::spawn(async move {
+                    refuse(stream).await;
+                    drop(permit);
+                });
+            }
+            continue;
+        };
+        let service = hyper_util::service::TowerToHyperService::new(router.clone());
+        let builder = Arc::clone(&builder);
+        let mut stop = stop_rx.clone();
+        tokio::spawn(async move {
+            let io = hyper_util::rt::TokioIo::new(stream);
+            let conn = builder.serve_connection(io, service);
+            tokio::pin!(conn);
+            let stopped = tokio::select! {
+                _ = conn.as_mut() => false,
+                r = stop.wait_for(|s| *s) => r.is_ok(),
+            };
+            if stopped {
+                conn.as_mut().graceful_shutdown();
+                let _ = tokio::time::timeout(Duration::from_secs(5), conn).await;
+            }
+            drop(permit);
+        });
+    }
+    let _ = stop_tx.send(true);
+}
+
+/// Tells a connection beyond the cap that the server is full, then closes it, reading
+/// (briefly, a little) what it sent so that the close does not reset the answer away.
+async fn refuse(mut stream: TcpStream) {
+    let _ = tokio::time::timeout(Duration::from_secs(1), async {
+        if stream.write_all(&too_many_connections()).await.is_ok() {
+            let _ = stream.shutdown().await;
+            let mut sink = [0u8; 4096];
+            for _ in 0..16 {
+                match stream.read(&mut sink).await {
+                    Ok(n) if n > 0 => {}
+                    _ => break,
+                }
+            }
+        }
+    })
+    .await;
+}
+
+/// Refuses a head over [`MAX_HEAD`] or [`MAX_HEADERS`] (431) and a body over
+/// [`MAX_BODY`] (413) or not sent within [`BODY_TIMEOUT`] (408), as JSON; the handlers
+/// get the body whole.
+async fn bounded(request: HttpRequest, next: Next) -> Result<Response, ApiError> {
+    let head = request.method().as_str().len()
+        + request.uri().to_string().len()
+        + request
+            .headers()
+            .iter()
+            .map(|(k, v)| k.as_str().len() + v.len() + 4)
+            .sum::<usize>();
+    if head > MAX_HEAD || request.headers().len() > MAX_HEADERS {
+        return Err(ApiError(
+            StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE,
+            format!(
+                "the request head is {head} bytes in {} headers: expected at most {MAX_HEAD} \
+                 bytes and {MAX_HEADERS} headers",
+                request.headers().len()
+            ),
+        ));
+    }
+    let too_large = || {
+        ApiError(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            format!("the body is larger than {MAX_BODY} bytes, the most a request may carry"),
+        )
+    };
+    let declared = request
+        .headers()
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    let (parts, body) = request.into_parts();
+    if declared.is_some_and(|n| n > MAX_BODY as u64) {
+        // Read (and drop) what the client sends first, up to a bound, so that it is
+        // not cut off mid-send and can read the answer.
+        let mut body = body;
+        let _ = tokio::time::timeout(BODY_TIMEOUT, async {
+            let mut read = 0;
+            while read <= DRAIN_MAX {
+                match http_body_util::BodyExt::frame(&mut body).await {
+                    Some(Ok(f)) => read += f.data_ref().map_or(0, |d| d.len()),
+                    _ => break,
+                }
+            }
+        })
+        .await;
+        return Err(too_large());
+    }
+    let limited = http_body_util::Limited::new(body, MAX_BODY);
+    let collected = tokio::time::timeout(BODY_TIMEOUT, http_body_util::BodyExt::collect(limited))
+        .await
+        .map_err(|_| {
+            ApiError(
+                StatusCode::REQUEST_TIMEOUT,
+                format!(
+                    "the body did not arrive within {} s",
+                    BODY_TIMEOUT.as_secs()
+                ),
+            )
+        })?;
+    let bytes = match collected {
+        Ok(c) => c.to_bytes(),
+        Err(e) if e.is::<http_body_util::LengthLimitError>() => return Err(too_large()),
+        Err(e) => return Err(bad(format!("cannot read the body: {e}"))),
+    };
+    Ok(next
+        .run(HttpRequest::from_parts(parts, Body::from(bytes)))
+        .await)
 }
 
 /// Paths anyone may read, token or not: liveness and the status.
@@ -315,12 +535,31 @@ async fn speed(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError
     Ok(respond(ask(&api, Request::SetRate(rate)).await?))
 }
 
+/// A snapshot `request`, if fewer than [`MAX_SNAPSHOTS`] are being built.
+async fn snapshot(api: &Api, request: Request) -> Result<Response, ApiError> {
+    let Ok(permit) = Arc::clone(&api.snapshots).try_acquire_owned() else {
+        api.shared.busy.fetch_add(1, Ordering::Relaxed);
+        return Err(ApiError(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("{MAX_SNAPSHOTS} snapshots are being built: try again when one is done"),
+        ));
+    };
+    // The body holds the permit until it is sent (or the client goes away), so a slow
+    // reader cannot pile copies of the state up either.
+    let (parts, body) = respond(ask(api, request).await?).into_parts();
+    let body = http_body_util::BodyExt::map_frame(body, move |frame| {
+        let _held = &permit;
+        frame
+    });
+    Ok(Response::from_parts(parts, Body::new(body)))
+}
+
 async fn trail_png(State(api): State<Api>) -> Result<Response, ApiError> {
-    Ok(respond(ask(&api, Request::TrailPng).await?))
+    snapshot(&api, Request::TrailPng).await
 }
 
 async fn state_json(State(api): State<Api>) -> Result<Response, ApiError> {
-    Ok(respond(ask(&api, Request::State).await?))
+    snapshot(&api, Request::State).await
 }
 
 async fn not_found(request: HttpRequest) -> ApiError {

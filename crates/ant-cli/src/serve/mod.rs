@@ -52,11 +52,45 @@ const CLIENT_BACKLOG: usize = 1024;
 /// Set by Ctrl-C or SIGTERM: the server stops, finishing its recording.
 static STOP: AtomicBool = AtomicBool::new(false);
 
+/// Longest token file read, bytes: a token is a line, and `/dev/zero` must not be read
+/// for good.
+const MAX_TOKEN_FILE: u64 = 4096;
+
+/// The text of a token file: a regular file (a FIFO would block the start, a device
+/// could be endless) of at most [`MAX_TOKEN_FILE`] bytes.
+fn read_token_file(path: &std::path::Path) -> anyhow::Result<String> {
+    use std::io::Read as _;
+    let regular = |m: &std::fs::Metadata| {
+        if m.is_file() {
+            Ok(())
+        } else {
+            Err(anyhow::anyhow!(
+                "not a regular file (a directory, FIFO, socket or device)"
+            ))
+        }
+    };
+    // Checked before it is opened (opening a FIFO waits for a writer) and again on the
+    // file opened.
+    regular(&std::fs::metadata(path)?)?;
+    let file = std::fs::File::open(path)?;
+    let meta = file.metadata()?;
+    regular(&meta)?;
+    if meta.len() > MAX_TOKEN_FILE {
+        anyhow::bail!(
+            "{} bytes: a token file holds one token, at most {MAX_TOKEN_FILE} bytes",
+            meta.len()
+        );
+    }
+    let mut text = String::new();
+    file.take(MAX_TOKEN_FILE).read_to_string(&mut text)?;
+    Ok(text)
+}
+
 /// The access token: from `--token-file`, or from `ANTCOV_TOKEN`.
 fn token(args: &ServeArgs) -> anyhow::Result<Option<String>> {
     let (token, from) = match &args.token_file {
         Some(path) => (
-            std::fs::read_to_string(path)
+            read_token_file(path)
                 .with_context(|| format!("--token-file {}: cannot read it", path.display()))?,
             format!("--token-file {}", path.display()),
         ),
@@ -169,19 +203,16 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         },
         rx,
     );
-    let api = http::Api {
-        shared,
-        requests: tx,
-        token: token.map(Arc::from),
-    };
+    // The first status a client can read is the run's, before the engine's first refresh.
+    if let Ok(mut status) = shared.status.lock() {
+        status.paused = args.paused;
+        status.rate = rate;
+    }
+    let api = http::Api::new(shared, tx, token);
     let (quit, quit_rx) = tokio::sync::oneshot::channel::<()>();
-    let server = runtime.spawn(async move {
-        axum::serve(listener, http::router(api))
-            .with_graceful_shutdown(async {
-                let _ = quit_rx.await;
-            })
-            .await
-    });
+    let server = runtime.spawn(http::serve(listener, http::router(api), async {
+        let _ = quit_rx.await;
+    }));
 
     crate::signals::install(&STOP, "the recording will be closed");
     let mut out = std::io::stdout().lock();
