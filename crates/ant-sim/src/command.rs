@@ -24,6 +24,70 @@ use crate::world::schema::{ControllerKind, FaultSpec, RobotStart};
 /// Fastest speed factor a command may set (robots 10 times as fast as commanded).
 pub const MAX_SPEED_FACTOR: f64 = 10.0;
 
+/// Largest weight, gain, speed or vector length a controller parameter may take: far
+/// beyond any that steers a robot differently (the tracks' top speed clamps every
+/// command), and small enough that the controller's sums and products of them stay
+/// finite (two weights of 1e308 made the combined vector NaN).
+pub const MAX_CONTROLLER_SCALE: f64 = 1e6;
+
+/// The checks the controller's own `validate` leaves out, the same for a world file's
+/// `[controller]` table and a command's `params` (`path`: `controller` or `params`):
+/// `tick_hz` must be the rate the simulation runs the controller at
+/// ([`CONTROL_HZ`](ant_core::controller::CONTROL_HZ)), as any other value would only
+/// stretch the bump recovery; unbounded scales at most [`MAX_CONTROLLER_SCALE`].
+pub fn check_controller(p: &PebblesParams, path: &str) -> Result<(), FieldError> {
+    let hz = ant_core::controller::CONTROL_HZ;
+    if p.tick_hz != hz {
+        let f = format!("{path}.tick_hz");
+        return Err(FieldError::new(
+            &f,
+            format!(
+                "{f} = {} is out of range: the simulation runs the controller at {hz} Hz, \
+                 so expected {hz} (or leave it out)",
+                crate::field::short(p.tick_hz)
+            ),
+        ));
+    }
+    let w = &p.obstacle.weights;
+    let scales = [
+        ("obstacle_weight", p.obstacle_weight),
+        ("trail_weight", p.trail_weight),
+        ("speed_gain", p.speed_gain),
+        ("max_speed", p.max_speed),
+        ("obstacle.proportionality", p.obstacle.proportionality),
+        ("obstacle.min_distance", p.obstacle.min_distance),
+        ("trail.vector_length", p.trail.vector_length),
+        ("bump.speed", p.bump.speed),
+        ("drive.turn_gain", p.drive.turn_gain),
+        ("drive.max_turn_rate", p.drive.max_turn_rate),
+    ];
+    for (name, v) in scales
+        .into_iter()
+        .chain(w.to_array().into_iter().enumerate().map(|(i, v)| {
+            // Named as the controller's own checks name them.
+            (IR_WEIGHTS[i], v)
+        }))
+    {
+        crate::field::at_most(
+            &format!("{path}.{name}"),
+            v,
+            MAX_CONTROLLER_SCALE,
+            "MAX_CONTROLLER_SCALE",
+        )?;
+    }
+    Ok(())
+}
+
+/// The IR weights' names, in `IrWeights::to_array` order.
+const IR_WEIGHTS: [&str; 6] = [
+    "obstacle.weights.front",
+    "obstacle.weights.front_left",
+    "obstacle.weights.front_right",
+    "obstacle.weights.left",
+    "obstacle.weights.right",
+    "obstacle.weights.rear",
+];
+
 /// One run-time change.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "command", rename_all = "snake_case", deny_unknown_fields)]

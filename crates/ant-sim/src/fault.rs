@@ -228,7 +228,9 @@ pub fn check(
         }
         FaultSpec::Fail { .. } => {}
         FaultSpec::SensorNoise { sigma, dropout, .. } => {
-            field::non_negative(&format!("{path}.sigma"), *sigma, "metres")?;
+            let sp = format!("{path}.sigma");
+            field::non_negative(&sp, *sigma, "metres")?;
+            field::at_most(&sp, *sigma, limits.diagonal(), "the terrain's diagonal")?;
             let dp = format!("{path}.dropout");
             field::finite(&dp, *dropout)?;
             if !(0.0..=1.0).contains(dropout) {

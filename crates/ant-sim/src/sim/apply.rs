@@ -102,6 +102,7 @@ impl Simulation {
                 if let Some(p) = params {
                     p.validate()
                         .map_err(|e| CommandError::Params(format!("params: {e}")))?;
+                    crate::command::check_controller(p, "params")?;
                 }
             }
             Command::FillTrails { darkness } => {

@@ -25,6 +25,14 @@ impl FromStr for Setting {
     /// Parses `key=value`; the value is TOML, and a bare word that is not TOML is taken as
     /// a string (`run.trails=private`).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
+        // One setting is one line: a newline would let the TOML parsed below hold more
+        // keys than the one named (the rest were dropped); on one line TOML allows one.
+        if s.chars().any(char::is_control) {
+            return Err(format!(
+                "{s:?}: a setting is one key=value on one line (no newline or other control \
+                 character); pass --set once per key"
+            ));
+        }
         let (key, raw) = s
             .split_once('=')
             .ok_or_else(|| format!("{s:?}: expected key=value, e.g. robot.track_slip=0.1"))?;
@@ -63,7 +71,11 @@ impl FromStr for Setting {
 
 impl fmt::Display for Setting {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}={}", self.key, self.value)
+        match &self.value {
+            // As a user would write it (`1e-9`, not `0.000000001`).
+            toml::Value::Float(v) => write!(f, "{}={}", self.key, crate::field::short(*v)),
+            v => write!(f, "{}={v}", self.key),
+        }
     }
 }
 
@@ -109,6 +121,20 @@ mod tests {
 
     fn set(s: &str) -> Setting {
         s.parse().unwrap()
+    }
+
+    #[test]
+    fn one_setting_is_one_key_on_one_line() {
+        for bad in [
+            "robot.mass=3\nrobot.width=0.2",
+            "robot.mass=3\r",
+            "robot.mass=3\u{7}",
+        ] {
+            let e = bad.parse::<Setting>().unwrap_err();
+            assert!(e.contains("one line"), "{e}");
+        }
+        assert_eq!(set("run.dt=1e-9").to_string(), "run.dt=1e-9");
+        assert_eq!(set("run.dt=0.05").to_string(), "run.dt=0.05");
     }
 
     #[test]

@@ -439,6 +439,22 @@ pub(crate) fn parameters(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrai
             format!("run.dt = {dt} is out of range: expected 0 < dt ≤ 0.1 s (the controller runs at 5 Hz and the robot must not jump through walls)"),
         ));
     }
+    // The rule the simulation itself applies: a whole number of steps, 1 to 1000, per
+    // control tick.
+    let hz = ant_core::controller::CONTROL_HZ;
+    let per_tick = 1.0 / hz / dt;
+    let whole = per_tick.round();
+    if !(1.0..=1000.0).contains(&whole) || (per_tick - whole).abs() > 1e-6 * whole {
+        return Err(map.invalid(
+            "run.dt",
+            format!(
+                "run.dt = {} does not divide the controller's {} s tick into 1 to 1000 \
+                 whole steps: expected e.g. 0.1, 0.05, 0.02, 0.01 or 0.001",
+                crate::field::short(dt),
+                1.0 / hz
+            ),
+        ));
+    }
     positive(map, "run.duration", r.duration, "seconds")?;
     if let Some(n) = r.coverages
         && !(1..=MAX_COVERAGES).contains(&n)
@@ -498,6 +514,8 @@ pub(crate) fn embedded(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrain)
     spec.controller
         .validate()
         .map_err(|e| core_error(map, "controller", e))?;
+    crate::command::check_controller(&spec.controller, "controller")
+        .map_err(|e| map.invalid(e.path, e.message))?;
     spec.trail
         .validate_for_body(spec.robot.length as f32, spec.robot.width as f32)
         .map_err(|e| trail_error(map, e))?;
