@@ -74,7 +74,11 @@ fn mutate(log: &[u8], rng: &mut Xoshiro256PlusPlus) -> (Vec<u8>, String) {
         }
         1 | 2 => {
             let i = at(rng, b.len().saturating_sub(8).max(1));
-            let v = if rng.next_u64() % 2 == 0 { 0xff } else { 0 };
+            let v = if rng.next_u64().is_multiple_of(2) {
+                0xff
+            } else {
+                0
+            };
             let end = (i + 8).min(b.len());
             b[i..end].fill(v);
             format!("bytes {i}..{end} set to {v:#x}")

@@ -148,8 +148,7 @@ impl GridLogOptions {
                 _ => {
                     return Err(LogError::Invalid(format!(
                         "--log-rate {r}: unknown rate {key}: expected cells or robots"
-                    ))
-                    .into());
+                    )));
                 }
             };
             *field = match value.trim().parse::<u64>() {
@@ -157,8 +156,7 @@ impl GridLogOptions {
                 _ => {
                     return Err(LogError::Invalid(format!(
                         "--log-rate {r}: expected a whole number of rounds in 1..={MAX_EVERY}"
-                    ))
-                    .into());
+                    )));
                 }
             };
         }

@@ -228,7 +228,7 @@ fn lengths_fit(opcode: u8, body: &[u8]) -> std::result::Result<(), String> {
         skip(&rest[4..], len as usize, what)
     }
     /// Skips a map: its `u32` byte length, then string pairs that fill it exactly.
-    fn map<'a>(rest: &'a [u8]) -> std::result::Result<&'a [u8], String> {
+    fn map(rest: &[u8]) -> std::result::Result<&[u8], String> {
         let after = prefixed(rest, "metadata map")?;
         let mut inner = &rest[4..rest.len() - after.len()];
         while !inner.is_empty() {

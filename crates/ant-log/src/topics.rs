@@ -174,8 +174,7 @@ impl LogOptions {
                 _ => {
                     return Err(LogError::Invalid(format!(
                         "--log-rate {r}: unknown rate {key}: expected poses, grids or scene"
-                    ))
-                    .into());
+                    )));
                 }
             };
             if !(v.is_finite() && v >= lo && v <= hi) {
@@ -184,8 +183,7 @@ impl LogOptions {
                     short(v),
                     short(lo),
                     short(hi)
-                ))
-                .into());
+                )));
             }
             *field = v;
         }

@@ -175,6 +175,17 @@ pub fn end_reason(reason: StopReason) -> String {
 pub struct LogFile {
     path: PathBuf,
     tmp: PathBuf,
+    done: bool,
+}
+
+/// A log dropped before [`LogFile::commit`] renamed it (a write failed, a full disk)
+/// leaves no temporary file behind.
+impl Drop for LogFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 impl LogFile {
@@ -199,6 +210,7 @@ impl LogFile {
             Self {
                 path: path.to_owned(),
                 tmp,
+                done: false,
             },
             BufWriter::new(file),
         ))
@@ -210,20 +222,15 @@ impl LogFile {
     }
 
     /// Flushes `writer` to disk and renames the file into place.
-    pub fn commit(self, writer: BufWriter<File>) -> Result<PathBuf> {
-        let file = match writer.into_inner() {
-            Ok(f) => f,
-            Err(e) => {
-                let _ = std::fs::remove_file(&self.tmp);
-                return Err(LogError::file(&self.path, "cannot write", e.into_error()));
-            }
-        };
-        if let Err(e) = file.sync_all() {
-            let _ = std::fs::remove_file(&self.tmp);
-            return Err(LogError::file(&self.path, "cannot write", e));
-        }
+    pub fn commit(mut self, writer: BufWriter<File>) -> Result<PathBuf> {
+        let file = writer
+            .into_inner()
+            .map_err(|e| LogError::file(&self.path, "cannot write", e.into_error()))?;
+        file.sync_all()
+            .map_err(|e| LogError::file(&self.path, "cannot write", e))?;
         std::fs::rename(&self.tmp, &self.path)
             .map_err(|e| LogError::file(&self.path, "cannot rename into place", e))?;
-        Ok(self.path)
+        self.done = true;
+        Ok(self.path.clone())
     }
 }

@@ -306,7 +306,9 @@ impl GridTrialLog {
             "a log being written is finished where its run got to; no trials are reported",
         );
         let started = Instant::now();
-        let (writer, logged) = log_run(&self.run, &self.options, self.writer, &STOP, u64::MAX)?;
+        let named = format!("--log {}", self.file.path().display());
+        let (writer, logged) = log_run(&self.run, &self.options, self.writer, &STOP, u64::MAX)
+            .with_context(|| named.clone())?;
         let path = self.file.commit(writer).context("--log")?;
         let size = std::fs::metadata(&path).map_or(0, |m| m.len());
         crate::error::warn(format_args!(

@@ -49,7 +49,8 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         )?;
     }
     if let Some((file, mut writer)) = out {
-        std::io::Write::write_all(&mut writer, &replayed.rebuilt)?;
+        std::io::Write::write_all(&mut writer, &replayed.rebuilt)
+            .with_context(|| format!("--log {}: cannot write", file.path().display()))?;
         let path = file.commit(writer).context("--log")?;
         writeln!(crate::error::stdout(), "wrote {}", path.display())?;
     }

@@ -267,6 +267,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             if let (Some(file), Some(log)) = (file, log) {
                 let spent = log.spent();
                 let finishing = Instant::now();
+                let named = format!("--log {}", file.path().display());
                 let committed = log
                     .finish(&sim, &ant_log::writer::end_reason(reason))
                     .and_then(|writer| file.commit(writer));
@@ -291,7 +292,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                             ));
                         }
                     }
-                    Err(e) => failed.push(anyhow::Error::from(e).context("--log")),
+                    Err(e) => failed.push(anyhow::Error::from(e).context(named)),
                 }
             }
             if let Some(t) = trace

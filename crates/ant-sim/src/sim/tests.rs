@@ -495,8 +495,8 @@ fn a_simulation_can_move_to_another_thread() {
 fn a_bad_dt_is_refused() {
     let mut spec = world("arena-2x2.5", None).spec().clone();
     spec.run.dt = 0.07;
-    let w = World::from_spec(spec, "test").unwrap();
-    let e = Simulation::new(&scenario(&w, 1)).unwrap_err().to_string();
+    // The world loader applies the simulation's rule, so check and sim agree.
+    let e = World::from_spec(spec, "test").unwrap_err().to_string();
     assert!(e.contains("run.dt = 0.07"), "{e}");
 }
 
