@@ -197,8 +197,14 @@ mod tests {
         let cut = &bytes[..bytes.len() / 2];
         let log = LogContents::read(cut).unwrap();
         assert!(log.end.is_none());
-        assert!(!log.messages.is_empty());
-        assert!(log.last_step() > 0);
+        // Read as far as the last whole chunk: a chunk cut short is not used, as its CRC
+        // cannot be checked.
+        assert!(
+            log.damage.as_ref().is_some_and(|d| d.is_cut()),
+            "{:?}",
+            log.damage
+        );
+        assert!(log.messages.len() < LogContents::read(&bytes).unwrap().messages.len());
     }
 
     #[test]
