@@ -209,8 +209,13 @@ fn a_signal_finishes_the_log_and_a_kill_leaves_a_readable_prefix() {
     );
     let info = ok(&antcov(&["info", s(&tmp)]));
     assert!(info.contains("cut short"), "{info}");
+    // Checked as the prefix it is, and said to be one, not identical.
     let verified = ok(&antcov(&["replay", s(&tmp), "--verify"]));
-    assert!(verified.contains("replay identical"), "{verified}");
+    assert!(
+        verified.contains("replay agrees") && verified.contains("cut short"),
+        "{verified}"
+    );
+    assert!(!verified.contains("identical"), "{verified}");
 }
 
 /// `antcov grid --log`: the logged trial is trial 0 of the run, the log reads back, replays

@@ -148,8 +148,7 @@ impl GridLogOptions {
                 _ => {
                     return Err(LogError::Invalid(format!(
                         "--log-rate {r}: unknown rate {key}: expected cells or robots"
-                    ))
-                    .into());
+                    )));
                 }
             };
             *field = match value.trim().parse::<u64>() {
@@ -157,8 +156,7 @@ impl GridLogOptions {
                 _ => {
                     return Err(LogError::Invalid(format!(
                         "--log-rate {r}: expected a whole number of rounds in 1..={MAX_EVERY}"
-                    ))
-                    .into());
+                    )));
                 }
             };
         }
@@ -574,6 +572,8 @@ pub struct GridLogContents {
     pub messages: Vec<Stored>,
     /// Why reading stopped before the end of the file, if it did.
     pub truncated: Option<String>,
+    /// What stopped the reading, if anything did.
+    pub damage: Option<crate::reader::Damage>,
 }
 
 impl GridLogContents {
@@ -628,6 +628,7 @@ impl GridLogContents {
             events,
             messages: records.messages,
             truncated: records.truncated,
+            damage: records.damage,
         })
     }
 

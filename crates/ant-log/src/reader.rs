@@ -1,19 +1,72 @@
 //! What a log holds, read back with the `mcap` crate: the scenario and options it embeds,
 //! how it ended, its events and its messages per topic. Reading goes record by record, so
 //! a log whose writer was killed (no footer) still gives every message before the cut.
+//!
+//! No file can make the reader crash, hang or blow up: only regular files are read, of
+//! at most [`MAX_LOG_FILE`] bytes; every record and chunk (compressed and decompressed)
+//! is at most [`MAX_RECORD`] bytes, and no more is read than the file holds; every chunk's CRC is
+//! checked before its records are used. What stops the reading is kept as a [`Damage`]
+//! with the byte offset it was found at: a [`Damage::Cut`] (the bytes end before the
+//! footer, as a killed writer leaves them) leaves a readable prefix, anything else
+//! ([`Damage::Corrupt`]: a bad CRC, a malformed record, an unknown compression, bytes
+//! after the end) means the log cannot be trusted from there on.
 
 use std::collections::BTreeMap;
 
 use ant_sim::command::Command;
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::{Event, recorded_commands};
-use mcap::read::{ChunkFlattener, Options};
-use mcap::records::Record;
+use mcap::McapError;
+use mcap::records::{Record, op};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 use super::topics::{EVENTS, LogOptions};
 use super::writer::Start;
 use super::{META_END, META_RUN};
 use crate::error::{LogError, Result};
+
+/// Largest record read, bytes, a chunk compressed or decompressed included: antcov's
+/// chunks are about a megabyte, so this is far above any it writes and small enough that
+/// a record's stated length cannot make the reader allocate without bound.
+pub const MAX_RECORD: usize = 256 << 20;
+
+/// Largest log file read, bytes.
+pub const MAX_LOG_FILE: u64 = 8 << 30;
+
+/// What stopped the reading of a log before its end.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Damage {
+    /// The bytes end before the footer: what came before is intact.
+    Cut {
+        /// The file's length, where it ends.
+        at: u64,
+        /// The reader's message.
+        what: String,
+    },
+    /// The file is damaged from about here on.
+    Corrupt {
+        /// The byte offset (the end of the bytes read when it was found).
+        at: u64,
+        /// What is wrong.
+        what: String,
+    },
+}
+
+impl std::fmt::Display for Damage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Cut { at, what } => write!(f, "cut short at byte {at} ({what})"),
+            Self::Corrupt { at, what } => write!(f, "damaged at byte {at}: {what}"),
+        }
+    }
+}
+
+impl Damage {
+    /// Whether the log is cut short, not corrupt.
+    pub fn is_cut(&self) -> bool {
+        matches!(self, Self::Cut { .. })
+    }
+}
 
 /// How a logged run ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +109,8 @@ pub struct LogContents {
     pub messages: Vec<Stored>,
     /// Why reading stopped before the end of the file, if it did (a truncated log).
     pub truncated: Option<String>,
+    /// What stopped the reading, if anything did.
+    pub damage: Option<Damage>,
 }
 
 /// The records of a log file that antcov reads: metadata by name and every message, read
@@ -68,6 +123,130 @@ pub struct Records {
     pub messages: Vec<Stored>,
     /// Why reading stopped before the end of the file, if it did.
     pub truncated: Option<String>,
+    /// What stopped the reading before the footer and end magic, if anything did.
+    pub damage: Option<Damage>,
+}
+
+/// Feeds `bytes` to mcap's reader with the bounds in the module docs, calling `each` on
+/// every record (those inside chunks included, after their chunk's CRC is checked).
+/// Returns what stopped it before the end, if anything did.
+fn each_record(bytes: &[u8], mut each: impl FnMut(Record<'_>)) -> Option<Damage> {
+    // Not the file's length: a chunk decompresses to more than its file holds. A record
+    // that says it is longer than the bytes left ends at the end of the file, as no more
+    // is fed than there is.
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_record_length_limit(MAX_RECORD)
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_check_finishes_after_end_magic(true),
+    );
+    let mut fed = 0usize;
+    let corrupt = |at: usize, what: String| Damage::Corrupt {
+        at: at as u64,
+        what,
+    };
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(LinearReadEvent::ReadRequest(need)) => {
+                let len = need.min(bytes.len() - fed);
+                reader.insert(len).copy_from_slice(&bytes[fed..fed + len]);
+                reader.notify_read(len);
+                fed += len;
+            }
+            // Only the records antcov reads are parsed, and only once every length in
+            // them fits the record: mcap's parser allocates what a length says first.
+            Ok(LinearReadEvent::Record { data, opcode }) if READ.contains(&opcode) => {
+                let parsed = lengths_fit(opcode, data).and_then(|()| {
+                    mcap::read::parse_record(opcode, data).map_err(|e| e.to_string())
+                });
+                match parsed {
+                    Ok(r) => each(r),
+                    Err(e) => return Some(corrupt(fed, format!("a malformed record: {e}"))),
+                }
+            }
+            Ok(LinearReadEvent::Record { .. }) => {}
+            // Every byte read and a record or chunk still open: the file ends early.
+            Err(e @ (McapError::UnexpectedEof | McapError::UnexpectedEoc))
+                if fed == bytes.len() =>
+            {
+                return Some(Damage::Cut {
+                    at: fed as u64,
+                    what: e.to_string(),
+                });
+            }
+            Err(e) => {
+                return Some(match placeholder_chunk(bytes, fed) {
+                    Some(at) => Damage::Cut {
+                        at: at as u64,
+                        what: "a chunk still being written".into(),
+                    },
+                    None => corrupt(fed, e.to_string()),
+                });
+            }
+        }
+    }
+    None
+}
+
+/// Where a chunk header that its writer has not filled in yet starts, if one ends just
+/// before `fed`: mcap writes a chunk's header with every size and its CRC all ones and
+/// fills them in when the chunk is done, so a writer killed meanwhile leaves one as its
+/// last record. (A damaged length alone does not look like it: the sizes and CRC are
+/// apart.)
+fn placeholder_chunk(bytes: &[u8], fed: usize) -> Option<usize> {
+    let from = fed.saturating_sub(256);
+    (from..fed).rev().find(|&at| {
+        bytes.get(at) == Some(&op::CHUNK)
+            && bytes
+                .get(at + 1..at + 9)
+                .is_some_and(|b| b.iter().all(|&x| x == 0xff))
+            && bytes
+                .get(at + 25..at + 37)
+                .is_some_and(|b| b.iter().all(|&x| x == 0xff))
+    })
+}
+
+/// The records [`Records::read`] uses.
+const READ: [u8; 3] = [op::CHANNEL, op::MESSAGE, op::METADATA];
+
+/// Checks that every length-prefixed field of a channel or metadata record lies inside
+/// `body` (a message record has none: its data is the rest of it).
+fn lengths_fit(opcode: u8, body: &[u8]) -> std::result::Result<(), String> {
+    /// Skips `n` bytes of `rest`, or fails naming `what`.
+    fn skip<'a>(rest: &'a [u8], n: usize, what: &str) -> std::result::Result<&'a [u8], String> {
+        rest.get(n..)
+            .ok_or_else(|| format!("its {what} runs past the record's end"))
+    }
+    /// Skips a `u32` length and that many bytes.
+    fn prefixed<'a>(rest: &'a [u8], what: &str) -> std::result::Result<&'a [u8], String> {
+        let len = rest
+            .get(..4)
+            .and_then(|b| b.try_into().ok())
+            .map(u32::from_le_bytes)
+            .ok_or_else(|| format!("its {what} runs past the record's end"))?;
+        skip(&rest[4..], len as usize, what)
+    }
+    /// Skips a map: its `u32` byte length, then string pairs that fill it exactly.
+    fn map(rest: &[u8]) -> std::result::Result<&[u8], String> {
+        let after = prefixed(rest, "metadata map")?;
+        let mut inner = &rest[4..rest.len() - after.len()];
+        while !inner.is_empty() {
+            inner = prefixed(inner, "metadata key")?;
+            inner = prefixed(inner, "metadata value")?;
+        }
+        Ok(after)
+    }
+    match opcode {
+        op::CHANNEL => {
+            let rest = skip(body, 4, "ids")?;
+            let rest = prefixed(rest, "topic")?;
+            let rest = prefixed(rest, "message encoding")?;
+            map(rest).map(drop)
+        }
+        op::METADATA => map(prefixed(body, "name")?).map(drop),
+        _ => Ok(()),
+    }
 }
 
 impl Records {
@@ -75,33 +254,25 @@ impl Records {
     pub fn read(bytes: &[u8]) -> Result<Self> {
         let mut topics: BTreeMap<u16, String> = BTreeMap::new();
         let mut out = Records::default();
-        let records = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())?;
-        for record in records {
-            let record = match record {
-                Ok(r) => r,
-                Err(e) => {
-                    out.truncated = Some(e.to_string());
-                    break;
-                }
-            };
-            match record {
-                Record::Channel(c) => {
-                    topics.insert(c.id, c.topic);
-                }
-                Record::Message { header, data } => out.messages.push(Stored {
-                    topic: topics
-                        .get(&header.channel_id)
-                        .cloned()
-                        .unwrap_or_else(|| format!("<channel {}>", header.channel_id)),
-                    log_time: header.log_time,
-                    data: data.into_owned(),
-                }),
-                Record::Metadata(m) => {
-                    out.metadata.insert(m.name, m.metadata);
-                }
-                _ => {}
+        let damage = each_record(bytes, |record| match record {
+            Record::Channel(c) => {
+                topics.insert(c.id, c.topic);
             }
-        }
+            Record::Message { header, data } => out.messages.push(Stored {
+                topic: topics
+                    .get(&header.channel_id)
+                    .cloned()
+                    .unwrap_or_else(|| format!("<channel {}>", header.channel_id)),
+                log_time: header.log_time,
+                data: data.into_owned(),
+            }),
+            Record::Metadata(m) => {
+                out.metadata.insert(m.name, m.metadata);
+            }
+            _ => {}
+        });
+        out.truncated = damage.as_ref().map(ToString::to_string);
+        out.damage = damage;
         Ok(out)
     }
 }
@@ -118,6 +289,7 @@ impl LogContents {
             mut metadata,
             messages,
             truncated,
+            damage,
         } = records;
         let run = metadata.remove(META_RUN);
         let end = metadata.get(META_END).map(parse_end).transpose()?;
@@ -149,6 +321,7 @@ impl LogContents {
             events,
             messages,
             truncated,
+            damage,
         })
     }
 
@@ -202,7 +375,39 @@ pub fn counts(messages: &[Stored]) -> BTreeMap<&str, u64> {
     c
 }
 
-/// The bytes of the log file `path`.
+/// The bytes of the log file `path`: a regular file (a FIFO would block, a device could
+/// be endless) of at most [`MAX_LOG_FILE`] bytes.
 pub fn read_file(path: &std::path::Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| LogError::file(path, "cannot read", e))
+    use std::io::Read as _;
+    let failed = |e| LogError::file(path, "cannot read", e);
+    let regular = |m: &std::fs::Metadata| {
+        if m.is_file() {
+            Ok(())
+        } else {
+            Err(failed(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "not a regular file (a directory, FIFO, socket or device)",
+            )))
+        }
+    };
+    // Checked before it is opened (opening a FIFO waits for a writer) and on the file
+    // opened.
+    regular(&std::fs::metadata(path).map_err(failed)?)?;
+    let file = std::fs::File::open(path).map_err(failed)?;
+    let meta = file.metadata().map_err(failed)?;
+    regular(&meta)?;
+    if meta.len() > MAX_LOG_FILE {
+        return Err(failed(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "{} bytes, more than the {MAX_LOG_FILE} a log may have",
+                meta.len()
+            ),
+        )));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(MAX_LOG_FILE + 1)
+        .read_to_end(&mut bytes)
+        .map_err(failed)?;
+    Ok(bytes)
 }

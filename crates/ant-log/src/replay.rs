@@ -1,5 +1,12 @@
 //! A logged run rebuilt from what its log embeds (the scenario and the recorded commands,
 //! or for a grid log its run), and compared with the log message by message.
+//!
+//! A replay is bounded by what the log can hold: a damaged log (a bad CRC, a malformed
+//! record, an unknown compression, bytes after its end) is refused with where it is
+//! damaged; the steps (or rounds) it asks for are at most [`MAX_REPLAY_STEPS`] and agree
+//! with its end record, its start, commands and message times lie within them; the log
+//! rebuilt in memory may grow to at most [`max_rebuilt`] of the original's size. A log
+//! that is cut short (a killed writer's) is checked as a prefix and said to be one.
 
 use std::io::Cursor;
 
@@ -8,7 +15,115 @@ use ant_sim::sim::{Recorder as _, Simulation};
 use crate::McapLog;
 use crate::error::{LogError, Result};
 use crate::grid::{self, GridLogContents};
-use crate::reader::{LogContents, Records, Stored};
+use crate::reader::{Damage, LogContents, Records, Stored};
+
+/// Most physics steps (or grid rounds) a replay runs: about a year of simulated time at
+/// the default 30 steps a second, far past any run's, so that an end record saying 10^18
+/// is refused instead of replayed for good.
+pub const MAX_REPLAY_STEPS: u64 = 1_000_000_000;
+
+/// Most bytes the rebuilt log may reach for an original of `original` bytes: a faithful
+/// replay writes the same bytes, a cut log's replay a little more (its footer and index).
+pub fn max_rebuilt(original: usize) -> usize {
+    original.saturating_mul(2).saturating_add(1 << 20)
+}
+
+/// A writer into memory that refuses to grow past its limit, so that a small log asking
+/// for many messages cannot fill the memory while it is rebuilt.
+struct Bounded {
+    inner: Cursor<Vec<u8>>,
+    limit: usize,
+}
+
+impl std::io::Write for Bounded {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.inner.get_ref().len() + buf.len() > self.limit {
+            return Err(std::io::Error::other(format!(
+                "the replay's log grows past {} bytes, twice the original's and more: \
+                 not the run the log holds",
+                self.limit
+            )));
+        }
+        self.inner.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl std::io::Seek for Bounded {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+/// Refuses a corrupt log, naming where it is damaged.
+fn intact(damage: Option<&Damage>) -> Result<()> {
+    match damage {
+        Some(d @ Damage::Corrupt { .. }) => Err(LogError::Format(format!(
+            "the log is {d}: it cannot be replayed or verified"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Refuses `steps` (of `unit`, from `from`) beyond [`MAX_REPLAY_STEPS`].
+fn within(steps: u64, unit: &str, from: &str) -> Result<()> {
+    if steps > MAX_REPLAY_STEPS {
+        return Err(LogError::Format(format!(
+            "{from} says {steps} {unit}: more than the {MAX_REPLAY_STEPS} a replay runs"
+        )));
+    }
+    Ok(())
+}
+
+/// Checks that what `log` asks a replay to run lies within what it holds (see the
+/// module docs).
+fn bounded_physics(log: &LogContents) -> Result<()> {
+    let dt = log.scenario.world().spec().run.dt;
+    let last_ns = log.messages.iter().map(|m| m.log_time).max().unwrap_or(0);
+    if let Some(e) = &log.end {
+        within(e.steps, "steps", "its end record")?;
+        if !(e.time.is_finite() && (e.steps as f64 * dt - e.time).abs() <= dt) {
+            return Err(LogError::Format(format!(
+                "its end record says {} steps at {} s, which do not agree at {dt} s a step",
+                e.steps, e.time
+            )));
+        }
+    }
+    within(
+        (last_ns as f64 / 1e9 / dt).round() as u64,
+        "steps",
+        "its last message's time",
+    )?;
+    let last = log.last_step();
+    if let Some(e) = &log.end
+        && (last_ns as f64 / 1e9) > (e.steps as f64 + 1.0) * dt
+    {
+        return Err(LogError::Format(format!(
+            "a message at {:.3} s lies after its end record's {} s",
+            last_ns as f64 / 1e9,
+            e.time
+        )));
+    }
+    if let Some(start) = &log.start
+        && start.step > last
+    {
+        return Err(LogError::Format(format!(
+            "it starts at step {} but ends at step {last}",
+            start.step
+        )));
+    }
+    let commands = log.commands();
+    let earlier = log.start.as_ref().map_or(&[][..], |s| &s.commands[..]);
+    if let Some((step, _)) = commands.iter().chain(earlier).find(|(s, _)| *s > last) {
+        return Err(LogError::Format(format!(
+            "a command at step {step} lies after its last step {last}"
+        )));
+    }
+    Ok(())
+}
 
 /// What a replay rebuilt: the log's kind, how far it reaches, and the rebuilt file.
 #[derive(Debug)]
@@ -21,20 +136,32 @@ pub struct Replayed {
     pub steps: u64,
     /// The rebuilt log's bytes.
     pub rebuilt: Vec<u8>,
+    /// Where the original is cut short, if it is (it was checked as a prefix).
+    pub cut: Option<Damage>,
 }
 
 impl Replayed {
-    /// What `antcov replay --verify` prints of an identical replay.
+    /// What `antcov replay --verify` prints of a replay that agrees: identical for a
+    /// whole log, a prefix for one cut short.
     pub fn summary(&self) -> String {
         let unit = if self.kind == "grid" {
             "rounds"
         } else {
             "steps"
         };
-        format!(
-            "replay identical ({} messages, {} {unit})",
-            self.messages, self.steps
-        )
+        match &self.cut {
+            None => format!(
+                "replay identical ({} messages, {} {unit})",
+                self.messages, self.steps
+            ),
+            Some(d) => format!(
+                "replay agrees with the log's {} messages up to {} {}, but the log is {d}, \
+                 before its end record: only that prefix was checked",
+                self.messages,
+                unit.trim_end_matches('s'),
+                self.steps
+            ),
+        }
     }
 }
 
@@ -42,9 +169,24 @@ impl Replayed {
 /// messages, end and file bytes, failing with [`LogError::Differs`] at the first difference.
 pub fn replay(bytes: &[u8], verify: bool) -> Result<Replayed> {
     let records = Records::read(bytes)?;
+    intact(records.damage.as_ref())?;
+    // Cut short, or ended without its end record: either way not the whole run.
+    let cut = |damage: Option<Damage>, ended: bool| match damage {
+        Some(d) => Some(d),
+        None if !ended => Some(Damage::Cut {
+            at: bytes.len() as u64,
+            what: "no end record".into(),
+        }),
+        None => None,
+    };
+    let limit = max_rebuilt(bytes.len());
     if GridLogContents::is_grid(&records) {
         let original = GridLogContents::from_records(records)?;
-        let rebuilt = rebuild_grid(&original)?;
+        within(original.last_round(), "rounds", "the log")?;
+        if original.end.is_none() {
+            within(original.run.max_steps, "rounds", "its run's step cap")?;
+        }
+        let rebuilt = rebuild_grid(&original, limit)?;
         if verify {
             verify_grid(&original, bytes, &rebuilt)?;
         }
@@ -53,10 +195,12 @@ pub fn replay(bytes: &[u8], verify: bool) -> Result<Replayed> {
             messages: original.messages.len(),
             steps: original.last_round(),
             rebuilt,
+            cut: cut(original.damage.clone(), original.end.is_some()),
         });
     }
     let original = LogContents::from_records(records)?;
-    let rebuilt = rebuild(&original)?;
+    bounded_physics(&original)?;
+    let rebuilt = rebuild(&original, limit)?;
     if verify {
         self::verify(&original, bytes, &rebuilt)?;
     }
@@ -65,11 +209,12 @@ pub fn replay(bytes: &[u8], verify: bool) -> Result<Replayed> {
         messages: original.messages.len(),
         steps: original.last_step(),
         rebuilt,
+        cut: cut(original.damage.clone(), original.end.is_some()),
     })
 }
 
 /// The grid log rebuilt from `log`'s run, in memory, played to the round the log ends at.
-fn rebuild_grid(log: &GridLogContents) -> Result<Vec<u8>> {
+fn rebuild_grid(log: &GridLogContents, limit: usize) -> Result<Vec<u8>> {
     let never = std::sync::atomic::AtomicBool::new(false);
     let until = match &log.end {
         Some(e) if e.reason == "interrupted" => e.rounds,
@@ -79,11 +224,14 @@ fn rebuild_grid(log: &GridLogContents) -> Result<Vec<u8>> {
     let (writer, _) = grid::log_run(
         &log.run,
         &log.options,
-        Cursor::new(Vec::new()),
+        Bounded {
+            inner: Cursor::new(Vec::new()),
+            limit,
+        },
         &never,
         until,
     )?;
-    Ok(writer.into_inner())
+    Ok(writer.inner.into_inner())
 }
 
 /// As [`verify`], for grid logs (their times are rounds).
@@ -145,9 +293,12 @@ fn first_difference(a: &[Stored], b: &[Stored]) -> Option<Difference> {
 
 /// The log of the run rebuilt from `log`'s scenario and commands, in memory. A log that
 /// starts in the middle of its run is replayed unseen up to its first step.
-fn rebuild(log: &LogContents) -> Result<Vec<u8>> {
+fn rebuild(log: &LogContents, limit: usize) -> Result<Vec<u8>> {
     let mut rec = McapLog::create_at(
-        Cursor::new(Vec::new()),
+        Bounded {
+            inner: Cursor::new(Vec::new()),
+            limit,
+        },
         &log.scenario,
         &log.options,
         log.start.as_ref(),
@@ -165,7 +316,7 @@ fn rebuild(log: &LogContents) -> Result<Vec<u8>> {
         .end
         .as_ref()
         .map_or("interrupted", |e| e.reason.as_str());
-    Ok(rec.finish(&sim, reason)?.into_inner())
+    Ok(rec.finish(&sim, reason)?.inner.into_inner())
 }
 
 /// Compares the original log with the rebuilt one message by message, naming the first
@@ -226,7 +377,8 @@ fn same_ending<E: PartialEq + std::fmt::Debug>(
             original.end, end
         )));
     }
-    if original.end.is_some() && original.bytes != rebuilt {
+    // A log cut short cannot have the same bytes; its summary says it is cut.
+    if original.end.is_some() && !original.cut_short && original.bytes != rebuilt {
         return Err(LogError::Differs(format!(
             "replay gives the same messages but other file bytes (written by antcov {}, this is {})",
             original.version,
@@ -274,7 +426,7 @@ mod tests {
     fn a_grid_replay_is_identical_and_names_the_round_where_another_run_differs() {
         let bytes = grid_log(5);
         let original = GridLogContents::from_records(Records::read(&bytes).unwrap()).unwrap();
-        let rebuilt = rebuild_grid(&original).unwrap();
+        let rebuilt = rebuild_grid(&original, max_rebuilt(bytes.len())).unwrap();
         assert_eq!(rebuilt, bytes);
         verify_grid(&original, &bytes, &rebuilt).unwrap();
         // Another trial's seed: the robots part ways after a few rounds.

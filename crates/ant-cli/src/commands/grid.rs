@@ -242,7 +242,7 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
             "internal error: the logged trial's cover times differ from trial 0's: please report it"
         );
     }
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::error::stdout();
     if args.trials.run.json {
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
@@ -288,6 +288,7 @@ impl GridTrialLog {
             coverages: args.coverages,
             max_steps: args.max_steps,
         };
+        crate::output_file::refuse_special_log("--log", path)?;
         let (file, writer) = LogFile::create(path, args.log.force).context("--log")?;
         Ok(Self {
             run,
@@ -305,7 +306,9 @@ impl GridTrialLog {
             "a log being written is finished where its run got to; no trials are reported",
         );
         let started = Instant::now();
-        let (writer, logged) = log_run(&self.run, &self.options, self.writer, &STOP, u64::MAX)?;
+        let named = format!("--log {}", self.file.path().display());
+        let (writer, logged) = log_run(&self.run, &self.options, self.writer, &STOP, u64::MAX)
+            .with_context(|| named.clone())?;
         let path = self.file.commit(writer).context("--log")?;
         let size = std::fs::metadata(&path).map_or(0, |m| m.len());
         crate::error::warn(format_args!(

@@ -2,6 +2,8 @@
 //! for a grid log, its embedded run), check that it logs the same messages (`--verify`),
 //! or write the rebuilt log (`--log`).
 
+use std::io::Write as _;
+
 use anyhow::Context as _;
 
 use ant_log::writer::LogFile;
@@ -14,20 +16,43 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     if !args.verify && args.out.is_none() {
         return Err(Usage("replay: nothing to do: expected --verify or --log FILE".into()).into());
     }
+    // The file whole, its messages decoded, and the rebuilt log at its largest.
+    if let Ok(m) = std::fs::metadata(&args.log) {
+        let len = m.len() as f64;
+        crate::budget::Estimate::default()
+            .add(
+                format!("{} and its messages", args.log.display()),
+                3.0 * len,
+            )
+            .add(
+                "the rebuilt log",
+                ant_log::replay::max_rebuilt(m.len() as usize) as f64,
+            )
+            .check()?;
+    }
     let bytes = ant_log::reader::read_file(&args.log)?;
     let out = match &args.out {
-        Some(p) => Some(LogFile::create(p, args.force).context("--log")?),
+        Some(p) => {
+            crate::output_file::refuse_special_log("--log", p)?;
+            Some(LogFile::create(p, args.force).context("--log")?)
+        }
         None => None,
     };
     let replayed = ant_log::replay::replay(&bytes, args.verify)
         .with_context(|| args.log.display().to_string())?;
     if args.verify {
-        println!("{}: {}", args.log.display(), replayed.summary());
+        writeln!(
+            crate::error::stdout(),
+            "{}: {}",
+            args.log.display(),
+            replayed.summary()
+        )?;
     }
     if let Some((file, mut writer)) = out {
-        std::io::Write::write_all(&mut writer, &replayed.rebuilt)?;
+        std::io::Write::write_all(&mut writer, &replayed.rebuilt)
+            .with_context(|| format!("--log {}: cannot write", file.path().display()))?;
         let path = file.commit(writer).context("--log")?;
-        println!("wrote {}", path.display());
+        writeln!(crate::error::stdout(), "wrote {}", path.display())?;
     }
     Ok(())
 }

@@ -206,6 +206,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let log = match &args.log.log {
         Some(path) => {
             let options = log_options(&args.log, scenario.world().spec().run.dt)?;
+            crate::output_file::refuse_special_log("--log", path)?;
             let (file, writer) = LogFile::create(path, args.log.force).context("--log")?;
             Some((file, McapLog::create(writer, &scenario, &options)?))
         }
@@ -266,6 +267,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             if let (Some(file), Some(log)) = (file, log) {
                 let spent = log.spent();
                 let finishing = Instant::now();
+                let named = format!("--log {}", file.path().display());
                 let committed = log
                     .finish(&sim, &ant_log::writer::end_reason(reason))
                     .and_then(|writer| file.commit(writer));
@@ -290,7 +292,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
                             ));
                         }
                     }
-                    Err(e) => failed.push(anyhow::Error::from(e).context("--log")),
+                    Err(e) => failed.push(anyhow::Error::from(e).context(named)),
                 }
             }
             if let Some(t) = trace
@@ -397,7 +399,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             sim_seconds_per_wall_second: sim_seconds / wall_seconds.max(1e-9),
         },
     };
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::error::stdout();
     if args.trials.json {
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
