@@ -643,7 +643,7 @@ mod tests {
         ]);
         let c = clock_free_checks(&flat);
         assert_eq!(
-            [c[0].passed, c[1].passed],
+            [c[0].passed(), c[1].passed()],
             [Some(true), Some(true)],
             "{c:?}"
         );
@@ -653,11 +653,11 @@ mod tests {
             trial(&[100.0, 100.0, 100.0], 300.0 + 330.0),
         ]);
         let c = clock_free_checks(&stalled);
-        assert_eq!(c[0].passed, Some(false));
+        assert_eq!(c[0].passed(), Some(false));
         assert!(c[0].detail.starts_with("1 of 2 trials"), "{}", c[0].detail);
         // No coverage at all fails too.
         assert_eq!(
-            clock_free_checks(&part(vec![trial(&[], 100.0)]))[0].passed,
+            clock_free_checks(&part(vec![trial(&[], 100.0)]))[0].passed(),
             Some(false)
         );
         // Cover times growing in every trial: the slope's CI lies above 0.
@@ -667,6 +667,6 @@ mod tests {
             trial(&[110.0, 125.0, 150.0, 170.0], 630.0),
         ]);
         let c = clock_free_checks(&growing);
-        assert_eq!(c[1].passed, Some(false), "{}", c[1].detail);
+        assert_eq!(c[1].passed(), Some(false), "{}", c[1].detail);
     }
 }

@@ -291,13 +291,13 @@ pub(crate) mod tests {
         let clean = part("a", vec![trial(&[], &[], 10.0); 3]);
         let stuck = part("b", vec![trial(&[(5.0, 1, 0.0, 0.0)], &[], 10.0)]);
         let c = no_stuck_check(&[&clean]);
-        assert_eq!(c.passed, Some(true));
+        assert_eq!(c.passed(), Some(true));
         let c = no_stuck_check(&[&clean, &stuck]);
-        assert_eq!(c.passed, Some(false));
+        assert_eq!(c.passed(), Some(false));
         assert_eq!(
             c.detail,
             "1 of 4 trials had a stuck robot (a: 0 of 3; b: 1 of 1)"
         );
-        assert_eq!(no_stuck_check(&[&part("e", Vec::new())]).passed, None);
+        assert_eq!(no_stuck_check(&[&part("e", Vec::new())]).passed(), None);
     }
 }
