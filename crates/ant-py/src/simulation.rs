@@ -474,6 +474,7 @@ impl PySimulation {
                 heading: action[0],
                 speed: action[1],
                 reverse: action[2] != 0.0,
+                at_tick: false,
             })
             .map_err(Error::from)?;
             *held = action;

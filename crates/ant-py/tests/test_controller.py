@@ -67,4 +67,7 @@ def test_python_port_follows_the_rust_trajectory(world: str, robots: int) -> Non
     np.testing.assert_array_equal(rust.poses, python.poses)
     np.testing.assert_array_equal(rust.trail, python.trail)
     assert rust.cover_times == python.cover_times
-    assert rust.events() == python.events()
+    # The Python run also records its controllers: the switch to them and each new answer.
+    outside = [e for e in python.events() if e["kind"] == "command"]
+    assert {e["command"]["command"] for e in outside} == {"set_controller", "drive"}
+    assert rust.events() == [e for e in python.events() if e["kind"] != "command"]

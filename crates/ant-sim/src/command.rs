@@ -146,6 +146,12 @@ pub enum Command {
         /// Back off instead of going forward.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         reverse: bool,
+        /// Held for the robot's next control tick instead of driving it from the next
+        /// step: how an attached controller's answer at a tick is recorded (at the step
+        /// before that tick's step), so a replay's external controller gives it there.
+        /// A robot under its own controller ignores it.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        at_tick: bool,
     },
     /// Set every trail cell of every raster to `darkness` (0 ..= 1): 1 saturates the
     /// terrain, as the paper did to measure a random walk's cover time; 0 clears it.
@@ -188,10 +194,12 @@ impl std::fmt::Display for Command {
                 heading,
                 speed,
                 reverse,
+                at_tick,
             } => write!(
                 f,
-                "drive robot {robot}: heading {heading} rad, speed {speed} m/s{}",
-                if *reverse { ", reverse" } else { "" }
+                "drive robot {robot}: heading {heading} rad, speed {speed} m/s{}{}",
+                if *reverse { ", reverse" } else { "" },
+                if *at_tick { ", at its next tick" } else { "" }
             ),
             Self::FillTrails { darkness } => write!(f, "fill trails to darkness {darkness}"),
         }

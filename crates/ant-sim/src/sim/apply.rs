@@ -68,13 +68,18 @@ impl Simulation {
                 heading,
                 speed,
                 reverse,
+                at_tick,
             } => {
                 let command = ant_core::controller::Command {
                     heading,
                     speed,
                     reverse,
                 };
-                self.drive(RobotId(robot), command);
+                if at_tick {
+                    self.hold(RobotId(robot), command);
+                } else {
+                    self.drive(RobotId(robot), command);
+                }
                 Applied::Done
             }
             Command::FillTrails { darkness } => {

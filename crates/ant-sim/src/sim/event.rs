@@ -154,6 +154,12 @@ impl EventLog {
         }
     }
 
+    /// Puts `e` at index `i` of the kept events (at the end if past it).
+    pub(crate) fn insert(&mut self, i: usize, e: Event) {
+        let i = i.min(self.kept.len());
+        self.kept.insert(i, e);
+    }
+
     pub(crate) fn kept(&self) -> &[Event] {
         &self.kept
     }

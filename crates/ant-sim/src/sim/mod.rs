@@ -530,6 +530,7 @@ impl Simulation {
     /// One physics step, shown to `recorder`: the body of [`run`](Self::run)'s loop.
     pub(crate) fn step_with<R: Recorder>(&mut self, recorder: &mut R) {
         let dt = self.dt;
+        let (first_event, dropped) = (self.events.len(), self.events.dropped());
         for r in &mut self.robots {
             let k = if r.failed { 0.0 } else { self.speed_factor };
             r.tracks
@@ -578,11 +579,13 @@ impl Simulation {
                 self.last_progress = self.time();
             }
         }
+        if !self.answers.is_empty() {
+            // Events a cap dropped during the step shift where this step's begin.
+            let shift = (self.events.dropped() - dropped) as usize;
+            self.record_answers(first_event.saturating_sub(shift));
+        }
         self.show_events(recorder);
         recorder.on_step(self);
-        if !self.answers.is_empty() {
-            self.record_answers();
-        }
     }
 
     /// Shows `recorder` the events it has not seen: those of commands applied since the
@@ -793,19 +796,40 @@ impl Simulation {
         }
     }
 
-    /// Records the answers of attached controllers at this step's ticks as `Drive`
-    /// commands, after the step: where a replay applies them.
-    fn record_answers(&mut self) {
+    /// Holds `command` for robot `id`'s next control tick (an external controller's
+    /// answer there); a robot under its own controller ignores it.
+    fn hold(&mut self, id: RobotId, command: Command) {
+        if let Some(i) = self.index(id) {
+            let cmd = sanitize(command);
+            match &mut self.robots[i].control {
+                Control::Own(_) => {}
+                Control::Held(c) => *c = cmd,
+                Control::Outside { last, .. } => *last = cmd,
+            }
+        }
+    }
+
+    /// Records the answers attached controllers gave at this step's ticks as `Drive`
+    /// commands held for the tick, at the step before, ahead of this step's events
+    /// (`first` is where they begin): where and in what order a replay applies them.
+    fn record_answers(&mut self, first: usize) {
+        let (step, time) = (self.steps - 1, (self.steps - 1) as f64 * self.dt);
         for k in 0..self.answers.len() {
             let (id, c) = self.answers[k];
-            self.push(EventKind::Command {
-                command: crate::command::Command::Drive {
-                    robot: id.0,
-                    heading: c.heading,
-                    speed: c.speed,
-                    reverse: c.reverse,
+            let event = Event {
+                step,
+                time,
+                kind: EventKind::Command {
+                    command: crate::command::Command::Drive {
+                        robot: id.0,
+                        heading: c.heading,
+                        speed: c.speed,
+                        reverse: c.reverse,
+                        at_tick: true,
+                    },
                 },
-            });
+            };
+            self.events.insert(first + k, event);
         }
         self.answers.clear();
     }

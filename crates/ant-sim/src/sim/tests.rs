@@ -442,6 +442,7 @@ fn drive(robot: u32, command: Command) -> crate::command::Command {
         heading: command.heading,
         speed: command.speed,
         reverse: command.reverse,
+        at_tick: false,
     }
 }
 
