@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use ant_sim::runs::grid::{self, GridSpec};
+use ant_sim::runs::sim;
 use ant_sim::world::Setting;
 use clap::builder::TypedValueParser as _;
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -198,7 +200,7 @@ pub struct ExperimentArgs {
     #[arg(long, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
     pub trials: Option<u64>,
     /// Master seed; trial i draws from streams derived from (seed, i).
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
+    #[arg(long, default_value_t = grid::DEFAULT_SEED, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
     pub seed: u64,
     /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
     #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = threads)]
@@ -284,13 +286,13 @@ pub struct SimArgs {
     #[arg(long, value_enum, allow_hyphen_values = true)]
     pub trails: Option<MarkingsArg>,
     /// Stop each trial after this many coverages (default: the world file's run.coverages).
-    #[arg(long, allow_hyphen_values = true, value_parser = whole(1, 1_000_000).map(|v| v as usize))]
+    #[arg(long, allow_hyphen_values = true, value_parser = whole(1, sim::MAX_COVERAGES as u64).map(|v| v as usize))]
     pub coverages: Option<usize>,
     /// Simulated seconds per trial at most (default: the world file's run.duration).
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// Interval of the covered-fraction time series, simulated seconds.
-    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = sim::DEFAULT_SAMPLE_EVERY, allow_hyphen_values = true)]
     pub sample_every: f64,
     /// Also write the first trial's robot poses to this CSV file (columns time, robot, x,
     /// y, heading_deg, covered, coverages), in whole rows under a temporary name beside it,
@@ -329,8 +331,11 @@ pub enum ControllerArg {
 #[derive(Debug, Args, Clone)]
 pub struct SimTrialArgs {
     /// Number of independent trials.
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
+    #[arg(long, default_value_t = sim::DEFAULT_TRIALS, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
     pub trials: u64,
+    /// Index of the first trial: the run is trials FIRST .. FIRST + --trials of the seed.
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
+    pub first_trial: u64,
     /// Master seed (default: the world file's run.seed).
     #[arg(long, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
     pub seed: Option<u64>,
@@ -357,7 +362,7 @@ pub struct CheckArgs {
 #[derive(Debug, Args, Clone)]
 pub struct TrialArgs {
     /// Number of independent trials (each from its own seed stream).
-    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
+    #[arg(long, default_value_t = grid::DEFAULT_TRIALS, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
     pub trials: u64,
     #[command(flatten)]
     pub run: RunFlags,
@@ -367,7 +372,7 @@ pub struct TrialArgs {
 #[derive(Debug, Args, Clone)]
 pub struct RunFlags {
     /// Master seed; trial i draws from streams derived from (seed, i).
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
+    #[arg(long, default_value_t = grid::DEFAULT_SEED, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
     pub seed: u64,
     /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
     #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = threads)]
@@ -382,25 +387,21 @@ pub struct RunFlags {
 pub struct GridArgs {
     /// Coverage rule: node-counting, modified-node-counting, random-walk, lrta,
     /// edge-counting or vertex-ant-walk.
-    #[arg(
-        long,
-        default_value = "modified-node-counting",
-        allow_hyphen_values = true
-    )]
+    #[arg(long, default_value = grid::DEFAULT_RULE, allow_hyphen_values = true)]
     pub rule: String,
     /// Open grid size WIDTHxHEIGHT (ignored with --world).
     #[arg(
         long,
-        default_value = "15x15",
+        default_value_t = GridSize(grid::DEFAULT_SIZE),
         conflicts_with = "world",
         allow_hyphen_values = true
     )]
-    pub size: String,
+    pub size: GridSize,
     /// ASCII map file: '.' free, '#' blocked, one line per row.
     #[arg(long)]
     pub world: Option<PathBuf>,
     /// Number of robots.
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole(1, u32::MAX.into()).map(|v| v as usize))]
+    #[arg(long, default_value_t = GridSpec::default().robots, allow_hyphen_values = true, value_parser = whole(1, u32::MAX.into()).map(|v| v as usize))]
     pub robots: usize,
     /// Whether robots share one set of markings or each keeps its own.
     #[arg(long, value_enum, default_value_t = MarkingsArg::Shared, allow_hyphen_values = true)]
@@ -409,18 +410,22 @@ pub struct GridArgs {
     #[arg(long, value_enum, default_value_t = ConnectivityArg::Four, allow_hyphen_values = true)]
     pub connectivity: ConnectivityArg,
     /// Start: "corner" (the first free cell from the top left), "random", or "X,Y".
-    #[arg(long, default_value = "corner", allow_hyphen_values = true)]
+    #[arg(long, default_value = grid::DEFAULT_START, allow_hyphen_values = true)]
     pub start: String,
     /// k of modified node counting: a cell's count rises with probability (k − x)/k.
     #[arg(long, default_value_t = ant_core::rules::DEFAULT_K, allow_hyphen_values = true, value_parser = whole(1, u32::MAX.into()).map(|v| v as u32))]
     pub k: u32,
     /// Number of successive coverages to time.
-    #[arg(long, default_value_t = 120, allow_hyphen_values = true, value_parser = whole(1, 100_000).map(|v| v as usize))]
+    #[arg(long, default_value_t = grid::DEFAULT_COVERAGES, allow_hyphen_values = true, value_parser = whole(1, grid::MAX_COVERAGES as u64).map(|v| v as usize))]
     pub coverages: usize,
     /// Step cap per trial (rounds of all robots); trials that hit it are reported as not
     /// completing the remaining coverages.
-    #[arg(long, default_value_t = 50_000_000, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
+    #[arg(long, default_value_t = grid::DEFAULT_MAX_STEPS, allow_hyphen_values = true, value_parser = whole(1, u64::MAX))]
     pub max_steps: u64,
+    /// Index of the first trial: the run is trials FIRST .. FIRST + --trials of --seed, so
+    /// blocks of one run on several machines are that run's own trials.
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = whole(0, u64::MAX))]
+    pub first_trial: u64,
     #[command(flatten)]
     pub trials: TrialArgs,
     #[command(flatten)]
@@ -491,8 +496,32 @@ fn whole(lo: u64, hi: u64) -> impl Fn(&str) -> Result<u64, String> + Clone + Sen
     }
 }
 
-/// The most worker threads a run may ask for.
-pub const MAX_THREADS: usize = 256;
+use ant_sim::runs::MAX_THREADS;
+
+/// `--size WIDTHxHEIGHT`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GridSize(pub [usize; 2]);
+
+impl std::fmt::Display for GridSize {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.0[0], self.0[1])
+    }
+}
+
+impl std::str::FromStr for GridSize {
+    type Err = String;
+
+    fn from_str(size: &str) -> Result<Self, String> {
+        let max = ant_core::grid::MAX_SIDE;
+        let bad =
+            || format!("{size:?}: expected WIDTHxHEIGHT with each side in 1..={max}, e.g. 15x15");
+        let (w, h) = size.split_once(['x', 'X']).ok_or_else(bad)?;
+        match (w.trim().parse::<usize>(), h.trim().parse::<usize>()) {
+            (Ok(w), Ok(h)) if (1..=max).contains(&w) && (1..=max).contains(&h) => Ok(Self([w, h])),
+            _ => Err(bad()),
+        }
+    }
+}
 
 /// `--threads`: 0 (one per core) to [`MAX_THREADS`]; each thread reserves its stack, and
 /// past the cores more threads only cost memory.

@@ -12,6 +12,8 @@
 //! - [`physics`]: the rapier2d world of walls and velocity-driven robot bodies.
 //! - [`wall_grid`]: the static walls in a grid of cells, built once per world, that the
 //!   IR rays are cast against.
+//! - [`runs`]: grid and physics Monte Carlo runs as values — a spec of every input, checked
+//!   once, and the report every front door prints.
 //! - [`robot`]: the simulated Pebbles III's body, tracks and rangers as parameters.
 //! - [`sim`]: the runner — one trial stepped in simulated time until a stop rule holds,
 //!   its structured events and the recorders that watch it.
@@ -36,6 +38,7 @@ pub mod monte_carlo;
 pub mod patches;
 pub mod physics;
 pub mod robot;
+pub mod runs;
 pub mod scenario;
 pub mod sim;
 pub mod stuck;

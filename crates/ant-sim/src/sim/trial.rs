@@ -21,6 +21,8 @@ pub struct TrialOutcome {
     pub stop: StopReason,
     /// When each robot became stuck: (time, robot).
     pub stuck: Vec<(f64, RobotId)>,
+    /// Faults that came due but could not be applied: (time, the fault and why).
+    pub faults_skipped: Vec<(f64, String)>,
 }
 
 impl Simulation {
@@ -50,6 +52,12 @@ impl Simulation {
                     EventKind::Stuck { robot, .. } => Some((e.time, robot)),
                     _ => None,
                 })
+                .collect(),
+            faults_skipped: sim
+                .events()
+                .iter()
+                .filter(|e| matches!(e.kind, EventKind::FaultSkipped { .. }))
+                .map(|e| (e.time, e.kind.to_string()))
                 .collect(),
         };
         Ok((outcome, sim))

@@ -79,6 +79,20 @@ impl fmt::Display for Setting {
     }
 }
 
+/// A setting reads and writes as its `key=value` text, as `--set` takes it.
+impl serde::Serialize for Setting {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Setting {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 impl Setting {
     /// Writes the value into `table`, creating the tables on its path that the file left
     /// out; `Err` names the key when a step of the path is not a table.
