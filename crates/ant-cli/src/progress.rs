@@ -40,16 +40,19 @@ pub fn sim_time_bar(trials: u64, duration: f64, what: &str) -> ProgressBar {
 }
 
 /// Moves a [`sim_time_bar`] as one trial advances, a whole simulated second at a time.
-pub struct SimTime<'a> {
-    bar: &'a ProgressBar,
+pub struct SimTime {
+    bar: ProgressBar,
     /// Whole simulated seconds already added to the bar.
     shown: u64,
 }
 
-impl<'a> SimTime<'a> {
-    /// Starts counting a trial at simulated time 0.
-    pub fn new(bar: &'a ProgressBar) -> Self {
-        Self { bar, shown: 0 }
+impl SimTime {
+    /// Starts counting a trial at simulated time 0 (on a handle of the shared `bar`).
+    pub fn new(bar: &ProgressBar) -> Self {
+        Self {
+            bar: bar.clone(),
+            shown: 0,
+        }
     }
 
     /// The trial has reached simulated time `time`.

@@ -402,6 +402,7 @@ impl Gen {
                 _ => {
                     let d = self.pick(&["1e9", "1e12", "4294967296"]);
                     args[3] = d.to_string();
+                    names.push("--duration".into());
                     vec!["--sample-every".into(), "0.034".into()]
                 }
             };

@@ -22,6 +22,9 @@ pub(crate) fn run_error(e: RunError) -> anyhow::Error {
             crate::error::Usage(format!("--{}: {message}", field.replace('_', "-"))).into()
         }
         RunError::Interrupted => crate::error::Interrupted(e.to_string()).into(),
+        RunError::World(e) => anyhow::Error::from(e).context("cannot load the world"),
+        RunError::Sim(e) => e.into(),
+        RunError::Scenario(e) => e.into(),
         e => e.into(),
     }
 }

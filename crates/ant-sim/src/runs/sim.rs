@@ -279,6 +279,13 @@ impl SimSpec {
         self.prepare_with(Arc::new(world))
     }
 
+    /// Loads `world` with `set` and applies the robot count, controller and trail
+    /// sharing, checked: the world a run of this spec (or a server) runs in.
+    pub fn load_world(&self) -> Result<Arc<World>, RunError> {
+        let world = world::resolve_with(&self.world, &self.set)?;
+        self.configure(Arc::new(world))
+    }
+
     /// Checks the spec against a world already loaded (whose settings were applied when
     /// it was loaded, so `set` must be empty) and applies the overrides.
     pub fn prepare_with(&self, world: Arc<World>) -> Result<Prepared, RunError> {
