@@ -144,7 +144,7 @@ impl GridConfig {
 }
 
 /// The result of [`GridSim::run`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct GridOutcome {
     /// Duration in rounds of each completed coverage.
     pub cover_times: Vec<f64>,

@@ -33,3 +33,16 @@ pub fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyRes
     };
     serde_json::from_str(&text).map_err(|e| crate::errors::value_error(what, e))
 }
+
+/// `v` if it is in `lo..=hi`, else a `ValueError` naming `arg` and the range: a Python
+/// int checked before it becomes an engine integer.
+pub(crate) fn in_range(arg: &str, v: i128, lo: i128, hi: i128) -> PyResult<u64> {
+    if (lo..=hi).contains(&v) {
+        u64::try_from(v).map_err(|e| crate::errors::value_error(arg, e))
+    } else {
+        Err(crate::errors::value_error(
+            arg,
+            format!("{v} is out of range: expected {lo}..={hi}"),
+        ))
+    }
+}

@@ -98,6 +98,24 @@ impl From<ant_sim::monte_carlo::MonteCarloError> for Error {
     }
 }
 
+impl From<ant_sim::runs::RunError> for Error {
+    fn from(e: ant_sim::runs::RunError) -> Self {
+        use ant_sim::runs::RunError as E;
+        match e {
+            E::Spec { field, message } | E::File { field, message } => {
+                Self(value_error(field, message))
+            }
+            E::World(e) => e.into(),
+            E::Sim(e) => e.into(),
+            E::Scenario(e) => e.into(),
+            E::MonteCarlo(e) => e.into(),
+            E::Interrupted => Self(pyo3::exceptions::PyKeyboardInterrupt::new_err(
+                "interrupted",
+            )),
+        }
+    }
+}
+
 impl From<ant_log::LogError> for Error {
     fn from(e: ant_log::LogError) -> Self {
         match e {

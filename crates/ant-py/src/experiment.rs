@@ -5,10 +5,10 @@ use ant_sim::experiments::{self as exp, Context, EXPERIMENTS};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::convert::in_range;
 use crate::convert::to_py;
 use crate::errors::value_error;
 use crate::interrupt::interruptible;
-use crate::runs::in_range;
 use crate::world::settings;
 
 /// Runs experiment `name` (see `experiments()`) and returns its report as a dict.

@@ -37,6 +37,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::grid, m)?)?;
     m.add_function(wrap_pyfunction!(runs::sim, m)?)?;
     m.add_function(wrap_pyfunction!(runs::summarize, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::merge, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::defaults, m)?)?;
     m.add_function(wrap_pyfunction!(logs::info, m)?)?;
     m.add_function(wrap_pyfunction!(logs::replay, m)?)?;
     m.add_function(wrap_pyfunction!(world::bundled_worlds, m)?)?;

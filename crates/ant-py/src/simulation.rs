@@ -190,7 +190,7 @@ impl PySimulation {
     /// raises KeyboardInterrupt.
     #[pyo3(signature = (n = 1))]
     fn step(&self, py: Python<'_>, n: i128) -> PyResult<()> {
-        let n = crate::runs::in_range("n", n, 0, i128::from(u64::MAX))?;
+        let n = crate::convert::in_range("n", n, 0, i128::from(u64::MAX))?;
         let mut guard = self.sim()?;
         let sim: &mut Simulation = &mut guard;
         let mut log = self.log()?;
@@ -232,7 +232,7 @@ impl PySimulation {
         let mut u = Until::time(max_time);
         if let Some(c) = coverages {
             u = u.coverages(Some(
-                crate::runs::in_range("coverages", c, 1, 1_000_000)? as usize
+                crate::convert::in_range("coverages", c, 1, 1_000_000)? as usize,
             ));
         }
         if let Some(f) = covered {

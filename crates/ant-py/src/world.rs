@@ -8,9 +8,9 @@ use ant_sim::world::{self, BUNDLED, Setting, World, WorldSpec};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
+use crate::convert::in_range;
 use crate::convert::{from_py, to_py};
 use crate::errors::{Error, value_error};
-use crate::runs::in_range;
 
 /// `set=`: a dict `{key: value}` (values as Python numbers, bools, strings, lists) or a
 /// list of `"key=value"` strings, as `--set` takes them.
@@ -91,28 +91,27 @@ pub(crate) fn configured(
     controller: Option<&str>,
     trails: Option<&str>,
 ) -> PyResult<Arc<World>> {
-    let mut world = world_arg(obj, set)?;
-    if let Some(n) = robots {
-        let n = in_range("robots", n, 1, i128::from(u32::MAX))? as u32;
-        world = Arc::new(world.with_robot_count(n).map_err(Error::from)?);
+    let spec = ant_sim::runs::sim::SimSpec {
+        robots: robots
+            .map(|n| in_range("robots", n, 1, i128::from(u32::MAX)).map(|n| n as u32))
+            .transpose()?,
+        controller: controller.map(controller_kind).transpose()?,
+        trails: trails.map(trail_sharing).transpose()?,
+        ..Default::default()
+    };
+    Ok(spec.configure(world_arg(obj, set)?).map_err(Error::from)?)
+}
+
+/// `"shared"` or `"private"`.
+pub(crate) fn trail_sharing(t: &str) -> PyResult<TrailSharing> {
+    match t {
+        "shared" => Ok(TrailSharing::Shared),
+        "private" => Ok(TrailSharing::Private),
+        t => Err(value_error(
+            "trails",
+            format!("{t:?}: expected \"shared\" or \"private\""),
+        )),
     }
-    if controller.is_none() && trails.is_none() {
-        return Ok(world);
-    }
-    let controller = controller.map(controller_kind).transpose()?;
-    let trails = trails
-        .map(|t| match t {
-            "shared" => Ok(TrailSharing::Shared),
-            "private" => Ok(TrailSharing::Private),
-            t => Err(value_error(
-                "trails",
-                format!("{t:?}: expected \"shared\" or \"private\""),
-            )),
-        })
-        .transpose()?;
-    Ok(Arc::new(
-        world.with_run(controller, trails).map_err(Error::from)?,
-    ))
 }
 
 /// `"pebbles"`, `"no-trails"` or `"external"`.

@@ -33,7 +33,7 @@ def test_a_sweep_on_ray_equals_the_local_runs(local_ray) -> None:
         local = antcov.grid(**common, **p)
         np.testing.assert_array_equal(r.cover_times, local.cover_times)
         assert r.coverages == local.coverages
-        assert r.info["trials_hitting_step_cap"] == local.info["trials_hitting_step_cap"]
+        assert antcov.without_timing(r.report) == antcov.without_timing(local.report)
 
 
 def test_sim_trials_on_ray_equal_the_local_run(local_ray) -> None:
@@ -43,6 +43,10 @@ def test_sim_trials_on_ray_equal_the_local_run(local_ray) -> None:
     local = antcov.sim("arena-2x2.5", trials=4, coverages=2, seed=3)
     np.testing.assert_array_equal(remote.cover_times, local.cover_times)
     assert remote.coverages == local.coverages
+    assert antcov.without_timing(remote.report) == antcov.without_timing(local.report)
+    assert remote.stop == local.stop
+    for a, b in zip(remote.covered_fraction, local.covered_fraction):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_grid_trials_on_ray_equal_the_local_run(local_ray) -> None:
@@ -53,7 +57,7 @@ def test_grid_trials_on_ray_equal_the_local_run(local_ray) -> None:
     local = antcov.grid(trials=11, **args)
     np.testing.assert_array_equal(remote.cover_times, local.cover_times)
     assert remote.coverages == local.coverages
-    for key in ("trials", "first_trial", "robot_steps", "trials_hitting_step_cap", "grid"):
-        assert remote.info[key] == local.info[key], key
+    assert antcov.without_timing(remote.report) == antcov.without_timing(local.report)
+    assert remote.report["timing"]["robot_steps"] == local.report["timing"]["robot_steps"]
     with pytest.raises(ValueError, match="chunk"):
         distributed.grid(trials=3, chunk=0, **args)

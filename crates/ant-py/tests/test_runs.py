@@ -36,59 +36,85 @@ def test_grid_cover_times_shape_and_dtype() -> None:
 def test_grid_marks_uncompleted_coverages_nan() -> None:
     r = antcov.grid(rule="random-walk", size=(30, 30), coverages=2, trials=4, seed=3, max_steps=900)
     assert np.isnan(r.cover_times).all()
-    assert r.info["trials_hitting_step_cap"] == 4
+    assert r.report["trials_hitting_step_cap"] == 4
     assert all(c["n"] == 0 and c["not_completed"] == 4 and c["mean"] is None for c in r.coverages)
 
 
-@pytest.mark.parametrize(
-    "kwargs, flags",
-    [
-        (dict(rule="node-counting", size=(15, 15), coverages=3, trials=50, seed=2),
-         ["--rule", "node-counting", "--size", "15x15", "--coverages", "3", "--trials", "50", "--seed", "2"]),
-        (dict(rule="modified-node-counting", size=(8, 6), robots=3, markings="private", connectivity=8,
-              start="random", k=20, coverages=4, trials=30, seed=9),
-         ["--rule", "modified-node-counting", "--size", "8x6", "--robots", "3", "--markings", "private",
-          "--connectivity", "8", "--start", "random", "--k", "20", "--coverages", "4", "--trials", "30", "--seed", "9"]),
-    ],
-)
-def test_grid_summary_equals_the_cli(cli, kwargs, flags) -> None:
+GRID_CASES = [
+    (dict(rule="node-counting", size=(15, 15), coverages=3, trials=50, seed=2),
+     ["--rule", "node-counting", "--size", "15x15", "--coverages", "3", "--trials", "50", "--seed", "2"]),
+    (dict(rule="modified-node-counting", size=(8, 6), robots=3, markings="private", connectivity=8,
+          start="random", k=20, coverages=4, trials=30, seed=9),
+     ["--rule", "modified-node-counting", "--size", "8x6", "--robots", "3", "--markings", "private",
+      "--connectivity", "8", "--start", "random", "--k", "20", "--coverages", "4", "--trials", "30", "--seed", "9"]),
+    (dict(rule="random-walk", size=(6, 6), coverages=5, trials=20, seed=3, start="2,4"),
+     ["--rule", "random-walk", "--size", "6x6", "--coverages", "5", "--trials", "20", "--seed", "3", "--start", "2,4"]),
+    (dict(rule="lrta", size=(9, 5), coverages=6, trials=15, first_trial=7, threads=1),
+     ["--rule", "lrta", "--size", "9x5", "--coverages", "6", "--trials", "15", "--first-trial", "7", "--threads", "1"]),
+    (dict(rule="edge-counting", size=(7, 7), robots=2, coverages=10, trials=10, max_steps=400),
+     ["--rule", "edge-counting", "--size", "7x7", "--robots", "2", "--coverages", "10", "--trials", "10",
+      "--max-steps", "400"]),
+    (dict(rule="vertex-ant-walk", size=(5, 8), coverages=7, trials=12, seed=11),
+     ["--rule", "vertex-ant-walk", "--size", "5x8", "--coverages", "7", "--trials", "12", "--seed", "11"]),
+]
+
+SIM_CASES = [
+    (dict(robots=1, coverages=3, trials=4, seed=2),
+     ["--robots", "1", "--coverages", "3", "--trials", "4", "--seed", "2"]),
+    (dict(duration=60.0, trials=2, robots=3, trails="private", sample_every=2.0),
+     ["--duration", "60", "--trials", "2", "--robots", "3", "--trails", "private", "--sample-every", "2"]),
+    (dict(duration=80.0, trials=2, controller="no-trails", set={"robot.track_slip": 0.1}),
+     ["--duration", "80", "--trials", "2", "--controller", "no-trails", "--set", "robot.track_slip=0.1"]),
+    (dict(duration=50.0, trials=3, first_trial=2, seed=5, set=["run.trails=private"]),
+     ["--duration", "50", "--trials", "3", "--first-trial", "2", "--seed", "5", "--set", "run.trails=private"]),
+]
+
+
+def test_there_are_at_least_ten_compared_input_sets() -> None:
+    assert len(GRID_CASES) + len(SIM_CASES) >= 10
+
+
+@pytest.mark.parametrize("kwargs, flags", GRID_CASES)
+def test_the_grid_report_is_the_cli_json(cli, kwargs, flags) -> None:
     r = antcov.grid(**kwargs)
     report = run_cli(cli, "grid", *flags)
-    assert same(r.coverages, report["coverages"])
+    assert same(antcov.without_timing(r.report), antcov.without_timing(report))
+    assert r.report["timing"].keys() == report["timing"].keys()
     assert same(antcov.summarize(r.cover_times), report["coverages"])
-    for key in ("rule", "k", "seed", "trials", "robots", "markings", "connectivity", "grid", "trials_hitting_step_cap"):
-        assert same(r.info[key], report[key]), key
-    assert r.info["robot_steps"] == report["timing"]["robot_steps"]
+    assert r.cover_times.shape == (kwargs["trials"], kwargs["coverages"])
+
+
+@pytest.mark.parametrize("kwargs, flags", SIM_CASES)
+def test_the_sim_report_is_the_cli_json(cli, kwargs, flags) -> None:
+    r = antcov.sim("arena-2x2.5", **kwargs)
+    report = run_cli(cli, "sim", "arena-2x2.5", *flags)
+    assert same(antcov.without_timing(r.report), antcov.without_timing(report))
+    assert len(r.covered_fraction) == len(r.stop) == kwargs["trials"]
 
 
 def test_grid_defaults_are_the_cli_defaults(cli) -> None:
-    r = antcov.grid()
-    report = run_cli(cli, "grid")
-    assert same(r.coverages, report["coverages"])
-    for key in ("rule", "k", "seed", "trials", "robots", "markings", "connectivity", "grid", "max_steps"):
-        assert same(r.info[key], report[key]), key
+    r = antcov.grid(trials=20)
+    report = run_cli(cli, "grid", "--trials", "20")
+    assert same(antcov.without_timing(r.report), antcov.without_timing(report))
 
 
-def test_sim_summary_equals_the_cli(cli) -> None:
-    r = antcov.sim("arena-2x2.5", robots=1, coverages=3, trials=20, seed=2)
-    report = run_cli(cli, "sim", "arena-2x2.5", "--robots", "1", "--coverages", "3", "--trials", "20", "--seed", "2")
-    assert r.cover_times.shape == (20, 3)
-    assert same(r.coverages, report["coverages"])
-    for key in ("world", "controller", "trails", "robots", "seed", "trials", "duration", "coverage_rule",
-                "trials_hitting_time_cap", "sim_seconds"):
-        assert same(r.info[key], report[key]), key
-    stuck = [dict(e) for e in r.info["stuck_events"]]
-    assert same(stuck, report["stuck_events"])
+@pytest.mark.parametrize("run, kind", [(antcov.grid, "grid"), (antcov.sim, "sim")])
+def test_the_keyword_defaults_are_the_engine_specs(run, kind) -> None:
+    import inspect
+
+    spec = antcov._native.defaults(kind)
+    for name, p in inspect.signature(run).parameters.items():
+        if name in spec and p.default is not inspect.Parameter.empty:
+            want = tuple(spec[name]) if name == "size" else spec[name]
+            # None for a list keyword means the spec's empty list.
+            assert p.default == want or (p.default is None and want == []), name
 
 
-def test_sim_with_settings_equals_the_cli(cli) -> None:
+def test_sim_with_settings_names_them_in_the_report(cli) -> None:
     r = antcov.sim("arena-2x2.5", coverages=1, trials=3, seed=4, duration=400.0,
                    set={"robot.track_slip": 0.1, "run.trails": "private"}, controller="no-trails")
-    report = run_cli(cli, "sim", "arena-2x2.5", "--coverages", "1", "--trials", "3", "--seed", "4",
-                     "--duration", "400", "--set", "robot.track_slip=0.1", "--set", "run.trails=private",
-                     "--controller", "no-trails")
-    assert same(r.coverages, report["coverages"])
-    assert r.info["trails"] == "private" and r.info["controller"] == "no-trails"
+    assert r.report["trails"] == "private" and r.report["controller"] == "no-trails"
+    assert r.report["set"] == ["robot.track_slip=0.1", 'run.trails="private"']
 
 
 def test_results_do_not_depend_on_threads_or_blocks() -> None:

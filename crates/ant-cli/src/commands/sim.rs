@@ -251,7 +251,13 @@ impl TrialHooks for Outputs {
         (trace, (log, Progress(progress::SimTime::new(&self.bar))))
     }
 
-    fn end(&self, index: u64, recorder: Self::Recorder, sim: &Simulation, outcome: &TrialOutcome) {
+    fn end(
+        &self,
+        index: u64,
+        recorder: Self::Recorder,
+        sim: &mut Simulation,
+        outcome: &TrialOutcome,
+    ) {
         let (trace, (log, progress)) = recorder;
         progress.0.finish(self.duration);
         let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;

@@ -3,7 +3,8 @@
 The same engine as the ``antcov`` command line:
 
 - :func:`grid` and :func:`sim` run seeded Monte Carlo trials (keywords named like the
-  CLI's flags) and return cover times as numpy arrays with the CLI's summary;
+  CLI's flags) and return cover times as numpy arrays with the report the CLI's
+  ``--json`` prints for the same inputs (the engine makes both);
 - :class:`World`, :class:`Scenario` and :class:`Simulation` build and step one trial,
   change it with commands, and read its trail, coverage and poses as arrays;
 - :class:`Controller` is the Pebbles controller on its own (readings in, command out);
@@ -42,7 +43,7 @@ from ._native import (
     replay,
 )
 from .env import ParallelEnv
-from .results import ExperimentReport, GridResult, RunResult, SimResult, summarize
+from .results import ExperimentReport, GridResult, RunResult, SimResult, summarize, without_timing
 
 __version__: str = _native.__version__
 
@@ -72,6 +73,7 @@ __all__ = [
     "replay",
     "sim",
     "summarize",
+    "without_timing",
 ]
 
 
@@ -150,8 +152,9 @@ def sim(
     ``controller`` ("pebbles" or "no-trails"), ``trails`` ("shared" or "private"),
     ``coverages`` and ``duration`` override the world file; ``set`` changes fields as
     ``--set`` does (a dict ``{"robot.track_slip": 0.1}`` or ``["robot.track_slip=0.1"]``).
-    ``seed`` defaults to the world's ``run.seed``. ``info["covered_fraction"]`` holds
-    each trial's covered fraction every ``sample_every`` seconds. ``log`` writes the first
+    ``seed`` defaults to the world's ``run.seed``. ``covered_fraction`` holds each
+    trial's covered fraction every ``sample_every`` seconds, ``report`` what ``antcov sim
+    --json`` prints. ``log`` writes the first
     trial as an MCAP log (refusing an existing file unless ``force``; ``log_topics`` as
     ``--log-topics``), replayable with :func:`replay`.
     """

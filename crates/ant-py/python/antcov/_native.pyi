@@ -24,6 +24,8 @@ __all__ = [
     "grid",
     "sim",
     "summarize",
+    "merge",
+    "defaults",
     "info",
     "replay",
     "bundled_worlds",
@@ -107,6 +109,10 @@ def replay(
 def summarize(
     cover_times: npt.NDArray[np.float64], coverages: int | None = ...
 ) -> list[dict[str, Any]]: ...
+def merge(
+    kind: str, spec: dict[str, Any], outcomes: list[str], wall_seconds: float = ...
+) -> dict[str, Any]: ...
+def defaults(kind: str) -> dict[str, Any]: ...
 
 @final
 class World:

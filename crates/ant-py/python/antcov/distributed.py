@@ -11,9 +11,8 @@ from __future__ import annotations
 
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-import numpy as np
-
-from .results import GridResult, RunResult, SimResult, summarize
+from . import _native
+from .results import GridResult, RunResult, SimResult
 
 __all__ = ["grid", "sim", "sweep"]
 
@@ -39,26 +38,15 @@ def _run_block(kind: str, kwargs: dict[str, Any], first: int, count: int) -> dic
 
     run = antcov.grid if kind == "grid" else antcov.sim
     r = run(**kwargs, first_trial=first, trials=count, threads=1)
-    return {"cover_times": r.cover_times, "info": r.info}
+    return {"spec": r.spec, "outcomes": r._outcomes, "wall": r.report["timing"]["wall_seconds"]}
 
 
-def _merge(cls: type[RunResult], parts: Sequence[dict[str, Any]], coverages: int | None) -> RunResult:
-    width = max(p["cover_times"].shape[1] for p in parts)
-    rows = [
-        np.pad(p["cover_times"], ((0, 0), (0, width - p["cover_times"].shape[1])), constant_values=np.nan)
-        for p in parts
-    ]
-    cover_times = np.vstack(rows)
-    info = dict(parts[0]["info"])
-    info["first_trial"] = 0
-    info["trials"] = cover_times.shape[0]
-    for key in ("trials_hitting_step_cap", "trials_hitting_time_cap", "robot_steps", "steps", "sim_seconds"):
-        if key in info:
-            info[key] = sum(p["info"][key] for p in parts)
-    for key in ("covered_fraction", "stop", "stuck_events"):
-        if key in info:
-            info[key] = [x for p in parts for x in p["info"][key]]
-    return cls(cover_times=cover_times, coverages=summarize(cover_times, coverages or width), info=info)
+def _merge(cls: type[RunResult], parts: Sequence[dict[str, Any]], kind: str) -> RunResult:
+    """One result of the blocks of a run, in trial order: the engine joins their outcomes
+    and makes the report once, as a local run of all the trials makes it."""
+    wall = sum(p["wall"] for p in parts)
+    native = _native.merge(kind, parts[0]["spec"], [p["outcomes"] for p in parts], wall)
+    return cls._from_native(native)
 
 
 def _submit(kind: str, kwargs: dict[str, Any], trials: int, chunk: int) -> list[Any]:
@@ -71,7 +59,7 @@ def grid(*, trials: int = 200, chunk: int = 50, **kwargs: Any) -> GridResult:
     """:func:`antcov.grid` with its trials split into Ray tasks of ``chunk`` trials."""
     ray = _ray()
     parts = ray.get(_submit("grid", kwargs, trials, chunk))
-    return _merge(GridResult, parts, kwargs.get("coverages", 120))  # type: ignore[return-value]
+    return _merge(GridResult, parts, "grid")  # type: ignore[return-value]
 
 
 def sim(world: Any, *, trials: int = 1, chunk: int = 1, **kwargs: Any) -> SimResult:
@@ -81,7 +69,7 @@ def sim(world: Any, *, trials: int = 1, chunk: int = 1, **kwargs: Any) -> SimRes
         raise TypeError("world: expected a bundled world's name or a path (a World is not sent to tasks)")
     ray = _ray()
     parts = ray.get(_submit("sim", {"world": world, **kwargs}, trials, chunk))
-    return _merge(SimResult, parts, kwargs.get("coverages"))  # type: ignore[return-value]
+    return _merge(SimResult, parts, "sim")  # type: ignore[return-value]
 
 
 def sweep(
@@ -107,10 +95,9 @@ def sweep(
     jobs = []
     for p in parameters:
         kwargs = {**common, **p}
-        trials = kwargs.pop("trials", 200 if kind == "grid" else 1)
+        trials = kwargs.pop("trials", _native.defaults(kind)["trials"])
         jobs.append((kwargs, _submit(kind, kwargs, trials, chunk or default_chunk)))
     out = []
-    for kwargs, refs in jobs:
-        default = 120 if kind == "grid" else None
-        out.append(_merge(cls, ray.get(refs), kwargs.get("coverages", default)))
+    for _, refs in jobs:
+        out.append(_merge(cls, ray.get(refs), kind))
     return out

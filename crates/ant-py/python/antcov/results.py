@@ -13,45 +13,81 @@ from . import _native
 R = TypeVar("R", bound="RunResult")
 
 
+def without_timing(report: dict[str, Any]) -> dict[str, Any]:
+    """``report`` without what differs between two runs of the same inputs: ``timing``
+    (wall-clock figures) and ``antcov_version``."""
+    return {k: v for k, v in report.items() if k not in ("timing", "antcov_version")}
+
+
 @dataclass(frozen=True)
 class RunResult:
     """Trials of one run.
 
-    ``cover_times`` is a float64 array of shape ``(trials, coverages)``: row ``i`` is
-    trial ``first_trial + i``, column ``j`` coverage ``j + 1``, NaN where the trial did
-    not complete that coverage. ``coverages`` is the per-coverage summary exactly as the
-    CLI's ``--json`` prints it (``index``, ``n``, ``not_completed``, ``mean``, ``std``,
-    ``median``, ``ci95``; None where no trial completed a coverage). ``info`` holds the
-    rest of the report.
+    ``report`` is the dict ``antcov grid --json`` or ``antcov sim --json`` prints for the
+    same inputs (the engine makes both), ``timing`` included. ``cover_times`` is a float64
+    array of shape ``(trials, coverages)``: row ``i`` is trial ``first_trial + i``,
+    column ``j`` coverage ``j + 1``, NaN where the trial did not complete that coverage.
+    ``spec`` is every input of the run, defaults filled in.
     """
 
     cover_times: np.ndarray
-    coverages: list[dict[str, Any]]
-    info: dict[str, Any] = field(default_factory=dict)
+    report: dict[str, Any]
+    spec: dict[str, Any]
+    _outcomes: str = field(default="[]", repr=False, compare=False)
 
     @property
     def trials(self) -> int:
         """Number of trials."""
         return int(self.cover_times.shape[0])
 
+    @property
+    def coverages(self) -> list[dict[str, Any]]:
+        """The per-coverage summary, as ``report["coverages"]``: ``index``, ``n``,
+        ``not_completed``, ``mean``, ``std``, ``median``, ``ci95`` (None where no trial
+        completed a coverage)."""
+        return list(self.report["coverages"])
+
     def summary(self) -> list[dict[str, Any]]:
         """The per-coverage summary (the same as ``coverages``)."""
         return self.coverages
 
     @classmethod
-    def _from_native(cls: type[R], report: dict[str, Any]) -> R:
-        report = dict(report)
-        cover_times = report.pop("cover_times")
-        coverages = report.pop("coverages")
-        return cls(cover_times=cover_times, coverages=coverages, info=report)
+    def _from_native(cls: type[R], native: dict[str, Any]) -> R:
+        native = dict(native)
+        extra = {k: native.pop(k) for k in cls._extra_fields() if k in native}
+        return cls(
+            cover_times=native["cover_times"],
+            report=native["report"],
+            spec=native["spec"],
+            _outcomes=native["outcomes"],
+            **extra,
+        )
+
+    @classmethod
+    def _extra_fields(cls) -> tuple[str, ...]:
+        return ()
 
 
+@dataclass(frozen=True)
 class GridResult(RunResult):
     """Trials of an ant coverage rule on a grid; cover times in rounds."""
 
 
+@dataclass(frozen=True)
 class SimResult(RunResult):
-    """Trials of the simulated robots in a world; cover times in simulated seconds."""
+    """Trials of the simulated robots in a world; cover times in simulated seconds.
+
+    ``covered_fraction[i]`` is trial ``i``'s covered fraction of the coverage in progress
+    every ``report["sample_every"]`` seconds from 0; ``stop[i]`` says why it ended
+    (``time_cap``, ``coverages``).
+    """
+
+    covered_fraction: list[np.ndarray] = field(default_factory=list)
+    stop: list[str] = field(default_factory=list)
+
+    @classmethod
+    def _extra_fields(cls) -> tuple[str, ...]:
+        return ("covered_fraction", "stop")
 
 
 def summarize(cover_times: np.ndarray, coverages: int | None = None) -> list[dict[str, Any]]:

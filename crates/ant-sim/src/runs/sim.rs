@@ -251,14 +251,20 @@ pub trait TrialHooks: Sync {
     /// The recorder of the trial at `index` in this run (0 is `first_trial`).
     fn begin(&self, index: u64) -> Self::Recorder;
     /// The trial at `index` ended with `outcome`; `sim` is its final state.
-    fn end(&self, index: u64, recorder: Self::Recorder, sim: &Simulation, outcome: &TrialOutcome);
+    fn end(
+        &self,
+        index: u64,
+        recorder: Self::Recorder,
+        sim: &mut Simulation,
+        outcome: &TrialOutcome,
+    );
 }
 
 /// No recorders.
 impl TrialHooks for () {
     type Recorder = ();
     fn begin(&self, _index: u64) {}
-    fn end(&self, _: u64, _: (), _: &Simulation, _: &TrialOutcome) {}
+    fn end(&self, _: u64, _: (), _: &mut Simulation, _: &TrialOutcome) {}
 }
 
 /// A spec checked and resolved: the first trial's scenario and the stop rule.
@@ -342,7 +348,7 @@ impl SimSpec {
     }
 
     /// The world with the robot count, controller and trail sharing of the spec, checked.
-    fn configure(&self, world: Arc<World>) -> Result<Arc<World>, RunError> {
+    pub fn configure(&self, world: Arc<World>) -> Result<Arc<World>, RunError> {
         let mut world = world;
         if let Some(n) = self.robots {
             in_range("robots", n, 1, u32::MAX)?;
@@ -419,9 +425,9 @@ impl Prepared {
         let results = monte_carlo::run(&plan, stop, &|| {}, |trial| {
             let scenario = self.scenario.with_trial(spec.first_trial + trial.index);
             let mut recorder = hooks.begin(trial.index);
-            let (outcome, sim) =
+            let (outcome, mut sim) =
                 Simulation::trial(&scenario, &until, spec.sample_every, &mut recorder)?;
-            hooks.end(trial.index, recorder, &sim, &outcome);
+            hooks.end(trial.index, recorder, &mut sim, &outcome);
             Ok::<_, RunError>(outcome)
         })?;
         let wall_seconds = started.elapsed().as_secs_f64();

@@ -7,7 +7,7 @@ use super::{
 use crate::scenario::Scenario;
 
 /// What one trial leaves behind.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialOutcome {
     /// Duration of each completed coverage, seconds.
     pub cover_times: Vec<f64>,
