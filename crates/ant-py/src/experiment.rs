@@ -1,7 +1,7 @@
 //! The paper's experiments by name (`antcov.experiment`), returning the typed report as
 //! a dict of its JSON shape — the same as `antcov experiment NAME` writes to NAME.json.
 
-use ant_sim::experiments::{self as exp, Context, EXPERIMENTS};
+use ant_sim::experiments::{self as exp, Context, EXPERIMENTS, calibration};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -58,6 +58,39 @@ pub fn experiment<'py>(
         other => crate::errors::SimError::new_err(other.to_string()),
     })?;
     to_py(py, &report)
+}
+
+/// Fits modified node counting's k to the saturation report at `path` (the
+/// `saturation.json` of `antcov experiment saturation`), `trials` grid trials per k;
+/// returns what `antcov calibrate --json` prints.
+#[pyfunction]
+#[pyo3(signature = (path, trials = calibration::DEFAULT_TRIALS as i128, seed = 1, threads = 0))]
+pub fn calibrate<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+    trials: i128,
+    seed: i128,
+    threads: i128,
+) -> PyResult<Bound<'py, PyAny>> {
+    let trials = in_range("trials", trials, 2, i128::from(u64::MAX))?;
+    let seed = in_range("seed", seed, 0, i128::from(u64::MAX))?;
+    let threads = in_range("threads", threads, 0, ant_sim::runs::MAX_THREADS as i128)? as usize;
+    let report =
+        ant_sim::experiments::report::Report::read(&path).map_err(|e| value_error("path", e))?;
+    let from = path.display().to_string();
+    let fit = interruptible(py, |stop| {
+        let ctx = Context {
+            trials: Some(trials),
+            threads,
+            ..Context::new(seed, stop)
+        };
+        calibration::fit(&report, &from, &ctx, trials, &|_, _| {})
+    })?;
+    let fit = fit.map_err(|e| match e {
+        calibration::CalibrationError::Report(m) => value_error("path", format!("{from}: {m}")),
+        calibration::CalibrationError::Run(e) => crate::errors::SimError::new_err(e.to_string()),
+    })?;
+    to_py(py, &fit)
 }
 
 /// Every experiment: name, where the claim is in the paper, the claim, what is checked.

@@ -36,3 +36,20 @@ def test_bad_experiment_arguments() -> None:
         antcov.experiment("regular", trials=0)
     with pytest.raises(antcov.WorldError):
         antcov.experiment("regular", quick=True, trials=1, set={"robot.track_slipp": 1})
+
+
+def test_calibrate_equals_the_cli_fit(cli, tmp_path) -> None:
+    subprocess.run([str(cli), "experiment", "saturation", "--quick", "--out", str(tmp_path)],
+                   check=True, capture_output=True)
+    report = tmp_path / "saturation.json"
+    fit = antcov.calibrate(report, trials=6, seed=3)
+    out = subprocess.run([str(cli), "calibrate", "--from", str(report), "--trials", "6", "--seed", "3", "--json"],
+                         check=True, capture_output=True, text=True)
+    assert fit == json.loads(out.stdout)
+    assert [k for k, _ in fit["curve"]][:2] == [2, 4]
+    with pytest.raises(ValueError, match="path: .*not a report"):
+        bad = tmp_path / "bad.json"
+        bad.write_text("[]")
+        antcov.calibrate(bad)
+    with pytest.raises(ValueError, match="trials"):
+        antcov.calibrate(report, trials=1)

@@ -8,7 +8,8 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use ant_sim::experiments::report::{Check, Estimate, Report, Row, SCHEMA, Verdict, fmt_num};
+use ant_sim::experiments::calibration::Calibration;
+use ant_sim::experiments::report::{Check, Estimate, Report, Row, Verdict, fmt_num};
 use anyhow::Context as _;
 
 use crate::error::Usage;
@@ -124,18 +125,7 @@ pub fn write_json(path: &Path, report: &Report) -> anyhow::Result<()> {
 
 /// Reads a report written by [`write_json`].
 pub fn read_json(path: &Path) -> anyhow::Result<Report> {
-    let text = ant_sim::world::read_text(path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let report: Report =
-        serde_json::from_str(&text).with_context(|| format!("{}: not a report", path.display()))?;
-    if report.schema != SCHEMA {
-        anyhow::bail!(
-            "{}: schema {} is not supported: expected {SCHEMA} (rerun the experiment)",
-            path.display(),
-            report.schema
-        );
-    }
-    Ok(report)
+    Report::read(path).map_err(anyhow::Error::msg)
 }
 
 /// Writes the series of `report` as CSV, one row per point:
@@ -255,52 +245,6 @@ pub fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         writeln!(out, "  INTERRUPTED, not measured: {}", r.missing.join("; "))?;
     }
     Ok(())
-}
-
-/// A fit of `antcov calibrate`: what `--json` prints, and what the Markdown summary reads
-/// back from a `calibrate.json` saved beside the reports.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct Calibration {
-    /// The antcov that fitted it.
-    pub antcov_version: String,
-    /// The `saturation.json` it read.
-    pub from: String,
-    /// The physics peak index the fit aims at (mean over trials, 95 % CI).
-    pub target: Estimate,
-    /// Whether the physics trials peaked before their last coverage (else the target is a
-    /// lower bound of the peak, and so is the fitted k).
-    pub physics_peaked: Option<bool>,
-    /// `(k, peak index of the mean curve)` measured.
-    pub curve: Vec<(u32, f64)>,
-    /// The fitted k (None where the curve does not reach, or the physics did not peak;
-    /// then [`Self::reason`] says why).
-    pub k: Option<f64>,
-    /// Interval of the fitted k.
-    pub k_ci95: [Option<f64>; 2],
-    /// When the physics did not peak: the k whose peak comes at the physics' largest cover
-    /// time on average (the true k, if any, is larger).
-    pub k_lower_bound: Option<f64>,
-    /// Why no k was fitted, if none was.
-    pub reason: Option<String>,
-    /// The saturation run's trail model (its report's "trail model" parameter).
-    pub trail_model: Option<String>,
-    /// With drops: terrain area per grid cell over one drop's area, the physical estimate
-    /// of k (a cell holds about this many drops side by side).
-    pub k_physical: Option<f64>,
-    /// Trials per k.
-    pub trials: u64,
-    /// Master seed.
-    pub seed: u64,
-}
-
-impl Calibration {
-    /// `22 [22, 35]`: the fitted k and its interval (an end beyond the measured k curve
-    /// reads "out of range"), or `None` when no k was fitted.
-    pub fn fitted(&self) -> Option<String> {
-        let k = |v: Option<f64>| v.map_or("out of range".to_string(), |v| format!("{v:.0}"));
-        self.k
-            .map(|v| format!("{v:.0} [{}, {}]", k(self.k_ci95[0]), k(self.k_ci95[1])))
-    }
 }
 
 /// The files of a fit in `out`: `calibrate.json` and the figure `fig9.png`.

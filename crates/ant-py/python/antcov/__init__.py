@@ -9,7 +9,9 @@ The same engine as the ``antcov`` command line:
   change it with commands, and read its trail, coverage and poses as arrays;
 - :class:`Controller` is the Pebbles controller on its own (readings in, command out);
 - :class:`ParallelEnv` is a step API shaped like PettingZoo's parallel API;
-- :func:`experiment` runs one of the paper's experiments and returns its report;
+- :func:`experiment` runs one of the paper's experiments and returns its report, and
+  :func:`calibrate` fits modified node counting's k to a saturation report, as
+  ``antcov calibrate --json`` does;
 - :func:`info` and :func:`replay` read and rebuild MCAP logs (``sim(..., log=PATH)``,
   ``Simulation(scenario, log=PATH)`` and ``ParallelEnv(..., log=PATH)`` write them), as
   ``antcov info`` and ``antcov replay`` do;
@@ -38,6 +40,7 @@ from ._native import (
     World,
     WorldError,
     bundled_worlds,
+    calibrate,
     experiments,
     info,
     replay,
@@ -66,6 +69,7 @@ __all__ = [
     "WorldError",
     "__version__",
     "bundled_worlds",
+    "calibrate",
     "experiment",
     "experiments",
     "grid",

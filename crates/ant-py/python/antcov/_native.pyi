@@ -31,6 +31,7 @@ __all__ = [
     "bundled_worlds",
     "experiment",
     "experiments",
+    "calibrate",
 ]
 
 __version__: str
@@ -66,6 +67,9 @@ def experiment(
     set: _Settings | None = ...,
 ) -> ExperimentReport: ...
 def experiments() -> list[dict[str, str]]: ...
+def calibrate(
+    path: str | PathLike[str], trials: int = ..., seed: int = ..., threads: int = ...
+) -> dict[str, Any]: ...
 def grid(
     rule: str = ...,
     size: tuple[int, int] = ...,

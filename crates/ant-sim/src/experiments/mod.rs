@@ -41,6 +41,7 @@
 
 pub mod arena;
 pub mod bootstrap;
+pub mod calibration;
 pub mod cleaning;
 pub mod cleaning_faults;
 mod context;

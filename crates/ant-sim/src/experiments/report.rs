@@ -54,6 +54,27 @@ pub struct Report {
 }
 
 impl Report {
+    /// A report from the JSON `text` of the file `origin` (named in the message), refusing
+    /// another schema than this antcov writes.
+    pub fn from_json(text: &str, origin: &str) -> Result<Self, String> {
+        let report: Self =
+            serde_json::from_str(text).map_err(|e| format!("{origin}: not a report: {e}"))?;
+        if report.schema != SCHEMA {
+            return Err(format!(
+                "{origin}: schema {} is not supported: expected {SCHEMA} (rerun the experiment)",
+                report.schema
+            ));
+        }
+        Ok(report)
+    }
+
+    /// The report in the file `path` (see [`Self::from_json`]).
+    pub fn read(path: &std::path::Path) -> Result<Self, String> {
+        let text = crate::world::read_text(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        Self::from_json(&text, &path.display().to_string())
+    }
+
     /// An empty report of experiment `spec` (rows, checks, series and notes to be filled
     /// in), complete until [`Report::set_missing`] says otherwise.
     pub fn new(spec: &Spec, title: String, settings: Settings, figure: Figure) -> Self {
