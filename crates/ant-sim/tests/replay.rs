@@ -1,11 +1,14 @@
 //! A run is its scenario plus its commands: a random scenario driven by a random sequence
-//! of commands at random steps, rebuilt from the scenario and the commands its events
-//! recorded, gives bit-identical poses, coverage, trails and events. And every command
+//! of commands and outside actions (external controllers, drive commands, a controller
+//! attached in the test whose answers depend on the readings) at random steps, rebuilt
+//! from the scenario and the commands its events recorded, gives bit-identical poses,
+//! coverage, trails and events. And every command
 //! with a field out of range is refused, naming the field, without changing the run.
 
+use ant_core::controller::{Command as Motion, Controller, Readings};
 use ant_sim::command::{Command, CommandError};
 use ant_sim::scenario::Scenario;
-use ant_sim::sim::{Simulation, recorded_commands};
+use ant_sim::sim::{RobotId, Simulation, recorded_commands};
 use ant_sim::world::World;
 use ant_sim::world::schema::{ControllerKind, EraseOver, FaultSpec, RobotStart, TriggerSpec};
 use proptest::prelude::*;
@@ -43,6 +46,30 @@ fn digest(sim: &Simulation) -> (Vec<[u64; 3]>, Vec<u32>, Vec<u64>, u64) {
     (poses, sim.coverage().visits().to_vec(), times, h)
 }
 
+/// A controller outside the simulation whose answer depends on what it reads: it turns
+/// away from the nearest obstacle and speeds up on trail, so a replay must give it the
+/// same readings at the same ticks or its recorded answers would not be the ones given.
+struct Wary(u32);
+
+impl Controller for Wary {
+    fn tick(&mut self, r: &Readings) -> Motion {
+        self.0 += 1;
+        let near = r.ir.iter().flatten().fold(f64::INFINITY, |a, &b| a.min(b));
+        Motion {
+            heading: if near < 0.15 {
+                1.5
+            } else {
+                0.1 * f64::from(self.0 % 7) - 0.3
+            },
+            speed: 0.05 + 0.02 * f64::from(r.left_trail + r.right_trail),
+            reverse: near < 0.05,
+        }
+    }
+    fn reset(&mut self) {
+        self.0 = 0;
+    }
+}
+
 fn now() -> TriggerSpec {
     TriggerSpec::default()
 }
@@ -50,7 +77,19 @@ fn now() -> TriggerSpec {
 /// A command of each kind from a few drawn numbers (some refused at run time, e.g. a
 /// removed robot's id, which the run then simply does not record).
 fn command(kind: u8, robot: u32, x: f64, y: f64) -> Command {
-    match kind % 9 {
+    match kind % 12 {
+        9 => Command::SetController {
+            robot: Some(robot),
+            controller: ControllerKind::External,
+            params: None,
+        },
+        10 | 11 => Command::Drive {
+            robot,
+            heading: 3.0 * (x - 0.5),
+            speed: 0.3 * y,
+            reverse: x > 0.8,
+            at_tick: kind % 12 == 11,
+        },
         0 => Command::InjectFault {
             fault: FaultSpec::Kidnap {
                 at: now(),
@@ -104,7 +143,7 @@ fn command(kind: u8, robot: u32, x: f64, y: f64) -> Command {
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 10,
+        cases: 24,
         rng_seed: proptest::test_runner::RngSeed::Fixed(0x7e91a),
         ..ProptestConfig::default()
     })]
@@ -117,6 +156,7 @@ proptest! {
         trial in 0u64..4,
         commands in proptest::collection::vec(
             (0u64..400, any::<u8>(), 0u32..3, 0.0f64..1.0, 0.0f64..1.0), 0..12),
+        attach in proptest::option::of(0u64..300),
     ) {
         let name = ["arena-2x2.5", "arena-3x4.5", "l-room"][which];
         let scenario = Scenario::new(world(name, robots), seed, trial);
@@ -129,6 +169,10 @@ proptest! {
         let mut first = Simulation::new(&scenario).unwrap();
         let mut next = 0;
         while first.steps() < steps {
+            if attach == Some(first.steps()) {
+                // Refused only if robot 0 was removed.
+                let _ = first.attach_controller(RobotId(0), Box::new(Wary(0)));
+            }
             while next < plan.len() && plan[next].0 == first.steps() {
                 // Refused commands leave no event and change nothing.
                 let _ = first.apply(plan[next].1.clone());
@@ -145,6 +189,41 @@ proptest! {
         let third = Simulation::replay(&read, &recorded, steps, &mut ()).unwrap();
         prop_assert_eq!(digest(&first), digest(&third));
     }
+}
+
+/// An attached controller's answers are recorded as held drive commands, and its run
+/// replays from them alone, with no controller attached.
+#[test]
+fn an_attached_controller_replays_from_its_recorded_answers() {
+    let scenario = Scenario::new(world("arena-2x2.5", 2), 5, 0);
+    let mut first = Simulation::new(&scenario).unwrap();
+    for _ in 0..40 {
+        first.step();
+    }
+    first
+        .attach_controller(RobotId(1), Box::new(Wary(0)))
+        .unwrap();
+    for _ in 0..400 {
+        first.step();
+    }
+    let recorded = recorded_commands(first.events());
+    let held = recorded
+        .iter()
+        .filter(|(_, c)| {
+            matches!(
+                c,
+                Command::Drive {
+                    robot: 1,
+                    at_tick: true,
+                    ..
+                }
+            )
+        })
+        .count();
+    assert!(held > 10, "{held} answers recorded");
+    let again = Simulation::replay(&scenario, &recorded, 440, &mut ()).unwrap();
+    assert_eq!(digest(&first), digest(&again));
+    assert_eq!(first.events(), again.events());
 }
 
 #[test]
