@@ -331,13 +331,14 @@ fn drop_model_parameters_name_line_field_and_range() {
             "[0.1, 200] (drops per second)",
         ],
     );
-    let text = format!("{ARENA}\n[trail.drops]\namount = 1.5\n");
+    let text = format!("{ARENA}\n[trail]\nkind = \"drops\"\n[trail.drops]\namount = 1.5\n");
     expect(
         &text,
         line_of(&text, "amount"),
         &["trail.drops.amount = 1.5 is out of range", "[0.001, 1]"],
     );
-    let text = format!("{ARENA}\n[trail.drops]\nposition_m = [0.3, 0.0]\n");
+    let text =
+        format!("{ARENA}\n[trail]\nkind = \"drops\"\n[trail.drops]\nposition_m = [0.3, 0.0]\n");
     expect(
         &text,
         line_of(&text, "position_m"),
@@ -346,7 +347,8 @@ fn drop_model_parameters_name_line_field_and_range() {
             "[-0.205, 0.205]",
         ],
     );
-    let text = format!("{ARENA}\n[trail.sensor_field]\nsize_m = [0.3, 0.5]\n");
+    let text =
+        format!("{ARENA}\n[trail]\nkind = \"drops\"\n[trail.sensor_field]\nsize_m = [0.3, 0.5]\n");
     expect(
         &text,
         line_of(&text, "size_m"),
@@ -641,4 +643,35 @@ fn settings_change_a_bundled_world_and_bad_ones_name_the_setting() {
             "{bad}: {e}"
         );
     }
+}
+
+/// A table of the trail model a world does not run configures nothing: refused at its line,
+/// naming the model that runs; the tables of the model that runs are accepted.
+#[test]
+fn a_table_of_the_other_trail_model_is_refused() {
+    let drops_with_pen =
+        format!("{ARENA}\n[trail]\nkind = \"drops\"\n\n[trail.pen]\ndeposit = 0.5\n");
+    let line = line_of(&drops_with_pen, "[trail.pen]");
+    expect(
+        &drops_with_pen,
+        line,
+        &[
+            "trail.pen",
+            "trail.kind = \"drops\"",
+            "expected no trail.pen",
+        ],
+    );
+    let pen_with_field = format!("{ARENA}\n[trail.sensor_field]\nsize_m = [0.2, 0.2]\n");
+    let line = line_of(&pen_with_field, "[trail.sensor_field]");
+    expect(
+        &pen_with_field,
+        line,
+        &["trail.sensor_field", "trail.kind = \"pen\""],
+    );
+    let drops = format!(
+        "{ARENA}\n[trail]\nkind = \"drops\"\n\n[trail.drops]\namount = 0.5\n\n[trail.cleaning]\n"
+    );
+    assert!(world::parse(&drops, "good.toml").is_ok());
+    let pen = format!("{ARENA}\n[trail.pen]\ndeposit = 0.5\n\n[trail.proximeters]\n");
+    assert!(world::parse(&pen, "good.toml").is_ok());
 }

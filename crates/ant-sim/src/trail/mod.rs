@@ -118,9 +118,10 @@ impl TrailKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrailParams {
-    /// The trail model: `"pen"` (default) or `"drops"` ([`TrailKind`]). The pen's and
-    /// proximeters' tables are ignored with drops, and the drops' and sensor field's with
-    /// the pen; cleaning, evaporation and the raster serve both.
+    /// The trail model: `"pen"` (default) or `"drops"` ([`TrailKind`]). A world file that
+    /// runs drops may not write the pen's and proximeters' tables, nor one that runs the
+    /// pen the drops' and sensor field's (they would configure nothing); cleaning,
+    /// evaporation and the raster serve both.
     #[serde(skip_serializing_if = "TrailKind::is_pen")]
     pub kind: TrailKind,
     /// Whether the robots carry trail hardware at all. Default `true`. With `false`

@@ -163,6 +163,8 @@ fn parse_like(text: &str, origin: &str, prior: Option<&World>) -> Result<World, 
     let map = SourceMap::new(origin, text);
     validate::schema_version(&map)?;
     let spec: WorldSpec = toml::from_str(text).map_err(|e| map.parse_error(&e))?;
+    let table: toml::Table = toml::from_str(text).map_err(|e| map.parse_error(&e))?;
+    validate::trail_model(&map, &table, spec.trail.kind)?;
     World::build(spec, &map, prior)
 }
 

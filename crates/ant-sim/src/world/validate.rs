@@ -10,7 +10,7 @@ use crate::fault::{self, FaultLimits};
 use crate::field::{self, FieldError};
 use crate::geometry::{OrientedRect, Point, Pose, Segment, polygon_signed_area2};
 use crate::trail::raster::{DEFAULT_CELL_SIZE_M, MAX_CELLS};
-use crate::trail::{Bounds, MAX_CELL_SIZE_M, TrailError, TrailRaster};
+use crate::trail::{Bounds, MAX_CELL_SIZE_M, TrailError, TrailKind, TrailRaster};
 
 /// Distance within which a wall end counts as lying on the boundary, metres.
 const ON_BOUNDARY: f64 = 1e-9;
@@ -392,6 +392,30 @@ pub(crate) fn robots(
 }
 
 /// Checks coverage and run parameters.
+/// The trail tables of one model only, written for the other, configure nothing: refused,
+/// so that a pen setting on a drops run (or the reverse) is not silently ignored.
+pub(crate) fn trail_model(map: &SourceMap<'_>, table: &toml::Table, kind: TrailKind) -> Result<()> {
+    let (theirs, model, other) = match kind {
+        TrailKind::Pen => (["drops", "sensor_field"], "pen", "drops"),
+        TrailKind::Drops => (["pen", "proximeters"], "drops", "pen"),
+    };
+    let trail = table.get("trail").and_then(toml::Value::as_table);
+    let Some(key) = theirs
+        .iter()
+        .find(|k| trail.is_some_and(|t| t.contains_key(**k)))
+    else {
+        return Ok(());
+    };
+    Err(map.invalid(
+        format!("trail.{key}"),
+        format!(
+            "trail.{key} configures the {other} trail model, but trail.kind = \"{model}\": \
+             expected no trail.{} table (set trail.kind = \"{other}\" to run that model)",
+            theirs.join(" or trail.")
+        ),
+    ))
+}
+
 pub(crate) fn parameters(map: &SourceMap<'_>, spec: &WorldSpec, terrain: &Terrain) -> Result<()> {
     let c = &spec.coverage;
     let patch = positive(map, "coverage.patch", c.patch, "metres")?;
