@@ -18,8 +18,8 @@ use ant_core::controller::PebblesParams;
 use serde::{Deserialize, Serialize};
 
 use crate::field::FieldError;
-use crate::sim::RobotId;
-use crate::world::schema::{ControllerKind, FaultSpec, RobotStart};
+use crate::robot::RobotId;
+use crate::schema::{ControllerKind, FaultSpec, RobotStart};
 
 /// Fastest speed factor a command may set (robots 10 times as fast as commanded).
 pub const MAX_SPEED_FACTOR: f64 = 10.0;
@@ -165,10 +165,10 @@ impl std::fmt::Display for Command {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::InjectFault { fault } => {
-                write!(f, "inject {}", crate::sim::fault_name(fault))
+                write!(f, "inject {}", crate::schema::fault_name(fault))
             }
             Self::ScheduleFault { fault } => {
-                write!(f, "schedule {}", crate::sim::fault_name(fault))
+                write!(f, "schedule {}", crate::schema::fault_name(fault))
             }
             Self::AddRobot { at: Some(p) } => {
                 write!(

@@ -32,8 +32,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::field::{self, FieldError};
 use crate::geometry::Pose;
-use crate::sim::RobotId;
-use crate::world::schema::{FaultSpec, TriggerSpec};
+use crate::robot::RobotId;
+use crate::schema::{FaultSpec, TriggerSpec};
 
 /// Draws of a kidnap target before the fault is skipped.
 pub const KIDNAP_ATTEMPTS: u32 = 512;
@@ -140,7 +140,7 @@ pub struct FaultLimits {
 
 impl FaultLimits {
     /// The limits of `terrain`, for robots carrying the `trail` model.
-    pub fn of(terrain: &crate::world::Terrain, trail: crate::trail::TrailKind) -> Self {
+    pub fn of(terrain: &crate::terrain::Terrain, trail: crate::trail::TrailKind) -> Self {
         let b = terrain.bounds();
         Self {
             width: b.max.x - b.min.x,

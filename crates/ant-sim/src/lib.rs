@@ -12,11 +12,15 @@
 //! - [`physics`]: the rapier2d world of walls and velocity-driven robot bodies.
 //! - [`wall_grid`]: the static walls in a grid of cells, built once per world, that the
 //!   IR rays are cast against.
-//! - [`robot`]: the simulated Pebbles III's body, tracks and rangers as parameters.
+//! - [`robot`]: the simulated Pebbles III's body, tracks and rangers as parameters, its
+//!   footprint and its id in a run.
 //! - [`sim`]: the runner — one trial stepped in simulated time until a stop rule holds,
 //!   its structured events and the recorders that watch it.
 //! - [`fault`]: runtime faults (kidnap, erase, faint pen, failure, sensor noise).
 //! - [`stuck`]: stuck detection: a robot that stays near one spot for a whole window.
+//! - [`schema`]: the world file as written, serde types mirroring the TOML (also
+//!   `world::schema`); with `terrain`, the resolved walls, the types the lower modules
+//!   (faults, commands, patches) share with [`world`].
 //! - [`world`]: world files (`worlds/*.toml`): terrain, start poses, coverage rule,
 //!   faults, run parameters; loading, validation with file:line:field errors, `check`.
 //! - [`patches`]: coverage patches, which count and why, and the per-step body sweep.
@@ -37,8 +41,10 @@ pub mod patches;
 pub mod physics;
 pub mod robot;
 pub mod scenario;
+pub mod schema;
 pub mod sim;
 pub mod stuck;
+pub(crate) mod terrain;
 pub mod trail;
 pub mod wall_grid;
 pub mod world;

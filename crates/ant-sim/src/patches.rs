@@ -30,9 +30,9 @@ use ant_core::coverage::Coverage;
 use serde::Serialize;
 
 use crate::geometry::{OrientedRect, Point, Pose};
-use crate::world::Body;
-use crate::world::schema::CoverageSpec;
-use crate::world::terrain::Terrain;
+use crate::robot::Body;
+use crate::schema::CoverageSpec;
+use crate::terrain::Terrain;
 
 /// Headings of the reachability fill over a half turn (the body is symmetric under a half
 /// turn): 22.5° apart, which includes the axis-aligned headings that fit square corners.
@@ -830,7 +830,7 @@ mod tests {
             (36 * 46, 2000 - 36 * 46, 0)
         );
         // The default margin is the documented one.
-        assert_eq!(crate::world::schema::DEFAULT_WALL_MARGIN, 0.30);
+        assert_eq!(crate::schema::DEFAULT_WALL_MARGIN, 0.30);
     }
 
     #[test]

@@ -400,6 +400,41 @@ impl TrackSlip {
     }
 }
 
+/// A robot's id in a run: its index in start order, then in order of addition. Ids of
+/// removed robots are not reused.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(transparent)]
+pub struct RobotId(pub u32);
+
+/// The robot body's footprint as a rectangle centred on the pose (the `[robot]` table's
+/// `length` × `width`; coverage and placement ignore the rounded corners, which only
+/// makes placement a little conservative).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Body {
+    /// Half the length along the heading, metres.
+    pub half_length: f64,
+    /// Half the width across the heading, metres.
+    pub half_width: f64,
+}
+
+impl Body {
+    /// The footprint of `robot`.
+    pub fn of(robot: &RobotParams) -> Self {
+        Self {
+            half_length: 0.5 * robot.length,
+            half_width: 0.5 * robot.width,
+        }
+    }
+}
+
+impl Default for Body {
+    fn default() -> Self {
+        Self::of(&RobotParams::default())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

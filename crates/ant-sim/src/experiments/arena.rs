@@ -28,13 +28,16 @@ pub const SAMPLING: Sampling = Sampling {
     until: 900.0,
 };
 
+/// The calibration band around the paper's first cover time of `regular` (within ±25 %).
+pub const CALIBRATION_BAND: f64 = 0.25;
+
 /// How far a measured mean may lie from the paper's number for the same run and still
 /// match it: ±25 %, the band the default robot is calibrated to on the regular 320 s
-/// ([`super::regular::CALIBRATION_BAND`]). The paper's times are single runs of one physical
+/// ([`CALIBRATION_BAND`]). The paper's times are single runs of one physical
 /// robot and ours are means of a model calibrated only to that band, so no closer match
 /// can be claimed; a mean outside it is a different magnitude. Fixed before the checks
 /// were first run.
-pub const MAGNITUDE_TOLERANCE: f64 = super::regular::CALIBRATION_BAND;
+pub const MAGNITUDE_TOLERANCE: f64 = CALIBRATION_BAND;
 
 /// The check that the median `m` (of a cover time, or a ratio of two) is the paper's
 /// `paper` (in `unit`) within [`MAGNITUDE_TOLERANCE`]: an equivalence test, passed when

@@ -5,11 +5,11 @@
 //! coverage: undisturbed, kidnapped twice as in `kidnap`, and with three sheets laid at
 //! 90 % as in `erase`. The paper gives no numbers for these runs.
 
-use crate::world::World;
-use crate::world::schema::{
+use crate::schema::{
     DEFAULT_ERASE_COUNT, DEFAULT_ERASE_HEIGHT, DEFAULT_ERASE_WIDTH, DEFAULT_KIDNAP_DISTANCE,
     EraseOver, FaultSpec, TriggerSpec,
 };
+use crate::world::World;
 
 use super::arena;
 use super::bootstrap;

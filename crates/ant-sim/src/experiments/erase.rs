@@ -3,12 +3,12 @@
 //! three areas again only 103 seconds later since it was drawn to each area once it had
 //! sensed part of it and noticed that it did not contain trails".
 
-use crate::sim::{Event, EventKind};
-use crate::world::World;
-use crate::world::schema::{
+use crate::schema::{
     DEFAULT_ERASE_COUNT, DEFAULT_ERASE_HEIGHT, DEFAULT_ERASE_WIDTH, EraseOver, FaultSpec,
     TriggerSpec,
 };
+use crate::sim::{Event, EventKind};
+use crate::world::World;
 
 use super::arena::{self, MAX_TIME, QUICK_TRIALS, TRIALS, WORLD};
 use super::bootstrap::{self, CensoredMedian};

@@ -2,7 +2,7 @@
 //! paper's Pebbles still covered the arena, in 573 s instead of 320 s, "since the
 //! intensity of the trails adds up over time".
 
-use crate::world::schema::{FaultSpec, TriggerSpec};
+use crate::schema::{FaultSpec, TriggerSpec};
 
 use super::arena::{self, Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
 use super::report::{Parameter, Reference, Report};

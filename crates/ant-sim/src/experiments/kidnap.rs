@@ -2,8 +2,8 @@
 //! direction" in the middle of a run without being told. The paper's run took 385 s
 //! instead of 320 s, "but the difference is not significant".
 
-use crate::world::schema::DEFAULT_KIDNAP_DISTANCE;
-use crate::world::schema::{FaultSpec, TriggerSpec};
+use crate::schema::DEFAULT_KIDNAP_DISTANCE;
+use crate::schema::{FaultSpec, TriggerSpec};
 
 use super::arena::{self, Comparison, MAX_TIME, PAPER_REGULAR, WORLD};
 use super::physics_part::PhysicsPart;

@@ -3,7 +3,7 @@
 //! about 50-60 percent of the terrain in 451 seconds but never covered the terrain
 //! completely in a reasonable amount of time".
 
-use crate::world::schema::ControllerKind;
+use crate::schema::ControllerKind;
 
 use super::arena::{self, Comparison, PAPER_REGULAR, SAMPLING, WORLD};
 use super::bootstrap;

@@ -6,7 +6,7 @@
 //! The absolute seconds belong to the physical robot; they are the calibration target of
 //! the default robot parameters (DESIGN section 7), reported here, never forced.
 
-use super::arena::{self, MAX_TIME, SAMPLING, WORLD};
+use super::arena::{self, CALIBRATION_BAND, MAX_TIME, SAMPLING, WORLD};
 use super::bootstrap::{self, CensoredMedian};
 use super::physics_part::{PhysicsPart, PhysicsSetup};
 use super::report::{Check, Corner, Estimate, Figure, Parameter, Reference, Report, Row, fmt_ci};
@@ -14,9 +14,6 @@ use super::{Context, ExperimentError, spec};
 
 /// The paper's cover times of coverages 1-3, seconds (VI-A).
 pub const PAPER_COVER_TIMES: [f64; 3] = [320.0, 329.0, 489.0];
-
-/// The calibration band around the paper's first cover time (within ±25 %).
-pub const CALIBRATION_BAND: f64 = 0.25;
 
 /// Trials: each is one seeded robot run (sensor noise and ink vary between trials, the
 /// start pose does not); a few seconds of CPU each for three coverages.

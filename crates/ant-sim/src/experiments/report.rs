@@ -9,7 +9,6 @@
 use serde::{Deserialize, Serialize};
 
 use super::Spec;
-pub use super::saturation::SaturationFindings;
 
 /// Version of the JSON layout; bumped when a field changes meaning.
 pub const SCHEMA: u32 = 2;
@@ -133,6 +132,21 @@ impl Figure {
 pub enum Findings {
     /// The `saturation` experiment's (`antcov calibrate` fits k to them).
     Saturation(SaturationFindings),
+}
+
+/// What `antcov calibrate` and other programs read of a saturation run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SaturationFindings {
+    /// The coverage index where the mean cover-time curve from a clean terrain saturates:
+    /// its peak if prominent, else where it first reaches 90 % of its settled level
+    /// ([`super::peak::saturation_estimate`]); `None` without a completed coverage.
+    pub saturation_index: Option<Estimate>,
+    /// Whether every trial with two coverages peaked before its last completed one (the
+    /// unfinished coverage shorter than the largest); `None` without such a trial. If not,
+    /// `saturation_index` is only a lower bound of the peak.
+    pub peaked: Option<bool>,
+    /// Trials from a clean terrain whose coverage in progress stalled, %.
+    pub stalled: Option<Estimate>,
 }
 
 /// The checks of a report counted by outcome.

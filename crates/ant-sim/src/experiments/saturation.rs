@@ -10,9 +10,6 @@
 //! a simulated-time budget, and a trial whose coverage in progress has not gained a patch
 //! for [`STALL_TIME`] stops early: that coverage has stalled, and where its remaining
 //! patches lie says why. `--quick` runs the same on the small arena.
-
-use serde::{Deserialize, Serialize};
-
 use super::bootstrap;
 use super::peak::Peak;
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
@@ -20,6 +17,9 @@ use super::report::{
     Check, Estimate, Figure, Findings, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
 };
 use super::{Context, ExperimentError, spec, terrain};
+
+/// Its findings, defined with the report that carries them.
+pub use super::report::SaturationFindings;
 
 /// How far the saturated level may lie from the paper's [`PAPER_GROWTH`] and still match:
 /// a factor of 2 either way, fixed when the check was written and not to be widened after a
@@ -133,21 +133,6 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     missing.extend(reference.missing());
     r.set_missing(missing);
     Ok(r)
-}
-
-/// What `antcov calibrate` and other programs read of a saturation run.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct SaturationFindings {
-    /// The coverage index where the mean cover-time curve from a clean terrain saturates:
-    /// its peak if prominent, else where it first reaches 90 % of its settled level
-    /// ([`super::peak::saturation_estimate`]); `None` without a completed coverage.
-    pub saturation_index: Option<Estimate>,
-    /// Whether every trial with two coverages peaked before its last completed one (the
-    /// unfinished coverage shorter than the largest); `None` without such a trial. If not,
-    /// `saturation_index` is only a lower bound of the peak.
-    pub peaked: Option<bool>,
-    /// Trials from a clean terrain whose coverage in progress stalled, %.
-    pub stalled: Option<Estimate>,
 }
 
 /// Trials, time caps, stall time and coverages of the two parts.

@@ -5,8 +5,8 @@
 //! markings are never removed; this part asks whether shared trails help a physical team
 //! as much, and whether cleaning, which wipes team-mates' trails too, takes that away.
 
+use crate::schema::TrailSharing;
 use crate::world::World;
-use crate::world::schema::TrailSharing;
 
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::RobotId;
 use crate::command::Command;
 use crate::fault::{FaultEffect, SkipReason};
-use crate::world::schema::FaultSpec;
+use crate::schema::{FaultSpec, fault_name};
 
 /// Something that happened in a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -117,17 +117,6 @@ impl std::fmt::Display for EventKind {
             ),
             Self::RobotRemoved { robot } => write!(f, "robot {} removed", robot.0),
         }
-    }
-}
-
-/// The fault's kind as the world file spells it.
-pub(crate) fn fault_name(fault: &FaultSpec) -> &'static str {
-    match fault {
-        FaultSpec::Kidnap { .. } => "kidnap",
-        FaultSpec::Erase { .. } => "erase",
-        FaultSpec::FaintPen { .. } => "faint_pen",
-        FaultSpec::Fail { .. } => "fail",
-        FaultSpec::SensorNoise { .. } => "sensor_noise",
     }
 }
 

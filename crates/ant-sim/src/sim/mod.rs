@@ -80,9 +80,10 @@ mod replay;
 mod run;
 mod trial;
 
+pub use crate::robot::RobotId;
 pub use error::SimError;
+pub(crate) use event::EventLog;
 pub use event::{Event, EventKind};
-pub(crate) use event::{EventLog, fault_name};
 pub use recorder::{ChannelRecorder, FractionSampler, Recorder};
 pub use replay::{ReplayError, recorded_commands};
 pub use run::{StopReason, Until};
@@ -100,14 +101,6 @@ const PLACEMENT_ATTEMPTS: u32 = 10_000;
 
 /// Gap kept between a robot placed at run time and walls or other robots, metres.
 const PLACEMENT_CLEARANCE: f64 = 0.05;
-
-/// A robot's id in a run: its index in start order, then in order of addition. Ids of
-/// removed robots are not reused.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
-)]
-#[serde(transparent)]
-pub struct RobotId(pub u32);
 
 /// The models a run uses besides the world's geometry: the robot's body and sensors, the
 /// controller's parameters and the trails — the world's `[robot]`, `[controller]` and

@@ -28,6 +28,7 @@
 //!   written since.
 //! - `occupancy` (internal): which small blocks of the raster hold ink, so sensors and
 //!   cleaning areas over white floor read nothing.
+//! - `written` (internal): where the raster was last written, tile by tile, for the view.
 //!
 //! Coordinates are world metres in `f32` (rapier2d's precision: 2 µm at 25 m), time is
 //! `f64` seconds. Per step, in this order: `raster.set_time(t)` once, then for each robot
@@ -62,6 +63,7 @@ pub mod rig;
 mod scan;
 pub mod sensor_field;
 pub mod view;
+mod written;
 
 pub use cleaning::{Cleaner, CleaningArea, CleaningParams};
 pub use dropper::{DropParams, Dropper};

@@ -37,7 +37,7 @@
 use super::error::{TrailError, check_range, wide};
 use super::occupancy::{BLOCK_CELLS, Occupancy};
 use super::scan::{Grid, P2, Shape};
-use super::view::Written;
+use super::written::Written;
 
 /// Default cell size: 5 mm (see the module docs for the reason).
 pub const DEFAULT_CELL_SIZE_M: f32 = 0.005;

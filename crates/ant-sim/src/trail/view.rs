@@ -2,54 +2,11 @@
 //! or a live viewer that shows the trail every minute reads only the blocks written since
 //! it last looked, not the whole raster (the factory floor's 25 M cells).
 //!
-//! `Written` stamps each [`TILE_CELLS`] × [`TILE_CELLS`] tile of the raster with the
-//! number of the last write to it; [`TrailView`] remembers the number it has seen.
+//! The raster stamps each [`TILE_CELLS`] × [`TILE_CELLS`] tile with the number of the last
+//! write to it (`written.rs`); [`TrailView`] remembers the number it has seen.
 
 use super::raster::{DownsampledView, TrailRaster};
-
-/// Edge of a tile, in cells: 8 cm at 5 mm cells. The factory floor has 313 × 313 tiles,
-/// whose stamps (0.8 MB) are scanned in well under a millisecond.
-pub const TILE_CELLS: usize = 16;
-
-/// The last write to each tile of a raster (see the module docs).
-#[derive(Debug, Clone)]
-pub(crate) struct Written {
-    tile_cols: usize,
-    /// Number of the latest write; every write takes the next one.
-    latest: u64,
-    /// Number of the latest write that changed the whole raster (filling, halving).
-    whole: u64,
-    tiles: Vec<u64>,
-}
-
-impl Written {
-    /// Nothing written yet, for a raster of `cols` × `rows` cells.
-    pub(crate) fn new(cols: usize, rows: usize) -> Self {
-        let tile_cols = cols.div_ceil(TILE_CELLS);
-        Self {
-            tile_cols,
-            latest: 0,
-            whole: 0,
-            tiles: vec![0; tile_cols * rows.div_ceil(TILE_CELLS)],
-        }
-    }
-
-    /// Cells `c0..=c1` of row `r` were written.
-    #[inline]
-    pub(crate) fn span(&mut self, r: usize, c0: usize, c1: usize) {
-        self.latest += 1;
-        let base = (r / TILE_CELLS) * self.tile_cols;
-        for t in &mut self.tiles[base + c0 / TILE_CELLS..=base + c1 / TILE_CELLS] {
-            *t = self.latest;
-        }
-    }
-
-    /// Every cell was written.
-    pub(crate) fn all(&mut self) {
-        self.latest += 1;
-        self.whole = self.latest;
-    }
-}
+pub use super::written::TILE_CELLS;
 
 /// A downsampled view of one raster, brought up to date by
 /// [`TrailRaster::update_view`]: each view cell is the darkest of its `factor × factor`

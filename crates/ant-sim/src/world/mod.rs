@@ -21,9 +21,7 @@
 mod bundle;
 mod check;
 mod error;
-pub mod schema;
 mod setting;
-pub(crate) mod terrain;
 mod validate;
 
 use std::path::Path;
@@ -32,48 +30,21 @@ use std::sync::Arc;
 use ant_core::controller::obstacle_avoidance::{SensorLayout, on_body};
 use ant_core::rng::{self, Purpose};
 
+pub use crate::robot::Body;
+pub use crate::schema::{self, WorldSpec};
+pub use crate::terrain::{Terrain, WallSource};
 pub use bundle::{BUNDLED, bundled};
 pub use check::{WorldSummary, check, summarize};
 pub use error::WorldError;
-pub use schema::WorldSpec;
 pub use setting::{Setting, describe as describe_settings};
-pub use terrain::{Terrain, WallSource};
 
 use crate::geometry::{OrientedRect, Point, Pose};
 use crate::patches::{PatchGrid, REACH_HEADINGS};
-use crate::robot::RobotParams;
 use crate::wall_grid::WallGrid;
 use error::SourceMap;
 
 /// How many random poses are tried per randomly placed robot before giving up.
 const PLACEMENT_ATTEMPTS: u32 = 10_000;
-
-/// The robot body's footprint as a rectangle centred on the pose (the `[robot]` table's
-/// `length` × `width`; coverage and placement ignore the rounded corners, which only
-/// makes placement a little conservative).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Body {
-    /// Half the length along the heading, metres.
-    pub half_length: f64,
-    /// Half the width across the heading, metres.
-    pub half_width: f64,
-}
-
-impl Body {
-    /// The footprint of `robot`.
-    pub fn of(robot: &RobotParams) -> Self {
-        Self {
-            half_length: 0.5 * robot.length,
-            half_width: 0.5 * robot.width,
-        }
-    }
-}
-
-impl Default for Body {
-    fn default() -> Self {
-        Self::of(&RobotParams::default())
-    }
-}
 
 /// A validated world: the file as written ([`Self::spec`]) plus what was derived from it.
 ///
@@ -456,7 +427,7 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::schema::ControllerKind;
+    use crate::schema::ControllerKind;
 
     /// The patch grid's classes and reached configurations.
     fn grid_of(w: &World) -> (Vec<crate::patches::PatchClass>, Vec<u8>) {

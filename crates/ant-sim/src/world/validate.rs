@@ -4,11 +4,11 @@
 
 use super::Body;
 use super::error::{SourceMap, WorldError};
-use super::schema::{Boundary, Rect, SCHEMA_VERSION, Wall, WorldSpec};
-use super::terrain::{Terrain, WallSource};
 use crate::fault::{self, FaultLimits};
 use crate::field::{self, FieldError};
 use crate::geometry::{OrientedRect, Point, Pose, Segment, polygon_signed_area2};
+use crate::schema::{Boundary, Rect, SCHEMA_VERSION, Wall, WorldSpec};
+use crate::terrain::{Terrain, WallSource};
 use crate::trail::raster::{DEFAULT_CELL_SIZE_M, MAX_CELLS};
 use crate::trail::{Bounds, MAX_CELL_SIZE_M, TrailError, TrailRaster};
 

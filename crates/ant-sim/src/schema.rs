@@ -3,7 +3,7 @@
 //! (an MCAP log embeds it) and read again unchanged.
 //!
 //! Units in the file: metres, seconds, and **degrees** for angles (people write `90`, not
-//! `1.5707963`); [`super::World`] converts to radians. Points are `[x, y]` arrays. Every
+//! `1.5707963`); [`crate::world::World`] converts to radians. Points are `[x, y]` arrays. Every
 //! default is a named constant below with the reason for its value; `worlds/README.md`
 //! documents the same table for users.
 
@@ -444,6 +444,17 @@ fn default_stuck_window() -> f64 {
 }
 fn default_placement_clearance() -> f64 {
     DEFAULT_PLACEMENT_CLEARANCE
+}
+
+/// The fault's kind as the world file spells it.
+pub(crate) fn fault_name(fault: &FaultSpec) -> &'static str {
+    match fault {
+        FaultSpec::Kidnap { .. } => "kidnap",
+        FaultSpec::Erase { .. } => "erase",
+        FaultSpec::FaintPen { .. } => "faint_pen",
+        FaultSpec::Fail { .. } => "fail",
+        FaultSpec::SensorNoise { .. } => "sensor_noise",
+    }
 }
 
 #[cfg(test)]
