@@ -292,12 +292,11 @@ impl Crate {
             reach[a][b] = true;
         }
         for k in 0..n {
-            for i in 0..n {
-                if reach[i][k] {
-                    for j in 0..n {
-                        if reach[k][j] {
-                            reach[i][j] = true;
-                        }
+            let via = reach[k].clone();
+            for row in &mut reach {
+                if row[k] {
+                    for (r, &v) in row.iter_mut().zip(&via) {
+                        *r |= v;
                     }
                 }
             }
