@@ -186,79 +186,105 @@ pub fn check(
             width,
             height,
             ..
-        } => {
-            let cp = format!("{path}.count");
-            if !(1..=MAX_ERASE_SHEETS).contains(count) {
-                return Err(FieldError::new(
-                    &cp,
-                    format!("{cp} = {count} is out of range: expected 1..={MAX_ERASE_SHEETS}"),
-                ));
-            }
-            let wp = format!("{path}.width");
-            let hp = format!("{path}.height");
-            field::positive(&wp, *width, "metres")?;
-            field::positive(&hp, *height, "metres")?;
-            let side = limits.width.max(limits.height);
-            field::at_most(&wp, *width, side, "the terrain's larger side")?;
-            field::at_most(&hp, *height, side, "the terrain's larger side")?;
-            let area = f64::from(*count) * width * height;
-            let most = MAX_ERASE_AREA_FACTOR * limits.width * limits.height;
-            if area > most {
-                return Err(FieldError::new(
-                    &cp,
-                    format!(
-                        "{cp} = {count} sheets of {width} × {height} m cover {} m²: \
-                         expected at most {MAX_ERASE_AREA_FACTOR} times the terrain's \
-                         bounding box ({most:.1} m²)",
-                        field::short(area)
-                    ),
-                ));
-            }
-        }
-        FaultSpec::FaintPen { ink, .. } => {
-            if limits.trail != crate::trail::TrailKind::Pen {
-                return Err(FieldError::new(
-                    format!("{path}.kind"),
-                    format!(
-                        "{path}.kind = \"faint_pen\" needs the pen: this run's trail.kind is \"drops\", whose robots have no pen to run faint (expected trail.kind = \"pen\", or another fault)"
-                    ),
-                ));
-            }
-            if let Some(ink) = ink {
-                let ip = format!("{path}.ink");
-                field::finite(&ip, *ink)?;
-                if !(*ink > 0.0 && *ink <= 1.0) {
-                    return Err(FieldError::new(
-                        &ip,
-                        format!(
-                            "{ip} = {ink} is out of range: expected 0 < ink ≤ 1 (the pen's ink level; 1 = a fresh pen)"
-                        ),
-                    ));
-                }
-            }
-        }
+        } => check_erase(path, *count, *width, *height, &limits)?,
+        FaultSpec::FaintPen { ink, .. } => check_faint_pen(path, *ink, &limits)?,
         FaultSpec::Fail { .. } => {}
         FaultSpec::SensorNoise { sigma, dropout, .. } => {
-            let sp = format!("{path}.sigma");
-            field::non_negative(&sp, *sigma, "metres")?;
-            field::at_most(&sp, *sigma, limits.diagonal(), "the terrain's diagonal")?;
-            let dp = format!("{path}.dropout");
-            field::finite(&dp, *dropout)?;
-            if !(0.0..=1.0).contains(dropout) {
-                return Err(FieldError::new(
-                    &dp,
-                    format!("{dp} = {dropout} is out of range: expected 0 ≤ dropout ≤ 1"),
-                ));
-            }
-            if *sigma == 0.0 && *dropout == 0.0 {
-                return Err(FieldError::new(
-                    path,
-                    format!(
-                        "{path}: sigma and dropout are both 0, so the fault does nothing: expected sigma > 0 or dropout > 0"
-                    ),
-                ));
-            }
+            check_sensor_noise(path, *sigma, *dropout, &limits)?;
         }
+    }
+    Ok(())
+}
+
+/// The sheets of an erase fault: how many, each side within the terrain, all of them
+/// within [`MAX_ERASE_AREA_FACTOR`] times its bounding box.
+fn check_erase(
+    path: &str,
+    count: u32,
+    width: f64,
+    height: f64,
+    limits: &FaultLimits,
+) -> Result<(), FieldError> {
+    let cp = format!("{path}.count");
+    if !(1..=MAX_ERASE_SHEETS).contains(&count) {
+        return Err(FieldError::new(
+            &cp,
+            format!("{cp} = {count} is out of range: expected 1..={MAX_ERASE_SHEETS}"),
+        ));
+    }
+    let wp = format!("{path}.width");
+    let hp = format!("{path}.height");
+    field::positive(&wp, width, "metres")?;
+    field::positive(&hp, height, "metres")?;
+    let side = limits.width.max(limits.height);
+    field::at_most(&wp, width, side, "the terrain's larger side")?;
+    field::at_most(&hp, height, side, "the terrain's larger side")?;
+    let area = f64::from(count) * width * height;
+    let most = MAX_ERASE_AREA_FACTOR * limits.width * limits.height;
+    if area > most {
+        return Err(FieldError::new(
+            &cp,
+            format!(
+                "{cp} = {count} sheets of {width} × {height} m cover {} m²: \
+                 expected at most {MAX_ERASE_AREA_FACTOR} times the terrain's \
+                 bounding box ({most:.1} m²)",
+                field::short(area)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A faint pen: only on the pen trail model, with an ink level in (0, 1].
+fn check_faint_pen(path: &str, ink: Option<f64>, limits: &FaultLimits) -> Result<(), FieldError> {
+    if limits.trail != crate::trail::TrailKind::Pen {
+        return Err(FieldError::new(
+            format!("{path}.kind"),
+            format!(
+                "{path}.kind = \"faint_pen\" needs the pen: this run's trail.kind is \"drops\", whose robots have no pen to run faint (expected trail.kind = \"pen\", or another fault)"
+            ),
+        ));
+    }
+    if let Some(ink) = ink {
+        let ip = format!("{path}.ink");
+        field::finite(&ip, ink)?;
+        if !(ink > 0.0 && ink <= 1.0) {
+            return Err(FieldError::new(
+                &ip,
+                format!(
+                    "{ip} = {ink} is out of range: expected 0 < ink ≤ 1 (the pen's ink level; 1 = a fresh pen)"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Sensor noise: a spread within the terrain, a dropout probability, and not both zero.
+fn check_sensor_noise(
+    path: &str,
+    sigma: f64,
+    dropout: f64,
+    limits: &FaultLimits,
+) -> Result<(), FieldError> {
+    let sp = format!("{path}.sigma");
+    field::non_negative(&sp, sigma, "metres")?;
+    field::at_most(&sp, sigma, limits.diagonal(), "the terrain's diagonal")?;
+    let dp = format!("{path}.dropout");
+    field::finite(&dp, dropout)?;
+    if !(0.0..=1.0).contains(&dropout) {
+        return Err(FieldError::new(
+            &dp,
+            format!("{dp} = {dropout} is out of range: expected 0 ≤ dropout ≤ 1"),
+        ));
+    }
+    if sigma == 0.0 && dropout == 0.0 {
+        return Err(FieldError::new(
+            path,
+            format!(
+                "{path}: sigma and dropout are both 0, so the fault does nothing: expected sigma > 0 or dropout > 0"
+            ),
+        ));
     }
     Ok(())
 }

@@ -182,25 +182,52 @@ impl PatchGrid {
         };
         let free = grid.free_cells(terrain);
         let r_out = body.half_length.hypot(body.half_width);
-        let r_in = body.half_width.min(body.half_length);
         let cap = rule.wall_margin.max(2.0 * r_out) + 2.0 * size;
         let buckets = WallBuckets::new(terrain, cap);
-        let clearance: Vec<f64> = (0..n)
+        let clearance = grid.clearances(terrain, &buckets, cap);
+        let mask = grid.reach_mask(terrain, &buckets, &free, &clearance);
+        grid.flood(&mask, starts);
+        let swept = grid.sweepable(&clearance, r_out);
+        grid.classify(&free, &clearance, &swept);
+        grid.reachable_cells = (0..n)
+            .filter(|&p| grid.reach[p] != 0)
+            .map(|p| p as u32)
+            .collect();
+        grid
+    }
+
+    /// Each patch centre's distance to the nearest wall, capped at `cap`.
+    fn clearances(&self, terrain: &Terrain, buckets: &WallBuckets, cap: f64) -> Vec<f64> {
+        (0..self.nx * self.ny)
             .map(|p| {
-                let c = grid.centre(p);
+                let c = self.centre(p);
                 let mut d = cap;
                 buckets.near(c, |w| d = d.min(terrain.walls()[w].distance_to(c)));
                 d
             })
-            .collect();
-        let mask: Vec<u8> = (0..n)
+            .collect()
+    }
+
+    /// Per patch, the headings (bit `k` for [`heading`]`(k)`) at which the body centred
+    /// there is clear of every wall; none outside free space.
+    fn reach_mask(
+        &self,
+        terrain: &Terrain,
+        buckets: &WallBuckets,
+        free: &[bool],
+        clearance: &[f64],
+    ) -> Vec<u8> {
+        let body = self.body;
+        let r_out = body.half_length.hypot(body.half_width);
+        let r_in = body.half_width.min(body.half_length);
+        (0..self.nx * self.ny)
             .map(|p| {
                 if !free[p] || clearance[p] < r_in {
                     0
                 } else if clearance[p] >= r_out {
                     ALL_HEADINGS
                 } else {
-                    let c = grid.centre(p);
+                    let c = self.centre(p);
                     (0..REACH_HEADINGS).fold(0u8, |m, k| {
                         let rect = OrientedRect::new(
                             Pose::new(c.x, c.y, heading(k)),
@@ -215,9 +242,13 @@ impl PatchGrid {
                     })
                 }
             })
-            .collect();
-        grid.flood(&mask, starts);
-        let swept = grid.sweepable(&clearance, r_out);
+            .collect()
+    }
+
+    /// Classifies every patch (blocked, in the wall margin, unreachable by the body's
+    /// sweep when the rule excludes those, else coverable) and counts each class.
+    fn classify(&mut self, free: &[bool], clearance: &[f64], swept: &[bool]) {
+        let n = self.nx * self.ny;
         let mut counts = PatchCounts {
             total: n,
             ..PatchCounts::default()
@@ -225,9 +256,9 @@ impl PatchGrid {
         for p in 0..n {
             let class = if !free[p] {
                 PatchClass::Blocked
-            } else if clearance[p] < rule.wall_margin {
+            } else if clearance[p] < self.wall_margin {
                 PatchClass::Margin
-            } else if rule.exclude_unreachable && !swept[p] {
+            } else if self.exclude_unreachable && !swept[p] {
                 PatchClass::Unreachable
             } else {
                 PatchClass::Coverable
@@ -238,15 +269,10 @@ impl PatchGrid {
                 PatchClass::Margin => counts.margin += 1,
                 PatchClass::Unreachable => counts.unreachable += 1,
             }
-            grid.class[p] = class;
-            grid.coverable[p] = class == PatchClass::Coverable;
+            self.class[p] = class;
+            self.coverable[p] = class == PatchClass::Coverable;
         }
-        grid.counts = counts;
-        grid.reachable_cells = (0..n)
-            .filter(|&p| grid.reach[p] != 0)
-            .map(|p| p as u32)
-            .collect();
-        grid
+        self.counts = counts;
     }
 
     /// Which centres are in free space, by a scanline fill of each polygon (the same

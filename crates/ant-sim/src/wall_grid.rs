@@ -95,20 +95,7 @@ impl WallGrid {
 
     /// The grid of `walls` with cells of `cell` metres (`cell > 0`).
     pub fn with_cell(walls: &[Segment], cell: f64) -> Self {
-        let pad = f64::from(PAD);
-        let boxes: Vec<Box2> = walls
-            .iter()
-            .map(|s| {
-                // The physics holds the ends in f32; box those, grown.
-                let (ax, ay, bx, by) = (s.a.x as f32, s.a.y as f32, s.b.x as f32, s.b.y as f32);
-                [
-                    ax.min(bx) - PAD,
-                    ay.min(by) - PAD,
-                    ax.max(bx) + PAD,
-                    ay.max(by) + PAD,
-                ]
-            })
-            .collect();
+        let boxes = padded_boxes(walls);
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for b in &boxes {
             lo = [lo[0].min(f64::from(b[0])), lo[1].min(f64::from(b[1]))];
@@ -120,63 +107,14 @@ impl WallGrid {
         let origin = [lo[0] - cell, lo[1] - cell];
         let nx = (((hi[0] - origin[0]) / cell).ceil() as usize + 1).max(1);
         let ny = (((hi[1] - origin[1]) / cell).ceil() as usize + 1).max(1);
-        let mut lists = vec![Vec::new(); nx * ny];
-        for (w, (s, b)) in walls.iter().zip(&boxes).enumerate() {
-            let i0 = ((f64::from(b[0]) - origin[0]) / cell).floor() as usize;
-            let i1 = (((f64::from(b[2]) - origin[0]) / cell).floor() as usize).min(nx - 1);
-            let j0 = ((f64::from(b[1]) - origin[1]) / cell).floor() as usize;
-            let j1 = (((f64::from(b[3]) - origin[1]) / cell).floor() as usize).min(ny - 1);
-            for j in j0..=j1 {
-                for i in i0..=i1 {
-                    let min = Point::new(
-                        origin[0] + i as f64 * cell - pad,
-                        origin[1] + j as f64 * cell - pad,
-                    );
-                    let max = Point::new(min.x + cell + 2.0 * pad, min.y + cell + 2.0 * pad);
-                    if crosses(s, min, max) {
-                        lists[j * nx + i].push(w as u32);
-                    }
-                }
-            }
-        }
-        let lines = walls
-            .iter()
-            .map(|s| {
-                let (ax, ay) = (f64::from(s.a.x as f32), f64::from(s.a.y as f32));
-                let (bx, by) = (f64::from(s.b.x as f32), f64::from(s.b.y as f32));
-                let len = (bx - ax).hypot(by - ay);
-                if len > 0.0 {
-                    let (nx, ny) = ((ay - by) / len, (bx - ax) / len);
-                    [nx, ny, nx * ax + ny * ay]
-                } else {
-                    [0.0; 3]
-                }
-            })
-            .collect();
-        // A wall within CLEARANCE_CAP of a cell's centre, plus the half diagonal, passes
-        // through a cell within `rings` of it.
-        let half_diagonal = cell * std::f64::consts::FRAC_1_SQRT_2;
-        let rings = ((CLEARANCE_CAP + half_diagonal) / cell).ceil() as usize + 1;
-        let mut clear = vec![CLEARANCE_CAP as f32; nx * ny];
-        for j in 0..ny {
-            for i in 0..nx {
-                let c = Point::new(
-                    origin[0] + (i as f64 + 0.5) * cell,
-                    origin[1] + (j as f64 + 0.5) * cell,
-                );
-                let mut d = CLEARANCE_CAP + half_diagonal;
-                for jj in j.saturating_sub(rings)..(j + rings + 1).min(ny) {
-                    for ii in i.saturating_sub(rings)..(i + rings + 1).min(nx) {
-                        for &w in &lists[jj * nx + ii] {
-                            d = d.min(walls[w as usize].distance_to(c));
-                        }
-                    }
-                }
-                // Less a margin for the f32 ends and f32 queries.
-                let bound = (d - half_diagonal - f64::from(PAD)).clamp(0.0, CLEARANCE_CAP);
-                clear[j * nx + i] = bound as f32;
-            }
-        }
+        let cells = Cells {
+            origin,
+            cell,
+            nx,
+            ny,
+        };
+        let lists = cells.bucket(walls, &boxes);
+        let clear = cells.clearances(walls, &lists);
         let mut start = Vec::with_capacity(lists.len() + 1);
         let mut items = Vec::new();
         for l in &lists {
@@ -187,7 +125,7 @@ impl WallGrid {
         Self {
             walls: walls.to_vec(),
             boxes,
-            lines,
+            lines: walls.iter().map(line_of).collect(),
             clear,
             origin,
             inv: 1.0 / cell,
@@ -280,6 +218,114 @@ impl WallGrid {
                 }
             }
         }
+    }
+}
+
+/// Each wall's bounding box as the physics holds its ends (f32), grown by [`PAD`].
+fn padded_boxes(walls: &[Segment]) -> Vec<Box2> {
+    walls
+        .iter()
+        .map(|s| {
+            // The physics holds the ends in f32; box those, grown.
+            let (ax, ay, bx, by) = (s.a.x as f32, s.a.y as f32, s.b.x as f32, s.b.y as f32);
+            [
+                ax.min(bx) - PAD,
+                ay.min(by) - PAD,
+                ax.max(bx) + PAD,
+                ay.max(by) + PAD,
+            ]
+        })
+        .collect()
+}
+
+/// The wall's line through its f32 ends as `[nx, ny, c]`, unit normal and offset
+/// (`nx x + ny y = c`); zeros for a wall of no length.
+fn line_of(s: &Segment) -> [f64; 3] {
+    let (ax, ay) = (f64::from(s.a.x as f32), f64::from(s.a.y as f32));
+    let (bx, by) = (f64::from(s.b.x as f32), f64::from(s.b.y as f32));
+    let len = (bx - ax).hypot(by - ay);
+    if len > 0.0 {
+        let (nx, ny) = ((ay - by) / len, (bx - ax) / len);
+        [nx, ny, nx * ax + ny * ay]
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// The grid's cells while it is built: lower corner, cell size, columns and rows.
+struct Cells {
+    origin: [f64; 2],
+    cell: f64,
+    nx: usize,
+    ny: usize,
+}
+
+impl Cells {
+    /// Per cell, the walls (by index) that cross it grown by [`PAD`].
+    fn bucket(&self, walls: &[Segment], boxes: &[Box2]) -> Vec<Vec<u32>> {
+        let Self {
+            origin,
+            cell,
+            nx,
+            ny,
+        } = *self;
+        let pad = f64::from(PAD);
+        let mut lists = vec![Vec::new(); nx * ny];
+        for (w, (s, b)) in walls.iter().zip(boxes).enumerate() {
+            let i0 = ((f64::from(b[0]) - origin[0]) / cell).floor() as usize;
+            let i1 = (((f64::from(b[2]) - origin[0]) / cell).floor() as usize).min(nx - 1);
+            let j0 = ((f64::from(b[1]) - origin[1]) / cell).floor() as usize;
+            let j1 = (((f64::from(b[3]) - origin[1]) / cell).floor() as usize).min(ny - 1);
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let min = Point::new(
+                        origin[0] + i as f64 * cell - pad,
+                        origin[1] + j as f64 * cell - pad,
+                    );
+                    let max = Point::new(min.x + cell + 2.0 * pad, min.y + cell + 2.0 * pad);
+                    if crosses(s, min, max) {
+                        lists[j * nx + i].push(w as u32);
+                    }
+                }
+            }
+        }
+        lists
+    }
+
+    /// Per cell, a lower bound of the distance from any of its points to any wall, capped
+    /// at [`CLEARANCE_CAP`], from the walls `lists` buckets.
+    fn clearances(&self, walls: &[Segment], lists: &[Vec<u32>]) -> Vec<f32> {
+        let Self {
+            origin,
+            cell,
+            nx,
+            ny,
+        } = *self;
+        // A wall within CLEARANCE_CAP of a cell's centre, plus the half diagonal, passes
+        // through a cell within `rings` of it.
+        let half_diagonal = cell * std::f64::consts::FRAC_1_SQRT_2;
+        let rings = ((CLEARANCE_CAP + half_diagonal) / cell).ceil() as usize + 1;
+        let mut clear = vec![CLEARANCE_CAP as f32; nx * ny];
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = Point::new(
+                    origin[0] + (i as f64 + 0.5) * cell,
+                    origin[1] + (j as f64 + 0.5) * cell,
+                );
+                let mut d = CLEARANCE_CAP + half_diagonal;
+                for jj in j.saturating_sub(rings)..(j + rings + 1).min(ny) {
+                    for ii in i.saturating_sub(rings)..(i + rings + 1).min(nx) {
+                        for &w in &lists[jj * nx + ii] {
+                            d = d.min(walls[w as usize].distance_to(c));
+                        }
+                    }
+                }
+                // Less a margin for the f32 ends and f32 queries.
+                let bound = (d - half_diagonal - f64::from(PAD)).clamp(0.0, CLEARANCE_CAP);
+                clear[j * nx + i] = bound as f32;
+            }
+        }
+        clear
     }
 }
 

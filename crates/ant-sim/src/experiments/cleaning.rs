@@ -220,7 +220,7 @@ fn rows(
     plain_coverages: usize,
 ) -> Vec<Row> {
     let n = part.trials.len();
-    vec![
+    let mut rows = vec![
         Row {
             quantity: format!(
                 "change of cover time per coverage / mean cover time, coverages 2-{coverages}"
@@ -253,6 +253,35 @@ fn rows(
             paper_value: None,
             measured: m.cost.clone(),
         },
+    ];
+    rows.extend(against_plain(part, plain, m, plain_coverages));
+    rows.extend([
+        terrain::trail_share_row(part, "with cleaning", "stays low"),
+        terrain::trail_share_row(
+            plain,
+            &format!("without cleaning, after {plain_coverages} coverages"),
+            "saturates over time",
+        ),
+        Row {
+            quantity: format!("trials completing all {coverages} coverages"),
+            paper: "all".into(),
+            paper_value: Some(100.0),
+            measured: bootstrap::proportion(n - part.not_completed(coverages), n),
+        },
+        terrain::stuck_row(part),
+    ]);
+    rows
+}
+
+/// The slope per coverage over the coverages the run without cleaning made: with cleaning,
+/// without, and their difference.
+fn against_plain(
+    part: &PhysicsPart,
+    plain: &PhysicsPart,
+    m: &Measured,
+    plain_coverages: usize,
+) -> [Row; 3] {
+    [
         Row {
             quantity: format!(
                 "change per coverage / mean, coverages 1-{plain_coverages}, with cleaning"
@@ -278,19 +307,6 @@ fn rows(
             paper_value: None,
             measured: m.slope_gap.as_ref().map(percent),
         },
-        terrain::trail_share_row(part, "with cleaning", "stays low"),
-        terrain::trail_share_row(
-            plain,
-            &format!("without cleaning, after {plain_coverages} coverages"),
-            "saturates over time",
-        ),
-        Row {
-            quantity: format!("trials completing all {coverages} coverages"),
-            paper: "all".into(),
-            paper_value: Some(100.0),
-            measured: bootstrap::proportion(n - part.not_completed(coverages), n),
-        },
-        terrain::stuck_row(part),
     ]
 }
 

@@ -12,7 +12,7 @@ use crate::schema::{
 use crate::world::World;
 
 use super::arena;
-use super::bootstrap;
+use super::bootstrap::{self, CensoredMedian};
 use super::erase::{self, recovery};
 use super::kidnap::{self, SMALL_SLOWDOWN, skipped_kidnaps, unless_skipped};
 use super::physics_part::{PhysicsPart, PhysicsSetup};
@@ -35,61 +35,8 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     } else {
         MAX_TIME
     };
-    let base = terrain::setup(ctx, true, 1, max_time)?;
-    let with = |change: fn(&mut crate::world::WorldSpec)| -> Result<World, ExperimentError> {
-        let mut w = base.world.spec().clone();
-        change(&mut w);
-        Ok(World::from_spec(w, "with cleaning and faults")?)
-    };
-    let setup = |world, stop_when| PhysicsSetup {
-        world,
-        coverages: 1,
-        max_time,
-        sample: None,
-        stop_when,
-    };
-    let regular = PhysicsPart::run(
-        ctx,
-        "with cleaning",
-        &setup(base.world.clone(), None),
-        trials,
-    )?;
-    let kidnapped = PhysicsPart::run(
-        ctx,
-        "with cleaning, kidnapped twice",
-        &setup(with(kidnap::add_kidnaps)?, None),
-        trials,
-    )?;
-    let erased = PhysicsPart::run(
-        ctx,
-        "with cleaning, erased at 90 %",
-        &setup(
-            with(add_erase)?,
-            Some(|events: &[crate::sim::Event]| recovery(events).is_some()),
-        ),
-        trials,
-    )?;
-    let slowdown = bootstrap::median_ratio(
-        &kidnapped.observed(1),
-        &regular.observed(1),
-        false,
-        &mut bootstrap::rng(ctx.seed, 30),
-    );
-    let (skipped, scheduled) = skipped_kidnaps(&kidnapped);
-    let erases_skipped = erased
-        .trials
-        .iter()
-        .filter(|t| {
-            t.events
-                .iter()
-                .any(|e| matches!(e.kind, crate::sim::EventKind::FaultSkipped { .. }))
-        })
-        .count();
-    let times: Vec<f64> = erased
-        .trials
-        .iter()
-        .filter_map(|t| recovery(&t.events))
-        .collect();
+    let parts = Parts::run(ctx, trials, max_time)?;
+    let m = Measured::of(ctx, &parts);
     let mut figure = Figure::bands(
         spec.name,
         format!(
@@ -110,7 +57,131 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         ctx.settings(trials),
         figure,
     );
-    r.parameters = vec![
+    r.parameters = parameters(ctx, max_time);
+    r.rows = rows(ctx, &parts, &m);
+    r.checks = checks(&parts, &m);
+    let Parts {
+        regular,
+        kidnapped,
+        erased,
+    } = &parts;
+    r.series = vec![regular.cover_time_series(), kidnapped.cover_time_series()];
+    r.notes = notes(&parts, &m);
+    r.set_missing(
+        [regular, kidnapped, erased]
+            .into_iter()
+            .filter_map(PhysicsPart::missing)
+            .collect(),
+    );
+    Ok(r)
+}
+
+/// The three parts, each on the terrain with cleaning: undisturbed, kidnapped twice, and
+/// erased at 90 % (a trial of which stops once the erased areas are swept again).
+struct Parts {
+    regular: PhysicsPart,
+    kidnapped: PhysicsPart,
+    erased: PhysicsPart,
+}
+
+impl Parts {
+    fn run(ctx: &Context, trials: u64, max_time: f64) -> Result<Self, ExperimentError> {
+        let base = terrain::setup(ctx, true, 1, max_time)?;
+        let with = |change: fn(&mut crate::world::WorldSpec)| -> Result<World, ExperimentError> {
+            let mut w = base.world.spec().clone();
+            change(&mut w);
+            Ok(World::from_spec(w, "with cleaning and faults")?)
+        };
+        let setup = |world, stop_when| PhysicsSetup {
+            world,
+            coverages: 1,
+            max_time,
+            sample: None,
+            stop_when,
+        };
+        let regular = PhysicsPart::run(
+            ctx,
+            "with cleaning",
+            &setup(base.world.clone(), None),
+            trials,
+        )?;
+        let kidnapped = PhysicsPart::run(
+            ctx,
+            "with cleaning, kidnapped twice",
+            &setup(with(kidnap::add_kidnaps)?, None),
+            trials,
+        )?;
+        let erased = PhysicsPart::run(
+            ctx,
+            "with cleaning, erased at 90 %",
+            &setup(
+                with(add_erase)?,
+                Some(|events: &[crate::sim::Event]| recovery(events).is_some()),
+            ),
+            trials,
+        )?;
+        Ok(Self {
+            regular,
+            kidnapped,
+            erased,
+        })
+    }
+}
+
+/// What the rows, checks and notes read off the parts.
+struct Measured {
+    /// Kidnapped over undisturbed, median first cover time.
+    slowdown: Option<CensoredMedian>,
+    /// Kidnaps skipped for want of a free pose, and kidnaps scheduled.
+    skipped: usize,
+    scheduled: usize,
+    /// Erased trials in which an erase was skipped.
+    erases_skipped: usize,
+    /// Per erased trial whose areas were swept again, the time from the erase to then.
+    times: Vec<f64>,
+}
+
+impl Measured {
+    fn of(ctx: &Context, parts: &Parts) -> Self {
+        let Parts {
+            regular,
+            kidnapped,
+            erased,
+        } = parts;
+        let slowdown = bootstrap::median_ratio(
+            &kidnapped.observed(1),
+            &regular.observed(1),
+            false,
+            &mut bootstrap::rng(ctx.seed, 30),
+        );
+        let (skipped, scheduled) = skipped_kidnaps(kidnapped);
+        let erases_skipped = erased
+            .trials
+            .iter()
+            .filter(|t| {
+                t.events
+                    .iter()
+                    .any(|e| matches!(e.kind, crate::sim::EventKind::FaultSkipped { .. }))
+            })
+            .count();
+        let times: Vec<f64> = erased
+            .trials
+            .iter()
+            .filter_map(|t| recovery(&t.events))
+            .collect();
+        Self {
+            slowdown,
+            skipped,
+            scheduled,
+            erases_skipped,
+            times,
+        }
+    }
+}
+
+/// The terrain, the faults as in `kidnap` and `erase`, the time cap, the trail model.
+fn parameters(ctx: &Context, max_time: f64) -> Vec<Parameter> {
+    vec![
         Parameter::new(
             "world",
             terrain::world_name(ctx),
@@ -130,9 +201,20 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         ),
         Parameter::new("max_time", format!("{max_time} s"), "cap per trial"),
         ctx.trail_parameter(),
-    ];
+    ]
+}
+
+/// The slowdown, each part's first cover time, how many kidnapped and erased trials
+/// recovered, and the time to re-cover the erased areas.
+fn rows(ctx: &Context, parts: &Parts, m: &Measured) -> Vec<Row> {
+    let Parts {
+        regular,
+        kidnapped,
+        erased,
+    } = parts;
     let (nk, ne) = (kidnapped.trials.len(), erased.trials.len());
-    r.rows = vec![
+    let (slowdown, times) = (&m.slowdown, &m.times);
+    vec![
         Row {
             quantity: "kidnapped / undisturbed, first cover time, with cleaning".into(),
             paper: "robust (no number)".into(),
@@ -143,14 +225,14 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: "first cover time, with cleaning".into(),
             paper: "not comparable (TeamBots' own clock)".into(),
             paper_value: None,
-            measured: arena::Comparison::first_cover(&regular, ctx.seed)
+            measured: arena::Comparison::first_cover(regular, ctx.seed)
                 .and_then(|e| e.estimate("s")),
         },
         Row {
             quantity: "first cover time, with cleaning, kidnapped twice".into(),
             paper: "not comparable (TeamBots' own clock)".into(),
             paper_value: None,
-            measured: arena::Comparison::first_cover(&kidnapped, ctx.seed)
+            measured: arena::Comparison::first_cover(kidnapped, ctx.seed)
                 .and_then(|e| e.estimate("s")),
         },
         Row {
@@ -169,10 +251,25 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             quantity: "time from erase to all three areas swept again, with cleaning".into(),
             paper: "not given".into(),
             paper_value: None,
-            measured: bootstrap::mean(&times, "s"),
+            measured: bootstrap::mean(times, "s"),
         },
-    ];
-    r.checks = vec![
+    ]
+}
+
+/// Kidnapped: every trial completes and the slowdown is small (each unless too many
+/// kidnaps were skipped); erased: the areas are re-covered in every trial.
+fn checks(parts: &Parts, m: &Measured) -> Vec<Check> {
+    let (nk, ne) = (parts.kidnapped.trials.len(), parts.erased.trials.len());
+    let kidnapped = &parts.kidnapped;
+    let Measured {
+        slowdown,
+        skipped,
+        scheduled,
+        erases_skipped,
+        times,
+    } = m;
+    let (skipped, scheduled) = (*skipped, *scheduled);
+    vec![
         unless_skipped(
             Check::on(
                 "kidnapped with cleaning: every trial completes the first coverage",
@@ -202,9 +299,14 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             |&k| k == ne,
             |k| format!("{k} of {ne} trials ({erases_skipped} erases skipped)"),
         ),
-    ];
-    r.series = vec![regular.cover_time_series(), kidnapped.cover_time_series()];
-    r.notes = vec![
+    ]
+}
+
+/// What re-covered means with cleaning, and how many faults were skipped.
+fn notes(parts: &Parts, m: &Measured) -> Vec<String> {
+    let (skipped, scheduled, erases_skipped) = (m.skipped, m.scheduled, m.erases_skipped);
+    let ne = parts.erased.trials.len();
+    let mut notes = vec![
         "The faults are those of kidnap and erase, on the simulated Pebbles' drop trails with \
          its cleaning areas on. A cleaning robot wipes trails as it goes, so an erased sheet \
          is not the only unmarked ground; re-covered means every coverable patch under the \
@@ -216,16 +318,10 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             100.0 * kidnap::MAX_SKIPPED_SHARE
         ),
     ];
-    for p in [&regular, &kidnapped, &erased] {
-        r.notes.extend(p.stuck_note());
+    for p in [&parts.regular, &parts.kidnapped, &parts.erased] {
+        notes.extend(p.stuck_note());
     }
-    r.set_missing(
-        [&regular, &kidnapped, &erased]
-            .into_iter()
-            .filter_map(PhysicsPart::missing)
-            .collect(),
-    );
-    Ok(r)
+    notes
 }
 
 fn add_erase(w: &mut crate::world::WorldSpec) {

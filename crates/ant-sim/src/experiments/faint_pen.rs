@@ -42,19 +42,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
             Reference::vertical(PAPER_FAINT, "paper: faint pen 573 s"),
         ],
     );
-    r.parameters = vec![
-        Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
-        Parameter::new(
-            "ink",
-            "trail.pen.faint_ink_level of the world",
-            "the trail model's calibrated faint level, one place for the number",
-        ),
-        Parameter::new(
-            "fault time",
-            "0 s, every robot",
-            "the pen was nearly exhausted for the whole run",
-        ),
-    ];
+    r.parameters = parameters();
     r.rows = cmp.rows(ctx.seed, PAPER_FAINT, MAX_TIME);
     r.checks = vec![
         cmp.completes("still covers: every faint-pen trial completes the first coverage"),
@@ -92,4 +80,21 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         ));
     }
     Ok(r)
+}
+
+/// The run's inputs as the report lists them: the arena, the ink, when the fault starts.
+fn parameters() -> Vec<Parameter> {
+    vec![
+        Parameter::new("world", WORLD, "the paper's arena (VI-A)"),
+        Parameter::new(
+            "ink",
+            "trail.pen.faint_ink_level of the world",
+            "the trail model's calibrated faint level, one place for the number",
+        ),
+        Parameter::new(
+            "fault time",
+            "0 s, every robot",
+            "the pen was nearly exhausted for the whole run",
+        ),
+    ]
 }

@@ -81,44 +81,8 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         ),
         Parameter::new("max_time", format!("{MAX_TIME} s"), "cap per trial"),
     ];
-    for p in &parts {
-        let n = p.trials.len();
-        r.rows.push(Row {
-            quantity: format!("{}: trials completing {coverages} coverages", p.label),
-            paper: "all".into(),
-            paper_value: Some(100.0),
-            measured: bootstrap::proportion(n - p.not_completed(coverages), n),
-        });
-        for i in 1..=coverages {
-            r.rows.push(Row {
-                quantity: format!("{}: cover time, coverage {i}", p.label),
-                paper: "not given".into(),
-                paper_value: None,
-                measured: bootstrap::mean(&p.column(i), "s"),
-            });
-        }
-        r.rows.push(Row {
-            quantity: format!("{}: trials in which a robot got stuck", p.label),
-            paper: "none (\"without getting stuck\")".into(),
-            paper_value: Some(0.0),
-            measured: bootstrap::proportion(p.trials_with_stuck(), n),
-        });
-    }
-    for p in &parts {
-        let n = p.trials.len();
-        r.checks.push(Check::on(
-            &format!("{}: every trial completes {coverages} coverages", p.label),
-            (n > 0).then(|| p.not_completed(coverages)),
-            |&k| k == 0,
-            |k| format!("{k} of {n} trials did not within {MAX_TIME} s"),
-        ));
-        r.checks.push(Check::on(
-            &format!("{}: no robot gets stuck", p.label),
-            (n > 0).then(|| p.trials_with_stuck()),
-            |&k| k == 0,
-            |k| format!("{k} of {n} trials had a stuck robot"),
-        ));
-    }
+    r.rows = rows(&parts, coverages);
+    r.checks = checks(&parts, coverages);
     r.series = parts.iter().map(PhysicsPart::cover_time_series).collect();
     r.notes = vec![
         "The paper's own shapes are not given beyond Fig. 3's photograph; the L and U rooms \
@@ -132,6 +96,57 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
         .extend(parts.iter().filter_map(PhysicsPart::stuck_note));
     r.set_missing(parts.iter().filter_map(PhysicsPart::missing).collect());
     Ok(r)
+}
+
+/// Per world: the trials completing every coverage, each coverage's cover time, and the
+/// trials with a stuck robot.
+fn rows(parts: &[PhysicsPart], coverages: usize) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for p in parts {
+        let n = p.trials.len();
+        rows.push(Row {
+            quantity: format!("{}: trials completing {coverages} coverages", p.label),
+            paper: "all".into(),
+            paper_value: Some(100.0),
+            measured: bootstrap::proportion(n - p.not_completed(coverages), n),
+        });
+        for i in 1..=coverages {
+            rows.push(Row {
+                quantity: format!("{}: cover time, coverage {i}", p.label),
+                paper: "not given".into(),
+                paper_value: None,
+                measured: bootstrap::mean(&p.column(i), "s"),
+            });
+        }
+        rows.push(Row {
+            quantity: format!("{}: trials in which a robot got stuck", p.label),
+            paper: "none (\"without getting stuck\")".into(),
+            paper_value: Some(0.0),
+            measured: bootstrap::proportion(p.trials_with_stuck(), n),
+        });
+    }
+    rows
+}
+
+/// Per world: every trial completes its coverages, and no robot gets stuck.
+fn checks(parts: &[PhysicsPart], coverages: usize) -> Vec<Check> {
+    let mut checks = Vec::new();
+    for p in parts {
+        let n = p.trials.len();
+        checks.push(Check::on(
+            &format!("{}: every trial completes {coverages} coverages", p.label),
+            (n > 0).then(|| p.not_completed(coverages)),
+            |&k| k == 0,
+            |k| format!("{k} of {n} trials did not within {MAX_TIME} s"),
+        ));
+        checks.push(Check::on(
+            &format!("{}: no robot gets stuck", p.label),
+            (n > 0).then(|| p.trials_with_stuck()),
+            |&k| k == 0,
+            |k| format!("{k} of {n} trials had a stuck robot"),
+        ));
+    }
+    checks
 }
 
 /// What the trials of `part` that did not complete `coverages` coverages got to: how many

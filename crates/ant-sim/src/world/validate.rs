@@ -189,21 +189,6 @@ pub(crate) fn terrain(map: &SourceMap<'_>, spec: &WorldSpec) -> Result<Terrain> 
         Boundary::Polygon { points } => simple_polygon(map, "boundary", points)?,
     };
     let probe = Terrain::new(boundary.clone(), Vec::new(), Vec::new());
-    let inside = |path: String, p: Point| {
-        if probe.within_boundary(p, ON_BOUNDARY) {
-            Ok(())
-        } else {
-            let b = probe.bounds();
-            Err(map.invalid(
-                &path,
-                format!(
-                    "{path} = [{}, {}] lies outside the boundary: expected a point inside it \
-                     (the boundary spans x {}..{}, y {}..{})",
-                    p.x, p.y, b.min.x, b.max.x, b.min.y, b.max.y
-                ),
-            ))
-        }
-    };
     let mut obstacles = Vec::new();
     let mut thin = Vec::new();
     for (i, wall) in spec.walls.iter().enumerate() {
@@ -213,7 +198,7 @@ pub(crate) fn terrain(map: &SourceMap<'_>, spec: &WorldSpec) -> Result<Terrain> 
             Wall::Rectangle(r) => {
                 let corners = rect_corners(map, &path, r)?;
                 for (k, &c) in corners.iter().enumerate() {
-                    inside(format!("{path} corner {k}"), c)
+                    inside(map, &probe, format!("{path} corner {k}"), c)
                         .map_err(|_| outside_rect(map, &path, c, &probe))?;
                 }
                 obstacles.push((corners, index));
@@ -221,55 +206,17 @@ pub(crate) fn terrain(map: &SourceMap<'_>, spec: &WorldSpec) -> Result<Terrain> 
             Wall::Polygon { points } => {
                 let poly = simple_polygon(map, &path, points)?;
                 for (k, &p) in poly.iter().enumerate() {
-                    inside(format!("{path}.points[{k}]"), p)?;
+                    inside(map, &probe, format!("{path}.points[{k}]"), p)?;
                 }
                 obstacles.push((poly, index));
             }
             Wall::Segment { a, b } => {
-                let (pa, pb) = (
-                    point(map, &format!("{path}.a"), *a)?,
-                    point(map, &format!("{path}.b"), *b)?,
-                );
-                if pa == pb {
-                    return Err(map.invalid(
-                        format!("{path}.b"),
-                        format!(
-                            "{path}: a and b are the same point: expected a segment of length > 0"
-                        ),
-                    ));
-                }
-                inside(format!("{path}.a"), pa)?;
-                inside(format!("{path}.b"), pb)?;
-                thin.push((Segment::new(pa, pb), index));
+                let segment = thin_segment(map, &probe, &path, *a, *b)?;
+                thin.push((segment, index));
             }
             Wall::Polyline { points } => {
-                let pp = format!("{path}.points");
-                if points.len() < 2 {
-                    return Err(map.invalid(
-                        &pp,
-                        format!("{pp} has {} points: expected at least 2", points.len()),
-                    ));
-                }
-                let pts = points
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &p)| point(map, &format!("{pp}[{k}]"), p))
-                    .collect::<Result<Vec<_>>>()?;
-                for (k, &p) in pts.iter().enumerate() {
-                    inside(format!("{pp}[{k}]"), p)?;
-                }
-                for k in 1..pts.len() {
-                    if pts[k] == pts[k - 1] {
-                        return Err(map.invalid(
-                            format!("{pp}[{k}]"),
-                            format!(
-                                "{pp}[{}] and [{k}] are the same point: expected distinct points",
-                                k - 1
-                            ),
-                        ));
-                    }
-                    thin.push((Segment::new(pts[k - 1], pts[k]), index));
-                }
+                let segments = polyline(map, &probe, &format!("{path}.points"), points)?;
+                thin.extend(segments.into_iter().map(|s| (s, index)));
             }
         }
     }
@@ -285,6 +232,84 @@ pub(crate) fn terrain(map: &SourceMap<'_>, spec: &WorldSpec) -> Result<Terrain> 
         ));
     }
     Ok(Terrain::new(boundary, obstacles, thin))
+}
+
+/// Checks that the point `p` (at `path`) lies inside the boundary of `probe`.
+fn inside(map: &SourceMap<'_>, probe: &Terrain, path: String, p: Point) -> Result<()> {
+    if probe.within_boundary(p, ON_BOUNDARY) {
+        Ok(())
+    } else {
+        let b = probe.bounds();
+        Err(map.invalid(
+            &path,
+            format!(
+                "{path} = [{}, {}] lies outside the boundary: expected a point inside it \
+                 (the boundary spans x {}..{}, y {}..{})",
+                p.x, p.y, b.min.x, b.max.x, b.min.y, b.max.y
+            ),
+        ))
+    }
+}
+
+/// A thin wall from `a` to `b` (at `path`): two distinct points inside the boundary.
+fn thin_segment(
+    map: &SourceMap<'_>,
+    probe: &Terrain,
+    path: &str,
+    a: [f64; 2],
+    b: [f64; 2],
+) -> Result<Segment> {
+    let (pa, pb) = (
+        point(map, &format!("{path}.a"), a)?,
+        point(map, &format!("{path}.b"), b)?,
+    );
+    if pa == pb {
+        return Err(map.invalid(
+            format!("{path}.b"),
+            format!("{path}: a and b are the same point: expected a segment of length > 0"),
+        ));
+    }
+    inside(map, probe, format!("{path}.a"), pa)?;
+    inside(map, probe, format!("{path}.b"), pb)?;
+    Ok(Segment::new(pa, pb))
+}
+
+/// The segments of a thin polyline wall (its points at `pp`): at least two points, all
+/// inside the boundary, no two consecutive ones the same.
+fn polyline(
+    map: &SourceMap<'_>,
+    probe: &Terrain,
+    pp: &str,
+    points: &[[f64; 2]],
+) -> Result<Vec<Segment>> {
+    if points.len() < 2 {
+        return Err(map.invalid(
+            pp,
+            format!("{pp} has {} points: expected at least 2", points.len()),
+        ));
+    }
+    let pts = points
+        .iter()
+        .enumerate()
+        .map(|(k, &p)| point(map, &format!("{pp}[{k}]"), p))
+        .collect::<Result<Vec<_>>>()?;
+    for (k, &p) in pts.iter().enumerate() {
+        inside(map, probe, format!("{pp}[{k}]"), p)?;
+    }
+    let mut segments = Vec::with_capacity(pts.len() - 1);
+    for k in 1..pts.len() {
+        if pts[k] == pts[k - 1] {
+            return Err(map.invalid(
+                format!("{pp}[{k}]"),
+                format!(
+                    "{pp}[{}] and [{k}] are the same point: expected distinct points",
+                    k - 1
+                ),
+            ));
+        }
+        segments.push(Segment::new(pts[k - 1], pts[k]));
+    }
+    Ok(segments)
 }
 
 fn outside_rect(map: &SourceMap<'_>, path: &str, c: Point, probe: &Terrain) -> WorldError {
@@ -308,7 +333,6 @@ pub(crate) fn robots(
     body: Body,
 ) -> Result<Vec<Pose>> {
     let mut poses: Vec<Pose> = Vec::with_capacity(spec.robots.len());
-    let b = terrain.bounds();
     let size = format!("{} × {} m", 2.0 * body.half_length, 2.0 * body.half_width);
     for (i, r) in spec.robots.iter().enumerate() {
         let path = format!("robots[{i}]");
@@ -318,32 +342,7 @@ pub(crate) fn robots(
         let pose = Pose::new(x, y, heading.to_radians());
         let centre = Point::new(x, y);
         if !terrain.is_free(centre) {
-            let field = if x < b.min.x || x > b.max.x {
-                "x"
-            } else if y < b.min.y || y > b.max.y {
-                "y"
-            } else {
-                ""
-            };
-            let fpath = if field.is_empty() {
-                path.clone()
-            } else {
-                format!("{path}.{field}")
-            };
-            return Err(map.invalid(
-                fpath,
-                format!(
-                    "{path} at ({}, {}) is outside the terrain or inside an obstacle: expected \
-                     a centre in free space (the terrain spans x {}..{}, y {}..{}) with the \
-                     whole {size} body clear of walls",
-                    field::short(x),
-                    field::short(y),
-                    b.min.x,
-                    b.max.x,
-                    b.min.y,
-                    b.max.y
-                ),
-            ));
+            return Err(not_free(map, &path, centre, terrain, &size));
         }
         if let Some(w) = terrain.body_hits(pose, body.half_length, body.half_width) {
             let need = body.half_length.hypot(body.half_width);
@@ -389,6 +388,45 @@ pub(crate) fn robots(
         non_negative(map, "random_robots.clearance", rr.clearance, "metres")?;
     }
     Ok(poses)
+}
+
+/// The error for a listed robot (at `path`) whose centre is outside the terrain or inside
+/// an obstacle, naming the coordinate that lies outside the terrain's bounds if one does.
+fn not_free(
+    map: &SourceMap<'_>,
+    path: &str,
+    centre: Point,
+    terrain: &Terrain,
+    size: &str,
+) -> WorldError {
+    let (x, y) = (centre.x, centre.y);
+    let b = terrain.bounds();
+    let field = if x < b.min.x || x > b.max.x {
+        "x"
+    } else if y < b.min.y || y > b.max.y {
+        "y"
+    } else {
+        ""
+    };
+    let fpath = if field.is_empty() {
+        path.to_owned()
+    } else {
+        format!("{path}.{field}")
+    };
+    map.invalid(
+        fpath,
+        format!(
+            "{path} at ({}, {}) is outside the terrain or inside an obstacle: expected \
+             a centre in free space (the terrain spans x {}..{}, y {}..{}) with the \
+             whole {size} body clear of walls",
+            field::short(x),
+            field::short(y),
+            b.min.x,
+            b.max.x,
+            b.min.y,
+            b.max.y
+        ),
+    )
 }
 
 /// Checks coverage and run parameters.
