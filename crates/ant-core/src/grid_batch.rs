@@ -163,6 +163,20 @@ struct Lanes {
     completions: [Vec<u64>; LANES],
 }
 
+/// The tie-break sort keys: row `p` holds, per direction, its rank in tie permutation `p`
+/// (bits 30 up) plus its index offset.
+fn tie_keys(offsets: &[usize; 8]) -> Box<[[u64; 4]; KEY_ROWS]> {
+    let mut keys = Box::new([[0u64; 4]; KEY_ROWS]);
+    for (p, row) in keys.iter_mut().take(rules::PERMS4).enumerate() {
+        let code = rules::PERM4_CODES[p];
+        for (d, key) in row.iter_mut().enumerate() {
+            let rank = u64::from(code >> (2 * d) & 3);
+            *key = (rank << 30).wrapping_add(offsets[d] as u64);
+        }
+    }
+    keys
+}
+
 impl Batch {
     /// A batch for `config`, if its trials can be batched (see the module docs); the
     /// config has been validated.
@@ -200,22 +214,11 @@ impl Batch {
                 }
             })
             .collect();
-        let offsets = grid.offsets();
-        let mut keys = Box::new([[0u64; 4]; KEY_ROWS]);
-        for (p, row) in keys.iter_mut().take(rules::PERMS4).enumerate() {
-            let code = rules::PERM4_CODES[p];
-            for (d, key) in row.iter_mut().enumerate() {
-                let rank = u64::from(code >> (2 * d) & 3);
-                *key = (rank << 30).wrapping_add(offsets[d] as u64);
-            }
-        }
+        let keys = tie_keys(&grid.offsets());
         let (component, component_size) = components(grid);
         let first = free_list[0];
-        let mut marks = Vec::with_capacity(LANES * len);
-        for _ in 0..LANES {
-            marks.extend_from_slice(&template);
-        }
         let idle_cover = component_size[component[first] as usize];
+        let lanes = Lanes::idle(first, &template, idle_cover);
         Some(Batch {
             kind,
             coverages,
@@ -233,25 +236,7 @@ impl Batch {
             free_list,
             component,
             component_size,
-            lanes: Lanes {
-                pos: [first; LANES],
-                marks,
-                stamps: vec![0; LANES * len],
-                epoch: [1; LANES],
-                remaining: [idle_cover; LANES],
-                coverable: [idle_cover; LANES],
-                tie_perms: vec![0; LANES * BUF],
-                tie_used: [0; LANES],
-                tie_made: [0; LANES],
-                ties: std::array::from_fn(|_| rng::stream(0, Purpose::Ties)),
-                mark_draws: vec![0; LANES * BUF],
-                mark_used: [0; LANES],
-                mark_made: [0; LANES],
-                mark_rng: std::array::from_fn(|_| rng::stream(0, Purpose::Markings)),
-                start: [0; LANES],
-                trial: [None; LANES],
-                completions: std::array::from_fn(|_| Vec::new()),
-            },
+            lanes,
         })
     }
 
@@ -472,6 +457,30 @@ impl Batch {
 }
 
 impl Lanes {
+    /// Every lane idle at `first` with fresh markings (`template`, one array per lane)
+    /// and `cover` cells of its component to go.
+    fn idle(first: usize, template: &[u32], cover: u32) -> Self {
+        Lanes {
+            pos: [first; LANES],
+            marks: template.repeat(LANES),
+            stamps: vec![0; LANES * template.len()],
+            epoch: [1; LANES],
+            remaining: [cover; LANES],
+            coverable: [cover; LANES],
+            tie_perms: vec![0; LANES * BUF],
+            tie_used: [0; LANES],
+            tie_made: [0; LANES],
+            ties: std::array::from_fn(|_| rng::stream(0, Purpose::Ties)),
+            mark_draws: vec![0; LANES * BUF],
+            mark_used: [0; LANES],
+            mark_made: [0; LANES],
+            mark_rng: std::array::from_fn(|_| rng::stream(0, Purpose::Markings)),
+            start: [0; LANES],
+            trial: [None; LANES],
+            completions: std::array::from_fn(|_| Vec::new()),
+        }
+    }
+
     /// Starts a coverage in lane `l` in which no cell has been visited yet.
     fn new_epoch(&mut self, l: usize, len: usize) {
         if self.epoch[l] >= u32::MAX - 1 {

@@ -10,7 +10,7 @@
 //! cannot be reached are excluded from coverage and reported by
 //! [`GridSim::excluded_cells`]. Robots may share a cell; they do not block each other.
 
-use crate::coverage::Coverage;
+use crate::coverage::{Coverage, Visitor};
 use crate::error::CoreError;
 use crate::grid::{Connectivity, Grid};
 use crate::grid_fault::{GridFault, MarkingArea};
@@ -193,6 +193,180 @@ pub struct GridSim {
     fault_rng: Rng,
 }
 
+/// The robots' start cells: all on the first free cell, all on a given free cell, or each
+/// on a free cell drawn from the start stream of `seed`.
+fn start_cells(
+    grid: &Grid,
+    start: Start,
+    robots: usize,
+    free_list: &[usize],
+    seed: u64,
+) -> Result<Vec<usize>, CoreError> {
+    let mut start_rng = rng::stream(seed, Purpose::Start);
+    let pos: Vec<usize> = match start {
+        Start::Corner => vec![free_list[0]; robots],
+        Start::Cell { x, y } => {
+            let Some(cell) = grid.index(x, y) else {
+                return Err(CoreError::Invalid(format!(
+                    "start ({x}, {y}) is outside the {} x {} grid: expected x in 0..={}, y in 0..={}",
+                    grid.width(),
+                    grid.height(),
+                    grid.width() - 1,
+                    grid.height() - 1
+                )));
+            };
+            if !grid.is_free_cell(cell) {
+                return Err(CoreError::Invalid(format!(
+                    "start ({x}, {y}) is a blocked cell: expected a free cell"
+                )));
+            }
+            vec![cell; robots]
+        }
+        Start::Random => (0..robots)
+            .map(|_| free_list[uniform(&mut start_rng, free_list.len())])
+            .collect(),
+    };
+    Ok(pos)
+}
+
+/// Refuses a run whose marking arrays (`marking_entries` in all) or per-robot visit counts
+/// would exceed [`MAX_PER_ROBOT_ENTRIES`].
+fn check_sizes(robots: usize, marking_entries: usize, len: usize) -> Result<(), CoreError> {
+    let per_robot = |what: &'static str, n: usize| {
+        if n > MAX_PER_ROBOT_ENTRIES {
+            Err(CoreError::TooLarge {
+                what,
+                max: MAX_PER_ROBOT_ENTRIES as u64,
+            })
+        } else {
+            Ok(())
+        }
+    };
+    per_robot(
+        "marking entries (robots x cells, x directions for edge counting)",
+        marking_entries,
+    )?;
+    if robots > 1 {
+        per_robot(
+            "per-robot visit counts (robots x cells)",
+            robots.saturating_mul(len),
+        )?;
+    }
+    Ok(())
+}
+
+/// The coverage of the `coverable` cells and, with more than one robot, each robot's visit
+/// counts, with every start cell in `pos` visited at time 0.
+fn start_visits(
+    coverable: Vec<bool>,
+    pos: &[usize],
+    len: usize,
+) -> Result<(Coverage, Vec<u32>), CoreError> {
+    let robots = pos.len();
+    let mut coverage = Coverage::new(coverable)?;
+    let mut robot_visits = if robots > 1 {
+        vec![0; robots * len]
+    } else {
+        Vec::new()
+    };
+    for (r, &p) in pos.iter().enumerate() {
+        coverage.visit(p, 0.0);
+        if robots > 1 {
+            robot_visits[r * len + p] += 1;
+        }
+    }
+    Ok((coverage, robot_visits))
+}
+
+/// The marking clock of round `t`: the round, saturated at [`MARK_MAX`].
+#[inline(always)]
+fn clock(t: u64) -> u32 {
+    t.min(u64::from(MARK_MAX)) as u32
+}
+
+/// Rounds of a lone robot at `cur` after round `t`, until round `until` or `target`
+/// completed coverages; returns where it is and the round reached. No robot loop, the
+/// position in a register, and the target checked only when a coverage completes.
+#[inline(always)]
+fn solo_rounds<const D: usize, R: StepRule>(
+    ctx: &mut StepContext<'_, D>,
+    marks: &mut [u32],
+    visits: &mut Visitor<'_>,
+    mut cur: usize,
+    mut t: u64,
+    until: u64,
+    target: usize,
+) -> (usize, u64) {
+    let mut now = t as f64;
+    if visits.completed() < target {
+        while t < until {
+            t += 1;
+            now += 1.0;
+            ctx.time = clock(t);
+            cur = R::step(ctx, marks, cur);
+            if visits.visit(cur, now) && visits.completed() >= target {
+                break;
+            }
+        }
+    }
+    (cur, t)
+}
+
+/// A team of robots' positions, markings and visit counts, borrowed from the run for its
+/// rounds.
+struct Team<'a> {
+    pos: &'a mut [usize],
+    alive: &'a [bool],
+    /// Robots alive.
+    live: u64,
+    marks: &'a mut [u32],
+    /// Length of one marking array; with shared markings every robot uses all of `marks`.
+    per_array: usize,
+    shared: bool,
+    /// Per robot and cell.
+    robot_visits: &'a mut [u32],
+    /// Cells of the grid.
+    len: usize,
+}
+
+impl Team<'_> {
+    /// Rounds after round `time` until round `until` or `target` completed coverages, every
+    /// live robot moving once per round; advances `time` and `robot_steps`.
+    #[inline(always)]
+    fn rounds<const D: usize, R: StepRule>(
+        &mut self,
+        ctx: &mut StepContext<'_, D>,
+        visits: &mut Visitor<'_>,
+        (time, robot_steps): (&mut u64, &mut u64),
+        until: u64,
+        target: usize,
+    ) {
+        let (per_array, len) = (self.per_array, self.len);
+        while *time < until && visits.completed() < target {
+            let t = *time + 1;
+            ctx.time = clock(t);
+            let now = t as f64;
+            for (r, (p, &a)) in self.pos.iter_mut().zip(self.alive.iter()).enumerate() {
+                if !a {
+                    continue;
+                }
+                let m = if self.shared {
+                    &mut self.marks[..]
+                } else {
+                    &mut self.marks[r * per_array..(r + 1) * per_array]
+                };
+                let next = R::step(ctx, m, *p);
+                *p = next;
+                visits.visit(next, now);
+                let v = &mut self.robot_visits[r * len + next];
+                *v = v.saturating_add(1);
+            }
+            *robot_steps += self.live;
+            *time = t;
+        }
+    }
+}
+
 impl GridSim {
     /// Sets up a run: validates the config (robots in `1..=free cells`, start on a free
     /// cell inside the grid, the rule's `k`, every fault), places the robots and records
@@ -212,30 +386,7 @@ impl GridSim {
             )));
         }
         let free_list = grid.free_cell_indices();
-        let mut start_rng = rng::stream(seed, Purpose::Start);
-        let pos: Vec<usize> = match config.start {
-            Start::Corner => vec![free_list[0]; robots],
-            Start::Cell { x, y } => {
-                let Some(cell) = grid.index(x, y) else {
-                    return Err(CoreError::Invalid(format!(
-                        "start ({x}, {y}) is outside the {} x {} grid: expected x in 0..={}, y in 0..={}",
-                        grid.width(),
-                        grid.height(),
-                        grid.width() - 1,
-                        grid.height() - 1
-                    )));
-                };
-                if !grid.is_free_cell(cell) {
-                    return Err(CoreError::Invalid(format!(
-                        "start ({x}, {y}) is a blocked cell: expected a free cell"
-                    )));
-                }
-                vec![cell; robots]
-            }
-            Start::Random => (0..robots)
-                .map(|_| free_list[uniform(&mut start_rng, free_list.len())])
-                .collect(),
-        };
+        let pos = start_cells(&grid, config.start, robots, &free_list, seed)?;
         let coverable = grid.reachable_from(&pos);
         let excluded = free_list
             .iter()
@@ -260,26 +411,7 @@ impl GridSim {
             Markings::Shared => 1,
             Markings::Private => robots,
         };
-        let per_robot = |what: &'static str, n: usize| {
-            if n > MAX_PER_ROBOT_ENTRIES {
-                Err(CoreError::TooLarge {
-                    what,
-                    max: MAX_PER_ROBOT_ENTRIES as u64,
-                })
-            } else {
-                Ok(())
-            }
-        };
-        per_robot(
-            "marking entries (robots x cells, x directions for edge counting)",
-            arrays.saturating_mul(per_array),
-        )?;
-        if robots > 1 {
-            per_robot(
-                "per-robot visit counts (robots x cells)",
-                robots.saturating_mul(len),
-            )?;
-        }
+        check_sizes(robots, arrays.saturating_mul(per_array), len)?;
         let template = initial_markings(&grid, rule);
         let mut marks = Vec::with_capacity(arrays * per_array);
         for _ in 0..arrays {
@@ -289,18 +421,7 @@ impl GridSim {
             Rule::ModifiedNodeCounting { k } => modified_node_counting::thresholds(k),
             _ => Vec::new(),
         };
-        let mut coverage = Coverage::new(coverable)?;
-        let mut robot_visits = if robots > 1 {
-            vec![0; robots * len]
-        } else {
-            Vec::new()
-        };
-        for (r, &p) in pos.iter().enumerate() {
-            coverage.visit(p, 0.0);
-            if robots > 1 {
-                robot_visits[r * len + p] += 1;
-            }
-        }
+        let (coverage, robot_visits) = start_visits(coverable, &pos, len)?;
         let pick4 = rules::pick4_table(&grid.offsets());
         let mut ties = rng::stream(seed, Purpose::Ties);
         let tie_perm = [(); 2].map(|_| rules::random_perm4(rng::bits(&mut ties)));
@@ -544,60 +665,31 @@ impl GridSim {
             marks: &mut marking_rng,
         };
         let per_array = *per_array;
-        let clock = |t: u64| t.min(u64::from(MARK_MAX)) as u32;
         let mut visits = coverage.visitor();
         if pos.len() == 1 {
-            // One robot: no robot loop, the position in a register, and the target
-            // checked only when a coverage completes.
             let start = *time;
-            let mut t = start;
             if alive[0] {
                 let m = &mut marks[..per_array];
-                let mut cur = pos[0];
-                let mut now = t as f64;
-                if visits.completed() < target {
-                    while t < until {
-                        t += 1;
-                        now += 1.0;
-                        ctx.time = clock(t);
-                        cur = R::step(&mut ctx, m, cur);
-                        if visits.visit(cur, now) && visits.completed() >= target {
-                            break;
-                        }
-                    }
-                }
+                let (cur, t) =
+                    solo_rounds::<D, R>(&mut ctx, m, &mut visits, pos[0], start, until, target);
                 pos[0] = cur;
                 *robot_steps += t - start;
-            } else {
-                t = until.max(t);
-            }
-            *time = t;
-        } else {
-            let shared = *markings_mode == Markings::Shared;
-            let len = grid.len();
-            let live_now = *live as u64;
-            while *time < until && visits.completed() < target {
-                let t = *time + 1;
-                ctx.time = clock(t);
-                let now = t as f64;
-                for (r, (p, &a)) in pos.iter_mut().zip(alive.iter()).enumerate() {
-                    if !a {
-                        continue;
-                    }
-                    let m = if shared {
-                        &mut marks[..]
-                    } else {
-                        &mut marks[r * per_array..(r + 1) * per_array]
-                    };
-                    let next = R::step(&mut ctx, m, *p);
-                    *p = next;
-                    visits.visit(next, now);
-                    let v = &mut robot_visits[r * len + next];
-                    *v = v.saturating_add(1);
-                }
-                *robot_steps += live_now;
                 *time = t;
+            } else {
+                *time = until.max(start);
             }
+        } else {
+            let mut team = Team {
+                pos,
+                alive,
+                live: *live as u64,
+                marks,
+                per_array,
+                shared: *markings_mode == Markings::Shared,
+                robot_visits,
+                len: grid.len(),
+            };
+            team.rounds::<D, R>(&mut ctx, &mut visits, (time, robot_steps), until, target);
         }
         drop(visits);
         *tie_perm = ctx.perm;
