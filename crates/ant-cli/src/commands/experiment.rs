@@ -33,6 +33,52 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         replot(&args.out)?;
     }
     let specs = selected(args.name.as_deref())?;
+    let log_dirs = prepare(&args, &specs)?;
+    if !specs.is_empty() {
+        crate::signals::install(
+            &STOP,
+            "after the running trials; finished parts will be written",
+        );
+    }
+    let bars = Bars::new(&STOP, args.interrupt_after_trials);
+    let threads = crate::budget::worker_threads(args.threads);
+    let ctx = Context {
+        trials: args.trials,
+        seed: args.seed,
+        threads: args.threads,
+        quick: args.quick,
+        stop: &STOP,
+        observer: &bars,
+        settings: &args.set,
+        logs: &(),
+    };
+    let mut stdout = crate::error::stdout();
+    let mut outcome = Outcome::default();
+    for (i, spec) in specs.iter().enumerate() {
+        if ctx.stopped() {
+            outcome.not_run.extend(specs[i..].iter().map(|s| s.name));
+            break;
+        }
+        let (report, timing) = run_one(&args, spec, &ctx, threads, log_dirs.get(i), &mut outcome)?;
+        write_outputs(&args.out, spec.name, &report, &timing, &mut stdout)?;
+        outcome.failed_claims.extend(unsettled(spec.name, &report));
+        if !report.complete {
+            outcome
+                .incomplete
+                .push(format!("{} ({})", spec.name, report.missing.join("; ")));
+        }
+    }
+    if let Some(md) = &args.markdown {
+        write_markdown(md, &args.out, args.compare.as_deref())?;
+        warn(format_args!("wrote {}", md.display()));
+    }
+    outcome.end(ctx.stopped(), args.check)
+}
+
+/// Checks the flags and prepares every output before anything runs: the trial budget, the
+/// report files, the Markdown file, the `--compare` directory and the log directories
+/// (one per experiment, returned in order).
+fn prepare(args: &ExperimentArgs, specs: &[&'static Spec]) -> anyhow::Result<Vec<PathBuf>> {
     if let Some(trials) = args.trials {
         // An experiment keeps every trial's series (cover times, covered fractions).
         crate::budget::Estimate::default()
@@ -62,130 +108,134 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     if args.log_dir.is_some() {
         logs::check_flags(&args.log_topics, &args.log_rate)?;
     }
-    let log_dirs = match &args.log_dir {
+    match &args.log_dir {
         Some(dir) => specs
             .iter()
             .map(|s| logs::prepare(dir, s.name, args.force))
-            .collect::<anyhow::Result<Vec<_>>>()?,
-        None => Vec::new(),
-    };
-    if !specs.is_empty() {
-        crate::signals::install(
-            &STOP,
-            "after the running trials; finished parts will be written",
-        );
+            .collect(),
+        None => Ok(Vec::new()),
     }
-    let bars = Bars::new(&STOP, args.interrupt_after_trials);
-    let threads = crate::budget::worker_threads(args.threads);
+}
+
+/// What the experiments run so far left to report at the end.
+#[derive(Default)]
+struct Outcome {
+    not_run: Vec<&'static str>,
+    incomplete: Vec<String>,
+    failed_logs: usize,
+    failed_claims: Vec<String>,
+}
+
+impl Outcome {
+    /// The exit: interrupted (saying what is incomplete or not run), trial logs that could
+    /// not be written, or with `check` claims that failed or were not decided.
+    fn end(self, stopped: bool, check: bool) -> anyhow::Result<()> {
+        let failed_logs = self.failed_logs;
+        if failed_logs > 0 && !stopped {
+            anyhow::bail!(
+                "{failed_logs} trial log(s) could not be written (see above); the reports were written"
+            );
+        }
+        if stopped {
+            let mut msg = String::from("interrupted");
+            if !self.incomplete.is_empty() {
+                msg += &format!("; written but incomplete: {}", self.incomplete.join(", "));
+            }
+            if !self.not_run.is_empty() {
+                msg += &format!("; not run: {}", self.not_run.join(", "));
+            }
+            return Err(Interrupted(msg).into());
+        }
+        if check && !self.failed_claims.is_empty() {
+            return Err(ClaimsFailed(format!(
+                "--check: {} claim(s) failed or not decided: {}",
+                self.failed_claims.len(),
+                self.failed_claims.join("; ")
+            ))
+            .into());
+        }
+        Ok(())
+    }
+}
+
+/// Runs one experiment, logging its trials into `log_dir` if given, and says how the logs
+/// went (their failures counted in `outcome`); its report, or its error once the logs are
+/// accounted for.
+fn run_one(
+    args: &ExperimentArgs,
+    spec: &Spec,
+    ctx: &Context<'_>,
+    threads: usize,
+    log_dir: Option<&PathBuf>,
+    outcome: &mut Outcome,
+) -> anyhow::Result<(experiments::Report, output::Timing)> {
+    let trial_logs = log_dir.map(|d| {
+        logs::ExperimentLogs::new(
+            d.clone(),
+            args.log_trials,
+            &args.log_topics,
+            &args.log_rate,
+            args.force,
+        )
+    });
     let ctx = Context {
-        trials: args.trials,
-        seed: args.seed,
-        threads: args.threads,
-        quick: args.quick,
-        stop: &STOP,
-        observer: &bars,
-        settings: &args.set,
-        logs: &(),
+        logs: match &trial_logs {
+            Some(l) => l,
+            None => &(),
+        },
+        ..*ctx
     };
-    let mut stdout = crate::error::stdout();
-    let mut not_run = Vec::new();
-    let mut incomplete = Vec::new();
-    let mut failed_logs = 0;
-    let mut failed_claims = Vec::new();
-    for (i, spec) in specs.iter().enumerate() {
-        if ctx.stopped() {
-            not_run.extend(specs[i..].iter().map(|s| s.name));
-            break;
-        }
-        let trial_logs = log_dirs.get(i).map(|d| {
-            logs::ExperimentLogs::new(
-                d.clone(),
-                args.log_trials,
-                &args.log_topics,
-                &args.log_rate,
-                args.force,
-            )
-        });
-        let ctx = Context {
-            logs: match &trial_logs {
-                Some(l) => l,
-                None => &(),
-            },
-            ..ctx
-        };
-        let started = Instant::now();
-        let report = (spec.run)(&ctx).with_context(|| format!("experiment {}", spec.name));
-        let timing = output::Timing {
-            experiment: spec.name.to_string(),
-            wall_seconds: started.elapsed().as_secs_f64(),
-            threads,
-            antcov_version: env!("CARGO_PKG_VERSION").to_string(),
-        };
-        if let Some(l) = trial_logs {
-            let (files, errors) = l.into_outcome();
-            let dir = &log_dirs[i];
-            warn(format_args!(
-                "logged {} trial(s) into {}",
-                files.len(),
-                dir.display()
-            ));
-            for e in &errors {
-                warn(format_args!("antcov: a log was not written: {e}"));
-            }
-            if !errors.is_empty() {
-                failed_logs += errors.len();
-            }
-        }
-        let report = report?;
-        let [json, csv, png] = output::files(&args.out, spec.name);
-        output::write_json(&json, &report)?;
-        output::write_csv(&csv, &report)?;
-        plot::draw(&report, &png)?;
-        let time = output::timing_file(&args.out, spec.name);
-        output::write_timing(&time, &timing)?;
-        output::print_table(&mut stdout, &report)?;
-        writeln!(stdout)?;
+    let started = Instant::now();
+    let report = (spec.run)(&ctx).with_context(|| format!("experiment {}", spec.name));
+    let timing = output::Timing {
+        experiment: spec.name.to_string(),
+        wall_seconds: started.elapsed().as_secs_f64(),
+        threads,
+        antcov_version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    if let (Some(l), Some(dir)) = (trial_logs, log_dir) {
+        let (files, errors) = l.into_outcome();
         warn(format_args!(
-            "{} took {}; wrote {}, {}, {}, {}",
-            spec.name,
-            timing.describe(),
-            json.display(),
-            csv.display(),
-            png.display(),
-            time.display()
+            "logged {} trial(s) into {}",
+            files.len(),
+            dir.display()
         ));
-        failed_claims.extend(unsettled(spec.name, &report));
-        if !report.complete {
-            incomplete.push(format!("{} ({})", spec.name, report.missing.join("; ")));
+        for e in &errors {
+            warn(format_args!("antcov: a log was not written: {e}"));
+        }
+        if !errors.is_empty() {
+            outcome.failed_logs += errors.len();
         }
     }
-    if let Some(md) = &args.markdown {
-        write_markdown(md, &args.out, args.compare.as_deref())?;
-        warn(format_args!("wrote {}", md.display()));
-    }
-    if failed_logs > 0 && !ctx.stopped() {
-        anyhow::bail!(
-            "{failed_logs} trial log(s) could not be written (see above); the reports were written"
-        );
-    }
-    if ctx.stopped() {
-        let mut msg = String::from("interrupted");
-        if !incomplete.is_empty() {
-            msg += &format!("; written but incomplete: {}", incomplete.join(", "));
-        }
-        if !not_run.is_empty() {
-            msg += &format!("; not run: {}", not_run.join(", "));
-        }
-        return Err(Interrupted(msg).into());
-    }
-    if args.check && !failed_claims.is_empty() {
-        return Err(ClaimsFailed(format!(
-            "--check: {} claim(s) failed or not decided: {}",
-            failed_claims.len(),
-            failed_claims.join("; ")
-        ))
-        .into());
-    }
+    Ok((report?, timing))
+}
+
+/// Writes the report of experiment `name` into `out` (JSON, CSV, PNG, its timing apart),
+/// prints its table and says what was written.
+fn write_outputs(
+    out: &Path,
+    name: &str,
+    report: &experiments::Report,
+    timing: &output::Timing,
+    stdout: &mut impl Write,
+) -> anyhow::Result<()> {
+    let [json, csv, png] = output::files(out, name);
+    output::write_json(&json, report)?;
+    output::write_csv(&csv, report)?;
+    plot::draw(report, &png)?;
+    let time = output::timing_file(out, name);
+    output::write_timing(&time, timing)?;
+    output::print_table(stdout, report)?;
+    writeln!(stdout)?;
+    warn(format_args!(
+        "{} took {}; wrote {}, {}, {}, {}",
+        name,
+        timing.describe(),
+        json.display(),
+        csv.display(),
+        png.display(),
+        time.display()
+    ));
     Ok(())
 }
 

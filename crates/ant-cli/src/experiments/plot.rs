@@ -12,10 +12,11 @@ use std::sync::Once;
 
 use anyhow::Context as _;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use ant_sim::experiments::report::{Axis, Corner, FigureStyle, Report, Series, fmt_num};
+use ant_sim::experiments::report::{Axis, Corner, Figure, FigureStyle, Report, Series, fmt_num};
 
 use crate::output_file::OutputFile;
 
@@ -231,94 +232,136 @@ where
         let color = PALETTE[i % PALETTE.len()];
         let pts: Vec<_> = finite_points(s, fig.log_y).collect();
         match fig.style {
-            FigureStyle::Bands => {
-                let band: Vec<(f64, f64)> = pts
-                    .iter()
-                    .map(|p| (p.0, p.3))
-                    .chain(pts.iter().rev().map(|p| (p.0, p.2)))
-                    .collect();
-                chart.draw_series(std::iter::once(Polygon::new(
-                    band,
-                    color.mix(0.22).filled(),
-                )))?;
-                chart
-                    .draw_series(LineSeries::new(
-                        pts.iter().map(|p| (p.0, p.1)),
-                        color.stroke_width(2),
-                    ))?
-                    .label(s.name.as_str())
-                    .legend(move |(lx, ly)| {
-                        PathElement::new(vec![(lx, ly), (lx + 24, ly)], color.stroke_width(3))
-                    });
-                // A line through one point draws nothing (the saturation figure's
-                // unfinished coverage): mark it, with its CI as a bar.
-                if let [p] = pts.as_slice() {
-                    chart.draw_series(std::iter::once(Circle::new(
-                        (p.0, p.1),
-                        5,
-                        color.filled(),
-                    )))?;
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        vec![(p.0, p.2), (p.0, p.3)],
-                        color.stroke_width(2),
-                    )))?;
-                }
-            }
+            FigureStyle::Bands => draw_band(&mut chart, s, color, &pts)?,
             FigureStyle::ErrorBars => {
                 // Series side by side around each x so that their bars do not overlap.
                 let dx = 0.22 * (i as f64 - (count - 1.0) / 2.0);
-                let at = |p: &(f64, f64, f64, f64)| p.0 + dx;
-                chart.draw_series(LineSeries::new(
-                    pts.iter().map(|p| (at(p), p.1)),
-                    color.mix(0.5).stroke_width(1),
-                ))?;
-                chart.draw_series(pts.iter().map(|p| {
-                    PathElement::new(vec![(at(p), p.2), (at(p), p.3)], color.stroke_width(2))
-                }))?;
-                for end in [2usize, 3] {
-                    chart.draw_series(pts.iter().map(|p| {
-                        let v = if end == 2 { p.2 } else { p.3 };
-                        PathElement::new(
-                            vec![(at(p) - 0.05, v), (at(p) + 0.05, v)],
-                            color.stroke_width(2),
-                        )
-                    }))?;
-                }
-                chart
-                    .draw_series(
-                        pts.iter()
-                            .map(|p| Circle::new((at(p), p.1), 5, color.filled())),
-                    )?
-                    .label(s.name.as_str())
-                    .legend(move |(lx, ly)| Circle::new((lx + 12, ly), 5, color.filled()));
+                draw_error_bars(&mut chart, s, color, &pts, dx)?;
             }
         }
     }
-    // What the shading (or the bars) means, as a legend entry of its own.
     if !report.series.is_empty() {
-        let grey = RGBColor(120, 120, 120);
-        let (label, bars) = match fig.style {
-            FigureStyle::Bands => ("shaded: 95 % CI of the mean", false),
-            FigureStyle::ErrorBars => ("bars: 95 % CI of the mean", true),
-        };
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(label)
-            .legend(
-                move |(lx, ly)| -> DynElement<'static, BitMapBackend<'_>, (i32, i32)> {
-                    if bars {
-                        PathElement::new(
-                            vec![(lx + 12, ly - 7), (lx + 12, ly + 7)],
-                            grey.stroke_width(2),
-                        )
-                        .into_dyn()
-                    } else {
-                        Rectangle::new([(lx, ly - 6), (lx + 24, ly + 6)], grey.mix(0.22).filled())
-                            .into_dyn()
-                    }
-                },
-            );
+        draw_ci_key(&mut chart, fig.style)?;
     }
+    draw_references(&mut chart, fig, &x, (y_lo, y_hi))?;
+    draw_legend(&mut chart, fig.legend)
+}
+
+/// A chart with a linear x axis and the y axis `Y` (linear or logarithmic).
+type Chart<'a, 'b, Y> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, Y>>;
+
+/// A series' means as a line over its shaded 95 % CI band; a lone point as a dot with its
+/// CI as a bar, since a line through one point draws nothing.
+fn draw_band<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'a, 'b, Y>,
+    s: &Series,
+    color: RGBColor,
+    pts: &[(f64, f64, f64, f64)],
+) -> DrawResult {
+    let band: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|p| (p.0, p.3))
+        .chain(pts.iter().rev().map(|p| (p.0, p.2)))
+        .collect();
+    chart.draw_series(std::iter::once(Polygon::new(
+        band,
+        color.mix(0.22).filled(),
+    )))?;
+    chart
+        .draw_series(LineSeries::new(
+            pts.iter().map(|p| (p.0, p.1)),
+            color.stroke_width(2),
+        ))?
+        .label(s.name.as_str())
+        .legend(move |(lx, ly)| {
+            PathElement::new(vec![(lx, ly), (lx + 24, ly)], color.stroke_width(3))
+        });
+    // A line through one point draws nothing (the saturation figure's
+    // unfinished coverage): mark it, with its CI as a bar.
+    if let [p] = pts {
+        chart.draw_series(std::iter::once(Circle::new((p.0, p.1), 5, color.filled())))?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(p.0, p.2), (p.0, p.3)],
+            color.stroke_width(2),
+        )))?;
+    }
+    Ok(())
+}
+
+/// A series' means as dots with 95 % CI error bars, shifted by `dx` along x, joined by a
+/// faint line.
+fn draw_error_bars<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'a, 'b, Y>,
+    s: &Series,
+    color: RGBColor,
+    pts: &[(f64, f64, f64, f64)],
+    dx: f64,
+) -> DrawResult {
+    let at = |p: &(f64, f64, f64, f64)| p.0 + dx;
+    chart.draw_series(LineSeries::new(
+        pts.iter().map(|p| (at(p), p.1)),
+        color.mix(0.5).stroke_width(1),
+    ))?;
+    chart.draw_series(
+        pts.iter()
+            .map(|p| PathElement::new(vec![(at(p), p.2), (at(p), p.3)], color.stroke_width(2))),
+    )?;
+    for end in [2usize, 3] {
+        chart.draw_series(pts.iter().map(|p| {
+            let v = if end == 2 { p.2 } else { p.3 };
+            PathElement::new(
+                vec![(at(p) - 0.05, v), (at(p) + 0.05, v)],
+                color.stroke_width(2),
+            )
+        }))?;
+    }
+    chart
+        .draw_series(
+            pts.iter()
+                .map(|p| Circle::new((at(p), p.1), 5, color.filled())),
+        )?
+        .label(s.name.as_str())
+        .legend(move |(lx, ly)| Circle::new((lx + 12, ly), 5, color.filled()));
+    Ok(())
+}
+
+/// What the shading (or the bars) means, as a legend entry of its own.
+fn draw_ci_key<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'a, 'b, Y>,
+    style: FigureStyle,
+) -> DrawResult {
+    let grey = RGBColor(120, 120, 120);
+    let (label, bars) = match style {
+        FigureStyle::Bands => ("shaded: 95 % CI of the mean", false),
+        FigureStyle::ErrorBars => ("bars: 95 % CI of the mean", true),
+    };
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+        .label(label)
+        .legend(
+            move |(lx, ly)| -> DynElement<'static, BitMapBackend<'_>, (i32, i32)> {
+                if bars {
+                    PathElement::new(
+                        vec![(lx + 12, ly - 7), (lx + 12, ly + 7)],
+                        grey.stroke_width(2),
+                    )
+                    .into_dyn()
+                } else {
+                    Rectangle::new([(lx, ly - 6), (lx + 24, ly + 6)], grey.mix(0.22).filled())
+                        .into_dyn()
+                }
+            },
+        );
+    Ok(())
+}
+
+/// The figure's reference lines across the plot (`x` wide, `y_lo..y_hi` high), dashed.
+fn draw_references<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'a, 'b, Y>,
+    fig: &Figure,
+    x: &Range<f64>,
+    (y_lo, y_hi): (f64, f64),
+) -> DrawResult {
     for (i, r) in fig.references.iter().enumerate() {
         let line = match r.axis {
             Axis::X => vec![(r.at, y_lo), (r.at, y_hi)],
@@ -348,9 +391,17 @@ where
                 )
             });
     }
+    Ok(())
+}
+
+/// The legend box in the figure's corner.
+fn draw_legend<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'a, 'b, Y>,
+    corner: Corner,
+) -> DrawResult {
     chart
         .configure_series_labels()
-        .position(match fig.legend {
+        .position(match corner {
             Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
             Corner::UpperRight => SeriesLabelPosition::UpperRight,
             Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
