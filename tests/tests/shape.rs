@@ -17,14 +17,18 @@
 //! an imported name), or a `crate::`/`super::`/`self::` path in code, macro arguments included.
 //! Its target is the module that defines the named item: the path walks down the module tree,
 //! and a name that a module only imports (`pub use terrain::Terrain`) is followed to where it
-//! comes from. A module and its submodules are one unit, so a reference from a module into its
-//! own subtree, or from a module to one of its ancestors' own items (`super::Simulation`), is no
-//! edge: that is how one module is split across files. Every other reference, from module `A`
-//! to module `B`, is an edge between the two children of their closest common ancestor that
-//! contain them (from `crate::world::validate` to `crate::fault` is `world -> fault`). A circle
-//! is a cycle of these edges: the children of any module must form a layering. A circle is
-//! reported as its strongly connected set of modules with every edge inside it and the first
-//! reference that makes each edge.
+//! comes from (no edge if that is another crate; a name reached through a glob import counts as
+//! the importing module's). A module and its submodules are one unit, so a reference from a
+//! module into its own subtree, or from a module to one of its ancestors' own items
+//! (`super::Simulation`), is no edge: that is how one module is split across files. Every other
+//! reference, from module `A` to module `B`, is an edge between the two children of their
+//! closest common ancestor that contain them (from `crate::world::validate` to `crate::fault`
+//! is `world -> fault`). A circle is a cycle of these edges: the children of any module must
+//! form a layering. A circle is reported as its strongly connected set of modules with every
+//! edge inside it and the first reference that makes each edge.
+//!
+//! The allow-lists below name what may stay over a limit or in a circle for now; an entry
+//! that no longer matches anything fails the test, so they only shrink.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -249,7 +253,7 @@ impl Crate {
             if let Some((_, target)) = alias.filter(|_| depth <= 8) {
                 let mut full = target.clone();
                 full.extend_from_slice(&rest[i + 1..]);
-                return self.resolve(at, &full, depth + 1).or(Some(at));
+                return self.resolve(at, &full, depth + 1);
             }
             return Some(at);
         }
@@ -761,6 +765,15 @@ mod tests {
             &[("src/lib.rs", "mod a;\n"), ("src/a.rs", &long)],
         );
         assert!(findings(&[k], &[("src/a.rs", "S::long", "why")], &[]).is_empty());
+        // A test module in a file of its own is left out.
+        let k = load(
+            "ant-sim",
+            &[
+                ("src/lib.rs", "#[cfg(test)]\nmod tests;\n"),
+                ("src/tests.rs", &long),
+            ],
+        );
+        assert!(findings(&[k], &[], &[]).is_empty());
         // A stale allow-list entry is reported.
         let k = load("ant-sim", &[("src/lib.rs", &ok)]);
         assert_eq!(
