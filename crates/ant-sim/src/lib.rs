@@ -14,11 +14,15 @@
 //!   IR rays are cast against.
 //! - [`runs`]: grid and physics Monte Carlo runs as values — a spec of every input, checked
 //!   once, and the report every front door prints.
-//! - [`robot`]: the simulated Pebbles III's body, tracks and rangers as parameters.
+//! - [`robot`]: the simulated Pebbles III's body, tracks and rangers as parameters, its
+//!   footprint and its id in a run.
 //! - [`sim`]: the runner — one trial stepped in simulated time until a stop rule holds,
 //!   its structured events and the recorders that watch it.
 //! - [`fault`]: runtime faults (kidnap, erase, faint pen, failure, sensor noise).
 //! - [`stuck`]: stuck detection: a robot that stays near one spot for a whole window.
+//! - [`schema`]: the world file as written, serde types mirroring the TOML (also
+//!   `world::schema`); with `terrain`, the resolved walls, the types the lower modules
+//!   (faults, commands, patches) share with [`world`].
 //! - [`world`]: world files (`worlds/*.toml`): terrain, start poses, coverage rule,
 //!   faults, run parameters; loading, validation with file:line:field errors, `check`.
 //! - [`patches`]: coverage patches, which count and why, and the per-step body sweep.
@@ -40,8 +44,10 @@ pub mod physics;
 pub mod robot;
 pub mod runs;
 pub mod scenario;
+pub mod schema;
 pub mod sim;
 pub mod stuck;
+pub(crate) mod terrain;
 pub mod trail;
 pub mod wall_grid;
 pub mod world;
