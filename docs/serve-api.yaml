@@ -14,9 +14,18 @@ info:
     `GET /status` must carry `Authorization: Bearer TOKEN` (401 otherwise). The WebSocket
     stream is read-only and needs no token.
 
-    Limits: bodies up to 64 KiB (413 beyond), at most 100 commands per request, at most
-    64 requests queued for the simulation thread (503 beyond, counted in
-    `busy_refusals`).
+    Limits: bodies up to 64 KiB (413 beyond), request heads up to 16 KiB and 64 headers
+    (431 beyond), at most 100 commands per request, at most 64 requests queued for the
+    simulation thread (503 beyond, counted in `busy_refusals`), at most 256 connections
+    (503 beyond), two snapshots built at once (503 beyond), at most 1000 faults scheduled
+    through the API waiting for their trigger (422 beyond). A connection that sends no
+    complete head within 10 s (also between requests) is closed; a body not sent within
+    10 s gets 408. Every one of these answers is a JSON `{"error": "..."}` too.
+
+    Memory stays flat however long the run and however many commands it takes: the
+    newest 10 000 events (`GET /events`) and the newest 10 000 commands
+    (`GET /snapshot/state.json`) are kept, with counts of those dropped; a recording
+    keeps every command on disk, so each of its files replays on its own.
 servers:
   - url: http://127.0.0.1:8080
 paths:
@@ -76,7 +85,8 @@ paths:
       summary: Apply commands now, in order (the library's `Command` values).
       description: |
         One command object or an array of 1 to 100. Each is checked with the world file's
-        ranges before anything changes; the first refused one stops the list (those
+        ranges before anything changes (a `drive`: `heading` -π to π radians, `speed` 0 to
+        1e6 m/s; a `schedule_fault` while 1000 scheduled ones wait is refused); the first refused one stops the list (those
         before it stay applied and are listed). Every applied command is an event and is
         recorded, so the recording replays it.
       security: [{token: []}]
@@ -110,9 +120,13 @@ paths:
                   applied: {type: array, items: {$ref: "#/components/schemas/Applied"}}
         "400": {$ref: "#/components/responses/Bad"}
         "401": {$ref: "#/components/responses/Unauthorized"}
-        "413": {description: The body is over 64 KiB.}
+        "413":
+          description: The body is over 64 KiB.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
         "422":
-          description: A command was refused (out of range, no such robot, no free pose).
+          description: A command was refused (out of range, no such robot, no free pose, too many scheduled faults waiting).
           content:
             application/json:
               schema:
@@ -191,7 +205,11 @@ paths:
         "503": {$ref: "#/components/responses/Busy"}
   /snapshot/state.json:
     get:
-      summary: What rebuilds the run up to now - the scenario, every command with its step - and the status.
+      summary: The scenario, the newest commands with their steps, and the status.
+      description: |
+        With `commands_dropped` 0 this rebuilds the run up to now (the scenario and every
+        command at its step). Only the newest 10 000 commands are kept
+        (`commands_kept_max`); the recording, when there is one, holds them all.
       security: [{token: []}]
       responses:
         "200":
@@ -200,9 +218,12 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [antcov, scenario, commands, status]
+                required: [antcov, scenario, commands, commands_total, commands_dropped, commands_kept_max, status]
                 properties:
                   antcov: {type: string}
+                  commands_total: {type: integer, description: commands applied in all}
+                  commands_dropped: {type: integer, description: "the oldest commands, no longer kept (commands_total - len(commands))"}
+                  commands_kept_max: {type: integer, description: "commands kept at most: 10000"}
                   scenario: {type: object, description: "the Scenario (schema 1), as antcov sim --json embeds it"}
                   commands:
                     type: array
@@ -235,7 +256,7 @@ components:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}
     Busy:
-      description: The simulation thread has too many requests queued, or the server is stopping.
+      description: The simulation thread has too many requests queued, two snapshots are being built, the server has 256 connections open, or it is stopping.
       content:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}

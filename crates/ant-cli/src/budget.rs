@@ -2,15 +2,61 @@
 //! every trial, trail rasters and coverage patches of the trials in flight, robots), and
 //! refused with the estimate and the cap when it would not fit the machine.
 //!
-//! The cap is `ANTCOV_MAX_MEMORY` (bytes, or with a `K`, `M`, `G` or `T` suffix) or, by
-//! default, half the physical memory.
+//! The cap is `ANTCOV_MAX_MEMORY` (bytes, or with a `K`, `M`, `G` or `T` suffix, from
+//! [`MIN_CAP`] to [`MAX_CAP`]) or, by default, half the physical memory. Every subcommand
+//! that allocates in proportion to its input reads it first ([`guard`]), so a bad value is
+//! refused whatever the run would need.
 
 use std::fmt::Write as _;
+
+use ant_sim::world::World;
+use ant_sim::world::schema::TrailSharing;
 
 use crate::error::Usage;
 
 /// The environment variable that sets the cap.
 pub const ENV: &str = "ANTCOV_MAX_MEMORY";
+
+/// Smallest cap accepted, bytes: the program itself, before any run, takes a few MiB.
+pub const MIN_CAP: u64 = 16 << 20;
+
+/// Largest cap accepted, bytes (1 PiB): far beyond any machine, still exact in an `f64`.
+pub const MAX_CAP: u64 = 1 << 50;
+
+/// Reads and checks the cap: a bad `ANTCOV_MAX_MEMORY` is refused (a usage error naming
+/// it and the valid range), before anything runs.
+pub fn guard() -> anyhow::Result<()> {
+    cap().map(|_| ())
+}
+
+/// What one run of `world` holds at its largest: its trail rasters, coverage patches and
+/// robots (as `antcov sim` estimates a trial's).
+pub fn world_estimate(world: &World) -> Estimate {
+    let spec = world.spec();
+    let b = world.terrain().bounds();
+    let cell = f64::from(spec.trail.cell_size_m);
+    let raster = (b.width() / cell).ceil() * (b.height() / cell).ceil() * 2.0;
+    let robots = world.robot_count() as f64;
+    let rasters = match spec.run.trails {
+        TrailSharing::Shared => 1.0,
+        TrailSharing::Private => robots,
+    };
+    let patches = world.patches().counts().total as f64;
+    let mut e = Estimate::default();
+    e.add(
+        format!(
+            "trail rasters at trail.cell_size_m = {} ({rasters:.0})",
+            spec.trail.cell_size_m
+        ),
+        raster * rasters,
+    )
+    .add(
+        format!("coverage of {patches:.0} patches (coverage.patch)"),
+        patches * 16.0 * 2.0,
+    )
+    .add(format!("{robots:.0} robots"), robots * 64.0 * 1024.0);
+    e
+}
 
 /// What a run will allocate, part by part, in bytes (as `f64`, so that no product of
 /// counts overflows).
@@ -65,9 +111,10 @@ fn cap() -> anyhow::Result<(u64, String)> {
     if let Some(v) = std::env::var_os(ENV) {
         let text = v.to_string_lossy();
         return match parse_bytes(&text) {
-            Some(b) => Ok((b, format!("{ENV}={text}"))),
-            None => Err(Usage(format!(
-                "{ENV}={text}: expected a number of bytes, optionally with K, M, G or T (e.g. 8G)"
+            Some(b) if (MIN_CAP..=MAX_CAP).contains(&b) => Ok((b, format!("{ENV}={text}"))),
+            _ => Err(Usage(format!(
+                "{ENV}={text} is out of range: expected a number of bytes from 16M ({MIN_CAP}) \
+                 to 1024T ({MAX_CAP}), optionally with K, M, G or T (e.g. 8G)"
             ))
             .into()),
         };

@@ -771,3 +771,141 @@ fn a_token_file_must_be_a_small_regular_file() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Most a served run's resident memory may grow from its 20 000th command to its
+/// 100 000th, KiB. Both histories are full by the first (10 000 commands and 10 000
+/// events kept), so nothing that is kept grows after it; a server that kept every command
+/// grew by about 18 MB over 100 000.
+const COMMAND_RSS_GROWTH_KIB: u64 = 4 * 1024;
+
+/// 100 000 commands (a thousand requests of the most one may carry) leave memory flat:
+/// the server keeps the newest 10 000, says how many it dropped, and the recording, which
+/// keeps them all on disk, still starts a rotated file with every one and replays.
+#[test]
+fn a_hundred_thousand_commands_keep_memory_flat() {
+    let d = dir("commands");
+    let rec = d.join("rec");
+    let mut server = serve(
+        &[
+            "arena-2x2.5",
+            "--paused",
+            "--record",
+            s(&rec),
+            "--rotate-every",
+            "0.5",
+        ],
+        &[],
+    );
+    let pid = server.child.id();
+    let batch = format!(
+        "[{}]",
+        vec![r#"{"command": "set_speed_factor", "factor": 0.9}"#; 100].join(",")
+    );
+    let a = agent();
+    let url = format!("{}/commands", server.http);
+    let mut early = 0;
+    let started = Instant::now();
+    for i in 1..=1000 {
+        let mut response = a
+            .post(&url)
+            .header("Content-Type", "application/json")
+            .send(&batch)
+            .expect("the server answers");
+        assert_eq!(response.status().as_u16(), 200);
+        let v: Value = response.body_mut().read_json().unwrap();
+        assert_eq!(v["applied"].as_array().map(Vec::len), Some(100));
+        if i == 200 {
+            early = rss_kib(pid);
+        }
+    }
+    let late = rss_kib(pid);
+    eprintln!(
+        "RSS {early} KiB after 20 000 commands, {late} KiB after 100 000 ({:.1} s)",
+        started.elapsed().as_secs_f64()
+    );
+    assert!(early > 0 && late > 0);
+    assert!(
+        late <= early + COMMAND_RSS_GROWTH_KIB,
+        "memory grew from {early} KiB to {late} KiB, more than {COMMAND_RSS_GROWTH_KIB} KiB"
+    );
+    let state = get(&server, "/snapshot/state.json");
+    assert_eq!(state["commands_total"], 100_000);
+    assert_eq!(state["commands_dropped"], 90_000);
+    assert_eq!(state["commands_kept_max"], 10_000);
+    assert_eq!(state["commands"].as_array().map(Vec::len), Some(10_000));
+    assert_eq!(get(&server, "/status")["events"], 100_000);
+    // Past the rotation: the second file starts with all 100 000 commands.
+    post(&server, "/step", r#"{"steps": 80}"#);
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &pid.to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    assert_eq!(server.child.wait().unwrap().code(), Some(0));
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&rec)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(files.len() >= 2, "{files:?}");
+    for f in &files {
+        assert!(f.extension().is_some_and(|x| x == "mcap"), "{files:?}");
+        let out = antcov(&["replay", s(f), "--verify"]);
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            f.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A command's numbers are range-checked, a `drive`'s too, and scheduled faults cannot
+/// pile up: each refusal is a JSON 422 naming the field and its range.
+#[test]
+fn command_numbers_and_scheduled_faults_are_bounded() {
+    let server = serve(&["arena-2x2.5", "--paused"], &[]);
+    for (body, says) in [
+        (
+            r#"{"command": "drive", "robot": 0, "heading": 1e308, "speed": 0.1}"#,
+            "heading = 1e308 is out of range",
+        ),
+        (
+            r#"{"command": "drive", "robot": 0, "heading": 0.5, "speed": 1e308}"#,
+            "speed = 1e308 is out of range",
+        ),
+        (
+            r#"{"command": "drive", "robot": 0, "heading": 0.5, "speed": -1}"#,
+            "speed = -1 is out of range",
+        ),
+        (
+            r#"{"command": "inject_fault", "fault": {"kind": "sensor_noise", "robot": 0, "sigma": 1e308, "dropout": 0}}"#,
+            "fault.sigma = 1e308 is out of range",
+        ),
+        (
+            r#"{"command": "set_controller", "controller": "pebbles", "params": {"max_speed": 1e308}}"#,
+            "params.max_speed = 1e308 is out of range",
+        ),
+    ] {
+        let (code, error) = refused(&server, "/commands", Some(body));
+        assert_eq!(code, 422, "{body}: {error}");
+        assert!(error.contains(says), "{body}: {error}");
+    }
+    post(
+        &server,
+        "/commands",
+        r#"{"command": "drive", "robot": 0, "heading": -3.14, "speed": 0.2}"#,
+    );
+    let later = json!({"command": "schedule_fault",
+                       "fault": {"kind": "fail", "robot": 0, "at": {"time": 1e6}}});
+    let batch = serde_json::to_string(&vec![later.clone(); 100]).unwrap();
+    for _ in 0..10 {
+        post(&server, "/commands", &batch);
+    }
+    let (code, error) = refused(&server, "/commands", Some(&later.to_string()));
+    assert_eq!(code, 422, "{error}");
+    assert!(error.contains("MAX_SCHEDULED = 1000"), "{error}");
+}

@@ -7,8 +7,9 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use ant_sim::command::{Applied, Command};
-use ant_sim::sim::{Simulation, Until};
+use ant_sim::command::{Applied, Command, MAX_CONTROLLER_SCALE};
+use ant_sim::field::short;
+use ant_sim::sim::{EventKind, Simulation, Until};
 use foxglove::Context;
 use serde_json::json;
 use tokio::sync::oneshot;
@@ -16,7 +17,7 @@ use tokio::sync::oneshot;
 use super::pace::{Clock, Rate};
 use super::record::Recording;
 use super::snapshot;
-use super::state::{EventLog, Status};
+use super::state::{COMMAND_HISTORY, CommandHistory, EventLog, Status};
 use ant_log::publisher::Publisher;
 
 /// Most physics steps one `POST /step` may ask for.
@@ -24,6 +25,9 @@ pub const MAX_STEP_REQUEST: u64 = 100_000;
 
 /// Most commands one `POST /commands` may carry.
 pub const MAX_COMMANDS: usize = 100;
+
+/// Most faults scheduled through the API that may wait for their trigger at once.
+pub const MAX_SCHEDULED: u64 = 1000;
 
 /// Longest the thread steps before it looks at requests again: requests wait at most
 /// about this long, and the status is at most about this old.
@@ -50,7 +54,7 @@ pub enum Request {
     SetRate(Rate),
     /// The trail raster as a PNG.
     TrailPng,
-    /// The run's state: scenario, commands so far, status.
+    /// The run's state: scenario, the newest commands, status.
     State,
 }
 
@@ -112,7 +116,9 @@ pub struct Engine {
     paused: bool,
     pending: u64,
     waiting: Vec<(u64, oneshot::Sender<Reply>)>,
-    commands: Vec<(u64, Command)>,
+    commands: CommandHistory,
+    /// Faults scheduled through the API and not applied yet, as far as the events tell.
+    scheduled: u64,
     until: Option<f64>,
     started: Instant,
     meter: (Instant, f64),
@@ -167,6 +173,30 @@ fn applied_json(step: u64, command: &Command, applied: Applied) -> serde_json::V
     v
 }
 
+/// The ranges a `drive` command's numbers must lie in, beyond the finite values the run
+/// itself checks: `heading` as the controller gives it (−π to π radians) and `speed` at
+/// most [`MAX_CONTROLLER_SCALE`], the bound of the controller's own `max_speed`.
+fn check_drive(command: &Command) -> Result<(), String> {
+    if let Command::Drive { heading, speed, .. } = *command {
+        use std::f64::consts::PI;
+        if !(-PI..=PI).contains(&heading) {
+            return Err(format!(
+                "heading = {} is out of range: expected -π to π radians (-3.1416 to 3.1416)",
+                short(heading)
+            ));
+        }
+        if !(0.0..=MAX_CONTROLLER_SCALE).contains(&speed) {
+            return Err(format!(
+                "speed = {} is out of range: expected 0 to {} m/s (MAX_CONTROLLER_SCALE; the \
+                 tracks' top speed limits it further)",
+                short(speed),
+                short(MAX_CONTROLLER_SCALE)
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Engine {
     /// An engine and what its HTTP side shares with it; requests come in on `requests`.
     pub fn new(setup: Setup, requests: Receiver<Envelope>) -> (Self, Arc<Shared>) {
@@ -199,7 +229,8 @@ impl Engine {
             paused,
             pending: 0,
             waiting: Vec::new(),
-            commands: Vec::new(),
+            commands: CommandHistory::default(),
+            scheduled: 0,
             until,
             started: now,
             meter: (now, 0.0),
@@ -214,7 +245,7 @@ impl Engine {
     /// The recording is finished either way.
     pub fn run(&mut self, stop: &AtomicBool) -> anyhow::Result<&'static str> {
         if let Some(r) = &mut self.recording {
-            r.start(&self.ctx, &self.sim, &self.commands)?;
+            r.start(&self.ctx, &self.sim)?;
         }
         use ant_sim::sim::Recorder as _;
         self.publisher.on_begin(&self.sim);
@@ -328,13 +359,15 @@ impl Engine {
     }
 
     fn after_steps(&mut self, taken: u64) -> anyhow::Result<()> {
-        self.collect_events();
+        // Faults that come up while stepping are scheduled ones (or the world file's).
+        let fired = self.collect_events();
+        self.scheduled = self.scheduled.saturating_sub(fired);
         if taken > 0
             && let Some(r) = &mut self.recording
             && r.is_due(&self.sim)
         {
             r.finish(&self.sim, "rotated")?;
-            r.start(&self.ctx, &self.sim, &self.commands)?;
+            r.start(&self.ctx, &self.sim)?;
             self.publisher.publish_all(&self.sim);
         }
         if !self.waiting.is_empty() {
@@ -355,16 +388,28 @@ impl Engine {
         Ok(())
     }
 
-    fn collect_events(&mut self) {
+    /// Moves the run's new events into the shared history; says how many were faults
+    /// applied or skipped (what a step does to a scheduled fault).
+    fn collect_events(&mut self) -> u64 {
         let events = self.sim.drain_events();
+        let faults = events
+            .iter()
+            .filter(|e| {
+                matches!(
+                    e.kind,
+                    EventKind::Fault { .. } | EventKind::FaultSkipped { .. }
+                )
+            })
+            .count() as u64;
         if events.is_empty() {
-            return;
+            return 0;
         }
         if let Ok(mut log) = self.shared.events.lock() {
             for e in events {
                 log.push(e);
             }
         }
+        faults
     }
 
     fn status(&self) -> Status {
@@ -449,10 +494,20 @@ impl Engine {
         let mut refused = None;
         for (index, c) in commands.into_iter().enumerate() {
             let step = self.sim.steps();
+            if let Err(e) = check_drive(&c).and_then(|()| self.check_schedule(&c)) {
+                refused = Some((index, e));
+                break;
+            }
             match self.sim.apply(c.clone()) {
                 Ok(a) => {
+                    if a == Applied::Scheduled {
+                        self.scheduled += 1;
+                    }
                     applied.push(applied_json(step, &c, a));
-                    self.commands.push((step, c));
+                    if let Some(r) = &mut self.recording {
+                        r.push_command(step, &c);
+                    }
+                    self.commands.push(step, c);
                 }
                 Err(e) => {
                     refused = Some((index, e.to_string()));
@@ -474,16 +529,33 @@ impl Engine {
         }
     }
 
+    /// Refuses a `schedule_fault` while [`MAX_SCHEDULED`] scheduled faults wait: each is
+    /// held, and looked at every step, until its trigger comes.
+    fn check_schedule(&self, command: &Command) -> Result<(), String> {
+        if matches!(command, Command::ScheduleFault { .. }) && self.scheduled >= MAX_SCHEDULED {
+            return Err(format!(
+                "{} scheduled faults are waiting for their trigger, the most a run may hold \
+                 (MAX_SCHEDULED = {MAX_SCHEDULED}): inject it, or wait for some to apply",
+                self.scheduled
+            ));
+        }
+        Ok(())
+    }
+
     fn state(&mut self) -> Reply {
         self.refresh_status();
         let scenario = match self.sim.scenario().to_json() {
             Ok(s) => serde_json::from_str::<serde_json::Value>(&s).unwrap_or_default(),
             Err(e) => return Reply::Failed(format!("cannot write the scenario: {e}")),
         };
+        let commands: Vec<&(u64, Command)> = self.commands.kept().collect();
         Reply::Json(json!({
             "antcov": env!("CARGO_PKG_VERSION"),
             "scenario": scenario,
-            "commands": self.commands,
+            "commands": commands,
+            "commands_total": self.commands.total(),
+            "commands_dropped": self.commands.dropped(),
+            "commands_kept_max": COMMAND_HISTORY,
             "status": self.status(),
         }))
     }

@@ -109,31 +109,37 @@ fn token(args: &ServeArgs) -> anyhow::Result<Option<String>> {
     Ok(Some(token))
 }
 
-/// Runs `antcov serve`.
-pub fn run(args: ServeArgs) -> anyhow::Result<()> {
-    let world = crate::commands::sim::configure_world(
-        &args.world,
-        &args.set,
-        args.robots,
-        args.controller,
-        args.trails,
-    )?;
-    let rate = Rate::parse(&args.speed).map_err(|e| Usage(format!("--speed {e}")))?;
-    if let Some(u) = args.until
-        && !(u.is_finite() && u > 0.0)
-    {
-        return Err(Usage(format!(
+/// What `antcov serve` runs, checked before anything listens.
+struct Plan {
+    scenario: Scenario,
+    sim: Simulation,
+    rate: Rate,
+    bind: IpAddr,
+    token: Option<String>,
+    options: LogOptions,
+    recording: Option<Recording>,
+}
+
+/// `--until`, checked: a positive, finite number of seconds.
+fn check_until(until: Option<f64>) -> anyhow::Result<()> {
+    match until {
+        Some(u) if !(u.is_finite() && u > 0.0) => Err(Usage(format!(
             "--until {u} is out of range: expected a positive number of seconds"
         ))
-        .into());
+        .into()),
+        _ => Ok(()),
     }
+}
+
+/// The address to bind, and the token a non-loopback one needs.
+fn bind_and_token(args: &ServeArgs) -> anyhow::Result<(IpAddr, Option<String>)> {
     let bind: IpAddr = args.bind.parse().map_err(|_| {
         Usage(format!(
             "--bind {}: not an IP address (127.0.0.1, ::1, 0.0.0.0, ...)",
             args.bind
         ))
     })?;
-    let token = token(&args)?;
+    let token = token(args)?;
     if !bind.is_loopback() && token.is_none() {
         return Err(Usage(format!(
             "--bind {bind}: not a loopback address: set an access token (--token-file FILE or \
@@ -141,26 +147,64 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let seed = args.seed.unwrap_or(world.spec().run.seed);
-    let scenario = Scenario::new(world, seed, 0);
-    let dt = scenario.world().spec().run.dt;
-    let options = LogOptions::from_flags(&args.log_topics, &args.log_rate, dt)?;
-    let sim = Simulation::new(&scenario)
-        .map_err(|e| Usage(format!("{}: {e}", scenario.world().origin())))?;
-    let name = scenario.world().spec().name.clone();
-    let recording = match &args.record {
-        Some(dir) => Some(Recording::new(
-            dir,
-            &format!("{name}-seed{seed}"),
-            args.rotate_size * 1024 * 1024,
-            args.rotate_every,
-            &scenario,
-            &options,
-            args.force,
-        )?),
-        None => None,
-    };
+    Ok((bind, token))
+}
 
+impl Plan {
+    /// Every flag checked, the run built and its memory guarded, the recording's
+    /// directory ready.
+    fn new(args: &ServeArgs) -> anyhow::Result<Self> {
+        crate::budget::guard()?;
+        let world = crate::commands::sim::configure_world(
+            &args.world,
+            &args.set,
+            args.robots,
+            args.controller,
+            args.trails,
+        )?;
+        let rate = Rate::parse(&args.speed).map_err(|e| Usage(format!("--speed {e}")))?;
+        check_until(args.until)?;
+        let (bind, token) = bind_and_token(args)?;
+        let seed = args.seed.unwrap_or(world.spec().run.seed);
+        crate::budget::world_estimate(&world).check()?;
+        let scenario = Scenario::new(world, seed, 0);
+        let dt = scenario.world().spec().run.dt;
+        let options = LogOptions::from_flags(&args.log_topics, &args.log_rate, dt)?;
+        let sim = Simulation::new(&scenario)
+            .map_err(|e| Usage(format!("{}: {e}", scenario.world().origin())))?;
+        let recording = match &args.record {
+            Some(dir) => Some(Recording::new(
+                dir,
+                &format!("{}-seed{seed}", scenario.world().spec().name),
+                args.rotate_size.saturating_mul(1024 * 1024),
+                args.rotate_every,
+                &scenario,
+                &options,
+                args.force,
+            )?),
+            None => None,
+        };
+        Ok(Self {
+            scenario,
+            sim,
+            rate,
+            bind,
+            token,
+            options,
+            recording,
+        })
+    }
+}
+
+/// The listening side: the runtime, the Foxglove WebSocket server and the HTTP listener.
+struct Listening {
+    runtime: tokio::runtime::Runtime,
+    ctx: Arc<Context>,
+    ws: Arc<foxglove::WebSocketServerHandle>,
+    listener: tokio::net::TcpListener,
+}
+
+fn listen(args: &ServeArgs, plan: &Plan) -> anyhow::Result<Listening> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -168,23 +212,48 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         .build()
         .context("cannot start the server's runtime")?;
     let ctx = Context::new();
+    let bind = plan.bind;
     let ws = runtime
         .block_on(
             WebSocketServer::new()
-                .name(format!("antcov {name}"))
+                .name(format!("antcov {}", plan.scenario.world().spec().name))
                 .bind(bind.to_string(), args.ws_port)
                 .message_backlog_size(CLIENT_BACKLOG)
                 .context(&ctx)
                 .start(),
         )
         .with_context(|| format!("--ws-port {}: cannot listen on {bind}", args.ws_port))?;
-    let ws = Arc::new(ws);
     let listener = runtime
         .block_on(tokio::net::TcpListener::bind((bind, args.port)))
         .with_context(|| format!("--port {}: cannot listen on {bind}", args.port))?;
-    let http_addr = listener.local_addr()?;
+    Ok(Listening {
+        runtime,
+        ctx,
+        ws: Arc::new(ws),
+        listener,
+    })
+}
 
-    let publisher = Publisher::new(&ctx, dt, &options)?;
+/// Runs `antcov serve`.
+pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+    let plan = Plan::new(&args)?;
+    let Listening {
+        runtime,
+        ctx,
+        ws,
+        listener,
+    } = listen(&args, &plan)?;
+    let http_addr = listener.local_addr()?;
+    let Plan {
+        scenario,
+        sim,
+        rate,
+        bind,
+        token,
+        options,
+        recording,
+    } = plan;
+    let publisher = Publisher::new(&ctx, scenario.world().spec().run.dt, &options)?;
     let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE);
     let clients = {
         let ws = Arc::clone(&ws);
@@ -215,22 +284,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     }));
 
     crate::signals::install(&STOP, "the recording will be closed");
-    let mut out = std::io::stdout().lock();
-    // A closed stdout must not stop the server: what is printed here is for a person.
-    let _ = writeln!(
-        out,
-        "antcov serve: {name}, {} robots, seed {seed}, rate {}",
-        engine.sim().robot_ids().count(),
-        serde_json::to_string(&rate).unwrap_or_default()
-    );
-    let _ = writeln!(
-        out,
-        "listening http=http://{http_addr} ws=ws://{bind}:{}",
-        ws.port()
-    );
-    let _ = out.flush();
-    drop(out);
-
+    print_start(&scenario, &engine, rate, http_addr, bind, ws.port());
     let outcome = engine.run(&STOP);
     let ran = engine.wall_seconds();
     let _ = quit.send(());
@@ -245,6 +299,38 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     }
     runtime.shutdown_timeout(std::time::Duration::from_secs(2));
     let reason = outcome?;
+    print_end(&engine, reason, ran);
+    Ok(())
+}
+
+/// The lines that say what runs and where it listens. A closed stdout must not stop the
+/// server: what is printed here is for a person.
+fn print_start(
+    scenario: &Scenario,
+    engine: &Engine,
+    rate: Rate,
+    http_addr: std::net::SocketAddr,
+    bind: IpAddr,
+    ws_port: u16,
+) {
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(
+        out,
+        "antcov serve: {}, {} robots, seed {}, rate {}",
+        scenario.world().spec().name,
+        engine.sim().robot_ids().count(),
+        scenario.seed(),
+        serde_json::to_string(&rate).unwrap_or_default()
+    );
+    let _ = writeln!(
+        out,
+        "listening http=http://{http_addr} ws=ws://{bind}:{ws_port}"
+    );
+    let _ = out.flush();
+}
+
+/// The line that says how the run ended, and the files recorded.
+fn print_end(engine: &Engine, reason: &str, ran: f64) {
     let sim = engine.sim();
     let times: Vec<String> = sim
         .coverage()
@@ -268,7 +354,6 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     for f in engine.recorded() {
         let _ = writeln!(out, "recorded {}", f.display());
     }
-    Ok(())
 }
 
 /// Drops the engine's hold on the WebSocket handle, so the server can be stopped.

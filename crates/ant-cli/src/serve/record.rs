@@ -2,9 +2,13 @@
 //! replayable on its own. A new file starts when the current one reaches its size limit
 //! or has covered its span of simulated time; it records where in the run it starts and
 //! the commands taken before, so `antcov replay --verify` can rebuild it.
+//!
+//! Those commands are kept on disk, not in memory (a run may take commands for good): each
+//! applied command is appended to an unnamed temporary file in the recording's directory
+//! (gone with the process, however it ends) and read back when the next file starts.
 
 use std::fs::File;
-use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::io::{BufReader, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -67,6 +71,52 @@ pub struct Recording {
     scenario: Scenario,
     options: LogOptions,
     force: bool,
+    spill: Spill,
+}
+
+/// Every command the run has taken, as JSON `[step, command]` values one after another
+/// in an unnamed temporary file.
+struct Spill {
+    file: BufWriter<File>,
+    /// The first write that failed: reported when the commands are next needed.
+    failed: Option<std::io::Error>,
+}
+
+impl Spill {
+    fn new(dir: &Path) -> std::io::Result<Self> {
+        Ok(Self {
+            file: BufWriter::new(tempfile::tempfile_in(dir)?),
+            failed: None,
+        })
+    }
+
+    fn push(&mut self, step: u64, command: &Command) {
+        if self.failed.is_some() {
+            return;
+        }
+        let written = serde_json::to_writer(&mut self.file, &(step, command))
+            .map_err(std::io::Error::from)
+            .and_then(|()| self.file.write_all(b"\n"));
+        if let Err(e) = written {
+            self.failed = Some(e);
+        }
+    }
+
+    /// Every command so far, in order; the file is left at its end for the next ones.
+    fn read_all(&mut self) -> std::io::Result<Vec<(u64, Command)>> {
+        if let Some(e) = self.failed.take() {
+            return Err(e);
+        }
+        self.file.flush()?;
+        let file = self.file.get_mut();
+        file.seek(SeekFrom::Start(0))?;
+        let commands = serde_json::Deserializer::from_reader(BufReader::new(&*file))
+            .into_iter::<(u64, Command)>()
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(std::io::Error::from);
+        file.seek(SeekFrom::End(0))?;
+        commands
+    }
 }
 
 impl std::fmt::Debug for Recording {
@@ -117,6 +167,12 @@ impl Recording {
             ))
             .into());
         }
+        let spill = Spill::new(dir).with_context(|| {
+            format!(
+                "--record {}: cannot make a temporary file for the run's commands",
+                dir.display()
+            )
+        })?;
         Ok(Self {
             dir: dir.to_owned(),
             stem: stem.to_owned(),
@@ -128,6 +184,7 @@ impl Recording {
             scenario: scenario.clone(),
             options: options.clone(),
             force,
+            spill,
         })
     }
 
@@ -135,21 +192,32 @@ impl Recording {
         self.dir.join(format!("{}-{index:03}.mcap", self.stem))
     }
 
-    /// Starts the next file on `ctx` at `sim`'s step; `commands` are those taken so far.
+    /// Keeps `command`, applied at `step`, for the files started after it. A failed write
+    /// is reported by the next [`Self::start`].
+    pub fn push_command(&mut self, step: u64, command: &Command) {
+        self.spill.push(step, command);
+    }
+
+    /// Starts the next file on `ctx` at `sim`'s step, with the commands taken so far.
     /// The caller publishes the full state next, so the file opens with it.
-    pub fn start(
-        &mut self,
-        ctx: &Arc<Context>,
-        sim: &Simulation,
-        commands: &[(u64, Command)],
-    ) -> anyhow::Result<()> {
+    pub fn start(&mut self, ctx: &Arc<Context>, sim: &Simulation) -> anyhow::Result<()> {
         let path = self.path(self.next);
         crate::output_file::refuse_special_log("--record", &path)?;
+        let start = if sim.steps() > 0 {
+            let commands = self.spill.read_all().with_context(|| {
+                format!(
+                    "--record {}: cannot read back the run's commands from their temporary file",
+                    self.dir.display()
+                )
+            })?;
+            Some(Start {
+                step: sim.steps(),
+                commands,
+            })
+        } else {
+            None
+        };
         let (file, writer) = LogFile::create(&path, self.force).context("--record")?;
-        let start = (sim.steps() > 0).then(|| Start {
-            step: sim.steps(),
-            commands: commands.to_vec(),
-        });
         let bytes = Arc::new(AtomicU64::new(0));
         let writer = Counting {
             inner: writer,

@@ -1,8 +1,10 @@
 //! What the server shows of its run between requests: the status, refreshed by the
-//! simulation thread, and a bounded history of events, paged by `GET /events`.
+//! simulation thread, a bounded history of events, paged by `GET /events`, and a bounded
+//! history of the commands applied, shown by `GET /snapshot/state.json`.
 
 use std::collections::VecDeque;
 
+use ant_sim::command::Command;
 use ant_sim::sim::{Event, EventKind, Simulation};
 use serde::Serialize;
 
@@ -14,6 +16,11 @@ pub const EVENT_HISTORY: usize = 10_000;
 
 /// Most events one `GET /events` returns.
 pub const EVENT_PAGE_MAX: usize = 1_000;
+
+/// Commands kept for `GET /snapshot/state.json`, the newest: a served run can take
+/// commands for good, and memory must not grow with them. Older ones are counted; the
+/// recording (which spills every command to disk) still rebuilds the whole run.
+pub const COMMAND_HISTORY: usize = 10_000;
 
 /// One robot as `GET /status` shows it.
 #[derive(Debug, Clone, Serialize)]
@@ -179,6 +186,40 @@ impl EventLog {
     }
 }
 
+/// The newest [`COMMAND_HISTORY`] commands applied, with their steps, and how many came
+/// before them.
+#[derive(Debug, Default)]
+pub struct CommandHistory {
+    kept: VecDeque<(u64, Command)>,
+    dropped: u64,
+}
+
+impl CommandHistory {
+    /// Adds `command`, applied at `step`, dropping the oldest beyond [`COMMAND_HISTORY`].
+    pub fn push(&mut self, step: u64, command: Command) {
+        if self.kept.len() == COMMAND_HISTORY {
+            self.kept.pop_front();
+            self.dropped += 1;
+        }
+        self.kept.push_back((step, command));
+    }
+
+    /// The commands kept, oldest first.
+    pub fn kept(&self) -> impl ExactSizeIterator<Item = &(u64, Command)> + Clone {
+        self.kept.iter()
+    }
+
+    /// Commands applied before the oldest kept one (no longer kept).
+    pub fn dropped(&self) -> u64 {
+        self.dropped
+    }
+
+    /// Commands applied in all.
+    pub fn total(&self) -> u64 {
+        self.dropped + self.kept.len() as u64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,5 +251,20 @@ mod tests {
         let end = log.page(log.total() + 10, 5);
         assert!(end.events.is_empty());
         assert_eq!(end.next, log.total());
+    }
+
+    #[test]
+    fn the_command_history_keeps_the_newest_and_counts_the_rest() {
+        let mut h = CommandHistory::default();
+        let n = COMMAND_HISTORY as u64 + 7;
+        for i in 0..n {
+            h.push(i, Command::SetSpeedFactor { factor: 1.0 });
+        }
+        assert_eq!(
+            (h.total(), h.dropped(), h.kept().len()),
+            (n, 7, COMMAND_HISTORY)
+        );
+        assert_eq!(h.kept().next().map(|c| c.0), Some(7));
+        assert_eq!(h.kept().last().map(|c| c.0), Some(n - 1));
     }
 }
