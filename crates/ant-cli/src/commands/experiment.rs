@@ -26,6 +26,8 @@ static STOP: AtomicBool = AtomicBool::new(false);
 
 /// Runs `antcov experiment`.
 pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
+    // A bad cap is refused whatever is asked, as by every command that allocates.
+    crate::budget::guard()?;
     if args.list {
         return print_list(&mut crate::error::stdout()).map_err(Into::into);
     }

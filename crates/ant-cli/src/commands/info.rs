@@ -8,6 +8,7 @@ use crate::cli::InfoArgs;
 
 /// Runs `antcov info`.
 pub fn run(args: InfoArgs) -> anyhow::Result<()> {
+    crate::budget::guard()?;
     if let Ok(m) = std::fs::metadata(&args.log) {
         crate::budget::Estimate::default()
             .add(

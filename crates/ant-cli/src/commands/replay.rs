@@ -13,6 +13,7 @@ use crate::error::Usage;
 
 /// Runs `antcov replay`.
 pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
+    crate::budget::guard()?;
     if !args.verify && args.out.is_none() {
         return Err(Usage("replay: nothing to do: expected --verify or --log FILE".into()).into());
     }
