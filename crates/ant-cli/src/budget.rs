@@ -23,6 +23,15 @@ pub const MIN_CAP: u64 = 16 << 20;
 /// Largest cap accepted, bytes (1 PiB): far beyond any machine, still exact in an `f64`.
 pub const MAX_CAP: u64 = 1 << 50;
 
+/// What the program holds before any run, bytes: its code, libraries, allocator arenas
+/// and thread stacks (a 4 × 4 grid run peaks at 6.0 MiB resident, a 5 s arena run at
+/// 7.5 MiB). Every estimate includes it.
+pub const PROGRAM: f64 = 8.0 * 1024.0 * 1024.0;
+
+/// Set (to anything) to have every estimate printed on stderr, part by part, before it
+/// is checked: how the estimates are compared with measured peaks.
+pub const SHOW_ENV: &str = "ANTCOV_SHOW_ESTIMATE";
+
 /// Reads and checks the cap: a bad `ANTCOV_MAX_MEMORY` is refused (a usage error naming
 /// it and the valid range), before anything runs.
 pub fn guard() -> anyhow::Result<()> {
@@ -72,9 +81,9 @@ impl Estimate {
         self
     }
 
-    /// The sum of the parts.
+    /// The sum of the parts, and what the program itself holds ([`PROGRAM`]).
     pub fn total(&self) -> f64 {
-        self.parts.iter().map(|p| p.1).sum()
+        PROGRAM + self.parts.iter().map(|p| p.1).sum::<f64>()
     }
 
     /// Refuses (a usage error) when the total exceeds the cap, naming the estimate, its
@@ -82,6 +91,17 @@ impl Estimate {
     pub fn check(&self) -> anyhow::Result<()> {
         let (cap, source) = cap()?;
         let total = self.total();
+        if std::env::var_os(SHOW_ENV).is_some() {
+            let parts: Vec<String> = self
+                .parts
+                .iter()
+                .map(|(what, b)| format!("{what}: {b:.0}"))
+                .collect();
+            crate::error::warn(format_args!(
+                "antcov: estimate {total:.0} bytes ({})",
+                parts.join("; ")
+            ));
+        }
         if total <= cap as f64 {
             return Ok(());
         }
@@ -104,6 +124,63 @@ impl Estimate {
         );
         Err(Usage(msg).into())
     }
+}
+
+/// Bytes a grid run holds per cell whatever its trials: the grid (free flag and moves)
+/// and the list of coverable cells.
+const GRID_SHARED_PER_CELL: f64 = 10.0;
+
+/// Bytes a grid trial in flight holds per cell beyond its markings: the rule's
+/// thresholds (8) and the coverage bookkeeping (coverable flag, stamp, visits, last
+/// visit: 17). Measured on open maps, one trial: 37.5 bytes per cell in all at 2048 × 2048
+/// and 29.8 at 4096 × 4096; each further trial in flight 29.7 at 2048 × 2048.
+const GRID_TRIAL_PER_CELL: f64 = 25.0;
+
+/// What a grid run of `trials` (`flight` of them at once) holds at its largest, on a grid
+/// of `cells` cells with `marking_entries` markings per trial (cells × directions for
+/// the edge rules, × robots for private markings) and `robots` robots, timing
+/// `coverages` coverages each. `markings` says which flags gave the markings.
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "the estimate for commands/grid.rs, which still counts 8 bytes a cell"
+    )
+)]
+pub fn grid_run(
+    cells: f64,
+    marking_entries: f64,
+    markings: &str,
+    robots: f64,
+    flight: f64,
+    trials: u64,
+    coverages: usize,
+) -> Estimate {
+    let mut e = Estimate::default();
+    e.add(
+        format!("the grid of {cells:.0} cells"),
+        cells * GRID_SHARED_PER_CELL,
+    )
+    .add(
+        format!("markings: {marking_entries:.0} entries{markings} × {flight:.0} trial(s) at once"),
+        marking_entries * 4.0 * flight,
+    )
+    .add(
+        format!("coverage of {cells:.0} cells × {flight:.0} trial(s) at once"),
+        cells * GRID_TRIAL_PER_CELL * flight,
+    )
+    .add(
+        format!("cover times of --trials {trials} × --coverages {coverages}"),
+        trials as f64 * (coverages as f64 * 8.0 + 256.0),
+    );
+    if robots > 1.0 {
+        // Each robot's visits per cell, kept with more than one robot.
+        e.add(
+            format!("visits of {robots:.0} robots × {flight:.0} trial(s) at once"),
+            cells * robots * 4.0 * flight,
+        );
+    }
+    e
 }
 
 /// The cap in bytes and where it came from.
@@ -204,5 +281,21 @@ mod tests {
         assert_eq!(bytes(1536.0 * 1024.0 * 1024.0), "1.5 GiB");
         assert_eq!(bytes(2e30), "1.8e18 TiB");
         assert_eq!(bytes(12.0), "12 B");
+    }
+
+    #[test]
+    fn a_grid_estimate_is_within_twice_the_measured_peaks() {
+        // Peaks measured with `/usr/bin/time -f %M antcov grid --world MAP --coverages 1`
+        // on open maps (KiB): (side, trials in flight, peak).
+        for (side, flight, peak_kib) in [
+            (2048.0, 1.0, 157_432.0),
+            (2048.0, 2.0, 279_052.0),
+            (4096.0, 1.0, 505_700.0),
+        ] {
+            let cells: f64 = side * side;
+            let e = grid_run(cells, cells, "", 1.0, flight, flight as u64, 1).total();
+            let peak = peak_kib * 1024.0;
+            assert!(e >= peak / 2.0 && e <= 2.0 * peak, "{side}: {e} vs {peak}");
+        }
     }
 }
