@@ -28,9 +28,10 @@ pub enum LogError {
     /// The MCAP layer failed (writing, or reading a record).
     #[error("MCAP: {0}")]
     Mcap(String),
-    /// Foxglove's SDK refused a channel, a schema or a write.
+    /// Foxglove's SDK refused a channel, a schema or a write (a failed write is said
+    /// once, with what the system said: `cannot write: File too large (os error 27)`).
     #[error("log: {0}")]
-    Foxglove(#[from] foxglove::FoxgloveError),
+    Foxglove(String),
     /// A replayed run could not be rebuilt or stepped.
     #[error(transparent)]
     Sim(#[from] ant_sim::sim::SimError),
@@ -54,6 +55,31 @@ pub enum LogError {
 impl From<mcap::McapError> for LogError {
     fn from(e: mcap::McapError) -> Self {
         Self::Mcap(e.to_string())
+    }
+}
+
+impl From<foxglove::FoxgloveError> for LogError {
+    fn from(e: foxglove::FoxgloveError) -> Self {
+        // The SDK wraps the system's error in several layers that each repeat it.
+        let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(&e);
+        while let Some(c) = cause {
+            if let Some(io) = c.downcast_ref::<std::io::Error>() {
+                return Self::Foxglove(format!("cannot write: {}", innermost_io(io)));
+            }
+            cause = c.source();
+        }
+        Self::Foxglove(e.to_string())
+    }
+}
+
+/// The system's own error under any io::Error wrapping another.
+fn innermost_io(io: &std::io::Error) -> &std::io::Error {
+    match io
+        .get_ref()
+        .and_then(|inner| inner.downcast_ref::<std::io::Error>())
+    {
+        Some(inner) => innermost_io(inner),
+        None => io,
     }
 }
 

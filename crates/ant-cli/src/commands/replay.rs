@@ -41,19 +41,22 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     };
     let replayed = ant_log::replay::replay(&bytes, args.verify)
         .with_context(|| args.log.display().to_string())?;
+    // The rebuilt log is in place before anything is printed: a closed stdout (which
+    // ends the command quietly) must not lose it.
+    let wrote = match out {
+        Some((file, mut writer)) => {
+            std::io::Write::write_all(&mut writer, &replayed.rebuilt)
+                .with_context(|| format!("--log {}: cannot write", file.path().display()))?;
+            Some(file.commit(writer).context("--log")?)
+        }
+        None => None,
+    };
+    let mut stdout = crate::error::stdout();
     if args.verify {
-        writeln!(
-            crate::error::stdout(),
-            "{}: {}",
-            args.log.display(),
-            replayed.summary()
-        )?;
+        writeln!(stdout, "{}: {}", args.log.display(), replayed.summary())?;
     }
-    if let Some((file, mut writer)) = out {
-        std::io::Write::write_all(&mut writer, &replayed.rebuilt)
-            .with_context(|| format!("--log {}: cannot write", file.path().display()))?;
-        let path = file.commit(writer).context("--log")?;
-        writeln!(crate::error::stdout(), "wrote {}", path.display())?;
+    if let Some(path) = wrote {
+        writeln!(stdout, "wrote {}", path.display())?;
     }
     Ok(())
 }

@@ -223,7 +223,8 @@ impl Recording {
             inner: writer,
             bytes: Arc::clone(&bytes),
         };
-        let handle = start_file(ctx, writer, &self.scenario, &self.options, start.as_ref())?;
+        let handle = start_file(ctx, writer, &self.scenario, &self.options, start.as_ref())
+            .with_context(|| format!("--record {}", path.display()))?;
         self.next += 1;
         self.open = Some(Open {
             file,
@@ -257,7 +258,9 @@ impl Recording {
         let Some(open) = self.open.take() else {
             return Ok(None);
         };
-        let writer = finish_file(open.handle, sim, reason)?;
+        let name = open.file.path().display().to_string();
+        let writer =
+            finish_file(open.handle, sim, reason).with_context(|| format!("--record {name}"))?;
         let path = open.file.commit(writer.inner).context("--record")?;
         self.finished.push(path.clone());
         Ok(Some(path))
