@@ -20,7 +20,8 @@ info:
     (503 beyond), two snapshots built at once (503 beyond), at most 1000 faults scheduled
     through the API waiting for their trigger (422 beyond). A connection that sends no
     complete head within 10 s (also between requests) is closed; a body not sent within
-    10 s gets 408. Every one of these answers is a JSON `{"error": "..."}` too.
+    10 s gets 408. An unknown path gets 404 and a method a path does not take 405. Every
+    one of these answers is a JSON `{"error": "..."}` too.
 
     Memory stays flat however long the run and however many commands it takes: the
     newest 10 000 events (`GET /events`) and the newest 10 000 commands

@@ -909,3 +909,33 @@ fn command_numbers_and_scheduled_faults_are_bounded() {
     assert_eq!(code, 422, "{error}");
     assert!(error.contains("MAX_SCHEDULED = 1000"), "{error}");
 }
+
+/// A wrong method or path is a JSON error too, naming what is expected.
+#[test]
+fn wrong_methods_and_paths_get_json_errors() {
+    let server = serve(&["arena-2x2.5", "--paused"], &[]);
+    let a = agent();
+    for (method, path, code, says) in [
+        ("GET", "/commands", 405, "expected POST /commands"),
+        ("POST", "/health", 405, "expected GET /health"),
+        ("PUT", "/status", 405, "expected GET /status"),
+        ("DELETE", "/pause", 405, "expected POST /pause"),
+        ("GET", "/nowhere", 404, "no such endpoint"),
+    ] {
+        let request = bare_request(method, &format!("{}{path}", server.http));
+        let mut response = a.run(request).expect("the server answers");
+        assert_eq!(response.status().as_u16(), code, "{method} {path}");
+        let v: Value = response.body_mut().read_json().expect("a JSON body");
+        let error = v["error"].as_str().unwrap_or_default();
+        assert!(error.contains(says), "{method} {path}: {v}");
+    }
+}
+
+/// A bodiless request with any method.
+fn bare_request(method: &str, url: &str) -> ureq::http::Request<()> {
+    ureq::http::Request::builder()
+        .method(method)
+        .uri(url)
+        .body(())
+        .expect("a request")
+}

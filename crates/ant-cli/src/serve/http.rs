@@ -128,6 +128,7 @@ pub fn router(api: Api) -> Router {
         .route("/speed", post(speed))
         .route("/snapshot/trail.png", get(trail_png))
         .route("/snapshot/state.json", get(state_json))
+        .method_not_allowed_fallback(method_not_allowed)
         .fallback(not_found)
         .layer(middleware::from_fn_with_state(api.clone(), authorize))
         .layer(DefaultBodyLimit::max(MAX_BODY))
@@ -560,6 +561,18 @@ async fn trail_png(State(api): State<Api>) -> Result<Response, ApiError> {
 
 async fn state_json(State(api): State<Api>) -> Result<Response, ApiError> {
     snapshot(&api, Request::State).await
+}
+
+async fn method_not_allowed(request: HttpRequest) -> ApiError {
+    let path = request.uri().path();
+    let allowed = match path {
+        "/commands" | "/pause" | "/resume" | "/step" | "/speed" => "POST",
+        _ => "GET",
+    };
+    ApiError(
+        StatusCode::METHOD_NOT_ALLOWED,
+        format!("{} {path}: expected {allowed} {path}", request.method()),
+    )
 }
 
 async fn not_found(request: HttpRequest) -> ApiError {
