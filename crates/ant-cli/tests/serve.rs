@@ -882,6 +882,10 @@ fn command_numbers_and_scheduled_faults_are_bounded() {
             "speed = -1 is out of range",
         ),
         (
+            r#"{"command": "add_robot", "at": {"x": 1e308, "y": 1.0, "heading": 0}}"#,
+            "at.x = 1e308 is out of range: expected 0 to 2 m",
+        ),
+        (
             r#"{"command": "inject_fault", "fault": {"kind": "sensor_noise", "robot": 0, "sigma": 1e308, "dropout": 0}}"#,
             "fault.sigma = 1e308 is out of range",
         ),

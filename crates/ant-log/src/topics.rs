@@ -308,6 +308,23 @@ pub fn transforms(sim: &Simulation) -> FrameTransforms {
 /// The walls, and each robot's shapes in its own frame; `gone` are robots removed since.
 pub fn scene(sim: &Simulation, gone: &[RobotId]) -> SceneUpdate {
     let ts = stamp(sim.time());
+    let mut entities = vec![walls_entity(sim, ts)];
+    entities.extend(sim.robot_ids().map(|id| robot_entity(sim, id, ts)));
+    SceneUpdate {
+        deletions: gone
+            .iter()
+            .map(|&id| SceneEntityDeletion {
+                timestamp: Some(ts),
+                r#type: foxglove::messages::scene_entity_deletion::Type::MatchingId as i32,
+                id: robot_frame(id),
+            })
+            .collect(),
+        entities,
+    }
+}
+
+/// The walls as one line list in the world frame.
+fn walls_entity(sim: &Simulation, ts: Timestamp) -> SceneEntity {
     let walls = sim.world().terrain().walls();
     let mut points = Vec::with_capacity(2 * walls.len());
     for w in walls {
@@ -322,7 +339,7 @@ pub fn scene(sim: &Simulation, gone: &[RobotId]) -> SceneUpdate {
             z: 0.0,
         });
     }
-    let mut entities = vec![SceneEntity {
+    SceneEntity {
         timestamp: Some(ts),
         frame_id: "world".into(),
         id: "walls".into(),
@@ -336,77 +353,68 @@ pub fn scene(sim: &Simulation, gone: &[RobotId]) -> SceneUpdate {
             ..Default::default()
         }],
         ..Default::default()
-    }];
+    }
+}
+
+/// Robot `id`'s body, pen, cleaning strips, heading arrow and label, in its own frame.
+fn robot_entity(sim: &Simulation, id: RobotId, ts: Timestamp) -> SceneEntity {
     let models = sim.models();
     let (l, w) = (models.robot.length, models.robot.width);
     let pen = models.trail.pen.position_m;
-    for id in sim.robot_ids() {
-        let mut cubes = vec![
-            CubePrimitive {
-                pose: at(0.0, 0.0, 0.05),
-                size: Some(Vector3 { x: l, y: w, z: 0.1 }),
-                color: color(0.1, 0.45, 0.85, 0.8),
-            },
-            CubePrimitive {
-                pose: at(f64::from(pen[0]), f64::from(pen[1]), 0.0),
+    let mut cubes = vec![
+        CubePrimitive {
+            pose: at(0.0, 0.0, 0.05),
+            size: Some(Vector3 { x: l, y: w, z: 0.1 }),
+            color: color(0.1, 0.45, 0.85, 0.8),
+        },
+        CubePrimitive {
+            pose: at(f64::from(pen[0]), f64::from(pen[1]), 0.0),
+            size: Some(Vector3 {
+                x: 0.02,
+                y: 0.02,
+                z: 0.12,
+            }),
+            color: color(0.05, 0.05, 0.05, 1.0),
+        },
+    ];
+    if models.trail.cleaning.enabled {
+        for a in &models.trail.cleaning.areas {
+            let (x0, x1) = (f64::from(a.x_m[0]), f64::from(a.x_m[1]));
+            let (y0, y1) = (f64::from(a.y_m[0]), f64::from(a.y_m[1]));
+            cubes.push(CubePrimitive {
+                pose: at(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0),
                 size: Some(Vector3 {
-                    x: 0.02,
-                    y: 0.02,
-                    z: 0.12,
+                    x: (x1 - x0).abs(),
+                    y: (y1 - y0).abs(),
+                    z: 0.11,
                 }),
-                color: color(0.05, 0.05, 0.05, 1.0),
-            },
-        ];
-        if models.trail.cleaning.enabled {
-            for a in &models.trail.cleaning.areas {
-                let (x0, x1) = (f64::from(a.x_m[0]), f64::from(a.x_m[1]));
-                let (y0, y1) = (f64::from(a.y_m[0]), f64::from(a.y_m[1]));
-                cubes.push(CubePrimitive {
-                    pose: at(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0),
-                    size: Some(Vector3 {
-                        x: (x1 - x0).abs(),
-                        y: (y1 - y0).abs(),
-                        z: 0.11,
-                    }),
-                    color: color(0.2, 0.8, 0.3, 0.7),
-                });
-            }
+                color: color(0.2, 0.8, 0.3, 0.7),
+            });
         }
-        entities.push(SceneEntity {
-            timestamp: Some(ts),
-            frame_id: robot_frame(id),
-            id: robot_frame(id),
-            frame_locked: true,
-            cubes,
-            arrows: vec![ArrowPrimitive {
-                pose: at(0.0, 0.0, 0.12),
-                shaft_length: 0.5 * l,
-                shaft_diameter: 0.02,
-                head_length: 0.08,
-                head_diameter: 0.06,
-                color: color(0.95, 0.6, 0.1, 1.0),
-            }],
-            texts: vec![TextPrimitive {
-                pose: at(0.0, 0.0, 0.3),
-                billboard: true,
-                font_size: 14.0,
-                scale_invariant: true,
-                color: color(1.0, 1.0, 1.0, 1.0),
-                text: format!("{}", id.0),
-            }],
-            ..Default::default()
-        });
     }
-    SceneUpdate {
-        deletions: gone
-            .iter()
-            .map(|&id| SceneEntityDeletion {
-                timestamp: Some(ts),
-                r#type: foxglove::messages::scene_entity_deletion::Type::MatchingId as i32,
-                id: robot_frame(id),
-            })
-            .collect(),
-        entities,
+    SceneEntity {
+        timestamp: Some(ts),
+        frame_id: robot_frame(id),
+        id: robot_frame(id),
+        frame_locked: true,
+        cubes,
+        arrows: vec![ArrowPrimitive {
+            pose: at(0.0, 0.0, 0.12),
+            shaft_length: 0.5 * l,
+            shaft_diameter: 0.02,
+            head_length: 0.08,
+            head_diameter: 0.06,
+            color: color(0.95, 0.6, 0.1, 1.0),
+        }],
+        texts: vec![TextPrimitive {
+            pose: at(0.0, 0.0, 0.3),
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: color(1.0, 1.0, 1.0, 1.0),
+            text: format!("{}", id.0),
+        }],
+        ..Default::default()
     }
 }
 

@@ -173,26 +173,42 @@ fn applied_json(step: u64, command: &Command, applied: Applied) -> serde_json::V
     v
 }
 
-/// The ranges a `drive` command's numbers must lie in, beyond the finite values the run
-/// itself checks: `heading` as the controller gives it (−π to π radians) and `speed` at
-/// most [`MAX_CONTROLLER_SCALE`], the bound of the controller's own `max_speed`.
-fn check_drive(command: &Command) -> Result<(), String> {
-    if let Command::Drive { heading, speed, .. } = *command {
-        use std::f64::consts::PI;
-        if !(-PI..=PI).contains(&heading) {
-            return Err(format!(
-                "heading = {} is out of range: expected -π to π radians (-3.1416 to 3.1416)",
-                short(heading)
-            ));
+/// The ranges a command's numbers must lie in beyond those the run itself checks: a
+/// `drive`'s `heading` as the controller gives it (−π to π radians) and its `speed` at
+/// most [`MAX_CONTROLLER_SCALE`], the bound of the controller's own `max_speed`; an
+/// `add_robot`'s `at` inside the terrain's bounding box, as a world file's robots (its
+/// heading, like theirs, only finite).
+fn check_numbers(command: &Command, sim: &Simulation) -> Result<(), String> {
+    match command {
+        Command::Drive { heading, speed, .. } => {
+            use std::f64::consts::PI;
+            if !(-PI..=PI).contains(heading) {
+                return Err(format!(
+                    "heading = {} is out of range: expected -π to π radians (-3.1416 to 3.1416)",
+                    short(*heading)
+                ));
+            }
+            if !(0.0..=MAX_CONTROLLER_SCALE).contains(speed) {
+                return Err(format!(
+                    "speed = {} is out of range: expected 0 to {} m/s (MAX_CONTROLLER_SCALE; the \
+                     tracks' top speed limits it further)",
+                    short(*speed),
+                    short(MAX_CONTROLLER_SCALE)
+                ));
+            }
         }
-        if !(0.0..=MAX_CONTROLLER_SCALE).contains(&speed) {
-            return Err(format!(
-                "speed = {} is out of range: expected 0 to {} m/s (MAX_CONTROLLER_SCALE; the \
-                 tracks' top speed limits it further)",
-                short(speed),
-                short(MAX_CONTROLLER_SCALE)
-            ));
+        Command::AddRobot { at: Some(p) } => {
+            let b = sim.world().terrain().bounds();
+            for (name, v, lo, hi) in [("x", p.x, b.min.x, b.max.x), ("y", p.y, b.min.y, b.max.y)] {
+                if !(lo..=hi).contains(&v) {
+                    return Err(format!(
+                        "at.{name} = {} is out of range: expected {lo} to {hi} m (the terrain)",
+                        short(v)
+                    ));
+                }
+            }
         }
+        _ => {}
     }
     Ok(())
 }
@@ -494,7 +510,7 @@ impl Engine {
         let mut refused = None;
         for (index, c) in commands.into_iter().enumerate() {
             let step = self.sim.steps();
-            if let Err(e) = check_drive(&c).and_then(|()| self.check_schedule(&c)) {
+            if let Err(e) = check_numbers(&c, &self.sim).and_then(|()| self.check_schedule(&c)) {
                 refused = Some((index, e));
                 break;
             }
