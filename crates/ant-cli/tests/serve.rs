@@ -778,6 +778,19 @@ fn a_token_file_must_be_a_small_regular_file() {
 /// grew by about 18 MB over 100 000.
 const COMMAND_RSS_GROWTH_KIB: u64 = 4 * 1024;
 
+/// Most twenty snapshots asked for at once may raise the server's peak resident memory,
+/// KiB: each holds the scenario and the 10 000 commands kept, two are built at a time.
+const SNAPSHOT_PEAK_KIB: u64 = 32 * 1024;
+
+fn hwm_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0)
+}
+
 /// 100 000 commands (a thousand requests of the most one may carry) leave memory flat:
 /// the server keeps the newest 10 000, says how many it dropped, and the recording, which
 /// keeps them all on disk, still starts a rotated file with every one and replays.
@@ -834,6 +847,21 @@ fn a_hundred_thousand_commands_keep_memory_flat() {
     assert_eq!(state["commands_kept_max"], 10_000);
     assert_eq!(state["commands"].as_array().map(Vec::len), Some(10_000));
     assert_eq!(get(&server, "/status")["events"], 100_000);
+    // Twenty snapshots at once: two are built at a time, each of the kept commands only.
+    let before = hwm_kib(pid);
+    let codes: Vec<u16> = std::thread::scope(|scope| {
+        let calls: Vec<_> = (0..20)
+            .map(|_| scope.spawn(|| call(&server, "/snapshot/state.json", None, None).0))
+            .collect();
+        calls.into_iter().map(|c| c.join().unwrap()).collect()
+    });
+    assert!(codes.iter().all(|c| matches!(c, 200 | 503)), "{codes:?}");
+    let after = hwm_kib(pid);
+    eprintln!("peak RSS {before} KiB before 20 snapshots at once, {after} KiB after");
+    assert!(
+        after <= before + SNAPSHOT_PEAK_KIB,
+        "20 snapshots raised the peak from {before} KiB to {after} KiB"
+    );
     // Past the rotation: the second file starts with all 100 000 commands.
     post(&server, "/step", r#"{"steps": 80}"#);
     assert!(
