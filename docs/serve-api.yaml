@@ -21,7 +21,9 @@ info:
     through the API waiting for their trigger (422 beyond). A connection that sends no
     complete head within 10 s (also between requests) is closed; a body not sent within
     10 s gets 408. An unknown path gets 404 and a method a path does not take 405. Every
-    one of these answers is a JSON `{"error": "..."}` too.
+    one of these answers is a JSON `{"error": "..."}` too; the one exception is a request
+    the HTTP parser cannot read at all (no valid request line, a malformed header or
+    Content-Length), which it answers with a bare 400 and closes.
 
     Memory stays flat however long the run and however many commands it takes: the
     newest 10 000 events (`GET /events`) and the newest 10 000 commands
