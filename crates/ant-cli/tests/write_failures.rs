@@ -206,9 +206,10 @@ fn a_file_that_cannot_grow_fails_the_command_naming_it() {
             err.contains(name),
             "{args:?}: the message names no {name}: {err}"
         );
-        assert!(
-            err.contains("File too large"),
-            "{args:?}: the message says no cause: {err}"
+        assert_eq!(
+            err.matches("File too large").count(),
+            1,
+            "{args:?}: the message says the cause not once: {err}"
         );
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         no_temporary(&d, &format!("{args:?}"));
