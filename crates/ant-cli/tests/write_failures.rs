@@ -1,8 +1,9 @@
 //! Outputs that cannot be written: every subcommand that writes a file exits 1 with a
 //! message naming it when the file cannot grow (`RLIMIT_FSIZE` set with `prlimit`,
 //! `SIGXFSZ` ignored so that the write fails with `EFBIG` instead of killing the
-//! process), and one that prints results exits 1 naming stdout when stdout cannot take
-//! them. A closed stdout (`EPIPE`, as `| head` leaves it) ends a command quietly with 0,
+//! process) or the disk is full (a 64 KiB tmpfs mounted in a temporary directory, where
+//! mounting is allowed), and one that prints results exits 1 naming stdout when stdout
+//! cannot take them. A closed stdout (`EPIPE`, as `| head` leaves it) ends a command quietly with 0,
 //! as `main` documents, but never loses a file it was asked to write. In every case no
 //! temporary file is left. Everything is written in temporary directories; `serve`
 //! binds loopback and stops by itself (`--until`).
@@ -303,4 +304,93 @@ fn a_closed_stdout_loses_no_file() {
         no_temporary(&d, &format!("{args:?}"));
     }
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A small tmpfs mounted in a temporary directory, unmounted when dropped.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    /// A `kib` KiB tmpfs at `at`, if this process may mount one (root in most
+    /// containers and CI runners; elsewhere `None`).
+    fn mount(at: &Path, kib: u64) -> Option<Self> {
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs", s(at)])
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|st| st.success());
+        ok.then(|| Self(at.to_owned()))
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A full disk (a 64 KiB tmpfs): the same as a file that cannot grow, `ENOSPC` instead
+/// of `EFBIG`. Where no tmpfs may be mounted it says so and checks nothing more; the
+/// `RLIMIT_FSIZE` test above covers the same paths everywhere.
+#[test]
+fn a_full_disk_fails_the_command_naming_the_file() {
+    let d = dir("enospc");
+    let log = source_log(&d);
+    let full = d.join("full");
+    std::fs::create_dir_all(&full).expect("a dir");
+    let Some(_tmpfs) = Tmpfs::mount(&full, 64) else {
+        eprintln!("cannot mount a tmpfs here: the ENOSPC cases are not run");
+        return;
+    };
+    let at = |name: &str| full.join(name);
+    let cases: Vec<(Vec<&str>, PathBuf)> = vec![
+        (
+            vec!["sim", "arena-2x2.5", "--duration", "3000", "--log"],
+            at("sim.mcap"),
+        ),
+        (
+            vec!["grid", "--size", "30x30", "--trials", "4", "--log"],
+            at("grid.mcap"),
+        ),
+        (vec!["replay", s(&log), "--log"], at("replay.mcap")),
+        (
+            vec!["experiment", "regular", "--trials", "1", "--out"],
+            at("experiment"),
+        ),
+        (
+            vec![
+                "serve",
+                "arena-2x2.5",
+                "--speed",
+                "max",
+                "--until",
+                "3000",
+                "--port",
+                "0",
+                "--ws-port",
+                "0",
+                "--record",
+            ],
+            at("record"),
+        ),
+    ];
+    for (mut args, file) in cases {
+        args.push(s(&file));
+        let out = antcov(&args, Stdio::null());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        let name = file.file_name().and_then(|n| n.to_str()).expect("a name");
+        assert!(
+            err.contains(name),
+            "{args:?}: the message names no {name}: {err}"
+        );
+        assert_eq!(
+            err.matches("No space left on device").count(),
+            1,
+            "{args:?}: the message says the cause not once: {err}"
+        );
+        no_temporary(&full, &format!("{args:?}"));
+        // Nothing of the failed run stays to fill the disk for the next.
+        let _ = std::fs::remove_dir_all(&file);
+        assert!(files(&full).is_empty(), "{args:?}: left {:?}", files(&full));
+    }
 }

@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 use super::publisher::json_channel;
 use super::reader::{Records, Stored, counts};
 use super::topics::{self, EVENTS, FRACTION_SCHEMA, FractionMsg, nanos, stamp};
-use super::writer::write_options;
+use super::writer::{FirstError, write_options};
 use crate::error::{LogError, Result};
 
 /// Metadata record of a grid log: what rebuilds its run.
@@ -284,6 +284,7 @@ pub fn log_run<W: Write + Seek + Send + 'static>(
     let config = run.config()?;
     let mut sim = GridSim::new(&config, run.trial_seed)?;
     let ctx = Context::new();
+    let (writer, first) = FirstError::wrap(writer);
     let handle = ctx
         .mcap_writer_with_options(write_options())
         .create(writer)?;
@@ -291,7 +292,9 @@ pub fn log_run<W: Write + Seek + Send + 'static>(
     meta.insert("antcov".to_owned(), env!("CARGO_PKG_VERSION").to_owned());
     meta.insert("run".to_owned(), serde_json::to_string(run)?);
     meta.insert("options".to_owned(), serde_json::to_string(options)?);
-    handle.write_metadata(META_GRID, meta)?;
+    handle
+        .write_metadata(META_GRID, meta)
+        .map_err(|e| first.explain(e.into()))?;
 
     let mut log = GridPublisher::new(&ctx, options)?;
     log.periodic(&sim, true);
@@ -336,8 +339,13 @@ pub fn log_run<W: Write + Seek + Send + 'static>(
     end.insert("rounds".to_owned(), sim.time().to_string());
     end.insert("robot_steps".to_owned(), sim.robot_steps().to_string());
     end.insert("reason".to_owned(), reason.to_owned());
-    handle.write_metadata(META_GRID_END, end)?;
-    let writer = handle.close()?;
+    handle
+        .write_metadata(META_GRID_END, end)
+        .map_err(|e| first.explain(e.into()))?;
+    let writer = handle
+        .close()
+        .map_err(|e| first.explain(e.into()))?
+        .into_inner();
     drop(log);
     drop(ctx);
     let logged = Logged {

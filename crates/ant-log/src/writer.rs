@@ -46,6 +46,73 @@ pub struct Start {
     pub commands: Vec<(u64, Command)>,
 }
 
+/// A writer that keeps the first error its inner writer gave: the MCAP writer says only
+/// `attempted another write after a write method failed` for every write after one that
+/// failed (a full disk while messages were being logged), and the SDK's sink does not
+/// pass the first one on.
+#[derive(Debug)]
+pub struct FirstError<W> {
+    inner: W,
+    first: Arc<std::sync::Mutex<Option<std::io::Error>>>,
+}
+
+/// Where a [`FirstError`] keeps its error, for its owner to read.
+#[derive(Debug, Clone)]
+pub struct FirstErrorSlot(Arc<std::sync::Mutex<Option<std::io::Error>>>);
+
+impl FirstErrorSlot {
+    /// `e`, or the first write error if one was kept (the cause `e` hides).
+    pub fn explain(&self, e: LogError) -> LogError {
+        match self.0.lock().ok().and_then(|mut f| f.take()) {
+            Some(io) => LogError::Foxglove(format!("cannot write: {io}")),
+            None => e,
+        }
+    }
+}
+
+impl<W> FirstError<W> {
+    /// `inner`, and where its first error will be.
+    pub fn wrap(inner: W) -> (Self, FirstErrorSlot) {
+        let first = Arc::new(std::sync::Mutex::new(None));
+        let slot = FirstErrorSlot(Arc::clone(&first));
+        (Self { inner, first }, slot)
+    }
+
+    /// The inner writer.
+    pub fn into_inner(self) -> W {
+        self.inner
+    }
+
+    fn keep<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r
+            && let Ok(mut first) = self.first.lock()
+            && first.is_none()
+        {
+            *first = Some(std::io::Error::new(e.kind(), e.to_string()));
+        }
+        r
+    }
+}
+
+impl<W: Write> Write for FirstError<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.inner.flush();
+        self.keep(r)
+    }
+}
+
+impl<W: Seek> Seek for FirstError<W> {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        let r = self.inner.seek(pos);
+        self.keep(r)
+    }
+}
+
 /// zstd level of the chunks: 1, zstd's fastest, since compressing the chunks is the
 /// largest single part of what writing a log costs.
 pub const ZSTD_LEVEL: u32 = 1;
