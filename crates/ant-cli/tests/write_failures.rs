@@ -337,8 +337,9 @@ fn a_full_disk_fails_the_command_naming_the_file() {
     let log = source_log(&d);
     let full = d.join("full");
     std::fs::create_dir_all(&full).expect("a dir");
-    let Some(_tmpfs) = Tmpfs::mount(&full, 64) else {
+    let Some(tmpfs) = Tmpfs::mount(&full, 64) else {
         eprintln!("cannot mount a tmpfs here: the ENOSPC cases are not run");
+        let _ = std::fs::remove_dir_all(&d);
         return;
     };
     let at = |name: &str| full.join(name);
@@ -393,4 +394,6 @@ fn a_full_disk_fails_the_command_naming_the_file() {
         let _ = std::fs::remove_dir_all(&file);
         assert!(files(&full).is_empty(), "{args:?}: left {:?}", files(&full));
     }
+    drop(tmpfs);
+    let _ = std::fs::remove_dir_all(&d);
 }
