@@ -192,8 +192,37 @@ pub struct Prepared {
 }
 
 impl GridSpec {
-    /// Checks every field and builds the configuration; an error names the field.
+    /// Checks every field and builds the configuration and one trial of it; an error
+    /// names the field.
     pub fn prepare(&self) -> Result<Prepared, RunError> {
+        let config = self.config()?;
+        // Building one trial reports what only the whole configuration can: a start cell
+        // off the grid, too many robots for it, a grid with nothing to cover.
+        let probe = GridSim::new(&config, trial_seed(self.seed, self.first_trial))
+            .map_err(|e| self.probe_error(e))?;
+        let grid = GridInfo {
+            width: config.grid.width(),
+            height: config.grid.height(),
+            free_cells: config.grid.free_cells(),
+            coverable_cells: probe.coverage().coverable_count(),
+            excluded_cells: probe
+                .excluded_cells()
+                .iter()
+                .map(|&(x, y)| [x, y])
+                .collect(),
+        };
+        let start_cells = probe.positions_xy().iter().map(|&(x, y)| [x, y]).collect();
+        Ok(Prepared {
+            spec: self.clone(),
+            config,
+            grid,
+            start_cells,
+        })
+    }
+
+    /// Checks every field and builds the configuration, without building a trial (which
+    /// holds a trial's memory: check a memory budget between the two).
+    pub fn config(&self) -> Result<GridConfig, RunError> {
         in_range("k", self.k, 1, u32::MAX)?;
         in_range("robots", self.robots, 1, u32::MAX as usize)?;
         in_range("coverages", self.coverages, 1, MAX_COVERAGES)?;
@@ -222,35 +251,13 @@ impl GridSpec {
             )
         })?;
         let start: Start = self.start.parse().map_err(|e| spec_error("start", e))?;
-        let config = GridConfig {
+        Ok(GridConfig {
             grid,
             rule,
             robots: self.robots,
             markings,
             start,
             faults: Vec::new(),
-        };
-        // Building one trial reports what only the whole configuration can: a start cell
-        // off the grid, too many robots for it, a grid with nothing to cover.
-        let probe = GridSim::new(&config, trial_seed(self.seed, self.first_trial))
-            .map_err(|e| self.probe_error(e))?;
-        let grid = GridInfo {
-            width: config.grid.width(),
-            height: config.grid.height(),
-            free_cells: config.grid.free_cells(),
-            coverable_cells: probe.coverage().coverable_count(),
-            excluded_cells: probe
-                .excluded_cells()
-                .iter()
-                .map(|&(x, y)| [x, y])
-                .collect(),
-        };
-        let start_cells = probe.positions_xy().iter().map(|&(x, y)| [x, y]).collect();
-        Ok(Prepared {
-            spec: self.clone(),
-            config,
-            grid,
-            start_cells,
         })
     }
 
