@@ -44,20 +44,11 @@ const ADAPTER_LIMIT: usize = 100;
 
 /// Functions still over the limit that may stay so for now: (file from the repository root,
 /// function as this check names it, why).
-const LONG_ALLOWED: &[(&str, &str, &str)] =
-    &[("crates/ant-cli/src/serve/mod.rs", "run", "server part")];
+const LONG_ALLOWED: &[(&str, &str, &str)] = &[];
 
 /// Module edges (crate, from, to; module paths below `crate::`) left out of the circle check,
 /// with why.
-const EDGES_ALLOWED: &[(&str, &str, &str, &str)] = &[
-    // `serve` calls `commands::sim::configure_world`.
-    (
-        "ant-cli",
-        "serve",
-        "commands",
-        "being moved into ant_sim::runs",
-    ),
-];
+const EDGES_ALLOWED: &[(&str, &str, &str, &str)] = &[];
 
 fn limit_of(crate_name: &str) -> usize {
     match crate_name {

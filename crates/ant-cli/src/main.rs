@@ -19,6 +19,7 @@ mod error;
 mod experiments;
 mod output_file;
 mod progress;
+mod run_flags;
 mod serve;
 mod signals;
 

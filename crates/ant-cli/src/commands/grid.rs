@@ -22,9 +22,9 @@ use ant_log::writer::LogFile;
 pub fn run(args: GridArgs) -> anyhow::Result<()> {
     let spec = spec(&args);
     // Checked before the trial `prepare` builds, which holds a whole trial's memory.
-    let config = spec.config().map_err(super::run_error)?;
+    let config = spec.config().map_err(crate::run_flags::run_error)?;
     estimate(&spec, &config).check()?;
-    let prepared = spec.prepare().map_err(super::run_error)?;
+    let prepared = spec.prepare().map_err(crate::run_flags::run_error)?;
     let logged = match &args.log.log {
         Some(path) => Some(GridTrialLog::start(&args, &prepared, path)?.write()?),
         None => None,
@@ -34,7 +34,7 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
     // trials instead of ending the process.
     let run = prepared
         .run(Some(&STOP), &|| bar.inc(1))
-        .map_err(super::run_error)?;
+        .map_err(crate::run_flags::run_error)?;
     bar.finish_and_clear();
     if let (Some(logged), Some(first)) = (&logged, run.outcomes.first())
         && logged.cover_times != first.cover_times

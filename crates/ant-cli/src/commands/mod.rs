@@ -10,24 +10,7 @@ pub mod replay;
 pub mod sim;
 mod trace;
 
-use ant_sim::runs::RunError;
-
 use crate::cli::{Cli, Command};
-
-/// A run's error as the command line says it: a bad spec field names its flag (the
-/// field with dashes) and exits with the usage code.
-pub(crate) fn run_error(e: RunError) -> anyhow::Error {
-    match e {
-        RunError::Spec { field, message } => {
-            crate::error::Usage(format!("--{}: {message}", field.replace('_', "-"))).into()
-        }
-        RunError::Interrupted => crate::error::Interrupted(e.to_string()).into(),
-        RunError::World(e) => anyhow::Error::from(e).context("cannot load the world"),
-        RunError::Sim(e) => e.into(),
-        RunError::Scenario(e) => e.into(),
-        e => e.into(),
-    }
-}
 
 /// Runs the command the user chose.
 pub fn run(cli: Cli) -> anyhow::Result<()> {

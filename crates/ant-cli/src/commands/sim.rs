@@ -13,11 +13,11 @@ use ant_sim::runs::RunError;
 use ant_sim::runs::sim::{Prepared, SimReport, SimSpec, TrialHooks};
 use ant_sim::sim::{Recorder, Simulation, StopReason, TrialOutcome};
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
-use ant_sim::world::{Setting, World};
+
 use anyhow::Context;
 
 use super::trace::Tracer;
-use crate::cli::{ControllerArg, LogArgs, MarkingsArg, SimArgs};
+use crate::cli::{LogArgs, SimArgs};
 use crate::error::Usage;
 use crate::progress;
 use ant_log::writer::LogFile;
@@ -75,8 +75,8 @@ fn spec(args: &SimArgs) -> SimSpec {
         world: args.world.to_string_lossy().into_owned(),
         set: args.set.clone(),
         robots: args.robots,
-        controller: args.controller.map(controller_kind),
-        trails: args.trails.map(trail_sharing),
+        controller: args.controller.map(crate::run_flags::controller_kind),
+        trails: args.trails.map(crate::run_flags::trail_sharing),
         coverages: args.coverages,
         duration: args.duration,
         sample_every: args.sample_every,
@@ -87,26 +87,12 @@ fn spec(args: &SimArgs) -> SimSpec {
     }
 }
 
-fn controller_kind(c: ControllerArg) -> ControllerKind {
-    match c {
-        ControllerArg::Pebbles => ControllerKind::Pebbles,
-        ControllerArg::NoTrails => ControllerKind::NoTrails,
-    }
-}
-
-fn trail_sharing(t: MarkingsArg) -> TrailSharing {
-    match t {
-        MarkingsArg::Shared => TrailSharing::Shared,
-        MarkingsArg::Private => TrailSharing::Private,
-    }
-}
-
 /// A run's error as `antcov sim` says it: a world that builds no simulation is a usage
 /// error naming the world.
 fn sim_error(e: RunError, world: &Path) -> anyhow::Error {
     match e {
         RunError::Sim(e) => Usage(format!("{}: {e}", world.display())).into(),
-        e => super::run_error(e),
+        e => crate::run_flags::run_error(e),
     }
 }
 
@@ -340,27 +326,6 @@ fn log_options(args: &LogArgs, dt: f64) -> anyhow::Result<LogOptions> {
         &args.log_rate,
         dt,
     )?)
-}
-
-/// The world `path` (a file, or a bundled world's name) with the `--set`, `--robots`,
-/// `--controller` and `--trails` flags applied, checked as `antcov sim` checks them.
-pub(crate) fn configure_world(
-    path: &Path,
-    set: &[Setting],
-    robots: Option<u32>,
-    controller: Option<ControllerArg>,
-    trails: Option<MarkingsArg>,
-) -> anyhow::Result<std::sync::Arc<World>> {
-    SimSpec {
-        world: path.to_string_lossy().into_owned(),
-        set: set.to_vec(),
-        robots,
-        controller: controller.map(controller_kind),
-        trails: trails.map(trail_sharing),
-        ..SimSpec::default()
-    }
-    .load_world()
-    .map_err(super::run_error)
 }
 
 fn print_table(out: &mut impl Write, r: &SimReport) -> std::io::Result<()> {

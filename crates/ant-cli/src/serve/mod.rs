@@ -155,7 +155,7 @@ impl Plan {
     /// directory ready.
     fn new(args: &ServeArgs) -> anyhow::Result<Self> {
         crate::budget::guard()?;
-        let world = crate::commands::sim::configure_world(
+        let world = crate::run_flags::configure_world(
             &args.world,
             &args.set,
             args.robots,
