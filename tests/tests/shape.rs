@@ -44,34 +44,8 @@ const ADAPTER_LIMIT: usize = 100;
 
 /// Functions still over the limit that may stay so for now: (file from the repository root,
 /// function as this check names it, why).
-const LONG_ALLOWED: &[(&str, &str, &str)] = &[
-    (
-        "crates/ant-cli/src/commands/sim.rs",
-        "run",
-        "being moved into ant_sim::runs",
-    ),
-    (
-        "crates/ant-cli/src/commands/grid.rs",
-        "run",
-        "being moved into ant_sim::runs",
-    ),
-    (
-        "crates/ant-cli/src/commands/calibrate.rs",
-        "run",
-        "being moved into ant_sim::runs",
-    ),
-    (
-        "crates/ant-py/src/runs.rs",
-        "grid",
-        "being moved into ant_sim::runs",
-    ),
-    (
-        "crates/ant-py/src/runs.rs",
-        "sim",
-        "being moved into ant_sim::runs",
-    ),
-    ("crates/ant-cli/src/serve/mod.rs", "run", "server part"),
-];
+const LONG_ALLOWED: &[(&str, &str, &str)] =
+    &[("crates/ant-cli/src/serve/mod.rs", "run", "server part")];
 
 /// Module edges (crate, from, to; module paths below `crate::`) left out of the circle check,
 /// with why.
@@ -83,8 +57,6 @@ const EDGES_ALLOWED: &[(&str, &str, &str, &str)] = &[
         "commands",
         "being moved into ant_sim::runs",
     ),
-    // `world` calls `runs::in_range`.
-    ("ant-py", "world", "runs", "being moved into ant_sim::runs"),
 ];
 
 fn limit_of(crate_name: &str) -> usize {

@@ -3,12 +3,15 @@
 The same engine as the ``antcov`` command line:
 
 - :func:`grid` and :func:`sim` run seeded Monte Carlo trials (keywords named like the
-  CLI's flags) and return cover times as numpy arrays with the CLI's summary;
+  CLI's flags) and return cover times as numpy arrays with the report the CLI's
+  ``--json`` prints for the same inputs (the engine makes both);
 - :class:`World`, :class:`Scenario` and :class:`Simulation` build and step one trial,
   change it with commands, and read its trail, coverage and poses as arrays;
 - :class:`Controller` is the Pebbles controller on its own (readings in, command out);
 - :class:`ParallelEnv` is a step API shaped like PettingZoo's parallel API;
-- :func:`experiment` runs one of the paper's experiments and returns its report;
+- :func:`experiment` runs one of the paper's experiments and returns its report, and
+  :func:`calibrate` fits modified node counting's k to a saturation report, as
+  ``antcov calibrate --json`` does;
 - :func:`info` and :func:`replay` read and rebuild MCAP logs (``sim(..., log=PATH)``,
   ``Simulation(scenario, log=PATH)`` and ``ParallelEnv(..., log=PATH)`` write them), as
   ``antcov info`` and ``antcov replay`` do;
@@ -37,12 +40,13 @@ from ._native import (
     World,
     WorldError,
     bundled_worlds,
+    calibrate,
     experiments,
     info,
     replay,
 )
 from .env import ParallelEnv
-from .results import ExperimentReport, GridResult, RunResult, SimResult, summarize
+from .results import ExperimentReport, GridResult, RunResult, SimResult, summarize, without_timing
 
 __version__: str = _native.__version__
 
@@ -65,6 +69,7 @@ __all__ = [
     "WorldError",
     "__version__",
     "bundled_worlds",
+    "calibrate",
     "experiment",
     "experiments",
     "grid",
@@ -72,6 +77,7 @@ __all__ = [
     "replay",
     "sim",
     "summarize",
+    "without_timing",
 ]
 
 
@@ -150,8 +156,9 @@ def sim(
     ``controller`` ("pebbles" or "no-trails"), ``trails`` ("shared" or "private"),
     ``coverages`` and ``duration`` override the world file; ``set`` changes fields as
     ``--set`` does (a dict ``{"robot.track_slip": 0.1}`` or ``["robot.track_slip=0.1"]``).
-    ``seed`` defaults to the world's ``run.seed``. ``info["covered_fraction"]`` holds
-    each trial's covered fraction every ``sample_every`` seconds. ``log`` writes the first
+    ``seed`` defaults to the world's ``run.seed``. ``covered_fraction`` holds each
+    trial's covered fraction every ``sample_every`` seconds, ``report`` what ``antcov sim
+    --json`` prints. ``log`` writes the first
     trial as an MCAP log (refusing an existing file unless ``force``; ``log_topics`` as
     ``--log-topics``), replayable with :func:`replay`.
     """

@@ -24,11 +24,14 @@ __all__ = [
     "grid",
     "sim",
     "summarize",
+    "merge",
+    "defaults",
     "info",
     "replay",
     "bundled_worlds",
     "experiment",
     "experiments",
+    "calibrate",
 ]
 
 __version__: str
@@ -64,6 +67,9 @@ def experiment(
     set: _Settings | None = ...,
 ) -> ExperimentReport: ...
 def experiments() -> list[dict[str, str]]: ...
+def calibrate(
+    path: str | PathLike[str], trials: int = ..., seed: int = ..., threads: int = ...
+) -> dict[str, Any]: ...
 def grid(
     rule: str = ...,
     size: tuple[int, int] = ...,
@@ -107,6 +113,10 @@ def replay(
 def summarize(
     cover_times: npt.NDArray[np.float64], coverages: int | None = ...
 ) -> list[dict[str, Any]]: ...
+def merge(
+    kind: str, spec: dict[str, Any], outcomes: list[str], wall_seconds: float = ...
+) -> dict[str, Any]: ...
+def defaults(kind: str) -> dict[str, Any]: ...
 
 @final
 class World:
