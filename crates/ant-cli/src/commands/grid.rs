@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use ant_core::grid::Connectivity;
-use ant_core::grid_sim::Markings;
+use ant_core::grid_sim::{GridConfig, Markings};
 use ant_sim::runs::grid::{GridReport, GridSpec, Prepared};
 use ant_sim::runs::summary;
 use anyhow::Context;
@@ -20,8 +20,11 @@ use ant_log::writer::LogFile;
 
 /// Runs `antcov grid`.
 pub fn run(args: GridArgs) -> anyhow::Result<()> {
-    let prepared = spec(&args).prepare().map_err(super::run_error)?;
-    estimate(&prepared).check()?;
+    let spec = spec(&args);
+    // Checked before the trial `prepare` builds, which holds a whole trial's memory.
+    let config = spec.config().map_err(crate::run_flags::run_error)?;
+    estimate(&spec, &config).check()?;
+    let prepared = spec.prepare().map_err(crate::run_flags::run_error)?;
     let logged = match &args.log.log {
         Some(path) => Some(GridTrialLog::start(&args, &prepared, path)?.write()?),
         None => None,
@@ -31,7 +34,7 @@ pub fn run(args: GridArgs) -> anyhow::Result<()> {
     // trials instead of ending the process.
     let run = prepared
         .run(Some(&STOP), &|| bar.inc(1))
-        .map_err(super::run_error)?;
+        .map_err(crate::run_flags::run_error)?;
     bar.finish_and_clear();
     if let (Some(logged), Some(first)) = (&logged, run.outcomes.first())
         && logged.cover_times != first.cover_times
@@ -77,32 +80,32 @@ fn spec(args: &GridArgs) -> GridSpec {
     }
 }
 
-/// What the run will allocate: every trial's cover times, and the markings of the trials
-/// running at once.
-fn estimate(p: &Prepared) -> crate::budget::Estimate {
-    let spec = &p.spec;
+/// What the run will allocate: the grid, and the markings, coverage and visits of the
+/// trials running at once, and every trial's cover times.
+fn estimate(spec: &GridSpec, config: &GridConfig) -> crate::budget::Estimate {
     let flight = crate::budget::in_flight(spec.threads, spec.trials);
-    let cells = p.config.grid.width() as f64 * p.config.grid.height() as f64;
-    let (markings, marking_sets) = match p.config.markings {
+    let cells = config.grid.width() as f64 * config.grid.height() as f64;
+    let (markings, marking_sets) = match config.markings {
         Markings::Shared => (1.0, String::new()),
         Markings::Private => (
             spec.robots as f64,
             format!(" × --robots {} (private)", spec.robots),
         ),
     };
-    let mut e = crate::budget::Estimate::default();
-    e.add(
-        format!(
-            "cover times of --trials {} × --coverages {}",
-            spec.trials, spec.coverages
-        ),
-        spec.trials as f64 * (spec.coverages as f64 * 8.0 + 256.0),
+    let directions = if config.rule.marks_edges() {
+        config.grid.connectivity().directions() as f64
+    } else {
+        1.0
+    };
+    crate::budget::grid_run(
+        cells,
+        cells * directions * markings,
+        &marking_sets,
+        spec.robots as f64,
+        flight,
+        spec.trials,
+        spec.coverages,
     )
-    .add(
-        format!("markings of {cells:.0} cells{marking_sets} × {flight:.0} trial(s) at once"),
-        cells * markings * 8.0 * flight,
-    );
-    e
 }
 
 /// The `--log` file of trial 0, written before the trials run.
