@@ -46,7 +46,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         .map_err(|e| sim_error(e, &args.world))?;
     if args.trace.is_some() {
         let dt = prepared.world().spec().run.dt;
-        interval("--trace-every", args.trace_every, dt)?;
+        ant_sim::runs::sim::interval("trace_every", args.trace_every, dt)
+            .map_err(crate::run_flags::run_error)?;
     }
     estimate(&prepared).check()?;
     let hooks = Outputs::open(&args, &prepared)?;
@@ -261,19 +262,6 @@ impl TrialHooks for Outputs {
             self.failed(e);
         }
     }
-}
-
-/// Refuses an interval `flag` shorter than the physics step `dt` (nothing happens between
-/// two steps) or not finite.
-fn interval(flag: &str, every: f64, dt: f64) -> anyhow::Result<()> {
-    if every.is_finite() && every >= dt * (1.0 - 1e-9) {
-        return Ok(());
-    }
-    Err(Usage(format!(
-        "{flag} {} is out of range: expected at least the physics step run.dt = {dt:.6} s",
-        short(every)
-    ))
-    .into())
 }
 
 /// What the run will allocate: every trial's results, and the trail rasters, coverage

@@ -382,9 +382,9 @@ impl SimSpec {
     }
 }
 
-/// Refuses an interval shorter than the physics step `dt` (nothing happens between two
-/// steps) or not finite.
-fn interval(field: &'static str, every: f64, dt: f64) -> Result<(), RunError> {
+/// Refuses an interval `field` shorter than the physics step `dt` (nothing happens
+/// between two steps) or not finite.
+pub fn interval(field: &'static str, every: f64, dt: f64) -> Result<(), RunError> {
     if every.is_finite() && every >= dt * (1.0 - 1e-9) {
         return Ok(());
     }
