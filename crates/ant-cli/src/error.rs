@@ -72,18 +72,6 @@ pub fn warn(message: impl fmt::Display) {
     let _ = writeln!(std::io::stderr().lock(), "{message}");
 }
 
-/// Whether `e` is a write to a closed pipe, which a pipeline like `| head` causes.
-pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
-    use std::io::ErrorKind::BrokenPipe;
-    e.chain().any(|c| {
-        // serde_json keeps the io::Error inside (its `source` skips it), so ask it.
-        c.downcast_ref::<std::io::Error>()
-            .is_some_and(|io| io.kind() == BrokenPipe)
-            || c.downcast_ref::<serde_json::Error>()
-                .is_some_and(|j| j.io_error_kind() == Some(BrokenPipe))
-    })
-}
-
 /// A write to stdout that failed, named as such; the `io::Error` around it keeps the
 /// kind, so that a closed pipe is still told from a full disk.
 #[derive(Debug, thiserror::Error)]

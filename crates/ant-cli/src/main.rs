@@ -6,8 +6,10 @@
 //! failed), 2 usage error (a flag or parameter outside its valid range; clap's own
 //! parse errors exit 2 as well), 3 when a claim failed or was not decided under `experiment --check`,
 //! 130 after Ctrl-C or SIGTERM stopped an experiment or a
-//! simulation (what had finished is written). A closed stdout (`antcov grid --json |
-//! head`) is not an error, and a closed stderr does not change the exit code.
+//! simulation (what had finished is written). Output that cannot be written is a runtime
+//! error, a closed stdout (`antcov grid --json | head`) included: the results did not all
+//! reach their reader, so the command says so and exits 1 (every file it was asked to
+//! write is still written). A closed stderr does not change the exit code.
 
 // Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
@@ -40,9 +42,6 @@ fn main() -> ExitCode {
     match outcome {
         Ok(code) => code,
         Err(e) => {
-            if error::is_broken_pipe(&e) {
-                return ExitCode::SUCCESS;
-            }
             error::warn(format_args!("antcov: {}", error::one_line(&e)));
             ExitCode::from(error::exit_code(&e))
         }

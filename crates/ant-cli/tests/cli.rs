@@ -716,7 +716,7 @@ fn a_fault_skipped_at_run_time_is_reported_in_the_table_and_the_json() {
 fn closed_pipes_and_streams_are_quiet() {
     use std::io::Read as _;
     use std::process::Stdio;
-    // `antcov … --json | head -c 10`: stdout closes early; exit 0, nothing on stderr.
+    // `antcov … --json | head -c 10`: stdout closes early; exit 1, saying stdout was cut.
     let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
         .args(["sim", "arena-2x2.5", "--duration", "30", "--json"])
         .stdout(Stdio::piped())
@@ -726,8 +726,10 @@ fn closed_pipes_and_streams_are_quiet() {
     let mut head = [0u8; 10];
     child.stdout.take().unwrap().read_exact(&mut head).unwrap();
     let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    assert!(out.stderr.is_empty(), "{}", stderr(&out));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("stdout") && !err.contains("panicked"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
     // A closed stderr does not turn an error into a panic: the exit code stays its own.
     for (args, code) in [("sim no-such-world", 1), ("grid --trials -1", 2)] {
         let out = Command::new("sh")

@@ -3,8 +3,8 @@
 //! `SIGXFSZ` ignored so that the write fails with `EFBIG` instead of killing the
 //! process) or the disk is full (a 64 KiB tmpfs mounted in a temporary directory, where
 //! mounting is allowed), and one that prints results exits 1 naming stdout when stdout
-//! cannot take them. A closed stdout (`EPIPE`, as `| head` leaves it) ends a command quietly with 0,
-//! as `main` documents, but never loses a file it was asked to write. In every case no
+//! cannot take them. A closed stdout (`EPIPE`, as `| head` leaves it) exits 1 too, naming
+//! stdout, as `main` documents, and never loses a file it was asked to write. In every case no
 //! temporary file is left. Everything is written in temporary directories; `serve`
 //! binds loopback and stops by itself (`--until`).
 
@@ -246,8 +246,8 @@ fn a_stdout_that_cannot_grow_fails_the_command_naming_stdout() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// A closed stdout ends the command with 0 and nothing on stderr but what it says
-/// anyway, and every file asked for is written in full.
+/// A closed stdout ends the command with 1 and a message naming stdout, and every file
+/// asked for is written in full.
 #[test]
 fn a_closed_stdout_loses_no_file() {
     let d = dir("epipe");
@@ -283,7 +283,8 @@ fn a_closed_stdout_loses_no_file() {
         drop(reader);
         let result = antcov(&args, Stdio::from(writer));
         let err = String::from_utf8_lossy(&result.stderr);
-        assert_eq!(result.status.code(), Some(0), "{args:?}: {err}");
+        assert_eq!(result.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("stdout"), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         if let Some(f) = &file {
             assert!(
