@@ -713,19 +713,19 @@ fn a_fault_skipped_at_run_time_is_reported_in_the_table_and_the_json() {
 }
 
 #[test]
-fn closed_pipes_and_streams_are_quiet() {
-    use std::io::Read as _;
+fn closed_pipes_and_streams_say_so_without_a_panic() {
     use std::process::Stdio;
-    // `antcov … --json | head -c 10`: stdout closes early; exit 1, saying stdout was cut.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
+    // `antcov … --json | head -c 0`: a reader that has gone before the results come;
+    // exit 1, saying stdout was cut (the read end is closed before the command starts,
+    // so the write fails however small the output).
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_antcov"))
         .args(["sim", "arena-2x2.5", "--duration", "30", "--json"])
-        .stdout(Stdio::piped())
+        .stdout(Stdio::from(writer))
         .stderr(Stdio::piped())
-        .spawn()
+        .output()
         .unwrap();
-    let mut head = [0u8; 10];
-    child.stdout.take().unwrap().read_exact(&mut head).unwrap();
-    let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let err = stderr(&out);
     assert!(err.contains("stdout") && !err.contains("panicked"), "{err}");
