@@ -102,12 +102,18 @@ pub fn grid<'py>(
     let prepared = spec.prepare().map_err(Error::from)?;
     let run = interruptible(py, |stop: &AtomicBool| prepared.run(Some(stop), &|| {}))?
         .map_err(Error::from)?;
-    let d = result(py, &run.report, &spec, &run.outcomes)?;
-    let rows: Vec<&[f64]> = run
-        .outcomes
-        .iter()
-        .map(|o| o.cover_times.as_slice())
-        .collect();
+    grid_result(py, &run.report, &spec, &run.outcomes)
+}
+
+/// A grid run's result dict: the report, the spec, the outcomes and the cover times.
+fn grid_result<'py>(
+    py: Python<'py>,
+    report: &grid_run::GridReport,
+    spec: &GridSpec,
+    outcomes: &[GridOutcome],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = result(py, report, spec, &outcomes)?;
+    let rows: Vec<&[f64]> = outcomes.iter().map(|o| o.cover_times.as_slice()).collect();
     d.set_item("cover_times", cover_array(py, &rows, spec.coverages))?;
     Ok(d)
 }
@@ -269,10 +275,7 @@ pub fn merge<'py>(
                 .prepare()
                 .map_err(Error::from)?
                 .report(&all, wall_seconds);
-            let d = result(py, &report, &spec, &all)?;
-            let rows: Vec<&[f64]> = all.iter().map(|o| o.cover_times.as_slice()).collect();
-            d.set_item("cover_times", cover_array(py, &rows, spec.coverages))?;
-            Ok(d)
+            grid_result(py, &report, &spec, &all)
         }
         "sim" => {
             let mut all: Vec<(u64, TrialOutcome)> = Vec::new();
