@@ -6,8 +6,8 @@
 
 use ant_core::rng::{self, Purpose};
 use ant_sim::trail::{
-    Bounds, CleaningParams, DropParams, Dropper, RobotPose, SensorField, TrailKind, TrailParams,
-    TrailRaster, TrailRig,
+    Bounds, CleaningParams, DropParams, Dropper, RobotPose, SensorField, SensorFieldParams,
+    TrailModel, TrailParams, TrailRaster, TrailRig,
 };
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -43,7 +43,7 @@ fn cycle(poses: Vec<RobotPose>) -> impl FnMut() -> RobotPose {
 
 fn drops(c: &mut Criterion) {
     let params = TrailParams {
-        kind: TrailKind::Drops,
+        model: TrailModel::drops(),
         cleaning: CleaningParams {
             enabled: true,
             ..CleaningParams::default()
@@ -71,11 +71,8 @@ fn drops(c: &mut Criterion) {
     });
 
     let mut next = cycle(path());
-    let field = SensorField::new(
-        &params.sensor_field,
-        params.drops.drop_mass(),
-        params.cell_size_m,
-    );
+    let (drops, sensor_field) = (DropParams::default(), SensorFieldParams::default());
+    let field = SensorField::new(&sensor_field, drops.drop_mass(), params.cell_size_m);
     group.bench_function("field_read", |b| {
         b.iter(|| {
             for _ in 0..STEPS {

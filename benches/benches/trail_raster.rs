@@ -7,8 +7,8 @@
 
 use ant_core::rng::{self, Purpose};
 use ant_sim::trail::{
-    Bounds, Cleaner, CleaningParams, Pen, ProximeterBank, RobotPose, TrailParams, TrailRaster,
-    TrailRig,
+    Bounds, Cleaner, CleaningParams, Pen, PenParams, ProximeterBank, ProximeterParams, RobotPose,
+    TrailParams, TrailRaster, TrailRig,
 };
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -123,7 +123,7 @@ fn trail_step(c: &mut Criterion) {
     // Each part applied at every 60 Hz step, without the rig's batching.
     let mut next = cycle(path(DT));
 
-    let mut pen = Pen::new(&params.pen, rng::stream(1, Purpose::Ink));
+    let mut pen = Pen::new(&PenParams::default(), rng::stream(1, Purpose::Ink));
     group.bench_function("pen_stroke", |b| {
         b.iter(|| {
             for _ in 0..STEPS {
@@ -132,7 +132,7 @@ fn trail_step(c: &mut Criterion) {
         })
     });
 
-    let mut bank = ProximeterBank::new(&params.proximeters);
+    let mut bank = ProximeterBank::new(&ProximeterParams::default());
     group.bench_function("proximeter_sample_8", |b| {
         b.iter(|| {
             for _ in 0..STEPS {

@@ -51,7 +51,7 @@ fn grid_monte_carlo_is_identical_for_1_2_and_4_threads() {
 fn drop_model_trials_are_identical_for_1_2_and_4_threads() {
     use ant_sim::scenario::Scenario;
     use ant_sim::sim::{Simulation, Until};
-    use ant_sim::trail::TrailKind;
+    use ant_sim::trail::TrailModel;
     use ant_sim::world::World;
 
     let mut spec = World::bundled("arena-2x2.5")
@@ -60,7 +60,7 @@ fn drop_model_trials_are_identical_for_1_2_and_4_threads() {
         .expect("room for three")
         .spec()
         .clone();
-    spec.trail.kind = TrailKind::Drops;
+    spec.trail.model = TrailModel::drops();
     spec.run.dt = 0.05;
     let world = World::from_spec(spec, "drops").expect("a valid world");
     let trials = |threads: usize| {

@@ -363,7 +363,12 @@ fn walls_entity(walls: &[Segment], ts: Timestamp) -> SceneEntity {
 /// its own frame.
 fn robot_entity(id: RobotId, models: &Models, ts: Timestamp) -> SceneEntity {
     let (l, w) = (models.robot.length, models.robot.width);
-    let pen = models.trail.pen.position_m;
+    let pen = models
+        .trail
+        .pen()
+        .map_or(ant_sim::trail::PenParams::default().position_m, |p| {
+            p.position_m
+        });
     let mut cubes = vec![
         CubePrimitive {
             pose: at(0.0, 0.0, 0.05),

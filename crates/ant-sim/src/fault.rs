@@ -444,6 +444,8 @@ pub enum SkipReason {
     },
     /// Nothing coverable to lay a sheet over.
     NothingToErase,
+    /// A faint-pen fault where the robots carry drops, not a pen.
+    NoPen,
 }
 
 impl std::fmt::Display for SkipReason {
@@ -456,6 +458,7 @@ impl std::fmt::Display for SkipReason {
                 robot.0
             ),
             Self::NothingToErase => write!(f, "no coverable patch to erase over"),
+            Self::NoPen => write!(f, "the robots carry drops (trail.kind = \"drops\"), no pen"),
         }
     }
 }

@@ -96,21 +96,16 @@ fn kidnap_erase_and_cleaning_through_the_api() {
 
 #[test]
 fn faint_pen_trails_are_missed_once_and_found_twice() {
-    let p = TrailParams {
-        pen: ant_sim::trail::PenParams {
-            unevenness: 0.0,
-            ..Default::default()
-        },
-        ..TrailParams::default()
-    };
+    let mut p = TrailParams::default();
+    p.pen_mut().unwrap().unevenness = 0.0;
     let mut raster = arena(&p);
     let mut layer = TrailRig::new(&p, rng::stream(3, Purpose::Ink));
-    layer.pen.make_faint();
+    layer.pen_mut().unwrap().make_faint();
     let mut t = 0.0;
     let mut pa = RobotPose::new(1.0, 0.3, std::f32::consts::FRAC_PI_2);
     drive(&mut layer, &mut raster, &mut pa, 0.0, 6.0, &mut t);
     let mut probe = TrailRig::new(&p, rng::stream(4, Purpose::Ink));
-    probe.pen.lift();
+    probe.pen_mut().unwrap().lift();
     let mut pb = RobotPose::new(0.4, 1.0, 0.0);
     let once = drive(&mut probe, &mut raster, &mut pb, 0.0, 2.4, &mut t);
     assert!(once.iter().all(|&r| r == (0, 0)), "{once:?}");

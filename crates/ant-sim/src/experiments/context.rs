@@ -182,7 +182,7 @@ mod tests {
     fn sections_vii_viii_run_drops_unless_set_and_the_rest_keep_the_pen() {
         let stop = AtomicBool::new(false);
         let ctx = Context::new(1, &stop);
-        let kind = |w: World| w.spec().trail.kind;
+        let kind = |w: World| w.spec().trail.kind();
         assert_eq!(
             kind(ctx.simulated_pebbles_world("arena-2x2.5").unwrap()),
             TrailKind::Drops

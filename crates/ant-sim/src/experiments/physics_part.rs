@@ -557,7 +557,14 @@ fn centres(sim: &Simulation, keep: impl Fn(usize) -> bool) -> Vec<[f64; 2]> {
 
 /// Share of the points `at` whose trail cell reads as trail (0 if there are none).
 fn trail_share(sim: &Simulation, at: &[[f64; 2]]) -> f64 {
-    let threshold = sim.models().trail.proximeters.threshold;
+    // Drops have no proximeters: a cell reads as trail at the pen's default threshold.
+    let threshold = sim
+        .models()
+        .trail
+        .proximeters()
+        .map_or(crate::trail::ProximeterParams::default().threshold, |p| {
+            p.threshold
+        });
     let dark = at
         .iter()
         .filter(|p| sim.trail().intensity(p[0] as f32, p[1] as f32) >= threshold)

@@ -117,11 +117,12 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     let square = terrain::stuck_square(ctx);
     r.notes.extend(terrain::stuck_summary(&part, square));
     r.notes.extend(terrain::stuck_summary(&reference, square));
-    if let Some(note) = level_note(
-        &m,
-        world.spec().robot.track_slip,
-        world.spec().trail.proximeters.miss,
-    ) {
+    if let Some(note) = world
+        .spec()
+        .trail
+        .proximeters()
+        .and_then(|p| level_note(&m, world.spec().robot.track_slip, p.miss))
+    {
         r.notes.push(note);
     }
     r.findings = Some(Findings::Saturation(SaturationFindings {
@@ -837,13 +838,10 @@ pub fn drops_per_cell(report: &Report) -> Option<f64> {
     let world = ctx
         .simulated_pebbles_world(terrain::world_name(&ctx))
         .ok()?;
-    let trail = &world.spec().trail;
-    if trail.kind != crate::trail::TrailKind::Drops {
-        return None;
-    }
+    let drops = world.spec().trail.drops()?;
     let b = world.terrain().bounds();
     let side = super::node_counting::SIDE as f64;
     let cell = b.width() * b.height() / (side * side);
-    let r = f64::from(trail.drops.diameter_m) / 2.0;
+    let r = f64::from(drops.diameter_m) / 2.0;
     Some(cell / (std::f64::consts::PI * r * r))
 }

@@ -109,7 +109,7 @@ impl Simulation {
         match command {
             Command::InjectFault { fault } | Command::ScheduleFault { fault } => {
                 let limits =
-                    FaultLimits::of(self.scenario.world().terrain(), self.models.trail.kind);
+                    FaultLimits::of(self.scenario.world().terrain(), self.models.trail.kind());
                 fault::check(fault, "fault", limits, &robot_in_run)?;
             }
             Command::AddRobot { at: Some(p) } => {

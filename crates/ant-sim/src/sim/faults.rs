@@ -43,9 +43,20 @@ impl Simulation {
             } => self.erase(*count, *width, *height, *over),
             FaultSpec::FaintPen { robot, ink, .. } => {
                 // Omitted: the trail model's own faint level, so one number describes "faint".
-                let ink = ink.unwrap_or(f64::from(self.models.trail.pen.faint_ink_level));
-                self.for_selected(*robot, |r| r.rig.pen.set_ink_level(ink as f32))
-                    .map(|robots| FaultEffect::Ink { robots, ink })
+                // Checking the fault refuses a faint pen under drops; a schedule built
+                // past that check skips it.
+                match self.models.trail.pen() {
+                    Some(pen) => {
+                        let ink = ink.unwrap_or(f64::from(pen.faint_ink_level));
+                        self.for_selected(*robot, |r| {
+                            if let Some(pen) = r.rig.pen_mut() {
+                                pen.set_ink_level(ink as f32);
+                            }
+                        })
+                        .map(|robots| FaultEffect::Ink { robots, ink })
+                    }
+                    None => Err(SkipReason::NoPen),
+                }
             }
             FaultSpec::Fail { robot, .. } => self
                 .for_selected(Some(*robot), |r| {

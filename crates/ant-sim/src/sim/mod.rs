@@ -641,7 +641,12 @@ impl Simulation {
         let ir = self.models.robot.ir;
         let drive: DriveParams = self.models.controller.drive;
         let chassis = self.models.robot.chassis();
-        let miss = f64::from(self.models.trail.proximeters.miss);
+        // Drops read no proximeters, so nothing is thinned.
+        let miss = self
+            .models
+            .trail
+            .proximeters()
+            .map_or(0.0, |p| f64::from(p.miss));
         for r in &mut self.robots {
             let bump = r.bump.take();
             let (left, right) = r.rig.read(&self.rasters[r.raster]);

@@ -40,7 +40,9 @@ fn quiet() -> Models {
     let mut m = Models::default();
     m.robot.ir.noise_std = 0.0;
     m.robot.track_slip = 0.0;
-    m.trail.proximeters.miss = 0.0;
+    if let Some(p) = m.trail.proximeters_mut() {
+        p.miss = 0.0;
+    }
     m
 }
 
@@ -77,7 +79,7 @@ fn on_filled_floor(models: Models) -> Simulation {
 #[test]
 fn proximeter_misses_thin_the_trail_counts_at_their_rate() {
     let mut models = quiet();
-    models.trail.proximeters.miss = 0.25;
+    models.trail.proximeters_mut().unwrap().miss = 0.25;
     let mut sim = on_filled_floor(models);
     // Wherever the robot drives on the filled floor, every read holds trail under all
     // eight proximeters, so what is missing is the misses.
@@ -583,7 +585,7 @@ fn a_run_with_an_attached_controller_replays_from_its_recorded_commands() {
 #[test]
 fn a_pen_only_fault_is_refused_under_drops_and_leaves_no_event() {
     let mut spec = world("arena-2x2.5", None).spec().clone();
-    spec.trail.kind = crate::trail::TrailKind::Drops;
+    spec.trail.model = crate::trail::TrailModel::drops();
     let drops = World::from_spec(spec.clone(), "test").unwrap();
     let mut sim = Simulation::new(&scenario(&drops, 1)).unwrap();
     let faint = FaultSpec::FaintPen {

@@ -19,7 +19,7 @@
 //! - [`rig`]: [`TrailRig`], one robot's pen and proximeters (or dropper and sensor
 //!   field) and cleaner stepped together.
 //!
-//! Two trail models, chosen by [`TrailParams::kind`]: the physical Pebbles' pen and
+//! Two trail models, one [`TrailModel`] per trial: the physical Pebbles' pen and
 //! proximeters ([`TrailKind::Pen`], the default, sections IV–VI) and the simulated
 //! Pebbles' drops and sensor field ([`TrailKind::Drops`], sections VII–VIII). Both mark
 //! the same raster, so cleaning, evaporation, faults that erase trails and the recorded
@@ -62,6 +62,7 @@ pub mod raster;
 pub mod rig;
 mod scan;
 pub mod sensor_field;
+mod table;
 pub mod view;
 mod written;
 
@@ -116,16 +117,73 @@ impl TrailKind {
     }
 }
 
+/// The trail hardware the robots carry, with its parameters: one model or the other,
+/// never both, so a pen setting cannot reach a drops run (or the reverse).
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrailModel {
+    /// The physical Pebbles (sections IV–VI): a pen draws a line, two arrays of binary
+    /// proximeters sense it.
+    Pen {
+        /// The pen.
+        pen: PenParams,
+        /// The trail sensors.
+        proximeters: ProximeterParams,
+    },
+    /// The simulated Pebbles of sections VII–VIII: drops of a glowing substance at a
+    /// frequency and a 2-D sensor field below the body.
+    Drops {
+        /// The dropper.
+        drops: DropParams,
+        /// The 2-D trail-sensor field.
+        sensor_field: SensorFieldParams,
+    },
+}
+
+impl TrailModel {
+    /// The pen and proximeters with their defaults.
+    pub fn pen() -> Self {
+        TrailModel::Pen {
+            pen: PenParams::default(),
+            proximeters: ProximeterParams::default(),
+        }
+    }
+
+    /// The dropper and sensor field with their defaults.
+    pub fn drops() -> Self {
+        TrailModel::Drops {
+            drops: DropParams::default(),
+            sensor_field: SensorFieldParams::default(),
+        }
+    }
+
+    /// Which model this is.
+    pub fn kind(&self) -> TrailKind {
+        match self {
+            TrailModel::Pen { .. } => TrailKind::Pen,
+            TrailModel::Drops { .. } => TrailKind::Drops,
+        }
+    }
+}
+
+impl Default for TrailModel {
+    fn default() -> Self {
+        TrailModel::pen()
+    }
+}
+
 /// All trail parameters of a trial: a world file's trail table.
+///
+/// Written and read as the flat table of a world file (`kind`, then the shared fields,
+/// then the tables of the pen, proximeters, cleaning, drops and sensor field). Under `kind = "drops"` the pen's and
+/// proximeters' tables are written with their defaults, which configure nothing, so that
+/// a scenario reads the same as before the model was a sum type; on reading, a table of
+/// the model that does not run is refused unless it holds only defaults.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(try_from = "table::TrailTable", into = "table::TrailTable")]
 pub struct TrailParams {
-    /// The trail model: `"pen"` (default) or `"drops"` ([`TrailKind`]). A world file that
-    /// runs drops may not write the pen's and proximeters' tables, nor one that runs the
-    /// pen the drops' and sensor field's (they would configure nothing); cleaning,
-    /// evaporation and the raster serve both.
-    #[serde(skip_serializing_if = "TrailKind::is_pen")]
-    pub kind: TrailKind,
+    /// The trail model and its hardware's parameters: the pen (default) or drops
+    /// ([`TrailModel`]). Cleaning, evaporation and the raster serve both.
+    pub model: TrailModel,
     /// Whether the robots carry trail hardware at all. Default `true`. With `false`
     /// nothing is drawn, sensed or cleaned (the raster stays as faults and the API leave
     /// it, and the proximeters read nothing): a robot that knows no trails, and a
@@ -140,18 +198,8 @@ pub struct TrailParams {
     /// ink on paper does not fade, and the paper argues against evaporation because its
     /// rate must be tuned to each terrain (section VIII).
     pub evaporation_half_life_s: Option<f64>,
-    /// The pen.
-    pub pen: PenParams,
-    /// The trail sensors.
-    pub proximeters: ProximeterParams,
     /// Cleaning.
     pub cleaning: CleaningParams,
-    /// The dropper (with `kind = "drops"`).
-    #[serde(skip_serializing_if = "DropParams::is_default")]
-    pub drops: DropParams,
-    /// The 2-D trail-sensor field (with `kind = "drops"`).
-    #[serde(skip_serializing_if = "SensorFieldParams::is_default")]
-    pub sensor_field: SensorFieldParams,
 }
 
 /// The smallest `cell_size_m` a trail model accepts, metres.
@@ -171,11 +219,23 @@ impl TrailParams {
             "metres",
         )?;
         raster::check_half_life(self.evaporation_half_life_s)?;
-        self.pen.validate(self.cell_size_m)?;
-        self.proximeters.validate(self.cell_size_m)?;
-        self.cleaning.validate()?;
-        self.drops.validate(self.cell_size_m)?;
-        self.sensor_field.validate(self.cell_size_m)
+        // The hardware in the order a world file lists it: pen, proximeters, cleaning,
+        // drops, sensor field.
+        match &self.model {
+            TrailModel::Pen { pen, proximeters } => {
+                pen.validate(self.cell_size_m)?;
+                proximeters.validate(self.cell_size_m)?;
+                self.cleaning.validate()
+            }
+            TrailModel::Drops {
+                drops,
+                sensor_field,
+            } => {
+                self.cleaning.validate()?;
+                drops.validate(self.cell_size_m)?;
+                sensor_field.validate(self.cell_size_m)
+            }
+        }
     }
 
     /// [`Self::validate`], and that pen, proximeters and cleaning areas all lie on a body
@@ -183,28 +243,87 @@ impl TrailParams {
     /// this with the robot's footprint.
     pub fn validate_for_body(&self, length_m: f32, width_m: f32) -> Result<(), TrailError> {
         self.validate()?;
-        let [x, y] = self.pen.position_m;
-        error::check_point_on_body("pen.position_m[0]", x, length_m)?;
-        error::check_point_on_body("pen.position_m[1]", y, width_m)?;
-        self.proximeters.validate_for_body(length_m, width_m)?;
-        self.cleaning.validate_for_body(length_m, width_m)?;
-        self.drops.validate_for_body(length_m, width_m)?;
-        self.sensor_field.validate_for_body(length_m, width_m)
+        match &self.model {
+            TrailModel::Pen { pen, proximeters } => {
+                let [x, y] = pen.position_m;
+                error::check_point_on_body("pen.position_m[0]", x, length_m)?;
+                error::check_point_on_body("pen.position_m[1]", y, width_m)?;
+                proximeters.validate_for_body(length_m, width_m)?;
+                self.cleaning.validate_for_body(length_m, width_m)
+            }
+            TrailModel::Drops {
+                drops,
+                sensor_field,
+            } => {
+                self.cleaning.validate_for_body(length_m, width_m)?;
+                drops.validate_for_body(length_m, width_m)?;
+                sensor_field.validate_for_body(length_m, width_m)
+            }
+        }
+    }
+
+    /// Which model runs.
+    pub fn kind(&self) -> TrailKind {
+        self.model.kind()
+    }
+
+    /// The pen's parameters, when the pen runs.
+    pub fn pen(&self) -> Option<&PenParams> {
+        match &self.model {
+            TrailModel::Pen { pen, .. } => Some(pen),
+            TrailModel::Drops { .. } => None,
+        }
+    }
+
+    /// [`Self::pen`], to change.
+    pub fn pen_mut(&mut self) -> Option<&mut PenParams> {
+        match &mut self.model {
+            TrailModel::Pen { pen, .. } => Some(pen),
+            TrailModel::Drops { .. } => None,
+        }
+    }
+
+    /// The proximeters' parameters, when the pen runs.
+    pub fn proximeters(&self) -> Option<&ProximeterParams> {
+        match &self.model {
+            TrailModel::Pen { proximeters, .. } => Some(proximeters),
+            TrailModel::Drops { .. } => None,
+        }
+    }
+
+    /// [`Self::proximeters`], to change.
+    pub fn proximeters_mut(&mut self) -> Option<&mut ProximeterParams> {
+        match &mut self.model {
+            TrailModel::Pen { proximeters, .. } => Some(proximeters),
+            TrailModel::Drops { .. } => None,
+        }
+    }
+
+    /// The dropper's parameters, when drops run.
+    pub fn drops(&self) -> Option<&DropParams> {
+        match &self.model {
+            TrailModel::Drops { drops, .. } => Some(drops),
+            TrailModel::Pen { .. } => None,
+        }
+    }
+
+    /// The sensor field's parameters, when drops run.
+    pub fn sensor_field(&self) -> Option<&SensorFieldParams> {
+        match &self.model {
+            TrailModel::Drops { sensor_field, .. } => Some(sensor_field),
+            TrailModel::Pen { .. } => None,
+        }
     }
 }
 
 impl Default for TrailParams {
     fn default() -> Self {
         TrailParams {
-            kind: TrailKind::Pen,
+            model: TrailModel::default(),
             enabled: true,
             cell_size_m: raster::DEFAULT_CELL_SIZE_M,
             evaporation_half_life_s: None,
-            pen: PenParams::default(),
-            proximeters: ProximeterParams::default(),
             cleaning: CleaningParams::default(),
-            drops: DropParams::default(),
-            sensor_field: SensorFieldParams::default(),
         }
     }
 }
@@ -219,7 +338,8 @@ mod tests {
         let [l, w] = REFERENCE_BODY_M;
         assert!(p.validate_for_body(l, w).is_ok());
         assert_eq!(p.cell_size_m, 0.005);
-        assert_eq!(p.proximeters.miss, DEFAULT_MISS);
+        assert_eq!(p.kind(), TrailKind::Pen);
+        assert_eq!(p.proximeters().unwrap().miss, DEFAULT_MISS);
         assert_eq!(DEFAULT_MISS, 0.05);
         // The paper's numbers (section IV, VI-B-3, VIII).
         assert_eq!((SAMPLE_RATE_HZ, READ_RATE_HZ), (2000.0, 5.0));
@@ -228,7 +348,7 @@ mod tests {
         assert_eq!((PAPER_SHEET_SIZE_M, PAPER_SHEET_COUNT), ([0.15, 0.20], 3));
         assert_eq!(p.cleaning.areas.len(), cleaning::PAPER_CLEANING_AREAS);
         // A saturated cell always reads as trail.
-        assert!(p.proximeters.threshold < 1.0);
+        assert!(p.proximeters().unwrap().threshold < 1.0);
         // The real robot samples far finer than a cell, so sweeping is its limit.
         assert!(0.25 / SAMPLE_RATE_HZ < f64::from(p.cell_size_m) / 10.0);
     }
@@ -243,8 +363,8 @@ mod tests {
             "evaporation_half_life_s = 600.0\n[pen]\nwidth_m = 0.006\n[cleaning]\nenabled = true\n",
         )
         .unwrap();
-        assert_eq!(partial.pen.width_m, 0.006);
-        assert_eq!(partial.pen.deposit, PenParams::default().deposit);
+        assert_eq!(partial.pen().unwrap().width_m, 0.006);
+        assert_eq!(partial.pen().unwrap().deposit, PenParams::default().deposit);
         assert_eq!(partial.evaporation_half_life_s, Some(600.0));
         assert!(partial.cleaning.enabled && partial.cleaning.areas.len() == 2);
         let areas: TrailParams =
@@ -259,7 +379,7 @@ mod tests {
     #[test]
     fn the_kind_defaults_to_the_pen_and_is_written_only_for_drops() {
         let p = TrailParams::default();
-        assert_eq!(p.kind, TrailKind::Pen);
+        assert_eq!(p.kind(), TrailKind::Pen);
         let text = toml::to_string(&p).unwrap();
         assert!(
             !text.contains("kind") && !text.contains("drops") && !text.contains("sensor_field")
@@ -268,10 +388,12 @@ mod tests {
             "kind = \"drops\"\n[drops]\nfrequency_hz = 10.0\n[sensor_field]\nsize_m = [0.2, 0.1]\n",
         )
         .unwrap();
-        assert_eq!(d.kind, TrailKind::Drops);
-        assert_eq!(d.drops.frequency_hz, 10.0);
-        assert_eq!(d.drops.diameter_m, dropper::DEFAULT_DIAMETER_M);
-        assert_eq!(d.sensor_field.size_m, [0.2, 0.1]);
+        assert_eq!(d.kind(), TrailKind::Drops);
+        assert!(d.pen().is_none() && d.proximeters().is_none());
+        let drops = d.drops().unwrap();
+        assert_eq!(drops.frequency_hz, 10.0);
+        assert_eq!(drops.diameter_m, dropper::DEFAULT_DIAMETER_M);
+        assert_eq!(d.sensor_field().unwrap().size_m, [0.2, 0.1]);
         assert!(d.validate_for_body(0.41, 0.30).is_ok());
         let back: TrailParams = toml::from_str(&toml::to_string(&d).unwrap()).unwrap();
         assert_eq!(back, d);
@@ -280,6 +402,43 @@ mod tests {
             e.to_string().contains("pen") && e.to_string().contains("drops"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_table_of_the_model_that_does_not_run_is_refused_unless_it_holds_only_defaults() {
+        // Written drops scenarios carry the pen's and proximeters' defaults: read back.
+        let d = TrailParams {
+            model: TrailModel::drops(),
+            ..TrailParams::default()
+        };
+        let text = toml::to_string(&d).unwrap();
+        assert!(
+            text.contains("[pen]") && text.contains("[proximeters]"),
+            "{text}"
+        );
+        assert_eq!(toml::from_str::<TrailParams>(&text).unwrap(), d);
+        for (text, key) in [
+            ("kind = \"drops\"\n[pen]\nwidth_m = 0.006\n", "trail.pen"),
+            (
+                "kind = \"drops\"\n[proximeters]\nmiss = 0.1\n",
+                "trail.proximeters",
+            ),
+            ("[drops]\nfrequency_hz = 10.0\n", "trail.drops"),
+            (
+                "kind = \"pen\"\n[sensor_field]\nsize_m = [0.2, 0.1]\n",
+                "trail.sensor_field",
+            ),
+        ] {
+            let e = toml::from_str::<TrailParams>(text).unwrap_err().to_string();
+            assert!(e.contains(&format!("{key} configures the")), "{text}: {e}");
+        }
+        // Only the running model's hardware is checked: a cell too coarse for the pen's
+        // width is fine where no pen draws.
+        let coarse = TrailParams {
+            cell_size_m: 0.01,
+            ..d
+        };
+        assert!(coarse.validate().is_ok());
     }
 
     #[test]
@@ -308,7 +467,7 @@ mod tests {
         );
 
         let mut p = TrailParams::default();
-        p.pen.position_m = [0.3, 0.0];
+        p.pen_mut().unwrap().position_m = [0.3, 0.0];
         assert_eq!(
             body(&p).to_string(),
             "pen.position_m[0] = 0.3 lies outside the robot body: expected within [-0.205, 0.205]"

@@ -10,7 +10,7 @@
 
 use super::pose::{Frame, wrap_angle};
 use super::{
-    Cleaner, Dropper, Pen, ProximeterBank, RobotPose, SensorField, TrailKind, TrailParams,
+    Cleaner, Dropper, Pen, ProximeterBank, RobotPose, SensorField, TrailModel, TrailParams,
     TrailRaster,
 };
 use ant_core::rng::Rng;
@@ -25,19 +25,26 @@ use ant_core::rng::Rng;
 /// Halving it roughly doubles the cost of trails per physics step.
 pub const FLUSH_DISTANCE_M: f32 = 0.02;
 
+/// The trail hardware of one model.
+#[derive(Debug, Clone)]
+enum Hardware {
+    /// The pen and the two proximeter arrays.
+    Pen {
+        pen: Pen,
+        proximeters: ProximeterBank,
+    },
+    /// The dropper and the sensor field.
+    Drops {
+        dropper: Dropper,
+        field: SensorField,
+    },
+}
+
 /// A robot's pen and proximeters (or, with `kind = "drops"`, dropper and sensor field)
 /// and, if enabled, cleaner.
 #[derive(Debug, Clone)]
 pub struct TrailRig {
-    /// The pen (faint-pen fault: [`Pen::make_faint`]; baseline: [`Self::lift`]). Never
-    /// applied with drops.
-    pub pen: Pen,
-    /// The two proximeter arrays. Never sampled with drops.
-    pub proximeters: ProximeterBank,
-    /// The dropper, with `kind = "drops"`.
-    pub dropper: Option<Dropper>,
-    /// The sensor field, with `kind = "drops"`.
-    pub field: Option<SensorField>,
+    hardware: Hardware,
     /// The cleaning areas, if `cleaning.enabled`.
     pub cleaner: Option<Cleaner>,
     /// Distance from the body centre to the farthest point of the hardware, metres.
@@ -56,26 +63,30 @@ pub struct TrailRig {
 
 impl TrailRig {
     /// A rig as `params` say (validate them first); `ink_rng` drives the pen's
-    /// unevenness (a `Purpose::Ink` stream of its own per robot).
+    /// unevenness, or places the drops (a `Purpose::Ink` stream of its own per robot).
     pub fn new(params: &TrailParams, ink_rng: Rng) -> Self {
         let norm = |x: f32, y: f32| (x * x + y * y).sqrt();
-        let [px, py] = params.proximeters.footprint_m.map(|s| s / 2.0);
-        let sensors = params
-            .proximeters
-            .left_m
-            .iter()
-            .chain(&params.proximeters.right_m);
-        let drops = params.kind == TrailKind::Drops;
         let mut reach = 0.0f32;
-        if !drops {
-            reach = norm(
-                params.pen.position_m[0].abs(),
-                params.pen.position_m[1].abs(),
-            );
-            for [x, y] in sensors {
-                reach = reach.max(norm(x.abs() + px, y.abs() + py));
+        let hardware = match &params.model {
+            TrailModel::Pen { pen, proximeters } => {
+                let [px, py] = proximeters.footprint_m.map(|s| s / 2.0);
+                reach = norm(pen.position_m[0].abs(), pen.position_m[1].abs());
+                for [x, y] in proximeters.left_m.iter().chain(&proximeters.right_m) {
+                    reach = reach.max(norm(x.abs() + px, y.abs() + py));
+                }
+                Hardware::Pen {
+                    pen: Pen::new(pen, ink_rng),
+                    proximeters: ProximeterBank::new(proximeters),
+                }
             }
-        }
+            TrailModel::Drops {
+                drops,
+                sensor_field,
+            } => Hardware::Drops {
+                dropper: Dropper::new(drops, ink_rng),
+                field: SensorField::new(sensor_field, drops.drop_mass(), params.cell_size_m),
+            },
+        };
         if params.cleaning.enabled {
             for a in &params.cleaning.areas {
                 let far = |v: [f32; 2]| v[0].abs().max(v[1].abs());
@@ -83,17 +94,7 @@ impl TrailRig {
             }
         }
         TrailRig {
-            pen: Pen::new(&params.pen, ink_rng.clone()),
-            proximeters: ProximeterBank::new(&params.proximeters),
-            // The pen never draws with drops, so its stream places the drops.
-            dropper: drops.then(|| Dropper::new(&params.drops, ink_rng.clone())),
-            field: drops.then(|| {
-                SensorField::new(
-                    &params.sensor_field,
-                    params.drops.drop_mass(),
-                    params.cell_size_m,
-                )
-            }),
+            hardware,
             cleaner: params
                 .cleaning
                 .enabled
@@ -103,6 +104,38 @@ impl TrailRig {
             pending: None,
             pending_dt: 0.0,
             fitted: params.enabled,
+        }
+    }
+
+    /// The pen, when the pen runs (faint-pen fault: [`Pen::make_faint`]).
+    pub fn pen(&self) -> Option<&Pen> {
+        match &self.hardware {
+            Hardware::Pen { pen, .. } => Some(pen),
+            Hardware::Drops { .. } => None,
+        }
+    }
+
+    /// [`Self::pen`], to change.
+    pub fn pen_mut(&mut self) -> Option<&mut Pen> {
+        match &mut self.hardware {
+            Hardware::Pen { pen, .. } => Some(pen),
+            Hardware::Drops { .. } => None,
+        }
+    }
+
+    /// The proximeter arrays, when the pen runs.
+    pub fn proximeters(&self) -> Option<&ProximeterBank> {
+        match &self.hardware {
+            Hardware::Pen { proximeters, .. } => Some(proximeters),
+            Hardware::Drops { .. } => None,
+        }
+    }
+
+    /// The dropper, when drops run.
+    pub fn dropper(&self) -> Option<&Dropper> {
+        match &self.hardware {
+            Hardware::Drops { dropper, .. } => Some(dropper),
+            Hardware::Pen { .. } => None,
         }
     }
 
@@ -126,7 +159,10 @@ impl TrailRig {
             return;
         }
         self.pending_dt += dt_s.max(0.0);
-        let drop_due = self.dropper.as_mut().is_some_and(|d| d.tick(dt_s));
+        let drop_due = match &mut self.hardware {
+            Hardware::Drops { dropper, .. } => dropper.tick(dt_s),
+            Hardware::Pen { .. } => false,
+        };
         let due = drop_due
             || self.applied.is_none_or(|a| {
                 let (dx, dy) = (pose.x - a.x, pose.y - a.y);
@@ -137,8 +173,8 @@ impl TrailRig {
         if due {
             let frame = pose.frame(); // one sine and cosine for all parts
             self.apply(raster, pose, frame);
-            if drop_due && let Some(d) = &mut self.dropper {
-                d.drop_framed(raster, frame);
+            if drop_due && let Hardware::Drops { dropper, .. } = &mut self.hardware {
+                dropper.drop_framed(raster, frame);
             }
         } else {
             self.pending = Some(pose);
@@ -149,9 +185,9 @@ impl TrailRig {
         if let Some(c) = &mut self.cleaner {
             c.step_framed(raster, pose, frame);
         }
-        if self.dropper.is_none() {
-            self.proximeters.sample_framed(raster, pose, frame);
-            self.pen.step_framed(raster, pose, frame, self.pending_dt);
+        if let Hardware::Pen { pen, proximeters } = &mut self.hardware {
+            proximeters.sample_framed(raster, pose, frame);
+            pen.step_framed(raster, pose, frame, self.pending_dt);
         }
         self.applied = Some(pose);
         self.pending = None;
@@ -169,22 +205,27 @@ impl TrailRig {
     /// returns how many `(left, right)` proximeters sensed a trail and resets them.
     /// With drops there are no proximeters: `(0, 0)`, and [`Self::read_field`] reads.
     pub fn read(&mut self, raster: &TrailRaster) -> (u8, u8) {
-        if self.dropper.is_some() {
+        let Hardware::Pen { proximeters, .. } = &mut self.hardware else {
             return (0, 0);
-        }
+        };
         if let Some(pose) = self.pending {
             // Only the sensors: pen and cleaning catch up at the next application, from
             // where each of them was.
-            self.proximeters.sample_framed(raster, pose, pose.frame());
+            proximeters.sample_framed(raster, pose, pose.frame());
         }
-        self.proximeters.read()
+        proximeters.read()
     }
 
     /// The control tick's read of the sensor field, with drops: markings under each
     /// partition at the latest pose (zeros before the first step). `None` without a
     /// field, and for a rig built with `enabled = false` (no hardware, nothing sensed).
     pub fn read_field(&self, raster: &TrailRaster) -> Option<[f64; 4]> {
-        let field = self.field.as_ref().filter(|_| self.fitted)?;
+        let Hardware::Drops { field, .. } = &self.hardware else {
+            return None;
+        };
+        if !self.fitted {
+            return None;
+        }
         Some(
             self.pending
                 .or(self.applied)
@@ -195,25 +236,27 @@ impl TrailRig {
     /// Lifts the pen and closes the dropper: the robot lays no trail (the no-trail
     /// baseline).
     pub fn lift(&mut self) {
-        self.pen.lift();
-        if let Some(d) = &mut self.dropper {
-            d.close();
+        match &mut self.hardware {
+            Hardware::Pen { pen, .. } => pen.lift(),
+            Hardware::Drops { dropper, .. } => dropper.close(),
         }
     }
 
     /// Lowers the pen and opens the dropper again.
     pub fn lower(&mut self) {
-        self.pen.lower();
-        if let Some(d) = &mut self.dropper {
-            d.open();
+        match &mut self.hardware {
+            Hardware::Pen { pen, .. } => pen.lower(),
+            Hardware::Drops { dropper, .. } => dropper.open(),
         }
     }
 
     /// The robot was moved without driving there (kidnap, placement): nothing sweeps
     /// from the old pose to the next one.
     pub fn reset_path(&mut self) {
-        self.pen.reset_path();
-        self.proximeters.reset_path();
+        if let Hardware::Pen { pen, proximeters } = &mut self.hardware {
+            pen.reset_path();
+            proximeters.reset_path();
+        }
         if let Some(c) = &mut self.cleaner {
             c.reset_path();
         }
@@ -250,9 +293,12 @@ mod tests {
 
     fn params(cleaning: Option<CleaningParams>) -> TrailParams {
         TrailParams {
-            pen: PenParams {
-                unevenness: 0.0,
-                ..PenParams::default()
+            model: TrailModel::Pen {
+                pen: PenParams {
+                    unevenness: 0.0,
+                    ..PenParams::default()
+                },
+                proximeters: Default::default(),
             },
             cleaning: cleaning.unwrap_or_default(),
             ..TrailParams::default()
@@ -274,7 +320,7 @@ mod tests {
             if i == steps {
                 rig.flush(&mut raster);
             }
-            tips.push(pose.to_world(p.pen.position_m));
+            tips.push(pose.to_world(p.pen().unwrap().position_m));
             if i % per_read == 0 {
                 reads.push(rig.read(&raster));
             }
@@ -324,7 +370,10 @@ mod tests {
             }
         }
         let mut rig = TrailRig::new(&p, rng::stream(3, Purpose::Ink));
-        let (mut pen, mut bank) = (rig.pen.clone(), rig.proximeters.clone());
+        let (mut pen, mut bank) = (
+            rig.pen().unwrap().clone(),
+            rig.proximeters().unwrap().clone(),
+        );
         let mut pose = RobotPose::new(1.0, 2.0, 0.2);
         let (mut reads1, mut reads2) = (Vec::new(), Vec::new());
         for i in 0..=600 {
@@ -351,7 +400,7 @@ mod tests {
     fn a_sensor_on_the_pen_line_would_sense_it() {
         // The control case: footprints straddling the line behind the tip read it.
         let mut p = params(None);
-        p.proximeters.left_m = [0.10, 0.12, 0.14, 0.16].map(|x| [x, 0.0]);
+        p.proximeters_mut().unwrap().left_m = [0.10, 0.12, 0.14, 0.16].map(|x| [x, 0.0]);
         let (_, reads, _) = run(&p, MOTIONS[0]);
         assert!(reads[2..].iter().all(|&r| r == (4, 0)), "{reads:?}");
     }
@@ -478,7 +527,7 @@ mod tests {
 
     fn drops(cleaning: bool) -> TrailParams {
         TrailParams {
-            kind: TrailKind::Drops,
+            model: TrailModel::drops(),
             cleaning: CleaningParams {
                 enabled: cleaning,
                 ..CleaningParams::default()
@@ -509,15 +558,15 @@ mod tests {
         let p = drops(false);
         let (raster, mut rig) = drive_drops(&p, 0.0);
         // 4 s at 5 drops per second, 5 cm apart: separate discs of one drop's mass each.
-        let dropper = rig.dropper.as_ref().unwrap();
+        let dropper = rig.dropper().unwrap();
         assert_eq!(dropper.dropped(), 20);
-        let mass = 20.0 * p.drops.drop_mass();
+        let mass = 20.0 * p.drops().unwrap().drop_mass();
         assert!(
             (raster.total_ink() - mass).abs() < 0.1 * mass,
             "{}",
             raster.total_ink()
         );
-        assert_eq!(rig.pen.distance_drawn(), 0.0);
+        assert!(rig.pen().is_none());
         // Driving straight, the drops it has laid are behind the front partition (but for
         // the edge of the last one, laid under the centre just now); no proximeters.
         let m = rig.read_field(&raster).unwrap();

@@ -133,9 +133,11 @@ pub fn parse_with(text: &str, origin: &str, settings: &[Setting]) -> Result<Worl
 fn parse_like(text: &str, origin: &str, prior: Option<&World>) -> Result<World, WorldError> {
     let map = SourceMap::new(origin, text);
     validate::schema_version(&map)?;
-    let spec: WorldSpec = toml::from_str(text).map_err(|e| map.parse_error(&e))?;
+    // The tables first: a table of the other trail model is named at its own line,
+    // before reading the spec refuses it at the trail table's.
     let table: toml::Table = toml::from_str(text).map_err(|e| map.parse_error(&e))?;
-    validate::trail_model(&map, &table, spec.trail.kind)?;
+    validate::trail_model(&map, &table)?;
+    let spec: WorldSpec = toml::from_str(text).map_err(|e| map.parse_error(&e))?;
     World::build(spec, &map, prior)
 }
 

@@ -10,7 +10,7 @@ use crate::geometry::{OrientedRect, Point, Pose, Segment, polygon_signed_area2};
 use crate::schema::{Boundary, Rect, SCHEMA_VERSION, Wall, WorldSpec};
 use crate::terrain::{Terrain, WallSource};
 use crate::trail::raster::{DEFAULT_CELL_SIZE_M, MAX_CELLS};
-use crate::trail::{Bounds, MAX_CELL_SIZE_M, TrailError, TrailKind, TrailRaster};
+use crate::trail::{Bounds, MAX_CELL_SIZE_M, TrailError, TrailRaster};
 
 /// Distance within which a wall end counts as lying on the boundary, metres.
 const ON_BOUNDARY: f64 = 1e-9;
@@ -431,13 +431,16 @@ fn not_free(
 
 /// Checks coverage and run parameters.
 /// The trail tables of one model only, written for the other, configure nothing: refused,
-/// so that a pen setting on a drops run (or the reverse) is not silently ignored.
-pub(crate) fn trail_model(map: &SourceMap<'_>, table: &toml::Table, kind: TrailKind) -> Result<()> {
-    let (theirs, model, other) = match kind {
-        TrailKind::Pen => (["drops", "sensor_field"], "pen", "drops"),
-        TrailKind::Drops => (["pen", "proximeters"], "drops", "pen"),
-    };
+/// so that a pen setting on a drops run (or the reverse) is not silently ignored. A
+/// `trail.kind` that names no model is left for reading the spec to refuse.
+pub(crate) fn trail_model(map: &SourceMap<'_>, table: &toml::Table) -> Result<()> {
     let trail = table.get("trail").and_then(toml::Value::as_table);
+    let kind = trail.and_then(|t| t.get("kind")).map(toml::Value::as_str);
+    let (theirs, model, other) = match kind {
+        None | Some(Some("pen")) => (["drops", "sensor_field"], "pen", "drops"),
+        Some(Some("drops")) => (["pen", "proximeters"], "drops", "pen"),
+        Some(_) => return Ok(()),
+    };
     let Some(key) = theirs
         .iter()
         .find(|k| trail.is_some_and(|t| t.contains_key(**k)))
@@ -720,7 +723,7 @@ pub(crate) fn faults(
             ))
         }
     };
-    let limits = FaultLimits::of(terrain, spec.trail.kind);
+    let limits = FaultLimits::of(terrain, spec.trail.kind());
     for (i, f) in spec.faults.iter().enumerate() {
         fault::check(f, &format!("faults[{i}]"), limits, &robot_ok).map_err(|e| at(map, e))?;
     }
