@@ -112,6 +112,12 @@ pub struct ServeArgs {
     /// Topic rates (as `antcov sim --log-rate`): `poses=HZ`, `grids=SECONDS`, `scene=SECONDS`.
     #[arg(long, value_name = "KEY=VALUE")]
     pub log_rate: Vec<String>,
+    /// Most messages per wall-clock second live clients get of a topic (the recording
+    /// keeps every one): `tf=HZ` (default 30), `readings=HZ` (5), `scene=HZ` (1),
+    /// `grids=HZ` (1; a grid only when changed), `fraction=HZ` (4), `time=HZ` (the
+    /// simulation clock, 30); repeatable.
+    #[arg(long, value_name = "KEY=HZ")]
+    pub live_rate: Vec<String>,
 }
 
 /// `antcov info`.

@@ -7,17 +7,24 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use ant_core::controller::PebblesParams;
 use ant_sim::command::{Applied, Command, MAX_CONTROLLER_SCALE};
 use ant_sim::field::short;
+use ant_sim::scenario::Scenario;
+use ant_sim::schema::ControllerKind;
 use ant_sim::sim::{EventKind, Simulation, Until};
 use foxglove::Context;
+use foxglove::websocket::Parameter;
 use serde_json::json;
 use tokio::sync::oneshot;
 
+use super::live::Live;
 use super::pace::{Clock, Rate};
+use super::params::{self, Change};
 use super::record::Recording;
 use super::snapshot;
 use super::state::{COMMAND_HISTORY, CommandHistory, EventLog, Status};
+use ant_log::LogOptions;
 use ant_log::publisher::Publisher;
 
 /// Most physics steps one `POST /step` may ask for.
@@ -56,6 +63,18 @@ pub enum Request {
     TrailPng,
     /// The run's state: scenario, the newest commands, status.
     State,
+    /// A new run in place of this one, from `scenario` (the run's own if `None`) with
+    /// `seed` (the scenario's if `None`); the recording goes on in a new file.
+    Reset {
+        /// The new scenario.
+        scenario: Option<Box<Scenario>>,
+        /// The new seed.
+        seed: Option<u64>,
+    },
+    /// The parameters named (all for none).
+    GetParameters(Vec<String>),
+    /// Set parameters: all checked first, then applied in order.
+    SetParameters(Vec<Parameter>),
 }
 
 /// The answer to a [`Request`].
@@ -80,6 +99,11 @@ pub enum Reply {
     Png(Vec<u8>),
     /// A JSON document.
     Json(serde_json::Value),
+    /// Parameters' values.
+    Parameters(Vec<Parameter>),
+    /// The request is not valid for the run (a parameter of the wrong type, a reset to a
+    /// world too large).
+    Invalid(String),
     /// The request failed on the server's side.
     Failed(String),
 }
@@ -108,8 +132,18 @@ pub struct Shared {
 pub struct Engine {
     sim: Simulation,
     ctx: Arc<Context>,
-    publisher: Publisher,
+    /// The recording's topics, complete (on the recording's context); `None` unrecorded.
+    publisher: Option<Publisher>,
+    /// The live clients' topics, thinned (on the WebSocket's context).
+    live: Live,
     recording: Option<Recording>,
+    options: LogOptions,
+    log_flags: LogFlags,
+    /// The controller every robot was last given, and its parameters.
+    controller: (ControllerKind, PebblesParams),
+    /// The parameters as last sent to their subscribers; looked at again after requests.
+    params_sent: Vec<Parameter>,
+    params_dirty: bool,
     shared: Arc<Shared>,
     requests: Receiver<Envelope>,
     clock: Clock,
@@ -136,15 +170,30 @@ impl std::fmt::Debug for Engine {
     }
 }
 
+/// The `--log-topics` and `--log-rate` flags, for the options of a run reset to another
+/// scenario (whose step may differ).
+#[derive(Debug, Clone, Default)]
+pub struct LogFlags {
+    /// `--log-topics`.
+    pub topics: Vec<String>,
+    /// `--log-rate`.
+    pub rates: Vec<String>,
+}
+
 /// How an engine is set up.
 pub struct Setup {
     /// The run, at its start.
     pub sim: Simulation,
-    /// The context the topics are published on (the WebSocket server's, and the
-    /// recording's).
+    /// The recording's context.
     pub ctx: Arc<Context>,
-    /// The topics.
-    pub publisher: Publisher,
+    /// The recording's topics (`None` unrecorded).
+    pub publisher: Option<Publisher>,
+    /// The live topics.
+    pub live: Live,
+    /// The topics' options.
+    pub options: LogOptions,
+    /// The flags they came from.
+    pub log_flags: LogFlags,
     /// The recording, not started yet.
     pub recording: Option<Recording>,
     /// The rate to start at.
@@ -215,11 +264,25 @@ fn check_numbers(command: &Command, sim: &Simulation) -> Result<(), String> {
 
 impl Engine {
     /// An engine and what its HTTP side shares with it; requests come in on `requests`.
-    pub fn new(setup: Setup, requests: Receiver<Envelope>) -> (Self, Arc<Shared>) {
+    /// What the request side shares with the engine of `sim`, made before either.
+    pub fn shared(sim: &Simulation) -> Arc<Shared> {
+        Arc::new(Shared {
+            status: Mutex::new(Status::of(sim, 0, 0)),
+            events: Mutex::new(EventLog::default()),
+            busy: AtomicU64::new(0),
+        })
+    }
+
+    /// An engine; requests come in on `requests`, `shared` is what the request side
+    /// reads.
+    pub fn new(setup: Setup, requests: Receiver<Envelope>, shared: Arc<Shared>) -> Self {
         let Setup {
             mut sim,
             ctx,
             publisher,
+            live,
+            options,
+            log_flags,
             recording,
             rate,
             paused,
@@ -228,19 +291,22 @@ impl Engine {
         } = setup;
         // The engine keeps its own bounded history; the run's own list stays empty.
         sim.set_event_cap(Some(1024));
-        let shared = Arc::new(Shared {
-            status: Mutex::new(Status::of(&sim, 0, 0)),
-            events: Mutex::new(EventLog::default()),
-            busy: AtomicU64::new(0),
-        });
         let now = Instant::now();
-        let engine = Self {
+        let spec = sim.world().spec();
+        let controller = (spec.run.controller, spec.controller.clone());
+        Self {
             clock: Clock::new(rate, sim.dt(), sim.time()),
             sim,
             ctx,
             publisher,
+            live,
+            options,
+            log_flags,
+            controller,
+            params_sent: Vec::new(),
+            params_dirty: true,
             recording,
-            shared: Arc::clone(&shared),
+            shared,
             requests,
             paused,
             pending: 0,
@@ -253,8 +319,7 @@ impl Engine {
             sim_speed: 0.0,
             clients,
             status_at: now,
-        };
-        (engine, shared)
+        }
     }
 
     /// Runs until `stop` is set or the time asked for is reached; says why it stopped.
@@ -265,6 +330,7 @@ impl Engine {
         }
         use ant_sim::sim::Recorder as _;
         self.publisher.on_begin(&self.sim);
+        self.live.on_begin(&self.sim);
         self.refresh_status();
         let reason = loop {
             if stop.load(Ordering::SeqCst) {
@@ -285,8 +351,12 @@ impl Engine {
                     Err(_) => break,
                 }
             }
+            if self.params_dirty {
+                self.publish_parameters();
+            }
             let (due, _) = self.due();
             let taken = self.take_steps(due.min(self.remaining()));
+            self.live.tick(&self.sim);
             self.after_steps(taken)?;
         };
         self.close(reason)?;
@@ -308,6 +378,7 @@ impl Engine {
 
     /// The WebSocket client count it reads, handed back (the engine reports none after).
     pub fn take_clients(&mut self) -> Box<dyn Fn() -> usize + Send> {
+        self.live.release();
         std::mem::replace(&mut self.clients, Box::new(|| 0))
     }
 
@@ -365,7 +436,10 @@ impl Engine {
         // Sixteen steps at a time, so that a slow world still answers within a batch.
         while self.sim.steps() < end && begun.elapsed() < BATCH {
             let next = end.min(self.sim.steps() + 16);
-            self.sim.run(&Until::at_step(next), &mut self.publisher);
+            self.sim.run(
+                &Until::at_step(next),
+                &mut (&mut self.live, &mut self.publisher),
+            );
         }
         let taken = self.sim.steps() - from;
         if self.paused {
@@ -384,7 +458,9 @@ impl Engine {
         {
             r.finish(&self.sim, "rotated")?;
             r.start(&self.ctx, &self.sim)?;
-            self.publisher.publish_all(&self.sim);
+            if let Some(p) = &mut self.publisher {
+                p.publish_all(&self.sim);
+            }
         }
         if !self.waiting.is_empty() {
             let now = self.sim.steps();
@@ -458,6 +534,8 @@ impl Engine {
         s.busy_refusals = self.shared.busy.load(Ordering::Relaxed);
         s.recording = self.recording.as_ref().and_then(Recording::status);
         s.wall_seconds = self.started.elapsed().as_secs_f64();
+        s.live_rates = Some(self.live.rates());
+        s.live_sent = Some(self.live.counts());
         if let Ok(mut status) = self.shared.status.lock() {
             *status = s;
         }
@@ -465,6 +543,7 @@ impl Engine {
     }
 
     fn handle(&mut self, env: Envelope) {
+        self.params_dirty = true;
         let reply = match env.request {
             Request::Commands(commands) => self.apply(commands),
             Request::Pause => {
@@ -496,6 +575,12 @@ impl Engine {
                 Err(e) => Reply::Failed(format!("cannot draw the trail: {e}")),
             },
             Request::State => self.state(),
+            Request::Reset { scenario, seed } => self.reset(scenario, seed),
+            Request::GetParameters(names) => match params::named(self.parameters(), &names) {
+                Ok(p) => Reply::Parameters(p),
+                Err(e) => Reply::Invalid(e),
+            },
+            Request::SetParameters(p) => self.set_parameters(&p),
         };
         let _ = env.reply.send(reply);
     }
@@ -523,6 +608,18 @@ impl Engine {
                     if let Some(r) = &mut self.recording {
                         r.push_command(step, &c);
                     }
+                    if let Command::SetController {
+                        robot: None,
+                        controller,
+                        params,
+                    } = &c
+                    {
+                        let p = params.as_deref().cloned();
+                        self.controller = (
+                            *controller,
+                            p.unwrap_or_else(|| self.sim.world().spec().controller.clone()),
+                        );
+                    }
                     self.commands.push(step, c);
                 }
                 Err(e) => {
@@ -532,7 +629,8 @@ impl Engine {
             }
         }
         // Clients see the commands' events now, even while paused.
-        self.sim.show_events(&mut self.publisher);
+        self.sim
+            .show_events(&mut (&mut self.live, &mut self.publisher));
         self.collect_events();
         self.refresh_status();
         match refused {
@@ -576,8 +674,130 @@ impl Engine {
         }))
     }
 
+    /// Sends the parameters that changed since last time to their subscribers.
+    fn publish_parameters(&mut self) {
+        self.params_dirty = false;
+        let now = self.parameters();
+        let changed: Vec<Parameter> = now
+            .iter()
+            .filter(|p| !self.params_sent.contains(p))
+            .cloned()
+            .collect();
+        if !changed.is_empty() {
+            self.live.publish_parameters(changed);
+        }
+        self.params_sent = now;
+    }
+
+    fn parameters(&self) -> Vec<Parameter> {
+        params::all(
+            &self.sim,
+            self.clock.rate(),
+            self.controller.0,
+            &self.controller.1,
+        )
+    }
+
+    /// Checks every parameter first (name, type, range); then changes the rate and
+    /// applies the commands, stopping at the first the run refuses.
+    fn set_parameters(&mut self, set: &[Parameter]) -> Reply {
+        let changes = match params::plan(set, self.controller.0, &self.controller.1) {
+            Ok(c) => c,
+            Err(e) => return Reply::Invalid(e),
+        };
+        for change in changes {
+            match change {
+                Change::Rate(rate) => self.clock.restart(rate, self.sim.time()),
+                Change::Command(c) => {
+                    if let Reply::Refused { error, .. } = self.apply(vec![c]) {
+                        return Reply::Invalid(error);
+                    }
+                }
+            }
+        }
+        self.refresh_status();
+        let names: Vec<String> = set.iter().map(|p| p.name.clone()).collect();
+        match params::named(self.parameters(), &names) {
+            Ok(p) => Reply::Parameters(p),
+            Err(e) => Reply::Invalid(e),
+        }
+    }
+
+    /// A new run in place of this one (see [`Request::Reset`]): the recording's file is
+    /// finished and the next starts with the new run, which the live clients see at
+    /// once.
+    fn reset(&mut self, scenario: Option<Box<Scenario>>, seed: Option<u64>) -> Reply {
+        let base = scenario.map_or_else(|| self.sim.scenario().clone(), |s| *s);
+        let seed = seed.unwrap_or(base.seed());
+        if let Err(e) = crate::budget::world_estimate(base.world()).check() {
+            return Reply::Invalid(format!("scenario: {e:#}"));
+        }
+        let scenario = Scenario::new(base.world_arc().clone(), seed, base.trial());
+        let options = match LogOptions::from_flags(
+            &self.log_flags.topics,
+            &self.log_flags.rates,
+            scenario.world().spec().run.dt,
+        ) {
+            Ok(o) => o,
+            Err(e) => return Reply::Invalid(format!("scenario: {e}")),
+        };
+        let mut sim = match Simulation::new(&scenario) {
+            Ok(s) => s,
+            Err(e) => return Reply::Invalid(format!("scenario: {e}")),
+        };
+        sim.set_event_cap(Some(1024));
+        if let Some(r) = &self.recording
+            && let Err(e) = r.check_next(&scenario)
+        {
+            return Reply::Invalid(format!("{e:#}"));
+        }
+        // The old run's last events and its file's end, then the new run.
+        self.sim
+            .show_events(&mut (&mut self.live, &mut self.publisher));
+        self.collect_events();
+        let publisher = match &self.publisher {
+            Some(_) => match Publisher::new(&self.ctx, scenario.world().spec().run.dt, &options) {
+                Ok(p) => Some(p),
+                Err(e) => return Reply::Failed(format!("cannot publish the new run: {e}")),
+            },
+            None => None,
+        };
+        if let Some(r) = &mut self.recording {
+            let next = r
+                .finish(&self.sim, "reset")
+                .and_then(|_| r.restart(&scenario, &options))
+                .and_then(|()| r.start(&self.ctx, &sim));
+            if let Err(e) = next {
+                return Reply::Failed(format!("{e:#}"));
+            }
+        }
+        let old = std::mem::replace(&mut self.sim, sim);
+        self.publisher = publisher;
+        use ant_sim::sim::Recorder as _;
+        self.publisher.on_begin(&self.sim);
+        self.live.restart(&old, &self.sim, &options);
+        drop(old);
+        self.options = options;
+        let spec = self.sim.world().spec();
+        self.controller = (spec.run.controller, spec.controller.clone());
+        self.commands = CommandHistory::default();
+        self.scheduled = 0;
+        self.pending = 0;
+        let waiting = std::mem::take(&mut self.waiting);
+        self.clock.restart(self.clock.rate(), self.sim.time());
+        self.meter = (Instant::now(), self.sim.time());
+        self.refresh_status();
+        for (_, reply) in waiting {
+            let _ = reply.send(Reply::Conflict(
+                "the run was reset before the steps asked for were taken".into(),
+            ));
+        }
+        Reply::Status(Box::new(self.status()))
+    }
+
     fn close(&mut self, reason: &str) -> anyhow::Result<()> {
-        self.sim.show_events(&mut self.publisher);
+        self.sim
+            .show_events(&mut (&mut self.live, &mut self.publisher));
         self.collect_events();
         if let Some(r) = &mut self.recording {
             r.finish(&self.sim, reason)?;

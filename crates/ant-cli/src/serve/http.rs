@@ -105,6 +105,13 @@ impl Api {
 #[derive(Debug)]
 pub struct ApiError(StatusCode, String);
 
+impl ApiError {
+    /// What went wrong.
+    pub fn message(&self) -> &str {
+        &self.1
+    }
+}
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         (self.0, Json(json!({"error": self.1}))).into_response()
@@ -126,6 +133,7 @@ pub fn router(api: Api) -> Router {
         .route("/resume", post(resume))
         .route("/step", post(step))
         .route("/speed", post(speed))
+        .route("/reset", post(reset))
         .route("/snapshot/trail.png", get(trail_png))
         .route("/snapshot/state.json", get(state_json))
         .method_not_allowed_fallback(method_not_allowed)
@@ -304,7 +312,7 @@ fn is_open(path: &str) -> bool {
 }
 
 /// Equal strings, compared in time that does not depend on where they differ.
-fn same(a: &[u8], b: &[u8]) -> bool {
+pub fn same(a: &[u8], b: &[u8]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
@@ -332,7 +340,7 @@ async fn authorize(
 }
 
 /// Passes `request` to the simulation thread and waits for the reply.
-async fn ask(api: &Api, request: Request) -> Result<Reply, ApiError> {
+pub async fn ask(api: &Api, request: Request) -> Result<Reply, ApiError> {
     let (tx, rx) = oneshot::channel();
     match api.requests.try_send(Envelope { request, reply: tx }) {
         Ok(()) => {}
@@ -383,6 +391,8 @@ fn respond(reply: Reply) -> Response {
         Reply::Conflict(m) => ApiError(StatusCode::CONFLICT, m).into_response(),
         Reply::Png(png) => ([(header::CONTENT_TYPE, "image/png")], png).into_response(),
         Reply::Json(v) => Json(v).into_response(),
+        Reply::Parameters(p) => Json(p).into_response(),
+        Reply::Invalid(m) => ApiError(StatusCode::UNPROCESSABLE_ENTITY, m).into_response(),
         Reply::Failed(m) => ApiError(StatusCode::INTERNAL_SERVER_ERROR, m).into_response(),
     }
 }
@@ -446,35 +456,39 @@ async fn events(
     Ok(Json(page).into_response())
 }
 
-/// A JSON body, or an error naming what is wrong with it.
-fn json_body(body: &Bytes) -> Result<serde_json::Value, ApiError> {
-    serde_json::from_slice(body).map_err(|e| bad(format!("the body is not JSON: {e}")))
-}
-
-async fn commands(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError> {
-    let value = json_body(&body)?;
+/// The commands of a `POST /commands` body (one command object or an array of 1 to
+/// [`MAX_COMMANDS`]), or what is wrong with it; the WebSocket's commands service and
+/// published commands take the same.
+pub fn parse_commands(body: &[u8]) -> Result<Vec<Command>, String> {
+    let value: serde_json::Value =
+        serde_json::from_slice(body).map_err(|e| format!("the body is not JSON: {e}"))?;
     let items = match value {
         serde_json::Value::Array(items) => items,
         one @ serde_json::Value::Object(_) => vec![one],
         _ => {
-            return Err(bad(
-                "expected a command object ({\"command\": \"...\", ...}) or an array of them",
-            ));
+            return Err(
+                "expected a command object ({\"command\": \"...\", ...}) or an array of them"
+                    .into(),
+            );
         }
     };
     if items.is_empty() || items.len() > MAX_COMMANDS {
-        return Err(bad(format!(
+        return Err(format!(
             "{} commands: expected 1 to {MAX_COMMANDS} in one request",
             items.len()
-        )));
+        ));
     }
-    let commands = items
+    items
         .into_iter()
         .enumerate()
         .map(|(i, v)| {
-            serde_json::from_value::<Command>(v).map_err(|e| bad(format!("commands[{i}]: {e}")))
+            serde_json::from_value::<Command>(v).map_err(|e| format!("commands[{i}]: {e}"))
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect()
+}
+
+async fn commands(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError> {
+    let commands = parse_commands(&body).map_err(bad)?;
     Ok(respond(ask(&api, Request::Commands(commands)).await?))
 }
 
@@ -493,19 +507,27 @@ struct StepBody {
     steps: u64,
 }
 
-async fn step(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError> {
+/// The steps of a `POST /step` body (1 when empty), checked.
+pub fn parse_steps(body: &[u8]) -> Result<u64, String> {
     let steps = if body.is_empty() {
         1
     } else {
-        serde_json::from_value::<StepBody>(json_body(&body)?)
-            .map_err(|e| bad(format!("{e}: expected {{\"steps\": N}}")))?
+        let v: serde_json::Value =
+            serde_json::from_slice(body).map_err(|e| format!("the body is not JSON: {e}"))?;
+        serde_json::from_value::<StepBody>(v)
+            .map_err(|e| format!("{e}: expected {{\"steps\": N}}"))?
             .steps
     };
     if !(1..=MAX_STEP_REQUEST).contains(&steps) {
-        return Err(bad(format!(
+        return Err(format!(
             "steps {steps} is out of range: expected 1 to {MAX_STEP_REQUEST}"
-        )));
+        ));
     }
+    Ok(steps)
+}
+
+async fn step(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError> {
+    let steps = parse_steps(&body).map_err(bad)?;
     Ok(respond(ask(&api, Request::Step(steps)).await?))
 }
 
@@ -516,13 +538,13 @@ struct SpeedBody {
     rate: serde_json::Value,
 }
 
-async fn speed(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError> {
-    let b = serde_json::from_value::<SpeedBody>(json_body(&body)?).map_err(|e| {
-        bad(format!(
-            "{e}: expected {{\"rate\": \"max\"}} or {{\"rate\": X}}"
-        ))
-    })?;
-    let rate = match &b.rate {
+/// The rate of a `POST /speed` body, checked.
+pub fn parse_rate(body: &[u8]) -> Result<Rate, String> {
+    let v: serde_json::Value =
+        serde_json::from_slice(body).map_err(|e| format!("the body is not JSON: {e}"))?;
+    let b = serde_json::from_value::<SpeedBody>(v)
+        .map_err(|e| format!("{e}: expected {{\"rate\": \"max\"}} or {{\"rate\": X}}"))?;
+    match &b.rate {
         serde_json::Value::String(s) => Rate::parse(s),
         serde_json::Value::Number(n) => n
             .as_f64()
@@ -532,8 +554,52 @@ async fn speed(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError
             "{other} is not a rate: expected \"max\" or a number"
         )),
     }
-    .map_err(|e| bad(format!("rate {e}")))?;
+    .map_err(|e| format!("rate {e}"))
+}
+
+async fn speed(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError> {
+    let rate = parse_rate(&body).map_err(bad)?;
     Ok(respond(ask(&api, Request::SetRate(rate)).await?))
+}
+
+/// `POST /reset` body.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ResetBody {
+    seed: Option<u64>,
+    scenario: Option<serde_json::Value>,
+}
+
+/// The reset a `POST /reset` body asks for (`{}`: the same scenario and seed again;
+/// `seed`: another seed; `scenario`: a scenario as `GET /snapshot/state.json` shows it),
+/// checked.
+pub fn parse_reset(body: &[u8]) -> Result<Request, String> {
+    let b: ResetBody = if body.is_empty() {
+        ResetBody {
+            seed: None,
+            scenario: None,
+        }
+    } else {
+        serde_json::from_slice(body).map_err(|e| {
+            format!("{e}: expected {{\"seed\": N}} and/or {{\"scenario\": {{...}}}}")
+        })?
+    };
+    let scenario = match b.scenario {
+        Some(v) => Some(Box::new(
+            ant_sim::scenario::Scenario::from_json(&v.to_string())
+                .map_err(|e| format!("scenario: {e}"))?,
+        )),
+        None => None,
+    };
+    Ok(Request::Reset {
+        scenario,
+        seed: b.seed,
+    })
+}
+
+async fn reset(State(api): State<Api>, body: Bytes) -> Result<Response, ApiError> {
+    let request = parse_reset(&body).map_err(bad)?;
+    Ok(respond(ask(&api, request).await?))
 }
 
 /// A snapshot `request`, if fewer than [`MAX_SNAPSHOTS`] are being built.
@@ -566,7 +632,7 @@ async fn state_json(State(api): State<Api>) -> Result<Response, ApiError> {
 async fn method_not_allowed(request: HttpRequest) -> ApiError {
     let path = request.uri().path();
     let allowed = match path {
-        "/commands" | "/pause" | "/resume" | "/step" | "/speed" => "POST",
+        "/commands" | "/pause" | "/resume" | "/step" | "/speed" | "/reset" => "POST",
         _ => "GET",
     };
     ApiError(
@@ -580,7 +646,7 @@ async fn not_found(request: HttpRequest) -> ApiError {
         StatusCode::NOT_FOUND,
         format!(
             "no such endpoint: {} {}; see GET /health, /status, /events, /snapshot/trail.png, \
-             /snapshot/state.json and POST /commands, /pause, /resume, /step, /speed",
+             /snapshot/state.json and POST /commands, /pause, /resume, /step, /speed, /reset",
             request.method(),
             request.uri().path()
         ),

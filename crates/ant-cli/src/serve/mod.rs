@@ -2,21 +2,30 @@
 //! its WebSocket, steered through an HTTP/JSON API and recorded as MCAP files.
 //!
 //! Threads: the simulation runs on the main thread ([`engine`]); a small tokio runtime
-//! serves the Foxglove WebSocket (the SDK's server, a second sink of the same context
-//! the recording writes from) and the HTTP API ([`http`], axum). The two sides meet in a
-//! bounded request queue and a shared status; a slow client loses messages (the SDK
-//! drops its oldest) but never holds the simulation up.
+//! serves the Foxglove WebSocket (the SDK's server, on a context of its own that gets
+//! the topics thinned to wall-clock rates, [`live`]; the recording's context gets them
+//! all) and the HTTP API ([`http`], axum). The two sides meet in a bounded request queue
+//! and a shared status; a slow client loses messages (the SDK drops its oldest) but
+//! never holds the simulation up. Foxglove steers the run through the WebSocket's
+//! services, parameters and published commands ([`control`]), which take the HTTP API's
+//! path.
 //!
 //! - [`pace`]: the simulation rate and its clock.
 //! - [`engine`]: the simulation thread and the requests it takes.
+//! - [`live`]: what live clients see, and how often.
 //! - [`http`]: the API's routes, access token and errors.
+//! - [`control`]: the WebSocket's services, parameters and client publishing.
+//! - [`params`]: the run as parameters.
 //! - [`record`]: the rotating recording.
 //! - [`snapshot`]: the trail picture.
 //! - [`state`]: the status and the event history.
 
+pub mod control;
 pub mod engine;
 pub mod http;
+pub mod live;
 pub mod pace;
+pub mod params;
 pub mod record;
 pub mod snapshot;
 pub mod state;
@@ -29,9 +38,12 @@ use std::sync::atomic::AtomicBool;
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::Simulation;
 use anyhow::Context as _;
+use foxglove::websocket::Capability;
 use foxglove::{Context, WebSocketServer};
 
-use self::engine::{Engine, Setup};
+use self::control::Control;
+use self::engine::{Engine, Envelope, LogFlags, Setup};
+use self::live::{Live, LiveRates};
 use self::pace::Rate;
 use self::record::Recording;
 use crate::cli::ServeArgs;
@@ -117,6 +129,7 @@ struct Plan {
     bind: IpAddr,
     token: Option<String>,
     options: LogOptions,
+    live_rates: LiveRates,
     recording: Option<Recording>,
 }
 
@@ -170,12 +183,13 @@ impl Plan {
         let scenario = Scenario::new(world, seed, 0);
         let dt = scenario.world().spec().run.dt;
         let options = LogOptions::from_flags(&args.log_topics, &args.log_rate, dt)?;
+        let live_rates = LiveRates::from_flags(&args.live_rate).map_err(Usage)?;
         let sim = Simulation::new(&scenario)
             .map_err(|e| Usage(format!("{}: {e}", scenario.world().origin())))?;
         let recording = match &args.record {
             Some(dir) => Some(Recording::new(
                 dir,
-                &format!("{}-seed{seed}", scenario.world().spec().name),
+                &record::stem(&scenario),
                 args.rotate_size.saturating_mul(1024 * 1024),
                 args.rotate_every,
                 &scenario,
@@ -191,27 +205,29 @@ impl Plan {
             bind,
             token,
             options,
+            live_rates,
             recording,
         })
     }
 }
 
-/// The listening side: the runtime, the Foxglove WebSocket server and the HTTP listener.
+/// The listening side: the runtime, the Foxglove WebSocket server (on the live context)
+/// and the HTTP listener.
 struct Listening {
     runtime: tokio::runtime::Runtime,
-    ctx: Arc<Context>,
+    live_ctx: Arc<Context>,
     ws: Arc<foxglove::WebSocketServerHandle>,
     listener: tokio::net::TcpListener,
 }
 
-fn listen(args: &ServeArgs, plan: &Plan) -> anyhow::Result<Listening> {
+fn listen(args: &ServeArgs, plan: &Plan, control: &Arc<Control>) -> anyhow::Result<Listening> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .thread_name("antcov-serve")
         .build()
         .context("cannot start the server's runtime")?;
-    let ctx = Context::new();
+    let live_ctx = Context::new();
     let bind = plan.bind;
     let ws = runtime
         .block_on(
@@ -219,7 +235,12 @@ fn listen(args: &ServeArgs, plan: &Plan) -> anyhow::Result<Listening> {
                 .name(format!("antcov {}", plan.scenario.world().spec().name))
                 .bind(bind.to_string(), args.ws_port)
                 .message_backlog_size(CLIENT_BACKLOG)
-                .context(&ctx)
+                .capabilities([Capability::Time, Capability::ClientPublish])
+                .supported_encodings(["json"])
+                .services(control::services(control))
+                .listener(Arc::new(control::Listener(Arc::clone(control))))
+                .parameter_handler(Arc::new(control::Parameters(Arc::clone(control))))
+                .context(&live_ctx)
                 .start(),
         )
         .with_context(|| format!("--ws-port {}: cannot listen on {bind}", args.ws_port))?;
@@ -228,7 +249,7 @@ fn listen(args: &ServeArgs, plan: &Plan) -> anyhow::Result<Listening> {
         .with_context(|| format!("--port {}: cannot listen on {bind}", args.port))?;
     Ok(Listening {
         runtime,
-        ctx,
+        live_ctx,
         ws: Arc::new(ws),
         listener,
     })
@@ -237,33 +258,60 @@ fn listen(args: &ServeArgs, plan: &Plan) -> anyhow::Result<Listening> {
 /// Runs `antcov serve`.
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     let plan = Plan::new(&args)?;
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Envelope>(QUEUE);
+    let shared = Engine::shared(&plan.sim);
+    let api = http::Api::new(Arc::clone(&shared), tx, plan.token.clone());
+    let resend = Arc::new(AtomicBool::new(false));
+    let control = Control::new(api.clone(), Arc::clone(&resend));
     let Listening {
         runtime,
-        ctx,
+        live_ctx,
         ws,
         listener,
-    } = listen(&args, &plan)?;
+    } = listen(&args, &plan, &control)?;
+    drop(control);
     let http_addr = listener.local_addr()?;
     let Plan {
         scenario,
         sim,
         rate,
         bind,
-        token,
+        token: _,
         options,
+        live_rates,
         recording,
     } = plan;
-    let publisher = Publisher::new(&ctx, scenario.world().spec().run.dt, &options)?;
-    let (tx, rx) = std::sync::mpsc::sync_channel(QUEUE);
+    let dt = scenario.world().spec().run.dt;
+    // The recording's own context: every message at its rate, whatever the live side
+    // sends.
+    let ctx = Context::new();
+    let publisher = match &recording {
+        Some(_) => Some(Publisher::new(&ctx, dt, &options)?),
+        None => None,
+    };
+    let live = Live::new(
+        &live_ctx,
+        dt,
+        &options,
+        live_rates,
+        Some(Arc::clone(&ws)),
+        resend,
+    )?;
     let clients = {
         let ws = Arc::clone(&ws);
         Box::new(move || ws.client_count())
     };
-    let (mut engine, shared) = Engine::new(
+    let mut engine = Engine::new(
         Setup {
             sim,
             ctx: Arc::clone(&ctx),
             publisher,
+            live,
+            options,
+            log_flags: LogFlags {
+                topics: args.log_topics.clone(),
+                rates: args.log_rate.clone(),
+            },
             recording,
             rate,
             paused: args.paused,
@@ -271,13 +319,13 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             clients,
         },
         rx,
+        Arc::clone(&shared),
     );
     // The first status a client can read is the run's, before the engine's first refresh.
     if let Ok(mut status) = shared.status.lock() {
         status.paused = args.paused;
         status.rate = rate;
     }
-    let api = http::Api::new(shared, tx, token);
     let (quit, quit_rx) = tokio::sync::oneshot::channel::<()>();
     let server = runtime.spawn(http::serve(listener, http::router(api), async {
         let _ = quit_rx.await;

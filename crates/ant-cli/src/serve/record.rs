@@ -119,6 +119,11 @@ impl Spill {
     }
 }
 
+/// The name a recording's files start with: the world's and the seed.
+pub fn stem(scenario: &Scenario) -> String {
+    format!("{}-seed{}", scenario.world().spec().name, scenario.seed())
+}
+
 impl std::fmt::Debug for Recording {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Recording")
@@ -186,6 +191,39 @@ impl Recording {
             force,
             spill,
         })
+    }
+
+    /// Refuses a reset to `scenario` whose first file would overwrite one (unless
+    /// `--force`): the numbering goes on across resets, the stem follows the seed.
+    pub fn check_next(&self, scenario: &Scenario) -> anyhow::Result<()> {
+        let path = self
+            .dir
+            .join(format!("{}-{:03}.mcap", stem(scenario), self.next));
+        if !self.force && path.exists() {
+            return Err(Usage(format!(
+                "--record {}: {} exists: the reset's recording would overwrite it (pass                  --force, or record elsewhere)",
+                self.dir.display(),
+                path.display()
+            ))
+            .into());
+        }
+        Ok(())
+    }
+
+    /// Goes on with a new run (a reset): the next file is the new run's, from its start,
+    /// named after its world and seed; the commands of the old run are forgotten.
+    /// Call [`Self::finish`] first.
+    pub fn restart(&mut self, scenario: &Scenario, options: &LogOptions) -> anyhow::Result<()> {
+        self.spill = Spill::new(&self.dir).with_context(|| {
+            format!(
+                "--record {}: cannot make a temporary file for the run's commands",
+                self.dir.display()
+            )
+        })?;
+        self.stem = stem(scenario);
+        self.scenario = scenario.clone();
+        self.options = options.clone();
+        Ok(())
     }
 
     fn path(&self, index: u32) -> PathBuf {

@@ -8,6 +8,7 @@ use ant_sim::command::Command;
 use ant_sim::sim::{Event, EventKind, Simulation};
 use serde::Serialize;
 
+use super::live::{LiveCounts, LiveRates};
 use super::pace::Rate;
 
 /// Events kept for `GET /events`: enough for a client polling every few seconds on a
@@ -85,6 +86,11 @@ pub struct Status {
     pub recording: Option<RecordingStatus>,
     /// Wall-clock seconds since the server started.
     pub wall_seconds: f64,
+    /// The live topics' wall-clock rates, Hz.
+    pub live_rates: Option<LiveRates>,
+    /// Messages sent to live clients so far, per topic (each message once, however many
+    /// clients take it; what each client dropped is not known).
+    pub live_sent: Option<LiveCounts>,
 }
 
 impl Status {
@@ -118,6 +124,8 @@ impl Status {
             busy_refusals: 0,
             recording: None,
             wall_seconds: 0.0,
+            live_rates: None,
+            live_sent: None,
         }
     }
 }
