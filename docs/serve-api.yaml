@@ -195,6 +195,34 @@ paths:
         "400": {$ref: "#/components/responses/Bad"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "503": {$ref: "#/components/responses/Busy"}
+  /reset:
+    post:
+      summary: Start a new run in place of this one; the recording goes on in a new file.
+      description: |
+        `{}` (or no body) runs the same scenario and seed again, `seed` another seed,
+        `scenario` another scenario (as `GET /snapshot/state.json` shows one). The
+        recording's next file is named after the new seed and numbered on from the last;
+        it replays on its own. Steps waiting in `POST /step` are answered 409.
+      security: [{token: []}]
+      requestBody:
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                seed: {type: integer, minimum: 0}
+                scenario: {type: object}
+      responses:
+        "200": {$ref: "#/components/responses/Status"}
+        "400": {$ref: "#/components/responses/Bad"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "422":
+          description: The scenario cannot run here (too large for the memory budget, or its first recording file exists).
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "503": {$ref: "#/components/responses/Busy"}
   /snapshot/trail.png:
     get:
       summary: The trail raster as a grayscale PNG, north up, at most 1024 pixels a side.
@@ -343,3 +371,28 @@ components:
             bytes: {type: integer}
             finished: {type: array, items: {type: string}}
         wall_seconds: {type: number}
+        live_rates:
+          type: object
+          description: most messages per wall-clock second live clients get of each topic (`--live-rate`)
+          properties:
+            tf: {type: number}
+            readings: {type: number}
+            scene: {type: number}
+            grids: {type: number}
+            fraction: {type: number}
+            time: {type: number}
+        live_sent:
+          type: object
+          description: |
+            messages sent to live clients so far, per topic (each once, however many
+            clients take it); `grids_unchanged` counts grids not sent because they had not
+            changed
+          properties:
+            tf: {type: integer}
+            readings: {type: integer}
+            scene: {type: integer}
+            trail: {type: integer}
+            coverage: {type: integer}
+            fraction: {type: integer}
+            events: {type: integer}
+            grids_unchanged: {type: integer}
