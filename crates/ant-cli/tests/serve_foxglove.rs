@@ -442,6 +442,22 @@ fn services_steer_the_run_and_refuse_without_effect() {
     fox.call("/antcov/step", r#"{"steps": 100}"#).unwrap();
     let state = fox.call("/antcov/snapshot", "{}").unwrap();
     assert_eq!(state["scenario"]["seed"], 7, "{}", state["scenario"]);
+    // The same through HTTP, with the scenario as the snapshot gives it.
+    let (code, e) = call(&server, "/reset", Some(r#"{"seeds": 1}"#), None);
+    assert_eq!(code, 400);
+    assert!(e["error"].as_str().unwrap().contains("seeds"), "{e}");
+    let (code, e) = call(
+        &server,
+        "/reset",
+        Some(r#"{"scenario": {"schema": 99}}"#),
+        None,
+    );
+    assert_eq!(code, 400);
+    assert!(e["error"].as_str().unwrap().contains("scenario"), "{e}");
+    let body = json!({"scenario": state["scenario"]}).to_string();
+    let reset = post(&server, "/reset", &body);
+    assert_eq!(reset["steps"], 0, "{reset}");
+    fox.call("/antcov/step", r#"{"steps": 50}"#).unwrap();
     drop(fox);
     let out = interrupt(server);
     assert!(out.contains("stopped (interrupted)"), "{out}");
@@ -456,7 +472,11 @@ fn services_steer_the_run_and_refuse_without_effect() {
         .collect();
     assert_eq!(
         names,
-        ["arena-2x2.5-seed3-000.mcap", "arena-2x2.5-seed7-001.mcap"],
+        [
+            "arena-2x2.5-seed3-000.mcap",
+            "arena-2x2.5-seed7-001.mcap",
+            "arena-2x2.5-seed7-002.mcap"
+        ],
         "{names:?}"
     );
     for f in &files {
@@ -711,9 +731,11 @@ fn live_topics_are_thinned_at_max_speed_and_the_recording_keeps_every_message() 
     let tf = counts.get(&0).copied().unwrap_or(0);
     let fraction = counts.get(&1).copied().unwrap_or(0);
     assert!(tf >= 5, "{counts:?}");
-    assert!((tf as f64) <= 10.0 * wall + 2.0, "{tf} poses in {wall} s");
+    // Beyond the rate: the full picture sent when the client subscribed (once per
+    // channel it subscribed to, at most), and a gate opening half a period early.
+    assert!((tf as f64) <= 10.0 * wall + 4.0, "{tf} poses in {wall} s");
     assert!(
-        (fraction as f64) <= 2.0 * wall + 2.0,
+        (fraction as f64) <= 2.0 * wall + 4.0,
         "{fraction} in {wall} s"
     );
     let sent = &end["live_sent"];

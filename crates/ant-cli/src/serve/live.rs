@@ -124,6 +124,11 @@ impl Gate {
         }
     }
 
+    /// Counts from a message sent now outside the gate (everything sent at once).
+    fn sent(&mut self, now: Instant) {
+        self.next = Some(now + self.period);
+    }
+
     fn pass(&mut self, now: Instant) -> bool {
         let half = self.period / 2;
         if self.next.is_some_and(|n| now + half < n) {
@@ -168,6 +173,19 @@ struct Gates {
 }
 
 impl Gates {
+    fn sent(&mut self, now: Instant) {
+        for g in [
+            &mut self.tf,
+            &mut self.readings,
+            &mut self.scene,
+            &mut self.grids,
+            &mut self.fraction,
+            &mut self.time,
+        ] {
+            g.sent(now);
+        }
+    }
+
     fn new(r: &LiveRates) -> Self {
         Self {
             tf: Gate::new(r.tf),
@@ -350,11 +368,12 @@ impl Live {
     /// Sends every topic now, gates or not.
     pub fn publish_all(&mut self, sim: &Simulation) {
         self.started = true;
-        self.gates = Gates::new(&self.rates);
         self.trail_sent.clear();
         self.coverage_sent.clear();
         self.periodic(sim, true);
-        self.clock(sim, Instant::now(), true);
+        let now = Instant::now();
+        self.clock(sim, now, true);
+        self.gates.sent(now);
     }
 
     /// Between batches of steps (and while paused): sends everything again when a client
