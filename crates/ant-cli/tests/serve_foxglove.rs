@@ -670,6 +670,81 @@ fn count_messages(fox: &mut Fox, until: Instant) -> BTreeMap<u32, u64> {
 }
 
 #[test]
+fn a_grid_that_does_not_change_is_not_sent_again() {
+    // Robots under an external controller stand still until driven: after the first
+    // grids the coverage grid does not change, however often it is due.
+    let server = serve(
+        &[
+            "arena-2x2.5",
+            "--robots",
+            "2",
+            "--speed",
+            "max",
+            "--paused",
+            "--log-rate",
+            "grids=0.1",
+            "--live-rate",
+            "grids=20",
+        ],
+        &[],
+    );
+    post(
+        &server,
+        "/commands",
+        r#"{"command": "set_controller", "controller": "external"}"#,
+    );
+    let mut fox = Fox::connect(&server);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let id = loop {
+        if let Some(id) = fox.channels.get("/coverage").copied() {
+            break id;
+        }
+        assert!(Instant::now() < deadline, "/coverage not advertised");
+        fox.read();
+    };
+    fox.send_text(json!({"op": "subscribe", "subscriptions": [{"id": 0, "channelId": id}]}));
+    fox.until("the first coverage grid", |_, m| match m {
+        In::Data { sub: 0 } => Some(()),
+        _ => None,
+    });
+    post(&server, "/resume", "");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let status = loop {
+        let s = get(&server, "/status");
+        if s["live_sent"]["grids_unchanged"].as_u64().unwrap() >= 20 {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "{}", s["live_sent"]);
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    post(&server, "/pause", "");
+    // Sent: the picture at the start and the one the subscription asked for.
+    assert!(
+        status["live_sent"]["coverage"].as_u64().unwrap() <= 2,
+        "{}",
+        status["live_sent"]
+    );
+    // Driven, the robots cover new patches, and the grid goes out again.
+    let sent = status["live_sent"]["coverage"].as_u64().unwrap();
+    post(
+        &server,
+        "/commands",
+        r#"[{"command": "drive", "robot": 0, "heading": 0, "speed": 0.2},
+            {"command": "drive", "robot": 1, "heading": 0, "speed": 0.2}]"#,
+    );
+    post(&server, "/resume", "");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while get(&server, "/status")["live_sent"]["coverage"]
+        .as_u64()
+        .unwrap()
+        <= sent
+    {
+        assert!(Instant::now() < deadline, "the changed grid was never sent");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
 fn live_topics_are_thinned_at_max_speed_and_the_recording_keeps_every_message() {
     let d = dir("thin");
     let rec = d.join("rec");

@@ -156,6 +156,22 @@ fn service(
         async move {
             control.check(req.client_id())?;
             let request = call(req.payload())?;
+            // A snapshot holds a copy of the state while it is built: as many at once as
+            // over HTTP, sharing its permits.
+            let _permit = match request {
+                Request::State => Some(
+                    Arc::clone(&control.api.snapshots)
+                        .try_acquire_owned()
+                        .map_err(|_| {
+                            control.api.shared.busy.fetch_add(1, Ordering::Relaxed);
+                            format!(
+                                "{} snapshots are being built: try again when one is done",
+                                http::MAX_SNAPSHOTS
+                            )
+                        })?,
+                ),
+                _ => None,
+            };
             let v = control.ask(request).await?;
             serde_json::to_vec(&v).map_err(|e| e.to_string())
         }
