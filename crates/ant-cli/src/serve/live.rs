@@ -598,6 +598,23 @@ mod tests {
     }
 
     #[test]
+    fn at_real_time_the_default_live_rates_let_every_recorded_message_through() {
+        use ant_log::topics::{DEFAULT_GRID_EVERY, DEFAULT_POSES_HZ, DEFAULT_SCENE_EVERY};
+        let r = LiveRates::default();
+        // The recording's default rates, per simulated second, against the live ones per
+        // wall second: at --speed 1 the same.
+        for (recorded, live) in [
+            (DEFAULT_POSES_HZ, r.tf),
+            (CONTROL_HZ, r.readings),
+            (1.0 / DEFAULT_SCENE_EVERY, r.scene),
+            (1.0 / DEFAULT_GRID_EVERY, r.grids),
+            (1.0, r.fraction),
+        ] {
+            assert!(recorded <= live, "{recorded} Hz recorded, {live} Hz live");
+        }
+    }
+
+    #[test]
     fn live_rate_flags_are_checked() {
         let r = LiveRates::from_flags(&["tf=5".into(), " grids = 0.5".into()]).unwrap();
         assert_eq!((r.tf, r.grids), (5.0, 0.5));
