@@ -846,3 +846,32 @@ fn live_topics_are_thinned_at_max_speed_and_the_recording_keeps_every_message() 
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn live_rates_out_of_range_are_refused_before_anything_listens() {
+    for (flag, says) in [
+        (
+            "tf=0",
+            "--live-rate tf=0: 0 is out of range: expected 0.01 to 1000 Hz",
+        ),
+        ("poses=3", "unknown topic poses"),
+        ("grids", "expected KEY=HZ"),
+    ] {
+        // Were it taken, the run would end at once.
+        let out = antcov(&[
+            "serve",
+            "arena-2x2.5",
+            "--port",
+            "0",
+            "--ws-port",
+            "0",
+            "--until",
+            "0.1",
+            "--live-rate",
+            flag,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{flag}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{flag}: {err}");
+    }
+}
