@@ -1,7 +1,8 @@
 //! How much a watching client slows `antcov serve --speed max`: runs the same served run
-//! with no client and with one Foxglove client on loopback subscribed to every topic and
-//! reading everything, interleaved, and prints each run's simulated seconds per wall
-//! second and the client's received messages per wall second, per topic.
+//! with no client, with one Foxglove client on loopback subscribed to every topic and
+//! reading everything, and with one that subscribes to every topic and then reads
+//! nothing, interleaved, and prints each run's simulated seconds per wall second and the
+//! reading client's received messages per wall second, per topic.
 //!
 //! ```text
 //! cargo build --release -p ant-cli --bin antcov
@@ -35,7 +36,31 @@ fn number_before(line: &str, unit: &str) -> Option<f64> {
     line[..at].split_whitespace().last()?.parse().ok()
 }
 
-fn run(antcov: &str, world: &str, robots: &str, until: &str, client: bool) -> Result<Run, String> {
+/// Who watches a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Client {
+    None,
+    Reading,
+    Idle,
+}
+
+impl Client {
+    fn label(self) -> &'static str {
+        match self {
+            Self::None => "no client   ",
+            Self::Reading => "reading     ",
+            Self::Idle => "not reading ",
+        }
+    }
+}
+
+fn run(
+    antcov: &str,
+    world: &str,
+    robots: &str,
+    until: &str,
+    client: Client,
+) -> Result<Run, String> {
     let mut child = Command::new(antcov)
         .args(["serve", world, "--robots", robots, "--speed", "max"])
         .args([
@@ -71,9 +96,11 @@ fn run(antcov: &str, world: &str, robots: &str, until: &str, client: bool) -> Re
     let mut topics = BTreeMap::new();
     // Both runs start paused and are resumed once the client (if any) has subscribed,
     // so the wall time counts the run only.
-    let reader = if client {
+    let (done_tx, done) = std::sync::mpsc::channel::<()>();
+    let reader = if client != Client::None {
         let (ready, subscribed) = std::sync::mpsc::channel();
-        let r = std::thread::spawn(move || read_everything(&ws_url, ready));
+        let idle = (client == Client::Idle).then_some(done);
+        let r = std::thread::spawn(move || read_everything(&ws_url, ready, idle));
         subscribed
             .recv_timeout(Duration::from_secs(30))
             .map_err(|_| "the client did not subscribe")?;
@@ -102,6 +129,7 @@ fn run(antcov: &str, world: &str, robots: &str, until: &str, client: bool) -> Re
         }
     }
     let wall = resumed.elapsed().as_secs_f64();
+    let _ = done_tx.send(());
     let _ = child.wait();
     if let Some(r) = reader {
         topics = r.join().map_err(|_| "the client panicked")??;
@@ -113,10 +141,12 @@ fn run(antcov: &str, world: &str, robots: &str, until: &str, client: bool) -> Re
     })
 }
 
-/// Subscribes to every channel advertised and reads until the server goes away.
+/// Subscribes to every channel advertised and reads until the server goes away; with
+/// `idle`, reads nothing more once subscribed, until told the run is over.
 fn read_everything(
     url: &str,
     ready: std::sync::mpsc::Sender<()>,
+    idle: Option<std::sync::mpsc::Receiver<()>>,
 ) -> Result<BTreeMap<String, (u64, u64)>, String> {
     use tungstenite::client::IntoClientRequest as _;
     let addr = url.trim_start_matches("ws://");
@@ -150,6 +180,10 @@ fn read_everything(
                     }
                     // The first batch holds every topic of the run.
                     let _ = ready.send(());
+                    if let Some(done) = &idle {
+                        let _ = done.recv_timeout(Duration::from_secs(600));
+                        return Ok(counts);
+                    }
                 }
             }
             tungstenite::Message::Binary(b) if b.first() == Some(&1) && b.len() >= 13 => {
@@ -180,26 +214,24 @@ fn main() -> Result<(), String> {
     let rounds: usize = arg(4, "2").parse().map_err(|_| "ROUNDS: a number")?;
     println!("{world}, {robots} robots, --speed max --until {until}, {rounds} rounds");
     let started = Instant::now();
-    let mut speeds = (Vec::new(), Vec::new());
+    let kinds = [Client::None, Client::Reading, Client::Idle];
+    let mut speeds: [Vec<f64>; 3] = Default::default();
     for round in 0..rounds {
-        // Interleaved, and the order swapped every round, so that a change in the
-        // machine's load falls on both.
-        let order = if round % 2 == 0 {
-            [false, true]
-        } else {
-            [true, false]
-        };
-        for client in order {
+        // Interleaved, the order turned every round, so that a change in the machine's
+        // load falls on all three.
+        for k in 0..kinds.len() {
+            let which = (k + round) % kinds.len();
+            let client = kinds[which];
             let r = run(&antcov, &world, &robots, &until, client)?;
             let speed = r.simulated / r.wall;
             println!(
                 "round {round} {}: {:.1} simulated s in {:.2} wall s = {speed:.1} x real time",
-                if client { "one client " } else { "no client  " },
+                client.label(),
                 r.simulated,
                 r.wall
             );
-            if client {
-                speeds.1.push(speed);
+            speeds[which].push(speed);
+            if client == Client::Reading {
                 let (mut n, mut bytes) = (0, 0);
                 for (topic, (m, b)) in &r.topics {
                     println!(
@@ -216,17 +248,18 @@ fn main() -> Result<(), String> {
                     n as f64 / r.wall,
                     bytes as f64 / 1e3
                 );
-            } else {
-                speeds.0.push(speed);
             }
         }
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let none = mean(&speeds[0]);
     println!(
-        "mean: no client {:.1} x, one client {:.1} x real time: {:.0} % ({:.0} s in all)",
-        mean(&speeds.0),
-        mean(&speeds.1),
-        100.0 * mean(&speeds.1) / mean(&speeds.0),
+        "mean: no client {none:.1} x; reading {:.1} x ({:.0} %); not reading {:.1} x ({:.0} %); \
+         {:.0} s in all",
+        mean(&speeds[1]),
+        100.0 * mean(&speeds[1]) / none,
+        mean(&speeds[2]),
+        100.0 * mean(&speeds[2]) / none,
         started.elapsed().as_secs_f64()
     );
     Ok(())

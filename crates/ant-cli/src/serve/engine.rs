@@ -137,7 +137,6 @@ pub struct Engine {
     /// The live clients' topics, thinned (on the WebSocket's context).
     live: Live,
     recording: Option<Recording>,
-    options: LogOptions,
     log_flags: LogFlags,
     /// The controller every robot was last given, and its parameters.
     controller: (ControllerKind, PebblesParams),
@@ -190,8 +189,6 @@ pub struct Setup {
     pub publisher: Option<Publisher>,
     /// The live topics.
     pub live: Live,
-    /// The topics' options.
-    pub options: LogOptions,
     /// The flags they came from.
     pub log_flags: LogFlags,
     /// The recording, not started yet.
@@ -263,7 +260,6 @@ fn check_numbers(command: &Command, sim: &Simulation) -> Result<(), String> {
 }
 
 impl Engine {
-    /// An engine and what its HTTP side shares with it; requests come in on `requests`.
     /// What the request side shares with the engine of `sim`, made before either.
     pub fn shared(sim: &Simulation) -> Arc<Shared> {
         Arc::new(Shared {
@@ -281,7 +277,6 @@ impl Engine {
             ctx,
             publisher,
             live,
-            options,
             log_flags,
             recording,
             rate,
@@ -300,7 +295,6 @@ impl Engine {
             ctx,
             publisher,
             live,
-            options,
             log_flags,
             controller,
             params_sent: Vec::new(),
@@ -777,7 +771,6 @@ impl Engine {
         self.publisher.on_begin(&self.sim);
         self.live.restart(&old, &self.sim, &options);
         drop(old);
-        self.options = options;
         let spec = self.sim.world().spec();
         self.controller = (spec.run.controller, spec.controller.clone());
         self.commands = CommandHistory::default();

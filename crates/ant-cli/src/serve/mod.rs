@@ -307,7 +307,6 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             ctx: Arc::clone(&ctx),
             publisher,
             live,
-            options,
             log_flags: LogFlags {
                 topics: args.log_topics.clone(),
                 rates: args.log_rate.clone(),
