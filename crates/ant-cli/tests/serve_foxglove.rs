@@ -396,6 +396,8 @@ fn services_steer_the_run_and_refuse_without_effect() {
         In::Time(t) if *t > 1_000_000_000 => Some(*t),
         _ => None,
     });
+    let e = fox.call("/antcov/step", r#"{"steps": 1}"#).unwrap_err();
+    assert!(e.contains("not paused"), "{e}");
     let paused = fox.call("/antcov/pause", "").unwrap();
     assert_eq!(paused["paused"], true);
     let now = paused["time"].as_f64().unwrap();

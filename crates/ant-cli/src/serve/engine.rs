@@ -552,7 +552,10 @@ impl Engine {
             }
             Request::Step(n) => {
                 if !self.paused {
-                    Reply::Conflict("the run is not paused: POST /pause first".into())
+                    Reply::Conflict(
+                        "the run is not paused: pause it first (POST /pause or /antcov/pause)"
+                            .into(),
+                    )
                 } else {
                     self.pending += n;
                     self.waiting
