@@ -11,8 +11,16 @@ info:
     Access: the server binds to 127.0.0.1 unless `--bind` says otherwise, and any other
     address needs an access token (`--token-file FILE` or `ANTCOV_TOKEN`, at least 16
     printable characters). With a token set, every request but `GET /health` and
-    `GET /status` must carry `Authorization: Bearer TOKEN` (401 otherwise). The WebSocket
-    stream is read-only and needs no token.
+    `GET /status` must carry `Authorization: Bearer TOKEN` (401 otherwise). Watching the
+    WebSocket's topics and reading its parameters need no token; its control paths
+    (services, setting parameters, publishing on `/antcov/commands`) work for a client
+    only after it has called the `/antcov/authenticate` service with `{"token": "..."}`.
+
+    The WebSocket's services take the bodies of the routes here and answer what they
+    answer, or fail with the same error: `/antcov/pause`, `/antcov/resume`,
+    `/antcov/step` (`POST /step`), `/antcov/set_rate` (`POST /speed`),
+    `/antcov/commands` (`POST /commands`), `/antcov/snapshot`
+    (`GET /snapshot/state.json`), `/antcov/reset` (`POST /reset`).
 
     Limits: bodies up to 64 KiB (413 beyond), request heads up to 16 KiB and 64 headers
     (431 beyond), at most 100 commands per request, at most 64 requests queued for the
