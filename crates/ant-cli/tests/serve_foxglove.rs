@@ -434,6 +434,16 @@ fn services_steer_the_run_and_refuse_without_effect() {
     assert_eq!(before["robots"], after["robots"]);
     assert_eq!(commands_applied(&server, None), 1);
 
+    // A parameter set is a recorded command: the file replays with it.
+    fox.send_text(json!({"op": "setParameters", "id": "set", "parameters": [
+        {"name": "antcov/controller/trail_weight", "value": 0.3, "type": "float64"}]}));
+    fox.until("the set's echo", |_, m| match m {
+        In::Text(v) if v["op"] == "parameterValues" && v["id"] == "set" => Some(()),
+        _ => None,
+    });
+    fox.call("/antcov/step", r#"{"steps": 60}"#).unwrap();
+    assert_eq!(commands_applied(&server, None), 2);
+
     // A reset to another seed: a new run, and a new recording file.
     let reset = fox.call("/antcov/reset", r#"{"seed": 7}"#).unwrap();
     assert_eq!(reset["steps"], 0, "{reset}");
