@@ -8,17 +8,25 @@
 //! of the cap: `d ← d + amount · (1 − d)`. A drop on blank floor adds `amount`, a drop on
 //! marked floor adds less, a drop on a saturated spot changes nothing, and density never
 //! exceeds its cap — the physical mechanism that modified node counting's increment
-//! probability `(k − x)/k` models (section VII). Storage is the raster's, bounded by the
+//! probability `(k − x)/k` models (section VII). With the default `amount = 1` a drop
+//! marks the cells under it outright, exactly that model's marked areas. Storage is the raster's, bounded by the
 //! terrain's size however long the run.
 //!
-//! **Where.** Each drop falls at a random point of a short line across the body at the
-//! drop position, `spread_m` wide (drawn from the robot's ink stream). With every drop on
-//! the centreline, the floor beside a wall within the body's half width is never marked,
-//! while the sensor field sees part of it, and the robot, turning towards that unmarked
-//! floor, pressed into walls (2 × 2.5 m arena, seed 1, 8 trials, drops under the centre
-//! with no spread: 7 of 8 first coverages within 3000 s, mean 1508 s, 89 stuck events;
-//! with the default spread all 8, 402 s, none stuck). Spread over the field's width, the
-//! drops can mark every floor the field can see.
+//! **Where.** Each drop falls at a random point of a rectangle on the body centred on the
+//! drop position, `spread_along_m` long and `spread_m` wide (both drawn from the robot's
+//! ink stream), so that the floor the field sees from the poses the robot takes is floor
+//! drops can fall on from them. Floor the field sees but the drops never reach stays the
+//! least marked for good once the rest saturates, and the robot turns towards it without
+//! end. With every drop on the centreline, that was the
+//! floor beside a wall within the body's half width (2 × 2.5 m arena, seed 1, 8 trials,
+//! no spread: 7 of 8 first coverages within 3000 s, mean 1508 s, 89 stuck events; spread
+//! across: all 8, 402 s, none stuck). With the drops on a line across the centre, it was
+//! the strip within 0.19 m of a wall, ahead of a robot that faces the wall from where
+//! obstacle avoidance holds it (centre about 0.27 m out; the field reaches 0.15 m
+//! ahead): on a saturated floor the front partition read 8 markings against about 30
+//! elsewhere, trail avoidance pointed at the wall, obstacle avoidance turned the robot
+//! back, and it swung on the spot between ±120° for minutes (arena, seed 1, stuck from
+//! 3233 s).
 //!
 //! **Timing.** Drops fall every `1 / frequency_hz` seconds of simulated time, counted from
 //! the first step, whether or not the robot moves (the journal's frequencies are markers
@@ -50,11 +58,17 @@ pub const DEFAULT_FREQUENCY_HZ: f64 = 5.0;
 /// about the paper's k drops side by side to saturate.
 pub const DEFAULT_DIAMETER_M: f32 = 0.03;
 
-/// Default fraction of the missing density a drop adds: 0.5. A drop of a glowing
-/// substance is translucent: a second drop on the same spot makes it brighter by half as
-/// much as the first did, a third by a quarter, so the density is graded and approaches
-/// its cap instead of being either on or off; 1 would make every drop a binary mark.
-pub const DEFAULT_AMOUNT: f32 = 0.5;
+/// Default fraction of the missing density a drop adds: 1, so every drop is a binary
+/// mark — floor under a drop is marked, a second drop on it adds nothing. That is the
+/// paper's own model of saturation: modified node counting divides a cell into k small
+/// areas, each marked or not, and a drop on a random spot marks one only if it was
+/// unmarked (section VII), so the sensor field's count is the marked area. Graded drops
+/// (0.5: each adds half of what the spot lacks) left a thin layer of floor beside the
+/// walls short of the cap long after the rest had saturated, and filling it took the
+/// robot minutes on the spot (see the module docs): with 0.5, 12 of 16 quick saturation
+/// trials had a stuck robot even with the drops spread along the field; with 1, one (2 × 2.5
+/// m arena, seed 1, 4000 s; table in worlds/README.md).
+pub const DEFAULT_AMOUNT: f32 = 1.0;
 
 /// Default drop position in the robot frame, metres: `[0.0, 0.0]`, under the body
 /// centre, the point the robot turns about. A robot turning on the spot then lays its
@@ -73,6 +87,18 @@ pub const DEFAULT_POSITION_M: [f32; 2] = [0.0, 0.0];
 /// default sensor field's width (8 cm either side; the module docs say why they should
 /// match) and not into the strips the default cleaning areas wipe (from 9 cm out).
 pub const DEFAULT_SPREAD_M: f32 = 0.15;
+
+/// Default length along the body over which the drops fall, metres: 0.20, so that with
+/// their radius they reach 0.115 m ahead and behind: a robot facing a wall from where
+/// obstacle avoidance holds it then marks the floor its field sees up to the wall (the
+/// module docs say why it must). Measured with binary drops (2 × 2.5 m arena, seed 1, 16
+/// quick saturation trials of 4000 s, then 40 first coverages): 0 (a line across the
+/// centre): 16 trials with a stuck robot; 0.15: 13; 0.20: 1 (one episode of 2 s beyond
+/// the window), first cover time 414 [375, 458] s against 414 [381, 451] s with the
+/// graded drops on a line; 0.30 (the field's whole length): 1, but 526 [472, 587] s, the
+/// front partition then seeing too many of the drops just laid. 0 drops every drop on
+/// the line across the drop position.
+pub const DEFAULT_SPREAD_ALONG_M: f32 = 0.20;
 
 /// The dropper's parameters: a world file's `[trail.drops]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -93,6 +119,10 @@ pub struct DropParams {
     /// drop falls at a uniformly random point, metres ([`DEFAULT_SPREAD_M`]); 0 drops
     /// every drop at `position_m`. The whole line must lie on the body.
     pub spread_m: f32,
+    /// Length along the body (its x axis, centred on `position_m`) over which each drop
+    /// falls at a uniformly random point, metres ([`DEFAULT_SPREAD_ALONG_M`]); 0 keeps
+    /// every drop on the line across `position_m`. The whole length must lie on the body.
+    pub spread_along_m: f32,
 }
 
 impl Default for DropParams {
@@ -103,6 +133,7 @@ impl Default for DropParams {
             amount: DEFAULT_AMOUNT,
             position_m: DEFAULT_POSITION_M,
             spread_m: DEFAULT_SPREAD_M,
+            spread_along_m: DEFAULT_SPREAD_ALONG_M,
         }
     }
 }
@@ -145,7 +176,14 @@ impl DropParams {
                 "metres",
             )?;
         }
-        check_range("drops.spread_m", wide(self.spread_m), 0.0, 10.0, "metres")
+        check_range("drops.spread_m", wide(self.spread_m), 0.0, 10.0, "metres")?;
+        check_range(
+            "drops.spread_along_m",
+            wide(self.spread_along_m),
+            0.0,
+            10.0,
+            "metres",
+        )
     }
 
     /// Checks that the drops fall under a body `length_m` × `width_m`.
@@ -160,6 +198,15 @@ impl DropParams {
                 [y - h, y + h],
                 -width_m / 2.0,
                 width_m / 2.0,
+            )?;
+        }
+        let h = self.spread_along_m / 2.0;
+        if h > 0.0 {
+            check_inside_body(
+                "drops.spread_along_m",
+                [x - h, x + h],
+                -length_m / 2.0,
+                length_m / 2.0,
             )?;
         }
         Ok(())
@@ -234,7 +281,14 @@ impl Dropper {
         } else {
             0.0
         };
-        let centre = frame.to_world([x, y + across]);
+        // Drawn after `across`, and only with a length, so that `spread_along_m = 0`
+        // places every drop as a line across the body does.
+        let along = if self.params.spread_along_m > 0.0 {
+            (rng::unit(&mut self.rng) as f32 - 0.5) * self.params.spread_along_m
+        } else {
+            0.0
+        };
+        let centre = frame.to_world([x + along, y + across]);
         drop_disc(
             raster,
             centre,
@@ -293,10 +347,22 @@ mod tests {
         TrailRaster::new(Bounds::new([0.0, 0.0], [2.0, 2.0]), 0.005).unwrap()
     }
 
-    /// The default dropper with every drop on its line's centre.
+    /// Graded drops: each adds half of what a spot lacks.
+    fn graded() -> DropParams {
+        DropParams {
+            amount: 0.5,
+            ..DropParams::default()
+        }
+    }
+
+    /// The dropper of `p` with every drop on its line's centre.
     fn centred(p: DropParams) -> Dropper {
         Dropper::new(
-            &DropParams { spread_m: 0.0, ..p },
+            &DropParams {
+                spread_m: 0.0,
+                spread_along_m: 0.0,
+                ..p
+            },
             rng::stream(1, rng::Purpose::Ink),
         )
     }
@@ -315,7 +381,7 @@ mod tests {
     #[test]
     fn a_drop_marks_a_disc_of_its_diameter() {
         let mut r = raster();
-        let mut d = centred(DropParams::default());
+        let mut d = centred(graded());
         d.drop_at(&mut r, RobotPose::new(1.0, 1.0, 0.0));
         let c = [1.0, 1.0];
         // The centre is marked by the amount, points beyond the radius are not.
@@ -335,7 +401,7 @@ mod tests {
     #[test]
     fn drops_on_marked_floor_add_less_and_saturate_at_the_cap() {
         let mut r = raster();
-        let mut d = centred(DropParams::default());
+        let mut d = centred(graded());
         let pose = RobotPose::new(1.0, 1.0, 0.0);
         let at = |r: &TrailRaster| r.intensity(1.0, 1.0);
         let mut levels = vec![0.0];
@@ -350,6 +416,14 @@ mod tests {
         // ...and the density never exceeds the cap.
         assert!(levels.iter().all(|&l| l <= 1.0));
         assert!(levels[40] > 0.999);
+        // By default a drop marks its disc outright, and a second adds nothing.
+        let mut r = raster();
+        let mut d = centred(DropParams::default());
+        d.drop_at(&mut r, pose);
+        assert_eq!(at(&r), 1.0);
+        let ink = r.total_ink();
+        d.drop_at(&mut r, pose);
+        assert_eq!(r.total_ink(), ink);
     }
 
     #[test]
@@ -392,10 +466,18 @@ mod tests {
         assert!((0..600).any(|_| d.tick(0.01)));
     }
 
+    /// The default dropper with its drops on a line across the body.
+    fn across() -> DropParams {
+        DropParams {
+            spread_along_m: 0.0,
+            ..DropParams::default()
+        }
+    }
+
     #[test]
     fn drops_spread_uniformly_across_the_line() {
         let mut r = raster();
-        let mut d = Dropper::new(&DropParams::default(), rng::stream(2, rng::Purpose::Ink));
+        let mut d = Dropper::new(&across(), rng::stream(2, rng::Purpose::Ink));
         let pose = RobotPose::new(1.0, 1.0, 0.0);
         // 2000 drops of 1 % each on a line 15 cm wide across x = 1: the density along
         // it is flat within the line (away from its ends) and nil beyond its ends plus
@@ -418,12 +500,48 @@ mod tests {
         assert_eq!(at(1.0 - 0.075 - 0.016), 0.0);
         // Same stream, same drops.
         let mut again = raster();
-        let mut d2 = Dropper::new(&DropParams::default(), rng::stream(2, rng::Purpose::Ink));
+        let mut d2 = Dropper::new(&across(), rng::stream(2, rng::Purpose::Ink));
         d2.amount_q16 = 655;
         for _ in 0..2000 {
             d2.drop_at(&mut again, pose);
         }
         assert_eq!(again.downsampled(1).data, r.downsampled(1).data);
+    }
+
+    #[test]
+    fn by_default_drops_fall_over_a_rectangle_under_the_field() {
+        let field = crate::trail::sensor_field::DEFAULT_FIELD_SIZE_M;
+        let p = DropParams::default();
+        // Along, over most of the field's length but not all of it (the constant's docs
+        // say why).
+        assert!(p.spread_along_m > 0.5 * field[0] && p.spread_along_m < field[0]);
+        assert_eq!(p.amount, 1.0);
+        let mut r = raster();
+        let mut d = Dropper::new(&p, rng::stream(4, rng::Purpose::Ink));
+        // Heading 90°: the body's x axis is the world's y.
+        let pose = RobotPose::new(1.0, 1.0, std::f32::consts::FRAC_PI_2);
+        for _ in 0..4000 {
+            d.drop_at(&mut r, pose);
+        }
+        let at = |along: f32, across: f32| r.intensity(1.0 - across, 1.0 + along);
+        // Marked all over the rectangle, ahead and behind as much as at the centre...
+        for along in [-0.08f32, -0.04, 0.0, 0.04, 0.08] {
+            for across in [-0.06f32, 0.0, 0.06] {
+                assert!(at(along, across) > 0.9, "{along} {across}");
+            }
+        }
+        // ...and nowhere beyond it plus the drop radius.
+        for (along, across) in [(0.125, 0.0), (-0.125, 0.0), (0.0, 0.1), (0.0, -0.1)] {
+            assert_eq!(at(along, across), 0.0, "{along} {across}");
+        }
+        // With no length the drops fall on the line across the drop position only.
+        let mut r = raster();
+        let mut d = Dropper::new(&across(), rng::stream(4, rng::Purpose::Ink));
+        for _ in 0..100 {
+            d.drop_at(&mut r, pose);
+        }
+        assert!(r.intensity(1.0, 1.0) > 0.9);
+        assert_eq!(r.intensity(1.0, 1.0 + 0.02), 0.0);
     }
 
     #[test]
@@ -461,5 +579,19 @@ mod tests {
         .unwrap_err();
         assert_eq!(e.field(), Some("drops.spread_m"));
         assert!(e.to_string().contains("outside the robot body"), "{e}");
+        let e = DropParams {
+            spread_along_m: 0.5,
+            ..DropParams::default()
+        }
+        .validate_for_body(0.41, 0.30)
+        .unwrap_err();
+        assert_eq!(e.field(), Some("drops.spread_along_m"));
+        let e = DropParams {
+            spread_along_m: -0.1,
+            ..DropParams::default()
+        }
+        .validate(0.005)
+        .unwrap_err();
+        assert_eq!(e.field(), Some("drops.spread_along_m"));
     }
 }

@@ -554,7 +554,7 @@ mod tests {
     }
 
     #[test]
-    fn drops_fall_at_the_frequency_under_the_centre_and_the_pen_stays_up() {
+    fn drops_fall_at_the_frequency_under_the_field_and_the_pen_stays_up() {
         let p = drops(false);
         let (raster, mut rig) = drive_drops(&p, 0.0);
         // 4 s at 5 drops per second, 5 cm apart: separate discs of one drop's mass each.
@@ -567,18 +567,20 @@ mod tests {
             raster.total_ink()
         );
         assert!(rig.pen().is_none());
-        // Driving straight, the drops it has laid are behind the front partition (but for
-        // the edge of the last one, laid under the centre just now); no proximeters.
+        // Driving straight, the drops fall all over the field's rectangle, but the floor
+        // behind has had them for longer: the rear holds more than the front; no
+        // proximeters.
         let m = rig.read_field(&raster).unwrap();
-        assert!(m[0] < 0.1 && m[1] > 1.0, "{m:?}");
+        assert!(m[0] < 0.5 * m[1] && m[1] > 1.0, "{m:?}");
         assert_eq!(rig.read(&raster), (0, 0));
-        // The drops lie on the strip the drop line swept, 7.5 cm and a radius either side.
+        // The drops lie on the strip the drop rectangle swept, 7.5 cm and a radius either
+        // side, from 10 cm and a radius behind the start to as far ahead of the end.
         let strip = (0..raster.rows()).flat_map(|r| (0..raster.cols()).map(move |c| (r, c)));
         for (r, c) in strip {
             if raster.cell(r, c) > 0.0 {
                 let [x, y] = raster.cell_centre(r, c);
                 assert!(
-                    (y - 2.0).abs() < 0.0905 && (0.98..2.02).contains(&x),
+                    (y - 2.0).abs() < 0.0905 && (0.88..2.12).contains(&x),
                     "({x}, {y})"
                 );
             }
@@ -632,7 +634,7 @@ mod tests {
         let swept = |x: f32, y: f32| {
             (1.17..=2.20).contains(&x) && (0.09..=0.145).contains(&(y - 2.0).abs())
         };
-        // The drops fall within 7.5 cm and their radius of y = 2, from x = 1.0 - 0.18 on.
+        // The drops fall within 7.5 cm and their radius of y = 2.
         let dropped = |y: f32| (y - 2.0).abs() <= 0.0905;
         let (mut cleared, mut kept, mut marked) = (0, 0, 0);
         for row in 0..raster.rows() {

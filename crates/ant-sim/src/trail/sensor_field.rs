@@ -299,9 +299,11 @@ mod tests {
         )
     }
 
-    /// A drop of the default size with its centre at `local` in the frame of `pose`.
+    /// A drop of the default size and amount with its centre at `local` in the frame of
+    /// `pose`.
     fn drop(r: &mut TrailRaster, pose: RobotPose, local: [f32; 2]) {
-        drop_disc(r, pose.to_world(local), DEFAULT_DIAMETER / 2.0, 32_768);
+        let amount_q16 = (DropParams::default().amount * 65_536.0).round() as u32;
+        drop_disc(r, pose.to_world(local), DEFAULT_DIAMETER / 2.0, amount_q16);
     }
 
     const DEFAULT_DIAMETER: f32 = crate::trail::dropper::DEFAULT_DIAMETER_M;
