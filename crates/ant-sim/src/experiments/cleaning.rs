@@ -88,8 +88,12 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.parameters.push(ctx.trail_parameter());
     r.rows = rows(&part, &plain, &m, coverages, plain_coverages);
     r.checks = checks(&m);
+    r.checks.push(terrain::no_stuck_check(&[&part, &plain]));
     r.series = vec![part.cover_time_series(), plain.cover_time_series()];
-    r.notes = notes(&part, &plain, &m, plain_coverages);
+    r.notes = notes(&m, plain_coverages);
+    let square = terrain::stuck_square(ctx);
+    r.notes.extend(terrain::stuck_summary(&part, square));
+    r.notes.extend(terrain::stuck_summary(&plain, square));
     let mut missing: Vec<String> = part.missing().into_iter().collect();
     missing.extend(plain.missing());
     r.set_missing(missing);
@@ -337,13 +341,8 @@ fn checks(m: &Measured) -> Vec<Check> {
 }
 
 /// How slopes are fitted, why the first coverage is left out, what the trail share is,
-/// stuck robots, and why the constant is not small, when it is not.
-fn notes(
-    part: &PhysicsPart,
-    plain: &PhysicsPart,
-    m: &Measured,
-    plain_coverages: usize,
-) -> Vec<String> {
+/// and why the constant is not small, when it is not.
+fn notes(m: &Measured, plain_coverages: usize) -> Vec<String> {
     let mut notes = vec![
         "Slopes are fitted per trial (least squares of cover time on coverage index, divided \
          by that trial's mean cover time over the same coverages) and averaged over trials, \
@@ -358,8 +357,6 @@ fn notes(
          (darkness at or above the proximeters' threshold) at the end of a trial."
             .to_string(),
     ];
-    notes.extend(part.stuck_note());
-    notes.extend(plain.stuck_note());
     if let (Some(c), Some(a), Some(b)) = (&m.cost, &m.share, &m.plain_share)
         && c.ci95[0] > 1.0
     {

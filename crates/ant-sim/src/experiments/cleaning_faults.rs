@@ -67,6 +67,10 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     } = &parts;
     r.series = vec![regular.cover_time_series(), kidnapped.cover_time_series()];
     r.notes = notes(&parts, &m);
+    let square = terrain::stuck_square(ctx);
+    for p in [regular, kidnapped, erased] {
+        r.notes.extend(terrain::stuck_summary(p, square));
+    }
     r.set_missing(
         [regular, kidnapped, erased]
             .into_iter()
@@ -306,7 +310,7 @@ fn checks(parts: &Parts, m: &Measured) -> Vec<Check> {
 fn notes(parts: &Parts, m: &Measured) -> Vec<String> {
     let (skipped, scheduled, erases_skipped) = (m.skipped, m.scheduled, m.erases_skipped);
     let ne = parts.erased.trials.len();
-    let mut notes = vec![
+    vec![
         "The faults are those of kidnap and erase, on the simulated Pebbles' drop trails with \
          its cleaning areas on. A cleaning robot wipes trails as it goes, so an erased sheet \
          is not the only unmarked ground; re-covered means every coverable patch under the \
@@ -317,11 +321,7 @@ fn notes(parts: &Parts, m: &Measured) -> Vec<String> {
              checks fail if more than {:.0} % are); erases skipped: {erases_skipped} of {ne}.",
             100.0 * kidnap::MAX_SKIPPED_SHARE
         ),
-    ];
-    for p in [&parts.regular, &parts.kidnapped, &parts.erased] {
-        notes.extend(p.stuck_note());
-    }
-    notes
+    ]
 }
 
 fn add_erase(w: &mut crate::world::WorldSpec) {

@@ -147,7 +147,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "cleaning",
         source: "paper VIII, Fig. 10",
         claim: "with robot-mounted cleaning areas the cover time on 10 x 10 m stays small and constant over many coverages",
-        checks: "relative slope of cover time over coverages 2-, 95 % CI inside ±5 % per coverage; the slope with cleaning below the slope without over the same coverages (CI of the difference below 0)",
+        checks: "relative slope of cover time over coverages 2-, 95 % CI inside ±5 % per coverage; the slope with cleaning below the slope without over the same coverages (CI of the difference below 0); no trial with a robot stuck",
         run: cleaning::run,
     },
     Spec {

@@ -401,36 +401,6 @@ impl PhysicsPart {
         }
     }
 
-    /// Where and when each robot got stuck (trial number, robot, place, time, how long),
-    /// so a reader can find the trap on the floor plan; `None` if no robot got stuck.
-    pub fn stuck_note(&self) -> Option<String> {
-        let listed: Vec<String> = self
-            .trials
-            .iter()
-            .enumerate()
-            .flat_map(|(i, t)| {
-                t.stuck.0.iter().map(move |e| {
-                    format!(
-                        "trial {}, robot {} at ({:.2}, {:.2}) m after {:.0} s, for {:.0} s{}",
-                        i + 1,
-                        e.robot,
-                        e.at[0],
-                        e.at[1],
-                        e.since,
-                        t.stuck_for(e),
-                        if e.until.is_none() {
-                            " (still at the end)"
-                        } else {
-                            ""
-                        }
-                    )
-                })
-            })
-            .collect();
-        (!listed.is_empty())
-            .then(|| format!("Stuck episodes ({}): {}.", self.label, listed.join("; ")))
-    }
-
     /// What an interrupted run left out of this part, if anything.
     pub fn missing(&self) -> Option<String> {
         super::missing_trials(&self.label, self.planned, self.trials.len() as u64)

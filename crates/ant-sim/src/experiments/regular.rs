@@ -227,7 +227,10 @@ fn notes(part: &PhysicsPart) -> Vec<String> {
          their seed (IR noise, ink), not by the start pose, which is the world's corner."
             .to_string(),
     ];
-    notes.extend(part.stuck_note());
+    notes.extend(super::terrain::stuck_summary(
+        part,
+        super::terrain::SMALL_ROOM_SQUARE,
+    ));
     notes
 }
 

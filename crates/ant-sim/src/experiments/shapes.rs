@@ -8,6 +8,7 @@
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup};
 use super::report::{Check, Figure, FigureStyle, Parameter, Report, Row};
+use super::terrain::{SMALL_ROOM_SQUARE, stuck_summary};
 use super::{Context, ExperimentError, spec};
 
 /// The bundled worlds of other shapes (see worlds/README.md).
@@ -92,8 +93,11 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     ];
     r.notes
         .extend(parts.iter().filter_map(|p| unfinished_note(p, coverages)));
-    r.notes
-        .extend(parts.iter().filter_map(PhysicsPart::stuck_note));
+    r.notes.extend(
+        parts
+            .iter()
+            .filter_map(|p| stuck_summary(p, SMALL_ROOM_SQUARE)),
+    );
     r.set_missing(parts.iter().filter_map(PhysicsPart::missing).collect());
     Ok(r)
 }

@@ -37,6 +37,10 @@ pub fn described(ctx: &Context) -> &'static str {
     }
 }
 
+/// Edge of the squares the stuck summary counts places in for the rooms of a few metres
+/// (the arenas, the L and U rooms, the offices), metres.
+pub const SMALL_ROOM_SQUARE: f64 = 0.5;
+
 /// Edge of the squares the stuck summary counts places in for `ctx`, metres: a fifth of
 /// the world's side (the arena's 2.5 m, the terrain's 10 m, rounded down).
 pub fn stuck_square(ctx: &Context) -> f64 {
