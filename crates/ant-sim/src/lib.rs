@@ -29,6 +29,8 @@
 //! - [`trail`]: the trail raster, the pen that lays trails, the proximeters that sense
 //!   them and the cleaning areas that remove them (paper sections IV, VI-B, VIII); pure,
 //!   no physics.
+//! - [`vector`]: the step API of learning code: one simulation driven by checked actions a
+//!   control period at a time, and many stepped together on a thread pool.
 
 // Shipped code reports bad input as an error, never a panic; unit tests may unwrap.
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
@@ -49,5 +51,6 @@ pub mod sim;
 pub mod stuck;
 pub(crate) mod terrain;
 pub mod trail;
+pub mod vector;
 pub mod wall_grid;
 pub mod world;
