@@ -2,7 +2,8 @@
 //!
 //! Thin wrappers over the engine: the grid and physics Monte Carlo runs
 //! ([`runs`]), worlds and scenarios ([`world`]), one steppable simulation with its
-//! numpy views and external controllers ([`simulation`]), and the Pebbles controller on
+//! numpy views and external controllers ([`simulation`]), many simulations stepped
+//! together for learning code ([`vector`]), and the Pebbles controller on
 //! its own ([`controller`]), the paper's experiments by name ([`experiment`]), and MCAP
 //! logs read and replayed ([`logs`], over the `ant-log` library the CLI uses). Engine errors become the exception tree of [`errors`];
 //! plain data crosses the boundary as JSON-shaped dicts ([`convert`]). Long calls release
@@ -21,6 +22,7 @@ pub mod interrupt;
 pub mod logs;
 pub mod runs;
 pub mod simulation;
+pub mod vector;
 pub mod world;
 
 use pyo3::prelude::*;
@@ -33,6 +35,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<world::PyWorld>()?;
     m.add_class::<world::PyScenario>()?;
     m.add_class::<simulation::PySimulation>()?;
+    m.add_class::<vector::PyVectorEnv>()?;
     m.add_class::<controller::PyController>()?;
     m.add_function(wrap_pyfunction!(runs::grid, m)?)?;
     m.add_function(wrap_pyfunction!(runs::sim, m)?)?;

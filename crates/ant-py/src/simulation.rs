@@ -8,9 +8,9 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ant_core::controller::{CONTROL_HZ, Command, Controller, Readings};
 use ant_sim::command::{Applied, Command as SimCommand};
 use ant_sim::sim::{RobotId, Simulation, StopReason, Until};
-use ant_sim::world::schema::ControllerKind;
+use ant_sim::vector::{Episode, OBS_DIM};
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -75,6 +75,8 @@ pub struct PySimulation {
     log: Mutex<Option<FileLog>>,
     /// The last actions `set_actions` recorded, per robot under external control.
     actions: Mutex<Vec<[f64; 3]>>,
+    /// The episode of the step API (`begin_episode`), if one was begun.
+    episode: Mutex<Option<Episode>>,
 }
 
 impl PySimulation {
@@ -82,6 +84,14 @@ impl PySimulation {
         self.log.try_lock().map_err(|_| {
             pyo3::exceptions::PyRuntimeError::new_err(
                 "the simulation's log is busy in another call",
+            )
+        })
+    }
+
+    fn episode_slot(&self) -> PyResult<MutexGuard<'_, Option<Episode>>> {
+        self.episode.try_lock().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err(
+                "the simulation's episode is busy in another call",
             )
         })
     }
@@ -154,6 +164,7 @@ impl PySimulation {
             abort: Arc::new(AtomicBool::new(false)),
             log: Mutex::new(log),
             actions: Mutex::new(Vec::new()),
+            episode: Mutex::new(None),
         })
     }
 
@@ -347,6 +358,22 @@ impl PySimulation {
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
     }
 
+    /// Where the arrays lie in the world: `{"trail_origin": [x, y], "trail_cell": m,
+    /// "patch_origin": [x, y], "patch_size": m}` (metres; the lower-left corners of
+    /// `trail`'s cell (0, 0) and of `coverage`'s patch (0, 0)).
+    #[getter]
+    fn geometry<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let sim = self.sim()?;
+        let (t, p) = (sim.trail(), sim.world().patches());
+        let d = PyDict::new(py);
+        let o = t.origin();
+        d.set_item("trail_origin", [f64::from(o[0]), f64::from(o[1])])?;
+        d.set_item("trail_cell", f64::from(t.cell_size()))?;
+        d.set_item("patch_origin", [p.origin().x, p.origin().y])?;
+        d.set_item("patch_size", p.patch_size())?;
+        Ok(d)
+    }
+
     /// Every robot's pose as a float64 array `(N, 3)`: x, y (metres), heading (radians),
     /// in id order (see `robot_ids`).
     #[getter]
@@ -414,19 +441,7 @@ impl PySimulation {
     /// gives it the `external` controller): from then on each robot follows the last
     /// action given by `set_actions` (standing still until then).
     fn take_control(&mut self) -> PyResult<()> {
-        let ids: Vec<RobotId> = {
-            let mut sim = self.sim()?;
-            let ids: Vec<RobotId> = sim.robot_ids().collect();
-            for id in &ids {
-                sim.apply(SimCommand::SetController {
-                    robot: Some(id.0),
-                    controller: ControllerKind::External,
-                    params: None,
-                })
-                .map_err(Error::from)?;
-            }
-            ids
-        };
+        let ids = ant_sim::vector::take_control(&mut *self.sim()?).map_err(Error::from)?;
         if let Ok(mut a) = self.actions.lock() {
             *a = vec![[0.0; 3]; ids.len()];
         }
@@ -534,6 +549,102 @@ impl PySimulation {
             trail.into_pyarray(py),
             bump.into_pyarray(py),
         ))
+    }
+
+    /// Begins an episode of the step API (what `antcov.ParallelEnv` steps): every robot
+    /// goes under external control (recorded commands) and the first control period is
+    /// stepped with the robots standing still. It ends (terminated) once `coverages`
+    /// coverages have completed, or (truncated) at simulated time `duration` (default:
+    /// the world's `run.duration`) or after `max_cycles` steps. `out_of_range`: "clip"
+    /// (the default) clips an action value out of the action space, "error" refuses it;
+    /// `reward`: "team_area" (newly covered area, m²) or "idleness" (minus the mean time
+    /// since each patch was visited, s).
+    #[pyo3(signature = (coverages = 1, duration = None, max_cycles = None,
+        out_of_range = "clip", reward = "team_area"))]
+    fn begin_episode(
+        &mut self,
+        py: Python<'_>,
+        coverages: i128,
+        duration: Option<f64>,
+        max_cycles: Option<i128>,
+        out_of_range: &str,
+        reward: &str,
+    ) -> PyResult<()> {
+        let episode = {
+            let mut guard = self.sim()?;
+            let sim: &mut Simulation = &mut guard;
+            let spec = crate::vector::episode_spec(
+                sim.world(),
+                coverages,
+                duration,
+                max_cycles,
+                out_of_range,
+                reward,
+            )?;
+            let mut log = self.log()?;
+            let log = &mut *log;
+            py.detach(|| Episode::begin(sim, spec, log))
+                .map_err(crate::vector::vector_error)?
+        };
+        self.external = episode.robots().to_vec();
+        if let Ok(mut a) = self.actions.lock() {
+            *a = vec![[0.0; 3]; self.external.len()];
+        }
+        *self.episode_slot()? = Some(episode);
+        Ok(())
+    }
+
+    /// One step of the episode: `actions` `(N, 3)` (heading, speed, reverse per robot of
+    /// `controlled`, any float dtype) drive the robots from the next physics step, one
+    /// control period is stepped without the GIL; returns `(reward, terminated,
+    /// truncated)`. A non-finite value (or, with `out_of_range="error"`, one out of the
+    /// action space) raises ValueError naming the robot and field, and nothing moves.
+    fn episode_step(
+        &self,
+        py: Python<'_>,
+        actions: PyArrayLike2<'_, f64, AllowTypeChange>,
+    ) -> PyResult<(f64, bool, bool)> {
+        let mut slot = self.episode_slot()?;
+        let episode = slot.as_mut().ok_or_else(|| {
+            pyo3::exceptions::PyRuntimeError::new_err("episode_step: call begin_episode() first")
+        })?;
+        let view = actions.as_array();
+        let values: Vec<f64> = view.iter().copied().collect();
+        if view.ncols() != ant_sim::vector::ACT_DIM || view.nrows() != episode.robots().len() {
+            return Err(value_error(
+                "actions",
+                format!(
+                    "shape {:?}: expected ({}, 3) (heading, speed, reverse per robot)",
+                    view.shape(),
+                    episode.robots().len()
+                ),
+            ));
+        }
+        let mut guard = self.sim()?;
+        let sim: &mut Simulation = &mut guard;
+        let mut log = self.log()?;
+        let log = &mut *log;
+        let out = py
+            .detach(|| episode.step(sim, &values, log))
+            .map_err(crate::vector::vector_error)?;
+        Ok((out.reward, out.terminated, out.truncated))
+    }
+
+    /// The episode's observations, float64 `(N, obs_dim)` in the layout of
+    /// `VectorEnv.observation_fields` (every value finite).
+    fn episode_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let slot = self.episode_slot()?;
+        let episode = slot.as_ref().ok_or_else(|| {
+            pyo3::exceptions::PyRuntimeError::new_err(
+                "episode_observations: call begin_episode() first",
+            )
+        })?;
+        let n = episode.robots().len();
+        let mut v = Array2::zeros((n, OBS_DIM));
+        if let Some(out) = v.as_slice_mut() {
+            episode.observe(&*self.sim()?, out);
+        }
+        Ok(v.into_pyarray(py))
     }
 
     /// The robots under external control, in order.

@@ -18,7 +18,7 @@ import pebbles  # noqa: E402
 def readings(o: dict) -> dict:
     """An observation as the readings dict a controller's tick takes."""
     return {
-        "ir": [None if math.isinf(d) else float(d) for d in o["ir"]],
+        "ir": [float(d) if hit else None for d, hit in zip(o["ir"], o["ir_hit"])],
         "left_trail": int(o["trail"][0]),
         "right_trail": int(o["trail"][1]),
         "bump": float(o["bump_angle"][0]) if o["bump"] else None,

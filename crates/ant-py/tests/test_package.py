@@ -38,7 +38,7 @@ def test_stubs_and_marker_ship_with_the_package() -> None:
 
 def test_stubs_name_every_public_native_method() -> None:
     stubs = (Path(antcov.__file__).parent / "_native.pyi").read_text()
-    for cls in (_native.Simulation, _native.World, _native.Scenario, _native.Controller):
+    for cls in (_native.Simulation, _native.World, _native.Scenario, _native.Controller, _native.VectorEnv):
         for attr in dir(cls):
             if not attr.startswith("_"):
                 assert re.search(rf"\b{attr}\b", stubs), f"{cls.__name__}.{attr}"
@@ -52,7 +52,7 @@ def test_errors_form_one_tree() -> None:
 
 def test_docstrings() -> None:
     assert antcov.__doc__
-    for obj in (antcov.grid, antcov.sim, antcov.Simulation, antcov.World, antcov.Scenario, antcov.Controller, antcov.ParallelEnv):
+    for obj in (antcov.grid, antcov.sim, antcov.Simulation, antcov.World, antcov.Scenario, antcov.Controller, antcov.ParallelEnv, antcov.VectorEnv):
         assert obj.__doc__, obj
 
 

@@ -8,7 +8,9 @@ The same engine as the ``antcov`` command line:
 - :class:`World`, :class:`Scenario` and :class:`Simulation` build and step one trial,
   change it with commands, and read its trail, coverage and poses as arrays;
 - :class:`Controller` is the Pebbles controller on its own (readings in, command out);
-- :class:`ParallelEnv` is a step API shaped like PettingZoo's parallel API;
+- :class:`ParallelEnv` is a step API shaped like PettingZoo's parallel API, and
+  :class:`VectorEnv` many simulations stepped together in Rust with Gymnasium's vector
+  conventions (spaces: extra ``antcov[rl]``);
 - :func:`experiment` runs one of the paper's experiments and returns its report, and
   :func:`calibrate` fits modified node counting's k to a saturation report, as
   ``antcov calibrate --json`` does;
@@ -46,6 +48,7 @@ from ._native import (
     replay,
 )
 from .env import ParallelEnv
+from .vector import VectorEnv
 from .results import ExperimentReport, GridResult, RunResult, SimResult, summarize, without_timing
 
 __version__: str = _native.__version__
@@ -65,6 +68,7 @@ __all__ = [
     "SimError",
     "SimResult",
     "Simulation",
+    "VectorEnv",
     "World",
     "WorldError",
     "__version__",

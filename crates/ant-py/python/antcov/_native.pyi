@@ -20,6 +20,7 @@ __all__ = [
     "World",
     "Scenario",
     "Simulation",
+    "VectorEnv",
     "Controller",
     "grid",
     "sim",
@@ -200,6 +201,18 @@ class Simulation:
     def observations(
         self,
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
+    def begin_episode(
+        self,
+        coverages: int = ...,
+        duration: float | None = ...,
+        max_cycles: int | None = ...,
+        out_of_range: str = ...,
+        reward: str = ...,
+    ) -> None: ...
+    def episode_step(self, actions: npt.ArrayLike) -> tuple[float, bool, bool]: ...
+    def episode_observations(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def geometry(self) -> dict[str, Any]: ...
     @property
     def controlled(self) -> list[int]: ...
     @property
@@ -223,6 +236,56 @@ class Simulation:
     def world_spec(self) -> dict[str, Any]: ...
     @staticmethod
     def stop_reasons() -> list[str]: ...
+
+@final
+class VectorEnv:
+    observation_fields: list[str]
+    action_fields: list[str]
+    def __new__(
+        cls,
+        world: World,
+        num_envs: int,
+        seed: int = ...,
+        coverages: int = ...,
+        duration: float | None = ...,
+        max_cycles: int | None = ...,
+        autoreset: str = ...,
+        out_of_range: str = ...,
+        reward: str = ...,
+        threads: int | None = ...,
+    ) -> VectorEnv: ...
+    def reset(
+        self, seed: int | list[int] | None = ..., mask: list[bool] | None = ...
+    ) -> npt.NDArray[np.float32]: ...
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.float32],
+    ]: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def robots(self) -> int: ...
+    @property
+    def threads(self) -> int: ...
+    @property
+    def autoreset(self) -> str: ...
+    @property
+    def seeds(self) -> list[int]: ...
+    @property
+    def episodes(self) -> list[int]: ...
+    @property
+    def times(self) -> list[float]: ...
+    def poses(self) -> npt.NDArray[np.float64]: ...
+    def scenario(self, i: int) -> Scenario: ...
+    def events(self, i: int, start: int = ...) -> list[dict[str, Any]]: ...
+    @staticmethod
+    def env_seed(master: int, index: int) -> int: ...
 
 @final
 class Controller:
