@@ -630,6 +630,38 @@ impl PySimulation {
         Ok((out.reward, out.terminated, out.truncated))
     }
 
+    /// Follows robots added or removed (with `apply`) since the last call: a new robot
+    /// goes under external control (a recorded command) and stands still until driven, a
+    /// removed one leaves. Returns the robots now controlled (`controlled`) if they
+    /// changed, else None.
+    fn episode_follow(&mut self) -> PyResult<Option<Vec<u32>>> {
+        let changed = {
+            let mut slot = self.episode_slot()?;
+            let episode = slot.as_mut().ok_or_else(|| {
+                pyo3::exceptions::PyRuntimeError::new_err(
+                    "episode_follow: call begin_episode() first",
+                )
+            })?;
+            let mut sim = self.sim()?;
+            if episode
+                .follow(&mut sim)
+                .map_err(crate::vector::vector_error)?
+            {
+                Some(episode.robots().to_vec())
+            } else {
+                None
+            }
+        };
+        let Some(robots) = changed else {
+            return Ok(None);
+        };
+        if let Ok(mut a) = self.actions.lock() {
+            *a = vec![[0.0; 3]; robots.len()];
+        }
+        self.external = robots;
+        Ok(Some(self.external.iter().map(|r| r.0).collect()))
+    }
+
     /// The episode's observations, float64 `(N, obs_dim)` in the layout of
     /// `VectorEnv.observation_fields` (every value finite).
     fn episode_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {

@@ -8,7 +8,8 @@ use ant_sim::vector::{
     ACT_DIM, ACTION_FIELDS, Autoreset, EpisodeSpec, OBS_DIM, OBSERVATION_FIELDS, OutOfRange,
     Reward, Seeds, VectorEnv, VectorError,
 };
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike3, PyArrayMethods};
+use numpy::ndarray::{ArrayView2, ArrayView3};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike3, ToPyArray};
 use pyo3::prelude::*;
 
 use crate::convert::{in_range, to_py};
@@ -103,13 +104,15 @@ impl PyVectorEnv {
     }
 }
 
-/// `v` as a float array of `shape`.
+/// A new array of `shape` holding a copy of `v` (one allocation, no reshape call).
 fn array3<'py, T: numpy::Element + Copy>(
     py: Python<'py>,
     v: &[T],
     shape: [usize; 3],
 ) -> PyResult<Bound<'py, PyArray3<T>>> {
-    PyArray1::from_slice(py, v).reshape(shape)
+    ArrayView3::from_shape(shape, v)
+        .map(|a| a.to_pyarray(py))
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
 }
 
 fn array2<'py, T: numpy::Element + Copy>(
@@ -117,7 +120,9 @@ fn array2<'py, T: numpy::Element + Copy>(
     v: &[T],
     shape: [usize; 2],
 ) -> PyResult<Bound<'py, PyArray2<T>>> {
-    PyArray1::from_slice(py, v).reshape(shape)
+    ArrayView2::from_shape(shape, v)
+        .map(|a| a.to_pyarray(py))
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
 }
 
 /// What `step` returns: observations, rewards, terminations, truncations, the envs reset

@@ -328,3 +328,29 @@ def test_vector_env_episodes_replay_from_their_events() -> None:
     sim.step(int(round(venv.times[1] / sim.dt)) - sim.steps)
     np.testing.assert_array_equal(sim.poses, venv.poses()[1])
     assert applied >= len(drives)
+
+
+def test_agents_follow_robots_added_and_removed() -> None:
+    env = antcov.ParallelEnv("arena-2x2.5", robots=2, seed=1)
+    env.reset()
+    assert env.sim is not None
+    env.step({a: (0.0, 0.2, 0.0) for a in env.agents})
+    added = env.sim.apply({"command": "add_robot"})["robot_added"]
+    assert added == 2
+    obs, rewards, *_ = env.step({"robot_0": (0.0, 0.2, 0.0)})
+    assert env.agents == ["robot_0", "robot_1", "robot_2"] == list(obs) == list(rewards)
+    assert "robot_2" in env.possible_agents and env.sim.controlled == [0, 1, 2]
+    start = env.sim.poses[2].copy()
+    env.step({"robot_2": (0.0, 0.0, 0.0)})
+    # Standing still (the physics may settle it by a hair where it was placed).
+    assert np.hypot(*(env.sim.poses[2, :2] - start[:2])) < 1e-3
+    env.step({"robot_2": (0.0, 0.2, 0.0)})
+    assert np.hypot(*(env.sim.poses[2, :2] - start[:2])) > 0.01
+    env.sim.apply({"command": "remove_robot", "robot": 0})
+    # The policy's action for the removed robot is ignored.
+    obs, *_ = env.step({"robot_0": (0.0, 0.2, 0.0), "robot_1": (0.0, 0.2, 0.0)})
+    assert env.agents == ["robot_1", "robot_2"] == list(obs)
+    with pytest.raises(ValueError, match="robot_7"):
+        env.step({"robot_7": (0.0, 0.2, 0.0)})
+    env.reset()
+    assert env.agents == env.possible_agents == ["robot_0", "robot_1"]

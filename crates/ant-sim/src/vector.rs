@@ -454,6 +454,36 @@ impl Episode {
         self.ended
     }
 
+    /// Follows robots added or removed since the last call (`Simulation::apply` of
+    /// `add_robot` or `remove_robot`): a new robot goes under external control (a
+    /// recorded command) and stands still until driven, a removed one leaves; the others
+    /// keep their actions. Returns whether the robots changed (then [`Self::robots`] and
+    /// the shape of the actions with them).
+    pub fn follow(&mut self, sim: &mut Simulation) -> Result<bool, VectorError> {
+        if self.robots.iter().copied().eq(sim.robot_ids()) {
+            return Ok(false);
+        }
+        let now: Vec<RobotId> = sim.robot_ids().collect();
+        let mut held = Vec::with_capacity(now.len());
+        for id in &now {
+            match self.robots.iter().position(|r| r == id) {
+                Some(i) => held.push(self.held[i]),
+                None => {
+                    sim.apply(Command::SetController {
+                        robot: Some(id.0),
+                        controller: ControllerKind::External,
+                        params: None,
+                    })?;
+                    held.push([0.0; ACT_DIM]);
+                }
+            }
+        }
+        self.checked = vec![[0.0; ACT_DIM]; now.len()];
+        self.held = held;
+        self.robots = now;
+        Ok(true)
+    }
+
     /// The actions (`robots × ACT_DIM` values, robot-major) checked against the action
     /// space, into `self.checked`; on an error nothing is kept.
     fn check(&mut self, actions: &[f64]) -> Result<(), ActionError> {
@@ -918,13 +948,23 @@ impl VectorEnv {
             &mut self.obs,
             &mut self.final_obs,
         );
-        self.pool.install(|| {
+        if slots.len() == 1 || self.pool.current_num_threads() == 1 {
+            // Nothing to share out: handing the work to a pool thread and waiting for it
+            // would cost more than a small env's step.
             slots
-                .par_iter_mut()
-                .zip(acts.par_chunks(per_act))
-                .zip(obs.par_chunks_mut(per_obs).zip(fin.par_chunks_mut(per_obs)))
-                .try_for_each(|((slot, a), (o, f))| step_slot(slot, mode, a, o, f))
-        })?;
+                .iter_mut()
+                .zip(acts.chunks(per_act))
+                .zip(obs.chunks_mut(per_obs).zip(fin.chunks_mut(per_obs)))
+                .try_for_each(|((slot, a), (o, f))| step_slot(slot, mode, a, o, f))?;
+        } else {
+            self.pool.install(|| {
+                slots
+                    .par_iter_mut()
+                    .zip(acts.par_chunks(per_act))
+                    .zip(obs.par_chunks_mut(per_obs).zip(fin.par_chunks_mut(per_obs)))
+                    .try_for_each(|((slot, a), (o, f))| step_slot(slot, mode, a, o, f))
+            })?;
+        }
         self.fill_outcomes();
         Ok(())
     }

@@ -61,6 +61,10 @@ class ParallelEnv:
     completed; truncation: simulated time reached ``duration`` (default: the world's
     ``run.duration``), or ``max_cycles`` steps were taken.
 
+    Agents follow the robots: one added with ``env.sim.apply({"command": "add_robot"})``
+    joins ``agents`` (and ``possible_agents``) as ``robot_ID`` at the next step, standing
+    still until given an action; one removed leaves them.
+
     Episodes: the first ``reset()`` (or ``reset(seed=s)``) begins trial ``trial`` of
     master seed ``seed``; each later ``reset()`` without a seed draws the next trial of
     the same seed, so the sequence of episodes repeats from the same first seed.
@@ -124,6 +128,8 @@ class ParallelEnv:
         self.possible_agents = [f"robot_{i}" for i in range(self.world.robot_count)]
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.agents: list[str] = []
+        # The agents of the rows of the actions and observations: the robots controlled.
+        self._live: list[str] = []
         self.sim: Simulation | None = None
         self._spaces: tuple[Any, Any, Any] | None = None
         self._actions: np.ndarray | None = None
@@ -200,7 +206,10 @@ class ParallelEnv:
             reward=self._reward,
         )
         self._actions = None
-        self.agents = list(self.possible_agents)
+        self.possible_agents = [f"robot_{i}" for i in range(self.world.robot_count)]
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._live = list(self.possible_agents)
+        self.agents = list(self._live)
         return self._observations(), {a: {} for a in self.agents}
 
     def step(
@@ -217,12 +226,31 @@ class ParallelEnv:
         if sim is None or not self.agents:
             raise RuntimeError("step: call reset() first (or again, after the run ended)")
         table = self._actions
-        if table is None or table.shape[0] != len(self.possible_agents):
-            table = np.zeros((len(self.possible_agents), 3))
+        ids = sim.episode_follow()
+        if ids is not None:
+            # Robots were added or removed (``sim.apply``): the agents follow them, and
+            # the others keep their last actions.
+            live = [f"robot_{i}" for i in ids]
+            old = table
+            table = np.zeros((len(live), 3))
+            if old is not None:
+                for k, agent in enumerate(live):
+                    j = self._index.get(agent)
+                    if j is not None and agent in self._live:
+                        table[k] = old[j]
+            self.possible_agents += [a for a in live if a not in self.possible_agents]
+            self._live = live
+            self._index = {a: i for i, a in enumerate(live)}
+            self.agents = list(live)
+        elif table is None:
+            table = np.zeros((len(self._live), 3))
         else:
             table = table.copy()
         for agent, action in actions.items():
             i = self._index.get(agent)
+            if i is None and agent in self.possible_agents:
+                # A robot removed since the policy saw it: nothing to drive.
+                continue
             if i is None:
                 raise ValueError(f"actions: unknown agent {agent!r}: expected one of {self.agents}")
             table[i] = _action_row(agent, action)
@@ -249,7 +277,7 @@ class ParallelEnv:
         assert self.sim is not None
         o = self.sim.episode_observations()
         out = {}
-        for i, agent in enumerate(self.agents or self.possible_agents):
+        for i, agent in enumerate(self._live):
             row = o[i]
             out[agent] = {
                 "ir": row[0:6],

@@ -550,3 +550,42 @@ fn max_cycles_truncates() {
     assert!(e.step(&[0.0; 3]).unwrap().truncated);
     assert!(e.step(&[0.0; 3]).is_err());
 }
+
+#[test]
+fn an_episode_follows_robots_added_and_removed() {
+    let world = arena(2);
+    let scenario = Scenario::new(Arc::clone(&world), 3, 0);
+    let mut sim = Simulation::new(&scenario).unwrap();
+    let mut e = Episode::begin(&mut sim, spec(&world, 60.0), &mut ()).unwrap();
+    e.step(&mut sim, &[0.0, 0.2, 0.0, 0.5, 0.2, 0.0], &mut ())
+        .unwrap();
+    assert!(!e.follow(&mut sim).unwrap());
+    sim.apply(Command::AddRobot { at: None }).unwrap();
+    assert!(e.follow(&mut sim).unwrap());
+    assert_eq!(e.robots(), &[RobotId(0), RobotId(1), RobotId(2)]);
+    // The new robot stands still under external control; the others keep their actions.
+    let start = sim.pose(RobotId(2)).unwrap();
+    let before = sim.pose(RobotId(0)).unwrap();
+    e.step(
+        &mut sim,
+        &[0.0, 0.2, 0.0, 0.5, 0.2, 0.0, 0.0, 0.0, 0.0],
+        &mut (),
+    )
+    .unwrap();
+    let now = sim.pose(RobotId(2)).unwrap();
+    assert!(
+        (now.x - start.x).hypot(now.y - start.y) < 1e-3,
+        "{start:?} -> {now:?}"
+    );
+    let moved = sim.pose(RobotId(0)).unwrap();
+    assert!((moved.x - before.x).hypot(moved.y - before.y) > 0.01);
+    assert!(e.step(&mut sim, &[0.0; 6], &mut ()).is_err());
+    sim.apply(Command::RemoveRobot { robot: 0 }).unwrap();
+    assert!(e.follow(&mut sim).unwrap());
+    assert_eq!(e.robots(), &[RobotId(1), RobotId(2)]);
+    e.step(&mut sim, &[0.0, 0.2, 0.0, 0.0, 0.2, 0.0], &mut ())
+        .unwrap();
+    let mut o = vec![0f64; 2 * OBS_DIM];
+    e.observe(&sim, &mut o);
+    assert!(o.iter().all(|x| x.is_finite()));
+}
