@@ -557,8 +557,9 @@ impl PySimulation {
     /// coverages have completed, or (truncated) at simulated time `duration` (default:
     /// the world's `run.duration`) or after `max_cycles` steps. `out_of_range`: "clip"
     /// (the default) clips an action value out of the action space, "error" refuses it;
-    /// `reward`: "team_area" (newly covered area, m²) or "idleness" (minus the mean time
-    /// since each patch was visited, s).
+    /// `reward`: "team_area" (the team's newly covered area, m²), "own_area" (the area
+    /// each robot newly covered, m²: each new patch credited to the nearest robot) or
+    /// "idleness" (minus the mean time since each patch was visited, s).
     #[pyo3(signature = (coverages = 1, duration = None, max_cycles = None,
         out_of_range = "clip", reward = "team_area"))]
     fn begin_episode(
@@ -596,14 +597,14 @@ impl PySimulation {
 
     /// One step of the episode: `actions` `(N, 3)` (heading, speed, reverse per robot of
     /// `controlled`, any float dtype) drive the robots from the next physics step, one
-    /// control period is stepped without the GIL; returns `(reward, terminated,
-    /// truncated)`. A non-finite value (or, with `out_of_range="error"`, one out of the
+    /// control period is stepped without the GIL; returns `(rewards, terminated,
+    /// truncated)`, a reward per robot. A non-finite value (or, with `out_of_range="error"`, one out of the
     /// action space) raises ValueError naming the robot and field, and nothing moves.
     fn episode_step(
         &self,
         py: Python<'_>,
         actions: PyArrayLike2<'_, f64, AllowTypeChange>,
-    ) -> PyResult<(f64, bool, bool)> {
+    ) -> PyResult<(Vec<f64>, bool, bool)> {
         let mut slot = self.episode_slot()?;
         let episode = slot.as_mut().ok_or_else(|| {
             pyo3::exceptions::PyRuntimeError::new_err("episode_step: call begin_episode() first")
@@ -627,7 +628,7 @@ impl PySimulation {
         let out = py
             .detach(|| episode.step(sim, &values, log))
             .map_err(crate::vector::vector_error)?;
-        Ok((out.reward, out.terminated, out.truncated))
+        Ok((episode.rewards().to_vec(), out.terminated, out.truncated))
     }
 
     /// Follows robots added or removed (with `apply`) since the last call: a new robot

@@ -59,6 +59,7 @@ pub(crate) fn reward(value: &str) -> PyResult<Reward> {
         value,
         &[
             ("team_area", Reward::TeamArea),
+            ("own_area", Reward::OwnArea),
             ("idleness", Reward::Idleness),
         ],
     )

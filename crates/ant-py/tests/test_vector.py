@@ -354,3 +354,24 @@ def test_agents_follow_robots_added_and_removed() -> None:
         env.step({"robot_7": (0.0, 0.2, 0.0)})
     env.reset()
     assert env.agents == env.possible_agents == ["robot_0", "robot_1"]
+
+
+def test_own_area_rewards_add_up_to_the_team_area() -> None:
+    def rewards(reward: str) -> list[dict[str, float]]:
+        env = antcov.ParallelEnv("arena-2x2.5", robots=2, seed=3, reward=reward)
+        env.reset()
+        out = []
+        for k in range(100):
+            _, r, *_ = env.step({"robot_0": (0.3, 0.2, 0.0), "robot_1": (0.0, 0.2 if k >= 30 else 0.0, 0.0)})
+            out.append(r)
+        return out
+
+    own, team = rewards("own_area"), rewards("team_area")
+    for o, t in zip(own, team):
+        assert o["robot_0"] + o["robot_1"] == pytest.approx(t["robot_0"], abs=1e-9)
+    assert sum(o["robot_1"] for o in own[:30]) == 0.0 < sum(o["robot_0"] for o in own[:30])
+    assert sum(o["robot_1"] for o in own[30:]) > 0.0
+    venv = antcov.VectorEnv("arena-2x2.5", 2, robots=2, seed=3, reward="own_area")
+    venv.reset()
+    _, r, *_ = venv.step(np.tile([0.3, 0.2, 0.0], (2, 2, 1)))
+    assert r.shape == (2, 2)

@@ -110,7 +110,7 @@ pub enum Autoreset {
     Disabled,
 }
 
-/// The reward of a step, the same rule for every robot.
+/// The reward of a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Reward {
@@ -123,6 +123,11 @@ pub enum Reward {
     /// averaged over the step (a patrolling reward: keep every patch recently visited),
     /// the same for every robot.
     Idleness,
+    /// The area the robot itself newly covered in the step, square metres: each patch
+    /// that became covered is credited to the robot whose centre is nearest to it (a
+    /// completed coverage's remaining patches count too), so the robots' rewards add up
+    /// to the team's newly covered area.
+    OwnArea,
 }
 
 /// When an episode ends, how actions are checked and what the reward is.
@@ -249,7 +254,8 @@ pub enum VectorError {
 /// What one step gave.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Outcome {
-    /// The reward, the same for every robot.
+    /// The team's reward: every robot's with the shared rules, their sum with
+    /// [`Reward::OwnArea`] (each robot's is [`Episode::rewards`]).
     pub reward: f64,
     /// The episode reached its goal (the coverages asked for).
     pub terminated: bool,
@@ -405,6 +411,12 @@ pub struct Episode {
     idle_time: f64,
     cycles: u64,
     ended: bool,
+    /// Each robot's reward at the last step.
+    rewards: Vec<f64>,
+    /// With [`Reward::OwnArea`]: which patches the coverage in progress had visited at
+    /// the last step, and how many coverages had completed.
+    visited: Vec<bool>,
+    completed: usize,
 }
 
 impl Episode {
@@ -420,7 +432,7 @@ impl Episode {
         let robots = take_control(sim)?;
         control_step(sim, recorder);
         let n = robots.len();
-        Ok(Self {
+        let mut episode = Self {
             max_speed: sim.models().controller.max_speed,
             area: covered_area(sim),
             idle: idleness_integral(sim),
@@ -431,7 +443,16 @@ impl Episode {
             checked: vec![[0.0; ACT_DIM]; n],
             cycles: 0,
             ended: false,
-        })
+            rewards: vec![0.0; n],
+            visited: Vec::new(),
+            completed: 0,
+        };
+        if episode.spec.reward == Reward::OwnArea {
+            let c = sim.coverage();
+            episode.visited = (0..c.len()).map(|p| c.visited_in_current(p)).collect();
+            episode.completed = c.completed();
+        }
+        Ok(episode)
     }
 
     /// The robots under control, in agent order.
@@ -447,6 +468,11 @@ impl Episode {
     /// Steps taken.
     pub fn cycles(&self) -> u64 {
         self.cycles
+    }
+
+    /// Each robot's reward at the last step (zeros before the first).
+    pub fn rewards(&self) -> &[f64] {
+        &self.rewards
     }
 
     /// Whether the episode has ended (terminated or truncated).
@@ -479,6 +505,7 @@ impl Episode {
             }
         }
         self.checked = vec![[0.0; ACT_DIM]; now.len()];
+        self.rewards = vec![0.0; now.len()];
         self.held = held;
         self.robots = now;
         Ok(true)
@@ -536,12 +563,21 @@ impl Episode {
         self.cycles += 1;
         let area = covered_area(sim);
         let reward = match self.spec.reward {
-            Reward::TeamArea => area - self.area,
+            Reward::TeamArea => {
+                let r = area - self.area;
+                self.rewards.fill(r);
+                r
+            }
             Reward::Idleness => {
                 let (t, idle) = (sim.time(), idleness_integral(sim));
                 let r = -(idle - self.idle) / (t - self.idle_time).max(f64::MIN_POSITIVE);
                 (self.idle, self.idle_time) = (idle, t);
+                self.rewards.fill(r);
                 r
+            }
+            Reward::OwnArea => {
+                self.credit_own_area(sim);
+                self.rewards.iter().sum()
             }
         };
         self.area = area;
@@ -555,6 +591,42 @@ impl Episode {
         };
         self.ended = out.ended();
         Ok(out)
+    }
+
+    /// Credits each patch newly covered since the last step to the nearest robot.
+    fn credit_own_area(&mut self, sim: &Simulation) {
+        self.rewards.fill(0.0);
+        let c = sim.coverage();
+        let patches = sim.world().patches();
+        let area = patches.patch_size() * patches.patch_size();
+        // A completed coverage's remaining patches were covered in this step too.
+        let completed = c.completed() > self.completed;
+        for (p, &coverable) in c.coverable().iter().enumerate() {
+            let (before, now) = (self.visited[p], c.visited_in_current(p));
+            self.visited[p] = now;
+            let credit = if completed {
+                u8::from(!before) + u8::from(now)
+            } else {
+                u8::from(now && !before)
+            };
+            if credit == 0 || !coverable {
+                continue;
+            }
+            let centre = patches.centre(p);
+            let nearest = self
+                .robots
+                .iter()
+                .enumerate()
+                .filter_map(|(i, id)| {
+                    sim.pose(*id)
+                        .map(|q| (i, (q.x - centre.x).powi(2) + (q.y - centre.y).powi(2)))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((i, _)) = nearest {
+                self.rewards[i] += f64::from(credit) * area;
+            }
+        }
+        self.completed = c.completed();
     }
 
     /// Every controlled robot's observation, `robots × OBS_DIM` values into `out`.
@@ -674,6 +746,8 @@ pub enum Seeds {
 struct Slot {
     env: Env,
     outcome: Outcome,
+    /// Each robot's reward at the last step.
+    rewards: Vec<f64>,
     /// Its episode ended at the last step and it has not been reset since.
     ended: bool,
     /// It was reset in the last step (the final observations are the ended episode's).
@@ -745,6 +819,7 @@ impl VectorEnv {
                         spec.clone(),
                     )?,
                     outcome: Outcome::default(),
+                    rewards: vec![0.0; robots],
                     ended: false,
                     reset_now: false,
                 })
@@ -872,6 +947,7 @@ impl VectorEnv {
                     slot.env.reset(seed)?;
                     slot.env.observe(o);
                     slot.outcome = Outcome::default();
+                    slot.rewards.fill(0.0);
                     slot.ended = false;
                     Ok(())
                 })
@@ -974,7 +1050,7 @@ impl VectorEnv {
         let r = self.robots;
         for (i, slot) in self.slots.iter().enumerate() {
             let span = i * r..(i + 1) * r;
-            self.rewards[span.clone()].fill(slot.outcome.reward);
+            self.rewards[span.clone()].copy_from_slice(&slot.rewards);
             self.terminated[span.clone()].fill(slot.outcome.terminated);
             self.truncated[span].fill(slot.outcome.truncated);
         }
@@ -994,11 +1070,15 @@ fn step_slot(
         slot.env.reset(None)?;
         slot.env.observe(obs);
         slot.outcome = Outcome::default();
+        slot.rewards.fill(0.0);
         slot.ended = false;
         slot.reset_now = true;
         return Ok(());
     }
     slot.outcome = slot.env.step(actions)?;
+    if let Some(e) = slot.env.episode() {
+        slot.rewards.copy_from_slice(e.rewards());
+    }
     slot.ended = slot.outcome.ended();
     if mode == Autoreset::SameStep && slot.ended {
         slot.env.observe(final_obs);

@@ -53,11 +53,13 @@ class ParallelEnv:
     policy with an unbounded output trains without a wrapper) or refused with ValueError
     (``out_of_range="error"``).
 
-    Reward (the same for every agent): ``"team_area"`` (the default), the area newly
-    covered by the team in the step (square metres); ``"idleness"``, minus the mean time
-    since each coverable patch was last visited over the step (seconds: a patrolling
-    reward); or a callable ``reward(env) -> float | dict[agent, float]`` called after each
-    step (``env.sim`` is the stepped simulation). Termination: ``coverages`` coverages
+    Reward: ``"team_area"`` (the default), the area newly covered by the team in the step
+    (square metres, the same for every agent); ``"own_area"``, the area the agent itself
+    newly covered (each new patch credited to the nearest robot; they add up to the
+    team's); ``"idleness"``, minus the mean time since each coverable patch was last
+    visited over the step (seconds, the same for every agent: a patrolling reward); or a
+    callable ``reward(env) -> float | dict[agent, float]`` called after each step
+    (``env.sim`` is the stepped simulation). Termination: ``coverages`` coverages
     completed; truncation: simulated time reached ``duration`` (default: the world's
     ``run.duration``), or ``max_cycles`` steps were taken.
 
@@ -104,12 +106,12 @@ class ParallelEnv:
         if callable(reward):
             self._reward_fn: Callable[["ParallelEnv"], float | Mapping[str, float]] | None = reward
             self._reward = "team_area"
-        elif reward in ("team_area", "idleness"):
+        elif reward in ("team_area", "own_area", "idleness"):
             self._reward_fn = None
             self._reward = reward
         else:
             raise ValueError(
-                f"reward: {reward!r}: expected 'team_area', 'idleness' or a callable reward(env)"
+                f"reward: {reward!r}: expected 'team_area', 'own_area', 'idleness' or a callable reward(env)"
             )
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: {render_mode!r}: expected None or 'rgb_array'")
@@ -254,7 +256,7 @@ class ParallelEnv:
             if i is None:
                 raise ValueError(f"actions: unknown agent {agent!r}: expected one of {self.agents}")
             table[i] = _action_row(agent, action)
-        reward, done, capped = sim.episode_step(table)
+        own, done, capped = sim.episode_step(table)
         self._actions = table
         obs = self._observations()
         agents = self.agents
@@ -265,7 +267,7 @@ class ParallelEnv:
             else:
                 rewards = {a: float(r) for a in agents}
         else:
-            rewards = {a: reward for a in agents}
+            rewards = dict(zip(self._live, own))
         terminations = {a: done for a in agents}
         truncations = {a: capped for a in agents}
         infos = {a: {"time": sim.time} for a in agents}

@@ -589,3 +589,47 @@ fn an_episode_follows_robots_added_and_removed() {
     e.observe(&sim, &mut o);
     assert!(o.iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn own_area_rewards_credit_the_robot_that_covered_and_add_up_to_the_team_area() {
+    let world = arena(2);
+    let run = |reward: Reward| {
+        let sp = EpisodeSpec {
+            reward,
+            ..spec(&world, 600.0)
+        };
+        let mut v =
+            VectorEnv::new(Arc::clone(&world), 1, 8, sp, Autoreset::SameStep, Some(1)).unwrap();
+        v.reset(&Seeds::Next, None).unwrap();
+        let mut out = Vec::new();
+        for k in 0..400 {
+            // Robot 0 goes round; robot 1 stands still for the first 50 steps.
+            let a = if k < 50 {
+                [0.3, 0.2, 0.0, 0.0, 0.0, 0.0]
+            } else {
+                [0.3, 0.2, 0.0, -0.3, 0.2, 0.0]
+            };
+            v.step(&a).unwrap();
+            out.push((
+                v.rewards().to_vec(),
+                v.env(0).unwrap().sim().unwrap().coverage().completed(),
+            ));
+        }
+        out
+    };
+    let (own, team) = (run(Reward::OwnArea), run(Reward::TeamArea));
+    let mut firsts = [0.0; 2];
+    for (k, ((o, _), (t, _))) in own.iter().zip(&team).enumerate() {
+        assert!(o[0] >= 0.0 && o[1] >= 0.0);
+        assert!(
+            (o[0] + o[1] - t[0]).abs() < 1e-9,
+            "step {k}: {o:?} vs {t:?}"
+        );
+        if k < 50 {
+            firsts[0] += o[0];
+            firsts[1] += o[1];
+        }
+    }
+    assert!(firsts[0] > 0.0 && firsts[1] == 0.0, "{firsts:?}");
+    assert!(own.iter().any(|(o, _)| o[1] > 0.0));
+}
