@@ -633,3 +633,54 @@ fn own_area_rewards_credit_the_robot_that_covered_and_add_up_to_the_team_area() 
     assert!(firsts[0] > 0.0 && firsts[1] == 0.0, "{firsts:?}");
     assert!(own.iter().any(|(o, _)| o[1] > 0.0));
 }
+
+#[test]
+fn own_area_rewards_count_a_completed_coverage_like_the_team_reward() {
+    // A small coverable region (a wide wall margin): coverages complete within the run.
+    let setting: crate::world::Setting = "coverage.wall_margin=0.7".parse().unwrap();
+    let world = Arc::new(
+        World::bundled_with("arena-2x2.5", &[setting])
+            .unwrap()
+            .with_robot_count(2)
+            .unwrap(),
+    );
+    let run = |reward: Reward| {
+        let sp = EpisodeSpec {
+            reward,
+            coverages: 1000,
+            ..spec(&world, 600.0)
+        };
+        let mut e = Env::new(Arc::clone(&world), 2, 0, sp).unwrap();
+        e.reset(None).unwrap();
+        // Driven by the Pebbles controller, fed the readings of each tick.
+        let params = world.spec().controller.clone();
+        let mut pebbles: Vec<_> = (0..2)
+            .map(|_| ant_core::controller::Pebbles::new(params.clone()).unwrap())
+            .collect();
+        let mut out = Vec::new();
+        for _ in 0..1500 {
+            let mut a = [0.0; 6];
+            for (r, p) in pebbles.iter_mut().enumerate() {
+                use ant_core::controller::Controller as _;
+                let (readings, _) = e.sim().unwrap().last_tick(RobotId(r as u32)).unwrap();
+                let c = p.tick(&readings);
+                a[3 * r..3 * r + 3].copy_from_slice(&[
+                    c.heading,
+                    c.speed,
+                    f64::from(u8::from(c.reverse)),
+                ]);
+            }
+            e.step(&a).unwrap();
+            out.push(e.episode().unwrap().rewards().to_vec());
+        }
+        (out, e.sim().unwrap().coverage().completed())
+    };
+    let ((own, completed), (team, _)) = (run(Reward::OwnArea), run(Reward::TeamArea));
+    assert!(completed >= 1, "{completed}");
+    for (k, (o, t)) in own.iter().zip(&team).enumerate() {
+        assert!(
+            (o[0] + o[1] - t[0]).abs() < 1e-9,
+            "step {k}: {o:?} vs {t:?}"
+        );
+    }
+}
