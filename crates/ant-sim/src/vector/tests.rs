@@ -661,7 +661,6 @@ fn own_area_rewards_count_a_completed_coverage_like_the_team_reward() {
         for _ in 0..1500 {
             let mut a = [0.0; 6];
             for (r, p) in pebbles.iter_mut().enumerate() {
-                use ant_core::controller::Controller as _;
                 let (readings, _) = e.sim().unwrap().last_tick(RobotId(r as u32)).unwrap();
                 let c = p.tick(&readings);
                 a[3 * r..3 * r + 3].copy_from_slice(&[
