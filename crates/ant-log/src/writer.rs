@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use ant_sim::command::Command;
 use ant_sim::scenario::Scenario;
-use ant_sim::sim::{Event, Recorder, Simulation, StopReason};
+use ant_sim::sim::{Event, Recorder, Simulation, StopReason, recorded_commands};
 use foxglove::{Context, McapCompression, McapWriteOptions, McapWriterHandle};
 use serde::{Deserialize, Serialize};
 
@@ -329,6 +329,41 @@ impl FileLog {
     /// The name the file gets when finished.
     pub fn path(&self) -> &Path {
         self.file.path()
+    }
+
+    /// Writes the log `path` of `sim`'s run so far (refusing an existing file unless
+    /// `force`), for a run stepped without a recorder, such as one env of a vector env:
+    /// the run is rebuilt from its scenario and the commands its events recorded, and
+    /// the log is the rebuilt run's. The rebuilt run must end as `sim` is (its step,
+    /// events and poses), or nothing is written.
+    pub fn rebuild(
+        path: &Path,
+        force: bool,
+        sim: &Simulation,
+        options: &LogOptions,
+    ) -> Result<PathBuf> {
+        if sim.events_dropped() > 0 {
+            return Err(LogError::Invalid(format!(
+                "log: the run dropped {} of its oldest events, so its commands cannot be \
+                 replayed into a log",
+                sim.events_dropped()
+            )));
+        }
+        let scenario = sim.scenario();
+        let commands = recorded_commands(sim.events());
+        let mut log = Self::create(path, force, scenario, options)?;
+        let mut rebuilt = Simulation::replay(scenario, &commands, sim.steps(), &mut log)?;
+        let same = rebuilt.steps() == sim.steps()
+            && rebuilt.events() == sim.events()
+            && rebuilt.poses().eq(sim.poses());
+        if !same {
+            return Err(LogError::Invalid(format!(
+                "log: the run rebuilt from its scenario and commands differs from the run at \
+                 step {} (a change made outside its commands?)",
+                sim.steps()
+            )));
+        }
+        log.finish(&mut rebuilt, "written")
     }
 
     /// Shows the log the events since the last step (commands applied after it), writes

@@ -2,7 +2,10 @@
 //! with numpy arrays in and out; stepping releases the GIL. The Python `antcov.VectorEnv`
 //! wraps it with Gymnasium's vector conventions.
 
+use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
+
+use ant_log::writer::FileLog;
 
 use ant_sim::vector::{
     ACT_DIM, ACTION_FIELDS, Autoreset, EpisodeSpec, OBS_DIM, OBSERVATION_FIELDS, OutOfRange,
@@ -13,7 +16,7 @@ use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike3, ToPyArr
 use pyo3::prelude::*;
 
 use crate::convert::{in_range, to_py};
-use crate::errors::value_error;
+use crate::errors::{Error, value_error};
 use crate::world::{PyScenario, PyWorld};
 
 /// An engine error of a vector env or an episode as a Python exception: bad actions and
@@ -364,6 +367,38 @@ impl PyVectorEnv {
         })?;
         let events = sim.events();
         to_py(py, &events[start.min(events.len())..])
+    }
+
+    /// Writes env `i`'s episode so far to the MCAP log `path` (refusing an existing file
+    /// unless `force`; `topics` as `antcov sim --log-topics`, None = all), rebuilt from
+    /// its scenario and recorded actions, so `antcov replay --verify` checks it. Returns
+    /// the path.
+    #[pyo3(signature = (i, path, force = false, topics = None))]
+    fn write_log(
+        &self,
+        py: Python<'_>,
+        i: usize,
+        path: PathBuf,
+        force: bool,
+        topics: Option<Vec<String>>,
+    ) -> PyResult<PathBuf> {
+        let mut env = self.env()?;
+        let n = env.num_envs();
+        let dt = env.env(i).and_then(|e| e.sim()).map(|s| s.dt());
+        let dt =
+            dt.ok_or_else(|| value_error("i", format!("{i}: expected a reset env of 0..{n}")))?;
+        let options = crate::logs::options(topics, dt)?;
+        // A `&mut` crosses to the thread without the GIL (a simulation is Send, not Sync).
+        let env: &mut VectorEnv = &mut env;
+        let (path, options) = (&path, &options);
+        let written = py.detach(move || {
+            let sim = env.env(i).and_then(|e| e.sim());
+            sim.map(|s| FileLog::rebuild(path, force, s, options))
+        });
+        match written {
+            Some(w) => Ok(w.map_err(Error::from)?),
+            None => Err(value_error("i", format!("{i}: expected a reset env of 0..{n}"))),
+        }
     }
 
     /// The seed of env `index` of a vector env of master seed `master`.

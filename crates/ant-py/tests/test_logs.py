@@ -59,6 +59,32 @@ def test_a_parallel_env_driven_by_random_actions_replays(cli: Path, tmp_path: Pa
         cli_verifies(cli, path)
 
 
+def test_a_vector_env_writes_each_envs_episode_as_a_log_that_replays(cli: Path, tmp_path: Path) -> None:
+    venv = antcov.VectorEnv("arena-2x2.5", 3, robots=2, seed=5, duration=60.0)
+    venv.reset()
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        venv.step(np.stack([rng.uniform(-np.pi, np.pi, (3, 2)), rng.uniform(0.0, 0.25, (3, 2)), rng.random((3, 2)) < 0.1], -1))
+    steps = int(round(venv.times[1] / 0.0333333333333))
+    log = tmp_path / "env1.mcap"
+    assert Path(venv.write_log(1, log)) == log
+    info = antcov.info(log)
+    drives = sum(1 for e in venv.events(1) if e["kind"] == "command" and e["command"]["command"] == "drive")
+    assert drives >= 30 and info["commands"] >= drives, info
+    assert abs(info["steps"] - steps) <= 1, (info["steps"], steps)
+    assert antcov.replay(log)["verified"]
+    assert "replay identical" in cli_verifies(cli, log)
+    # Each env's log is its own episode; an existing file is refused unless forced.
+    other = tmp_path / "env2.mcap"
+    venv.write_log(2, other)
+    assert other.read_bytes() != log.read_bytes()
+    with pytest.raises(antcov.LogError, match="the file exists"):
+        venv.write_log(1, log)
+    venv.write_log(1, log, force=True)
+    with pytest.raises(ValueError, match="expected a reset env of 0..3"):
+        venv.write_log(3, tmp_path / "none.mcap")
+
+
 def test_a_python_controller_is_recorded_and_replays(cli: Path, tmp_path: Path) -> None:
     log = tmp_path / "policy.mcap"
     world = antcov.World.load("arena-2x2.5")

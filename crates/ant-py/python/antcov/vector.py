@@ -207,6 +207,19 @@ class VectorEnv:
         ``Simulation.replay`` needs)."""
         return self._native.scenario(i)
 
+    def write_log(
+        self,
+        i: int,
+        path: str | PathLike[str],
+        force: bool = False,
+        topics: list[str] | None = None,
+    ) -> str:
+        """Writes env ``i``'s episode so far to the MCAP log ``path`` (an existing file is
+        refused unless ``force``; ``topics`` as ``antcov sim --log-topics``, None = all) and
+        returns its path. The log is rebuilt from the episode's scenario and recorded
+        actions, so ``antcov.replay(path, verify=True)`` checks it like any run's log."""
+        return self._native.write_log(i, path, force, topics)
+
     def events(self, i: int, start: int = 0) -> list[dict[str, Any]]:
         """The events of env ``i``'s episode in progress (its actions are the ``drive``
         commands among them)."""
