@@ -556,10 +556,23 @@ fn saturation_grows_and_cleaning_stays_flat() {
         verdict(&clean, "the cover time stays constant"),
         "not-decided: too-few-trials"
     );
-    // And the cover time grows more slowly with cleaning than without it, significantly
-    // (the quick run's 8 trials suffice for that, not for the full run's 5 % band).
+    // With binary drops spread over the sensor field, the quick arena barely grows without
+    // cleaning over six coverages (1.8 [-5.6, 9.2] % per coverage at seed 1), so the
+    // difference is not shown there: the check fails, naming the gap's CI, which holds 0.
+    // (On the full run's 10 x 10 m terrain it grows by 15 [3.8, 26] % per coverage.)
+    let gap = check_of(&clean, "cleaning's constant is below the growth without it");
+    assert_eq!(outcome(gap), "fail", "{gap}");
+    let plain = row(
+        &clean,
+        "change per coverage / mean, coverages 1-6, without cleaning",
+    );
+    let [lo, hi] = [0, 1].map(|i| f(&plain["ci95"][i]));
+    assert!(lo < 0.0 && hi > 0.0 && hi < 20.0, "{plain}");
+    // The stuck check covers both parts, with cleaning and without.
     assert!(
-        check(&clean, "cleaning's constant is below the growth without it"),
+        check_of(&clean, "no trial with a robot stuck")["detail"]
+            .as_str()
+            .is_some_and(|d| d.contains("with cleaning: 0 of 8") && d.contains("without cleaning")),
         "{}",
         clean["checks"]
     );

@@ -397,7 +397,10 @@ impl PyVectorEnv {
         });
         match written {
             Some(w) => Ok(w.map_err(Error::from)?),
-            None => Err(value_error("i", format!("{i}: expected a reset env of 0..{n}"))),
+            None => Err(value_error(
+                "i",
+                format!("{i}: expected a reset env of 0..{n}"),
+            )),
         }
     }
 
