@@ -15,26 +15,81 @@ use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
 use super::topics::{self, LogOptions, Topic};
 use crate::error::Result;
 
-/// The channels of a run; `None` for a topic not published.
-struct Channels {
-    scene: Option<Channel<SceneUpdate>>,
-    tf: Option<Channel<FrameTransforms>>,
-    trail: Option<Channel<Grid>>,
-    coverage: Option<Channel<Grid>>,
-    readings: Option<Arc<RawChannel>>,
-    fraction: Option<Arc<RawChannel>>,
-    log: Option<Channel<Log>>,
-    events: Arc<RawChannel>,
+/// The channels of a run; `None` for a topic not published. The log's publisher and the
+/// live server's each open them on their own context.
+pub struct Channels {
+    /// `/scene`.
+    pub scene: Option<Channel<SceneUpdate>>,
+    /// `/tf`.
+    pub tf: Option<Channel<FrameTransforms>>,
+    /// `/trail`.
+    pub trail: Option<Channel<Grid>>,
+    /// `/coverage`.
+    pub coverage: Option<Channel<Grid>>,
+    /// `/antcov/readings` (JSON).
+    pub readings: Option<Arc<RawChannel>>,
+    /// `/coverage/fraction` (JSON).
+    pub fraction: Option<Arc<RawChannel>>,
+    /// `/log`, the events as Foxglove log lines.
+    pub log: Option<Channel<Log>>,
+    /// `/antcov/events` (JSON), always open.
+    pub events: Arc<RawChannel>,
+}
+
+impl Channels {
+    /// The channels of `options`' topics on `ctx`.
+    pub fn new(ctx: &Arc<Context>, options: &LogOptions) -> Result<Self> {
+        let has = |t| options.has(t);
+        let json = |t: Topic, name, schema| -> Result<_> {
+            has(t)
+                .then(|| json_channel(ctx, t.name(), name, schema))
+                .transpose()
+        };
+        Ok(Self {
+            scene: has(Topic::Scene).then(|| ctx.channel_builder(Topic::Scene.name()).build()),
+            tf: has(Topic::Tf).then(|| ctx.channel_builder(Topic::Tf.name()).build()),
+            trail: has(Topic::Trail).then(|| ctx.channel_builder(Topic::Trail.name()).build()),
+            coverage: has(Topic::Coverage)
+                .then(|| ctx.channel_builder(Topic::Coverage.name()).build()),
+            readings: json(Topic::Readings, "antcov.Readings", topics::READINGS_SCHEMA)?,
+            fraction: json(
+                Topic::Fraction,
+                "antcov.CoveredFraction",
+                topics::FRACTION_SCHEMA,
+            )?,
+            log: has(Topic::Events).then(|| ctx.channel_builder(Topic::Events.name()).build()),
+            events: json_channel(ctx, topics::EVENTS, "antcov.Event", topics::EVENT_SCHEMA)?,
+        })
+    }
 }
 
 /// Steps between messages of each periodic topic.
 #[derive(Debug, Clone, Copy)]
-struct Every {
-    poses: u64,
-    grids: u64,
-    scene: u64,
-    readings: u64,
-    fraction: u64,
+pub struct Every {
+    /// `/tf`.
+    pub poses: u64,
+    /// `/trail` and `/coverage`.
+    pub grids: u64,
+    /// `/scene`.
+    pub scene: u64,
+    /// `/antcov/readings`.
+    pub readings: u64,
+    /// `/coverage/fraction`.
+    pub fraction: u64,
+}
+
+impl Every {
+    /// The steps of `options`' rates for a run stepping `dt` seconds.
+    pub fn new(options: &LogOptions, dt: f64) -> Self {
+        let steps = |seconds: f64| ((seconds / dt).round() as u64).max(1);
+        Self {
+            poses: steps(1.0 / options.poses_hz),
+            grids: steps(options.grid_every),
+            scene: steps(options.scene_every),
+            readings: steps(1.0 / CONTROL_HZ),
+            fraction: steps(1.0),
+        }
+    }
 }
 
 /// Publishes a run's topics as it goes (see the module docs).
@@ -80,37 +135,9 @@ impl Publisher {
     /// The channels of `options`' topics on `ctx`, for a run stepping `dt` seconds.
     /// [`Recorder::on_begin`] (or [`Self::publish_all`]) logs the state first.
     pub fn new(ctx: &Arc<Context>, dt: f64, options: &LogOptions) -> Result<Self> {
-        let steps = |seconds: f64| ((seconds / dt).round() as u64).max(1);
-        let has = |t| options.has(t);
-        let json = |t: Topic, name, schema| -> Result<_> {
-            has(t)
-                .then(|| json_channel(ctx, t.name(), name, schema))
-                .transpose()
-        };
-        let ch = Channels {
-            scene: has(Topic::Scene).then(|| ctx.channel_builder(Topic::Scene.name()).build()),
-            tf: has(Topic::Tf).then(|| ctx.channel_builder(Topic::Tf.name()).build()),
-            trail: has(Topic::Trail).then(|| ctx.channel_builder(Topic::Trail.name()).build()),
-            coverage: has(Topic::Coverage)
-                .then(|| ctx.channel_builder(Topic::Coverage.name()).build()),
-            readings: json(Topic::Readings, "antcov.Readings", topics::READINGS_SCHEMA)?,
-            fraction: json(
-                Topic::Fraction,
-                "antcov.CoveredFraction",
-                topics::FRACTION_SCHEMA,
-            )?,
-            log: has(Topic::Events).then(|| ctx.channel_builder(Topic::Events.name()).build()),
-            events: json_channel(ctx, topics::EVENTS, "antcov.Event", topics::EVENT_SCHEMA)?,
-        };
         Ok(Self {
-            ch,
-            every: Every {
-                poses: steps(1.0 / options.poses_hz),
-                grids: steps(options.grid_every),
-                scene: steps(options.scene_every),
-                readings: steps(1.0 / CONTROL_HZ),
-                fraction: steps(1.0),
-            },
+            ch: Channels::new(ctx, options)?,
+            every: Every::new(options, dt),
             started: false,
             scene_due: true,
             tick: topics::TickMsg {

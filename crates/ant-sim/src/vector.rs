@@ -960,6 +960,40 @@ impl VectorEnv {
     /// on the pool. Every action is checked first: a refused one (or, with autoreset
     /// disabled, an env whose episode has ended) steps no env.
     pub fn step(&mut self, actions: &[f64]) -> Result<(), VectorError> {
+        self.check_actions(actions)?;
+        let per_act = self.robots * ACT_DIM;
+        let per_obs = self.robots * OBS_DIM;
+        let mode = self.autoreset;
+        let (slots, acts, obs, fin) = (
+            &mut self.slots,
+            &self.actions,
+            &mut self.obs,
+            &mut self.final_obs,
+        );
+        if slots.len() == 1 || self.pool.current_num_threads() == 1 {
+            // Nothing to share out: handing the work to a pool thread and waiting for it
+            // would cost more than a small env's step.
+            slots
+                .iter_mut()
+                .zip(acts.chunks(per_act))
+                .zip(obs.chunks_mut(per_obs).zip(fin.chunks_mut(per_obs)))
+                .try_for_each(|((slot, a), (o, f))| step_slot(slot, mode, a, o, f))?;
+        } else {
+            self.pool.install(|| {
+                slots
+                    .par_iter_mut()
+                    .zip(acts.par_chunks(per_act))
+                    .zip(obs.par_chunks_mut(per_obs).zip(fin.par_chunks_mut(per_obs)))
+                    .try_for_each(|((slot, a), (o, f))| step_slot(slot, mode, a, o, f))
+            })?;
+        }
+        self.fill_outcomes();
+        Ok(())
+    }
+
+    /// Checks that every env may step and copies `actions` into the action buffer, each
+    /// checked (and clipped) before anything moves, so a refused one steps nothing.
+    fn check_actions(&mut self, actions: &[f64]) -> Result<(), VectorError> {
         let n = self.slots.len();
         let per_act = self.robots * ACT_DIM;
         if actions.len() != n * per_act {
@@ -985,7 +1019,6 @@ impl VectorEnv {
                 )));
             }
         }
-        // Checked (and clipped) before anything moves, so a refused action steps nothing.
         for (i, (slot, (row, out))) in self
             .slots
             .iter()
@@ -1016,32 +1049,6 @@ impl VectorEnv {
                 o.copy_from_slice(&c);
             }
         }
-        let per_obs = self.robots * OBS_DIM;
-        let mode = self.autoreset;
-        let (slots, acts, obs, fin) = (
-            &mut self.slots,
-            &self.actions,
-            &mut self.obs,
-            &mut self.final_obs,
-        );
-        if slots.len() == 1 || self.pool.current_num_threads() == 1 {
-            // Nothing to share out: handing the work to a pool thread and waiting for it
-            // would cost more than a small env's step.
-            slots
-                .iter_mut()
-                .zip(acts.chunks(per_act))
-                .zip(obs.chunks_mut(per_obs).zip(fin.chunks_mut(per_obs)))
-                .try_for_each(|((slot, a), (o, f))| step_slot(slot, mode, a, o, f))?;
-        } else {
-            self.pool.install(|| {
-                slots
-                    .par_iter_mut()
-                    .zip(acts.par_chunks(per_act))
-                    .zip(obs.par_chunks_mut(per_obs).zip(fin.par_chunks_mut(per_obs)))
-                    .try_for_each(|((slot, a), (o, f))| step_slot(slot, mode, a, o, f))
-            })?;
-        }
-        self.fill_outcomes();
         Ok(())
     }
 

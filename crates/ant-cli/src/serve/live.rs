@@ -14,11 +14,11 @@ use std::time::{Duration, Instant};
 
 use ant_core::controller::CONTROL_HZ;
 use ant_log::LogOptions;
-use ant_log::topics::{self, Topic};
+use ant_log::publisher::{Channels, Every};
+use ant_log::topics;
 use ant_sim::sim::{Event, EventKind, Recorder, RobotId, Simulation};
 use ant_sim::trail::TrailView;
-use foxglove::messages::{FrameTransforms, Grid, Log, SceneUpdate};
-use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema, WebSocketServerHandle};
+use foxglove::{Context, PartialMetadata, RawChannel, WebSocketServerHandle};
 use serde::Serialize;
 
 /// Default wall-clock rates, Hz: poses smooth enough to follow a robot, readings at the
@@ -140,29 +140,6 @@ impl Gate {
     }
 }
 
-/// Steps between the recording's messages of each periodic topic.
-#[derive(Debug, Clone, Copy)]
-struct Every {
-    poses: u64,
-    grids: u64,
-    scene: u64,
-    readings: u64,
-    fraction: u64,
-}
-
-impl Every {
-    fn new(options: &LogOptions, dt: f64) -> Self {
-        let steps = |seconds: f64| ((seconds / dt).round() as u64).max(1);
-        Self {
-            poses: steps(1.0 / options.poses_hz),
-            grids: steps(options.grid_every),
-            scene: steps(options.scene_every),
-            readings: steps(1.0 / CONTROL_HZ),
-            fraction: steps(1.0),
-        }
-    }
-}
-
 struct Gates {
     tf: Gate,
     readings: Gate,
@@ -196,30 +173,6 @@ impl Gates {
             time: Gate::new(r.time),
         }
     }
-}
-
-struct Channels {
-    scene: Option<Channel<SceneUpdate>>,
-    tf: Option<Channel<FrameTransforms>>,
-    trail: Option<Channel<Grid>>,
-    coverage: Option<Channel<Grid>>,
-    readings: Option<Arc<RawChannel>>,
-    fraction: Option<Arc<RawChannel>>,
-    log: Option<Channel<Log>>,
-    events: Arc<RawChannel>,
-}
-
-fn json_channel(
-    ctx: &Arc<Context>,
-    topic: &str,
-    name: &str,
-    schema: &'static str,
-) -> anyhow::Result<Arc<RawChannel>> {
-    Ok(ctx
-        .channel_builder(topic)
-        .message_encoding("json")
-        .schema(Schema::new(name, "jsonschema", schema.as_bytes()))
-        .build_raw()?)
 }
 
 /// Messages of each topic sent to live clients so far (what `GET /status` shows).
@@ -286,27 +239,7 @@ impl Live {
         ws: Option<Arc<WebSocketServerHandle>>,
         resend: Arc<AtomicBool>,
     ) -> anyhow::Result<Self> {
-        let has = |t| options.has(t);
-        let json = |t: Topic, name, schema| -> anyhow::Result<_> {
-            has(t)
-                .then(|| json_channel(ctx, t.name(), name, schema))
-                .transpose()
-        };
-        let ch = Channels {
-            scene: has(Topic::Scene).then(|| ctx.channel_builder(Topic::Scene.name()).build()),
-            tf: has(Topic::Tf).then(|| ctx.channel_builder(Topic::Tf.name()).build()),
-            trail: has(Topic::Trail).then(|| ctx.channel_builder(Topic::Trail.name()).build()),
-            coverage: has(Topic::Coverage)
-                .then(|| ctx.channel_builder(Topic::Coverage.name()).build()),
-            readings: json(Topic::Readings, "antcov.Readings", topics::READINGS_SCHEMA)?,
-            fraction: json(
-                Topic::Fraction,
-                "antcov.CoveredFraction",
-                topics::FRACTION_SCHEMA,
-            )?,
-            log: has(Topic::Events).then(|| ctx.channel_builder(Topic::Events.name()).build()),
-            events: json_channel(ctx, topics::EVENTS, "antcov.Event", topics::EVENT_SCHEMA)?,
-        };
+        let ch = Channels::new(ctx, options)?;
         Ok(Self {
             ch,
             every: Every::new(options, dt),

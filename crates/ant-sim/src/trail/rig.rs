@@ -25,8 +25,11 @@ use ant_core::rng::Rng;
 /// Halving it roughly doubles the cost of trails per physics step.
 pub const FLUSH_DISTANCE_M: f32 = 0.02;
 
-/// The trail hardware of one model.
+/// The trail hardware of one model. Unboxed although the pen's variant is the larger:
+/// a rig is built once per robot and never moved, and the hardware is reached at every
+/// physics step, where a box would add a pointer to follow.
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
 enum Hardware {
     /// The pen and the two proximeter arrays.
     Pen {
