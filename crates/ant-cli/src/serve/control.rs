@@ -123,7 +123,7 @@ pub fn reply_value(reply: Reply) -> Result<Value, String> {
         )),
         Reply::Json(v) => Ok(v),
         Reply::Parameters(p) => serde_json::to_value(p).map_err(|e| e.to_string()),
-        Reply::Png(_) => Err("a picture cannot be a service's answer".into()),
+        Reply::Png(_) | Reply::View(_) => Err("a picture cannot be a service's answer".into()),
         Reply::Conflict(m) | Reply::Invalid(m) | Reply::Failed(m) => Err(m),
     }
 }

@@ -13,6 +13,7 @@ use ant_sim::field::short;
 use ant_sim::scenario::Scenario;
 use ant_sim::schema::ControllerKind;
 use ant_sim::sim::{EventKind, Simulation, Until};
+use ant_sim::trail::TrailView;
 use foxglove::Context;
 use foxglove::websocket::Parameter;
 use serde_json::json;
@@ -22,7 +23,7 @@ use super::live::Live;
 use super::pace::{Clock, Rate};
 use super::params::{self, Change};
 use super::record::Recording;
-use super::snapshot;
+use super::snapshot::{self, View};
 use super::state::{COMMAND_HISTORY, CommandHistory, EventLog, Status};
 use ant_log::LogOptions;
 use ant_log::publisher::Publisher;
@@ -61,6 +62,8 @@ pub enum Request {
     SetRate(Rate),
     /// The trail raster as a PNG.
     TrailPng,
+    /// The page's picture's data.
+    View,
     /// The run's state: scenario, the newest commands, status.
     State,
     /// A new run in place of this one, from `scenario` (the run's own if `None`) with
@@ -97,6 +100,8 @@ pub enum Reply {
     Conflict(String),
     /// A PNG image.
     Png(Vec<u8>),
+    /// The page's picture's data, to draw off the simulation thread.
+    View(Box<View>),
     /// A JSON document.
     Json(serde_json::Value),
     /// Parameters' values.
@@ -158,6 +163,8 @@ pub struct Engine {
     sim_speed: f64,
     clients: Box<dyn Fn() -> usize + Send>,
     status_at: Instant,
+    /// The trail as the page's picture last showed it.
+    page_view: TrailView,
 }
 
 impl std::fmt::Debug for Engine {
@@ -313,6 +320,7 @@ impl Engine {
             sim_speed: 0.0,
             clients,
             status_at: now,
+            page_view: TrailView::default(),
         }
     }
 
@@ -571,6 +579,7 @@ impl Engine {
                 Ok(png) => Reply::Png(png),
                 Err(e) => Reply::Failed(format!("cannot draw the trail: {e}")),
             },
+            Request::View => Reply::View(Box::new(View::of(&self.sim, &mut self.page_view))),
             Request::State => self.state(),
             Request::Reset { scenario, seed } => self.reset(scenario, seed),
             Request::GetParameters(names) => match params::named(self.parameters(), &names) {
@@ -773,6 +782,7 @@ impl Engine {
         use ant_sim::sim::Recorder as _;
         self.publisher.on_begin(&self.sim);
         self.live.restart(&old, &self.sim, &options);
+        self.page_view = TrailView::default();
         drop(old);
         let spec = self.sim.world().spec();
         self.controller = (spec.run.controller, spec.controller.clone());

@@ -136,6 +136,10 @@ pub fn router(api: Api) -> Router {
         .route("/reset", post(reset))
         .route("/snapshot/trail.png", get(trail_png))
         .route("/snapshot/state.json", get(state_json))
+        .route("/snapshot/view.png", get(view_png))
+        .route("/", get(super::page::index))
+        .route("/page.js", get(super::page::script))
+        .route("/page.css", get(super::page::style))
         .method_not_allowed_fallback(method_not_allowed)
         .fallback(not_found)
         .layer(middleware::from_fn_with_state(api.clone(), authorize))
@@ -306,9 +310,10 @@ async fn bounded(request: HttpRequest, next: Next) -> Result<Response, ApiError>
         .await)
 }
 
-/// Paths anyone may read, token or not: liveness and the status.
+/// Paths anyone may read, token or not: liveness, the status and the page (which holds
+/// nothing of the run: it asks for the token and sends it itself).
 fn is_open(path: &str) -> bool {
-    matches!(path, "/health" | "/status")
+    matches!(path, "/health" | "/status" | "/" | "/page.js" | "/page.css")
 }
 
 /// Equal strings, compared in time that does not depend on where they differ.
@@ -390,6 +395,11 @@ fn respond(reply: Reply) -> Response {
             .into_response(),
         Reply::Conflict(m) => ApiError(StatusCode::CONFLICT, m).into_response(),
         Reply::Png(png) => ([(header::CONTENT_TYPE, "image/png")], png).into_response(),
+        Reply::View(_) => ApiError(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "the page's picture came where it was not asked for".into(),
+        )
+        .into_response(),
         Reply::Json(v) => Json(v).into_response(),
         Reply::Parameters(p) => Json(p).into_response(),
         Reply::Invalid(m) => ApiError(StatusCode::UNPROCESSABLE_ENTITY, m).into_response(),
@@ -629,6 +639,53 @@ async fn state_json(State(api): State<Api>) -> Result<Response, ApiError> {
     snapshot(&api, Request::State).await
 }
 
+/// `GET /snapshot/view.png`: the simulation thread copies what the picture shows; it is
+/// drawn and encoded on a blocking thread, holding a snapshot permit throughout.
+async fn view_png(State(api): State<Api>) -> Result<Response, ApiError> {
+    let Ok(permit) = Arc::clone(&api.snapshots).try_acquire_owned() else {
+        api.shared.busy.fetch_add(1, Ordering::Relaxed);
+        return Err(ApiError(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("{MAX_SNAPSHOTS} snapshots are being built: try again when one is done"),
+        ));
+    };
+    let view = match ask(&api, Request::View).await? {
+        Reply::View(v) => v,
+        other => return Ok(respond(other)),
+    };
+    let extent = view.extent();
+    let drawn = tokio::task::spawn_blocking(move || {
+        let png = view.png();
+        drop(permit);
+        png
+    })
+    .await;
+    let png = match drawn {
+        Ok(Ok(png)) => png,
+        Ok(Err(e)) => {
+            return Err(ApiError(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!("cannot draw the picture: {e}"),
+            ));
+        }
+        Err(_) => return Err(stopping()),
+    };
+    let extent = extent.map(|v| format!("{v}")).join(" ");
+    Ok((
+        [
+            (header::CONTENT_TYPE, "image/png".to_owned()),
+            (header::CACHE_CONTROL, "no-store".to_owned()),
+            (header::HeaderName::from_static(EXTENT_HEADER), extent),
+        ],
+        png,
+    )
+        .into_response())
+}
+
+/// The header of `GET /snapshot/view.png` that gives the world rectangle the picture
+/// shows: `x0 y0 x1 y1`, metres, lower left and upper right.
+pub const EXTENT_HEADER: &str = "x-antcov-extent";
+
 async fn method_not_allowed(request: HttpRequest) -> ApiError {
     let path = request.uri().path();
     let allowed = match path {
@@ -645,8 +702,9 @@ async fn not_found(request: HttpRequest) -> ApiError {
     ApiError(
         StatusCode::NOT_FOUND,
         format!(
-            "no such endpoint: {} {}; see GET /health, /status, /events, /snapshot/trail.png, \
-             /snapshot/state.json and POST /commands, /pause, /resume, /step, /speed, /reset",
+            "no such endpoint: {} {}; see GET / (the page), /health, /status, /events, \
+             /snapshot/trail.png, /snapshot/view.png, /snapshot/state.json and POST /commands, \
+             /pause, /resume, /step, /speed, /reset",
             request.method(),
             request.uri().path()
         ),
@@ -662,7 +720,8 @@ mod tests {
         assert!(same(b"secret-token", b"secret-token"));
         assert!(!same(b"secret-token", b"secret-tokem"));
         assert!(!same(b"secret", b"secret-token"));
-        assert!(is_open("/status") && is_open("/health"));
+        assert!(is_open("/status") && is_open("/health") && is_open("/"));
         assert!(!is_open("/commands") && !is_open("/snapshot/state.json"));
+        assert!(!is_open("/snapshot/view.png") && !is_open("/index.html"));
     }
 }

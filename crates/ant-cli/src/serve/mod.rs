@@ -14,6 +14,7 @@
 //! - [`engine`]: the simulation thread and the requests it takes.
 //! - [`live`]: what live clients see, and how often.
 //! - [`http`]: the API's routes, access token and errors.
+//! - [`page`]: the page a browser shows (`GET /`).
 //! - [`control`]: the WebSocket's services, parameters and client publishing.
 //! - [`params`]: the run as parameters.
 //! - [`record`]: the rotating recording.
@@ -25,6 +26,7 @@ pub mod engine;
 pub mod http;
 pub mod live;
 pub mod pace;
+pub mod page;
 pub mod params;
 pub mod record;
 pub mod snapshot;
