@@ -10,8 +10,9 @@ info:
 
     Access: the server binds to 127.0.0.1 unless `--bind` says otherwise, and any other
     address needs an access token (`--token-file FILE` or `ANTCOV_TOKEN`, at least 16
-    printable characters). With a token set, every request but `GET /health` and
-    `GET /status` must carry `Authorization: Bearer TOKEN` (401 otherwise). Watching the
+    printable characters). With a token set, every request but `GET /health`,
+    `GET /status` and the page's files (`GET /`, `/page.js`, `/page.css`) must carry
+    `Authorization: Bearer TOKEN` (401 otherwise). Watching the
     WebSocket's topics and reading its parameters need no token; its control paths
     (services, setting parameters, publishing on `/antcov/commands`) work for a client
     only after it has called the `/antcov/authenticate` service with `{"token": "..."}`.
@@ -40,6 +41,22 @@ info:
 servers:
   - url: http://127.0.0.1:8080
 paths:
+  /:
+    get:
+      summary: The page a browser shows of the run (always open; it holds nothing of the run).
+      description: |
+        One HTML page with its script (`/page.js`) and style (`/page.css`), compiled into
+        the binary, under a Content-Security-Policy that allows only these files and this
+        API. It reads `GET /status` every 500 ms and `GET /snapshot/view.png` every 2 s
+        (one request of each at a time, none while the page is hidden) and has controls
+        for pause, resume, step, the rate, a kidnap or erase fault and adding or removing
+        a robot, showing each answer or refusal as the API gives it. With a token set it
+        asks for the token and sends it as `Authorization: Bearer`; never in a URL.
+      responses:
+        "200":
+          description: The page.
+          content:
+            text/html: {}
   /health:
     get:
       summary: Liveness, for supervisors (always open).
@@ -238,6 +255,27 @@ paths:
       responses:
         "200":
           description: The picture.
+          content:
+            image/png: {}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "503": {$ref: "#/components/responses/Busy"}
+  /snapshot/view.png:
+    get:
+      summary: The page's picture, RGB, north up, at most 512 pixels a side.
+      description: |
+        Patches outside the coverage grey, those of the coverage in progress white until
+        visited and green after, the trail darkening them to blue, the walls red. The
+        simulation thread copies the data (the trail blocks written since the last
+        picture only); drawing and encoding happen on another thread. It counts as a
+        snapshot (two at once, 503 beyond).
+      security: [{token: []}]
+      responses:
+        "200":
+          description: The picture.
+          headers:
+            x-antcov-extent:
+              description: "the world rectangle shown, metres: `x0 y0 x1 y1` (lower left, upper right)"
+              schema: {type: string}
           content:
             image/png: {}
         "401": {$ref: "#/components/responses/Unauthorized"}

@@ -7,7 +7,8 @@
 //!
 //! Where no Chromium is found (`chromium`, `chromium-browser`, `google-chrome` on PATH, or
 //! the program `ANTCOV_CHROMIUM` names) the tests pass without running and say so on
-//! stderr, past the test harness's capture, in a line `scripts/test` counts.
+//! stderr, past the test harness's capture, in a line `scripts/test` counts (unless
+//! `ANTCOV_CHROMIUM_REQUIRED=1`, as `.ci/run` sets: then they fail).
 
 use std::io::{BufRead as _, BufReader, Write as _};
 use std::net::TcpStream;
@@ -157,6 +158,11 @@ impl Browser {
                 "--remote-debugging-port=0",
             ])
             .arg(format!("--user-data-dir={}", profile.path().display()))
+            // Chromium keeps its crash database and caches under HOME and the XDG
+            // directories, whatever the profile: keep them in the temporary one too.
+            .env("HOME", profile.path())
+            .env("XDG_CONFIG_HOME", profile.path())
+            .env("XDG_CACHE_HOME", profile.path())
             // Chromium's sandbox refuses to start as root, as in CI containers.
             .args(is_root().then_some("--no-sandbox"))
             .arg("about:blank")
@@ -352,14 +358,23 @@ fn colours(png_bytes: &[u8]) -> (usize, u32, u32) {
     (set.len(), info.width, info.height)
 }
 
+/// The Chromium to drive, or `None` (said on stderr) to skip; `ANTCOV_CHROMIUM_REQUIRED=1`
+/// (as CI sets) makes a missing one a failure instead.
 fn skip_without_chromium(test: &str) -> Option<PathBuf> {
     let found = chromium();
     match &found {
         Some(p) => say(&format!("{test}: ran in {}", p.display())),
-        None => say(&format!(
-            "{test}: SKIPPED: no Chromium on PATH (install Debian's chromium, or set \
-             ANTCOV_CHROMIUM)"
-        )),
+        None => {
+            assert!(
+                std::env::var_os("ANTCOV_CHROMIUM_REQUIRED").is_none_or(|v| v != "1"),
+                "{test}: ANTCOV_CHROMIUM_REQUIRED=1 but no Chromium on PATH (chromium, \
+                 chromium-browser, google-chrome) and no ANTCOV_CHROMIUM"
+            );
+            say(&format!(
+                "{test}: SKIPPED: no Chromium on PATH (install Debian's chromium, or set \
+                 ANTCOV_CHROMIUM)"
+            ));
+        }
     }
     found
 }
