@@ -5,109 +5,16 @@
 //! a deadline.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, Read};
+use std::io::Read;
 use std::net::TcpStream;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::PathBuf;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
-/// A running server, killed if the test ends without stopping it.
-struct Server {
-    child: Child,
-    http: String,
-    ws: String,
-    stdout: BufReader<std::process::ChildStdout>,
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-fn serve(args: &[&str], envs: &[(&str, &str)]) -> Server {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
-        .arg("serve")
-        .args(args)
-        .args(["--port", "0", "--ws-port", "0"])
-        .env_remove("ANTCOV_TOKEN")
-        .envs(envs.iter().copied())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("antcov serve starts");
-    let mut stdout = BufReader::new(child.stdout.take().expect("stdout"));
-    let mut line = String::new();
-    for _ in 0..10 {
-        line.clear();
-        assert!(
-            stdout.read_line(&mut line).expect("a line") > 0,
-            "the server exited"
-        );
-        if line.starts_with("listening") {
-            break;
-        }
-    }
-    let field = |key: &str| {
-        line.split_whitespace()
-            .find_map(|w| w.strip_prefix(key))
-            .unwrap_or_else(|| panic!("no {key} in {line:?}"))
-            .to_owned()
-    };
-    Server {
-        http: field("http="),
-        ws: field("ws="),
-        child,
-        stdout,
-    }
-}
-
-fn call(server: &Server, path: &str, body: Option<&str>, token: Option<&str>) -> (u16, Value) {
-    let url = format!("{}{path}", server.http);
-    let a: ureq::Agent = ureq::Agent::config_builder()
-        .http_status_as_error(false)
-        .timeout_global(Some(Duration::from_secs(60)))
-        .build()
-        .into();
-    let mut response = match body {
-        None => {
-            let mut r = a.get(&url);
-            if let Some(t) = token {
-                r = r.header("Authorization", &format!("Bearer {t}"));
-            }
-            r.call()
-        }
-        Some(b) => {
-            let mut r = a.post(&url).header("Content-Type", "application/json");
-            if let Some(t) = token {
-                r = r.header("Authorization", &format!("Bearer {t}"));
-            }
-            r.send(b)
-        }
-    }
-    .expect("the server answers");
-    let status = response.status().as_u16();
-    let text = response.body_mut().read_to_string().expect("a body");
-    (
-        status,
-        serde_json::from_str(&text).unwrap_or(Value::String(text)),
-    )
-}
-
-fn get(server: &Server, path: &str) -> Value {
-    let (code, body) = call(server, path, None, None);
-    assert_eq!(code, 200, "GET {path}: {body}");
-    body
-}
-
-fn post(server: &Server, path: &str, body: &str) -> Value {
-    let (code, v) = call(server, path, Some(body), None);
-    assert_eq!(code, 200, "POST {path} {body}: {v}");
-    v
-}
+mod support;
+use support::*;
 
 /// Commands applied so far, as the events count them.
 fn commands_applied(server: &Server, token: Option<&str>) -> usize {
@@ -310,30 +217,6 @@ fn values(v: &Value) -> BTreeMap<String, Value> {
         .iter()
         .map(|p| (p["name"].as_str().unwrap().to_owned(), p["value"].clone()))
         .collect()
-}
-
-fn kidnap(robot: u32, distance: f64) -> String {
-    json!({"command": "inject_fault",
-           "fault": {"kind": "kidnap", "robot": robot, "distance": distance}})
-    .to_string()
-}
-
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("antcov-fox-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("a temp dir");
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("a UTF-8 temp path")
-}
-
-fn antcov(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_antcov"))
-        .args(args)
-        .output()
-        .expect("antcov runs")
 }
 
 /// Stops `server` with SIGINT; what it printed after the start comes back.
