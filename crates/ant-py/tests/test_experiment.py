@@ -46,7 +46,12 @@ def test_calibrate_equals_the_cli_fit(cli, tmp_path) -> None:
     out = subprocess.run([str(cli), "calibrate", "--from", str(report), "--trials", "6", "--seed", "3", "--json"],
                          check=True, capture_output=True, text=True)
     assert fit == json.loads(out.stdout)
-    assert [k for k, _ in fit["curve"]][:2] == [2, 4]
+    # The k grid is walked from 2 until a k's peak index passes the physics target's upper
+    # bound: every k before the last is below it, the last above it (or the grid ran out).
+    ks, peaks = zip(*fit["curve"])
+    assert ks[0] == 2 and list(ks) == sorted(ks)
+    goal = max(fit["target"]["ci95"][1], fit["target"]["value"])
+    assert all(p <= goal for p in peaks[:-1]) and (peaks[-1] > goal or len(ks) == 15), fit["curve"]
     with pytest.raises(ValueError, match="path: .*not a report"):
         bad = tmp_path / "bad.json"
         bad.write_text("[]")
