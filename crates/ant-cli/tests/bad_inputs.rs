@@ -35,6 +35,10 @@ use std::time::{Duration, Instant};
 use rand_core::{Rng as _, SeedableRng as _};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+#[path = "bad_inputs/why.rs"]
+mod why;
+use why::Why;
+
 /// Address space each case may use: well above what any accepted case needs, well below
 /// the machine, so an allocation the guards miss fails here instead of swapping.
 const ADDRESS_SPACE: u64 = 3 << 30;
@@ -180,6 +184,8 @@ struct Case {
     names: Vec<String>,
     /// A rejection of this world file must also give a line (`:LINE:`).
     needs_line: bool,
+    /// Why the case may exit 0 ([`Why::Never`]: it may not).
+    why: Why,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -245,6 +251,7 @@ impl Gen {
             "--world",
         ];
         let flag = self.pick(&flags);
+        let mut map = String::new();
         let value = match flag {
             "--size" => {
                 let (a, b) = (self.number(), self.number());
@@ -269,14 +276,45 @@ impl Gen {
                 ]);
                 std::fs::write(&path, text).unwrap();
                 args.drain(1..3);
+                map = text.to_string();
                 path.to_string_lossy().into_owned()
             }
             _ => self.number(),
         };
+        let v = value.clone();
+        let why = match flag {
+            "--trials" | "--max-steps" => whole(v, 1, u64::MAX),
+            "--coverages" => whole(v, 1, 100_000),
+            "--robots" | "--k" => whole(v, 1, u32::MAX.into()),
+            "--seed" => whole(v, 0, u64::MAX),
+            "--threads" => Why::Threads { value: v },
+            "--size" => Why::Size { value: v },
+            "--start" => Why::Start { value: v },
+            "--rule" => Why::OneOf {
+                value: v,
+                choices: &[
+                    "node-counting",
+                    "modified-node-counting",
+                    "random-walk",
+                    "lrta",
+                    "edge-counting",
+                    "vertex-ant-walk",
+                ],
+            },
+            "--connectivity" => Why::OneOf {
+                value: v,
+                choices: &["4", "8"],
+            },
+            "--markings" => Why::OneOf {
+                value: v,
+                choices: &["shared", "private"],
+            },
+            _ => Why::Map { text: map },
+        };
         let names = vec![flag.to_string(), value.clone()];
         args.push(flag.to_string());
         args.push(value);
-        case(format!("grid {flag}"), args, names, false)
+        case(format!("grid {flag}"), args, names, false, why)
     }
 
     fn sim_flag(&mut self, dir: &Path) -> Case {
@@ -301,6 +339,7 @@ impl Gen {
         ];
         let flag = self.pick(&flags);
         let mut names = vec![flag.to_string()];
+        let mut why = Why::Never;
         let value = match flag {
             "--set" => {
                 let key = self.pick(SET_KEYS);
@@ -310,6 +349,10 @@ impl Gen {
                     self.pick(WRONG_TYPES)
                 };
                 names.push(key.to_string());
+                why = Why::Field {
+                    key: key.into(),
+                    value: value.into(),
+                };
                 format!("{key}={value}")
             }
             "--trace-every" => {
@@ -328,23 +371,50 @@ impl Gen {
                 ]);
                 std::fs::write(dir.join("exists.csv"), "keep me").unwrap();
                 std::fs::create_dir_all(dir.join("dir-target")).unwrap();
-                if target.is_empty() || target.starts_with('/') {
+                let target = if target.is_empty() || target.starts_with('/') {
                     target.to_string()
                 } else {
                     dir.join(target).to_string_lossy().into_owned()
-                }
+                };
+                why = why::new_file(Path::new(&target));
+                target
             }
             "--log-rate" => {
                 args.extend(["--log".into(), dir.join("l.mcap").to_string_lossy().into()]);
                 let key = self.pick(&["poses", "grids", "scene", "x", ""]);
-                format!("{key}={}", self.number())
+                let rate = format!("{key}={}", self.number());
+                why = Why::Rate {
+                    value: rate.clone(),
+                    keys: &["poses", "grids", "scene"],
+                };
+                rate
             }
             _ => self.number(),
         };
+        if matches!(why, Why::Never) {
+            let v = value.clone();
+            why = match flag {
+                "--robots" => whole(v, 1, u32::MAX.into()),
+                "--coverages" => whole(v, 1, 1_000_000),
+                "--trials" => whole(v, 1, u64::MAX),
+                "--seed" => whole(v, 0, u64::MAX),
+                "--threads" => Why::Threads { value: v },
+                "--controller" => Why::OneOf {
+                    value: v,
+                    choices: &["pebbles", "no-trails"],
+                },
+                "--trails" => Why::OneOf {
+                    value: v,
+                    choices: &["shared", "private"],
+                },
+                // --duration, --sample-every, --trace-every: seconds.
+                _ => Why::Positive { value: v },
+            };
+        }
         names.push(value.clone());
         args.push(flag.to_string());
         args.push(value);
-        case(format!("sim {flag}"), args, names, false)
+        case(format!("sim {flag}"), args, names, false, why)
     }
 
     /// Runs that ask for much: many trials, robots, private rasters, fine cells and
@@ -368,40 +438,72 @@ impl Gen {
                 "--robots".into(),
                 robots.into(),
             ]);
-            if self.chance(50) {
+            let private = self.chance(50);
+            if private {
                 args.extend(["--markings".into(), "private".into()]);
             }
             let trials = self.pick(&["2", "1000000000", "18446744073709551615"]);
             args[2] = trials.into();
-            return case("grid resources".into(), args, vec!["--".into()], false);
+            // Memory in closed form: a u32 count per cell for the visits and for each set
+            // of markings (one shared, or one per robot), 32 bytes of state per robot, on
+            // each of the machine's threads.
+            let (w, h) = size.split_once('x').unwrap();
+            let cells = w.parse::<f64>().unwrap() * h.parse::<f64>().unwrap();
+            let r: f64 = robots.parse().unwrap();
+            let sets = if private { r } else { 1.0 };
+            let why = Why::Fits {
+                what: format!("{size} cells, {robots} robots, private {private}"),
+                bytes: threads() * (cells * 4.0 * (1.0 + sets) + 32.0 * r),
+            };
+            return case("grid resources".into(), args, vec!["--".into()], false, why);
         }
         let world = self.pick(&["arena-2x2.5", "terrain-10x10", "offices", "u-room"]);
         let mut args: Vec<String> = ["sim", world, "--duration", "0.5"]
             .map(String::from)
             .to_vec();
         let mut names = vec![world.to_string()];
+        // What the run asks for, for its memory estimate: the world's area (m²) and
+        // robots, then the defaults (shared trails, 5 mm cells, 5 cm patches, one trial,
+        // a sample every 5 s) unless changed below.
+        let (area, mut robots) = match world {
+            "arena-2x2.5" => (5.0, 1.0),
+            "terrain-10x10" => (100.0, 1.0),
+            "offices" => (96.0, 2.0),
+            _ => (7.0, 1.0),
+        };
+        let (mut private, mut cell, mut patch, mut trials) = (false, 0.005, 0.05, 1.0);
+        let (mut duration, mut every) = (0.5, 5.0);
         for _ in 0..1 + self.below(3) {
             let extra: Vec<String> = match self.below(6) {
-                0 => vec!["--trails".into(), "private".into()],
+                0 => {
+                    private = true;
+                    vec!["--trails".into(), "private".into()]
+                }
                 1 => {
                     let n = self.pick(&["20", "200", "100000", "4294967295"]);
+                    robots = n.parse().unwrap();
                     vec!["--robots".into(), n.into()]
                 }
                 2 => {
                     let n = self.pick(&["1000000000", "4294967295", "18446744073709551615"]);
+                    trials = n.parse().unwrap();
                     vec!["--trials".into(), n.into()]
                 }
                 3 => {
                     let c = self.pick(&["0.001", "0.0011", "0.002"]);
+                    cell = c.parse().unwrap();
                     vec!["--set".into(), format!("trail.cell_size_m={c}")]
                 }
                 4 => {
                     let p = self.pick(&["0.001", "0.004", "0.006", "0.01"]);
+                    patch = p.parse().unwrap();
                     vec!["--set".into(), format!("coverage.patch={p}")]
                 }
                 _ => {
                     let d = self.pick(&["1e9", "1e12", "4294967296"]);
                     args[3] = d.to_string();
+                    duration = d.parse().unwrap();
+                    every = 0.034;
                     names.push("--duration".into());
                     vec!["--sample-every".into(), "0.034".into()]
                 }
@@ -410,7 +512,22 @@ impl Gen {
             args.extend(extra);
         }
         names.push("memory".into());
-        case("sim resources".into(), args, names, false)
+        // Memory in closed form: a u16 darkness per trail cell (one raster, or one per
+        // robot), 8 bytes per coverage patch and 4 KiB per robot on each thread, and an
+        // 8-byte sample of each trial's covered fraction every `every` seconds.
+        let rasters = if private { robots } else { 1.0 };
+        let why = Why::Fits {
+            what: format!(
+                "{world}: {robots} robots, private {private}, cell {cell} m, patch {patch} m, \
+                 {trials} trials of {duration} s sampled every {every} s"
+            ),
+            bytes: threads()
+                * (area / (cell * cell) * 2.0 * rasters
+                    + area / (patch * patch) * 8.0
+                    + 4096.0 * robots)
+                + trials * (duration / every + 1.0) * 8.0,
+        };
+        case("sim resources".into(), args, names, false, why)
     }
 
     fn experiment_flag(&mut self, dir: &Path) -> Case {
@@ -430,27 +547,43 @@ impl Gen {
         ];
         let flag = self.pick(&flags);
         let mut names = vec![flag.to_string()];
+        let mut why = Why::Never;
         let value = match flag {
             "--set" => {
                 let key = self.pick(SET_KEYS);
                 names.push(key.to_string());
-                format!("{key}={}", self.pick(TOML_NUMBERS))
+                let value = self.pick(TOML_NUMBERS);
+                why = Why::Field {
+                    key: key.into(),
+                    value: value.into(),
+                };
+                format!("{key}={value}")
             }
             "--markdown" | "--out" => {
                 std::fs::write(dir.join("a-file"), "x").unwrap();
                 let target = self.pick(&["a-file/x", "", "/proc/x", "a-file"]);
-                if target.is_empty() || target.starts_with('/') {
+                let target = if target.is_empty() || target.starts_with('/') {
                     target.to_string()
                 } else {
                     dir.join(target).to_string_lossy().into_owned()
-                }
+                };
+                why = why::new_file(Path::new(&target));
+                target
             }
             _ => self.number(),
         };
+        if matches!(why, Why::Never) {
+            let v = value.clone();
+            why = match flag {
+                "--trials" => whole(v, 1, u64::MAX),
+                "--seed" => whole(v, 0, u64::MAX),
+                _ => Why::Threads { value: v },
+            };
+        }
         names.push(value.clone());
         args.push(flag.to_string());
         args.push(value);
-        case(format!("experiment {flag}"), args, names, false)
+        case(format!("experiment {flag}"), args, names, false, why)
     }
 
     fn calibrate(&mut self, dir: &Path) -> Case {
@@ -478,11 +611,13 @@ impl Gen {
             path.to_string_lossy().into_owned()
         };
         args.push(from.clone());
+        // None of the texts is a saturation report, nor is a directory.
         case(
             "calibrate".into(),
             args,
             vec![from, "--trials".into()],
             false,
+            Why::Never,
         )
     }
 
@@ -491,16 +626,24 @@ impl Gen {
         let (base, text) = BASES[self.below(BASES.len())];
         let path = dir.join(format!("{base}.toml"));
         let mut needs_line = true;
+        let mut why = Why::Never;
         let (label, bytes): (&str, Vec<u8>) = match self.below(14) {
             0 => {
                 let cut = self.below(text.len());
                 needs_line = false;
+                why = cut_reason(text, cut);
                 ("truncated", text.as_bytes()[..cut].to_vec())
             }
             1 => (
                 "line removed",
                 self.edit_lines(text, |g, lines| {
                     let i = g.below(lines.len());
+                    why = Why::Line {
+                        line: lines[i].clone(),
+                        key: key_path(lines, i),
+                        next_is_header: next_is_header(lines, i),
+                        repeated: false,
+                    };
                     lines.remove(i);
                 }),
             ),
@@ -509,6 +652,12 @@ impl Gen {
                 self.edit_lines(text, |g, lines| {
                     let i = g.below(lines.len());
                     let l = lines[i].clone();
+                    why = Why::Line {
+                        line: l.clone(),
+                        key: key_path(lines, i),
+                        next_is_header: false,
+                        repeated: true,
+                    };
                     lines.insert(i, l);
                 }),
             ),
@@ -526,8 +675,16 @@ impl Gen {
                     lines.insert(at, "bogus_field = 1".into());
                 }),
             ),
-            4..=6 => ("extreme number", self.replace_value(text, TOML_NUMBERS)),
-            7..=8 => ("wrong type", self.replace_value(text, WRONG_TYPES)),
+            4..=6 => {
+                let (bytes, w) = self.replace_value(text, TOML_NUMBERS);
+                why = w;
+                ("extreme number", bytes)
+            }
+            7..=8 => {
+                let (bytes, w) = self.replace_value(text, WRONG_TYPES);
+                why = w;
+                ("wrong type", bytes)
+            }
             9 => ("robot in a wall", {
                 let (x, y) = *self.pick(&[
                     &(0.0, 0.0),
@@ -537,6 +694,11 @@ impl Gen {
                     &(0.05, 0.05),
                     &(3.2, 2.2),
                 ]);
+                why = Why::RobotAt {
+                    base: base.into(),
+                    x,
+                    y,
+                };
                 format!("{text}\n[[robots]]\nx = {x:?}\ny = {y:?}\n").into_bytes()
             }),
             10 => ("huge count", {
@@ -567,7 +729,41 @@ impl Gen {
                             .join(", ")
                     ),
                 ];
-                let extra = &extras[self.below(extras.len())];
+                let which = self.below(extras.len());
+                // Robots of each base: one listed, and in every-field one random one too.
+                let robots = if base == "every-field" { 2 } else { 1 };
+                let value = n.to_string();
+                why = match which {
+                    // A second [random_robots] or [coverage] table is a duplicate.
+                    0 if !text.contains("[random_robots]") => Why::Field {
+                        key: "random_robots.count".into(),
+                        value,
+                    },
+                    1 => Why::Field {
+                        key: "faults[].count".into(),
+                        value,
+                    },
+                    2 => whole(value, 0, robots - 1),
+                    3 => whole(value, 1, u64::MAX),
+                    // A circle of radius 0.2 m about (1.0, 1.2).
+                    4 => Why::Region {
+                        base: base.into(),
+                        x: 1.0,
+                        y: 1.2,
+                        hx: 0.2,
+                        hy: 0.2,
+                    },
+                    // A line along y = 1 from x = 0.1 to 1.9.
+                    6 => Why::Region {
+                        base: base.into(),
+                        x: 1.0,
+                        y: 1.0,
+                        hx: 0.9,
+                        hy: 0.0,
+                    },
+                    _ => Why::Never,
+                };
+                let extra = &extras[which];
                 format!("{text}\n{extra}").into_bytes()
             }),
             11 => {
@@ -626,11 +822,18 @@ impl Gen {
                 if self.chance(40) {
                     args = ["sim".into(), odd.into(), "--duration".into(), "0.5".into()].to_vec();
                 }
+                // Only the name that is not UTF-8 holds a world, unchanged.
+                let why = if kind == 5 {
+                    Why::Unchanged { base: base.into() }
+                } else {
+                    Why::Never
+                };
                 return Case {
                     label: "not a regular file".into(),
                     args,
                     names: vec![name],
                     needs_line: false,
+                    why,
                 };
             }
             _ => ("empty or blank", {
@@ -654,6 +857,7 @@ impl Gen {
             args,
             vec![format!("{base}.toml")],
             needs_line,
+            why,
         );
         c.needs_line = needs_line;
         c
@@ -666,30 +870,126 @@ impl Gen {
         (lines.join("\n") + "\n").into_bytes()
     }
 
-    /// `text` with the value of one `key = value` line replaced by one of `values`.
-    fn replace_value(&mut self, text: &str, values: &[&str]) -> Vec<u8> {
+    /// `text` with the value of one `key = value` line replaced by one of `values`, and
+    /// why that may be valid.
+    fn replace_value(&mut self, text: &str, values: &[&str]) -> (Vec<u8>, Why) {
         let value = self.pick(values);
-        self.edit_lines(text, |g, lines| {
+        let mut why = Why::Never;
+        let bytes = self.edit_lines(text, |g, lines| {
             let fields: Vec<usize> = (0..lines.len())
                 .filter(|&i| !lines[i].starts_with('#') && lines[i].contains(" = "))
                 .collect();
             let i = fields[g.below(fields.len())];
+            let path = key_path(lines, i);
             let (key, old) = lines[i].split_once(" = ").unwrap();
+            let field = Why::Field {
+                key: path.clone(),
+                value: value.to_string(),
+            };
             // Inside an array or inline table, replace one number; else the whole value.
             let new = if old.starts_with(['[', '{']) && g.chance(70) {
                 let nums: Vec<(usize, usize)> = number_spans(old);
                 if nums.is_empty() {
+                    why = field;
                     value.to_string()
                 } else {
                     let (a, b) = nums[g.below(nums.len())];
+                    why = Why::Element {
+                        key: path,
+                        value: value.to_string(),
+                    };
                     format!("{}{value}{}", &old[..a], &old[b..])
                 }
             } else {
+                why = field;
                 value.to_string()
             };
             lines[i] = format!("{key} = {new}");
-        })
+        });
+        (bytes, why)
     }
+}
+
+/// The field line `i` of a world sets, as `table.key` (a `[[table]]` entry's as
+/// `table[].key`; a header as its table).
+fn key_path(lines: &[String], i: usize) -> String {
+    let header = |l: &str| -> Option<String> {
+        let t = l.trim();
+        if let Some(inner) = t.strip_prefix("[[") {
+            Some(format!("{}[]", inner.trim_end_matches("]]").trim()))
+        } else {
+            t.strip_prefix('[')
+                .map(|inner| inner.trim_end_matches(']').trim().to_string())
+        }
+    };
+    if let Some(h) = header(&lines[i]) {
+        return h;
+    }
+    let key = lines[i].split_once('=').map_or("", |(k, _)| k).trim();
+    match (0..i).rev().find_map(|j| header(&lines[j])) {
+        Some(table) => format!("{table}.{key}"),
+        None => key.to_string(),
+    }
+}
+
+/// Whether the first line after `i` that is not blank or a comment is a header (or
+/// there is none).
+fn next_is_header(lines: &[String], i: usize) -> bool {
+    lines[i + 1..]
+        .iter()
+        .map(|l| l.trim())
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .is_none_or(|l| l.starts_with('['))
+}
+
+/// Why `text` cut at byte `cut` may still be a valid world: the cut falls at a line's
+/// start or in a comment, and each line it drops could be left out.
+fn cut_reason(text: &str, cut: usize) -> Why {
+    let Some(kept) = text.get(..cut) else {
+        // A cut inside a character: never a valid file.
+        return Why::Never;
+    };
+    let start = kept.rfind('\n').map_or(0, |n| n + 1);
+    let lines: Vec<String> = text.lines().map(String::from).collect();
+    let first = kept[..start].lines().count();
+    let kept_line = kept[start..].to_string();
+    // The line the cut falls in is dropped whole when nothing of it is kept but spaces;
+    // a header dropped takes its fields with it, so those are not required.
+    let from = if kept_line.trim().is_empty() {
+        first
+    } else {
+        first + 1
+    };
+    let header_dropped = |i: usize| {
+        (from..=i)
+            .rev()
+            .any(|j| lines[j].trim_start().starts_with('['))
+    };
+    let removed = (from..lines.len())
+        .filter(|&i| !header_dropped(i) || lines[i].trim_start().starts_with('['))
+        .map(|i| {
+            let is_header = lines[i].trim_start().starts_with('[');
+            // A header whose whole table goes too may go if the table is optional.
+            let next = is_header && optional_table(&key_path(&lines, i));
+            (lines[i].clone(), key_path(&lines, i), next)
+        })
+        .collect();
+    let kept_key = if first < lines.len() {
+        key_path(&lines, first)
+    } else {
+        String::new()
+    };
+    Why::Cut {
+        kept_line,
+        kept_key,
+        removed,
+    }
+}
+
+/// Tables a world may leave out (all but `[boundary]`, and `[[robots]]`, which the
+/// bases without random robots need).
+fn optional_table(table: &str) -> bool {
+    !matches!(table, "boundary" | "robots[]")
 }
 
 /// Byte ranges of the numbers in `s`.
@@ -712,20 +1012,30 @@ fn number_spans(s: &str) -> Vec<(usize, usize)> {
     out
 }
 
-fn case(label: String, args: Vec<String>, names: Vec<String>, needs_line: bool) -> Case {
+fn case(label: String, args: Vec<String>, names: Vec<String>, needs_line: bool, why: Why) -> Case {
     Case {
         label,
         args: args.into_iter().map(OsString::from).collect(),
         names: names.into_iter().filter(|n| !n.trim().is_empty()).collect(),
         needs_line,
+        why,
     }
 }
 
-/// Cases that must never exit 0: a world with a field the schema does not have
-/// (`deny_unknown_fields`), bytes that are not a world, nothing at all. Every other kind
-/// may be accepted for a reason its generator allows: a flag value drawn from a list
-/// that holds valid values too, an edit that leaves a world valid (a removed optional
-/// line, a repeated comment, a number still in range).
+/// Threads a run uses by default (`--threads 0`: one per core).
+fn threads() -> f64 {
+    std::thread::available_parallelism().map_or(1.0, |n| n.get() as f64)
+}
+
+/// [`Why::Whole`].
+fn whole(value: String, lo: u64, hi: u64) -> Why {
+    Why::Whole { value, lo, hi }
+}
+
+/// Kinds of case that must never exit 0: a world with a field the schema does not have
+/// (`deny_unknown_fields`), bytes that are not a world, nothing at all. Their generators
+/// give no reason to accept them ([`Why::Never`]); every other kind carries the reason
+/// it may be accepted, checked on exit 0.
 const NEVER_VALID: &[&str] = &[
     "world: unknown field",
     "world: binary garbage",
@@ -785,16 +1095,19 @@ fn run(case: &Case, dir: &Path) -> Run {
         };
     }
     match code {
-        Some(0) if NEVER_VALID.contains(&case.label.as_str()) => Run {
-            class: Class::Failure,
-            detail: format!(
-                "exit 0 for a case no reading of which is valid; stdout {}",
-                String::from_utf8_lossy(&std::fs::read(&out).unwrap_or_default()).trim()
-            ),
-        },
-        Some(0) => Run {
-            class: Class::Accepted,
-            detail: String::new(),
+        Some(0) => match case.why.holds() {
+            Ok(()) => Run {
+                class: Class::Accepted,
+                detail: format!("{:?}", case.why),
+            },
+            Err(why_not) => Run {
+                class: Class::Failure,
+                detail: format!(
+                    "exit 0, but {why_not} ({:?}); stdout {}",
+                    case.why,
+                    String::from_utf8_lossy(&std::fs::read(&out).unwrap_or_default()).trim()
+                ),
+            },
         },
         Some(1 | 2) => {
             let lines = stderr.lines().filter(|l| !l.trim().is_empty()).count();
@@ -915,6 +1228,12 @@ fn generated_bad_inputs_are_rejected_cleanly_or_run() {
         rejected > accepted,
         "{rejected} rejected, {accepted} accepted"
     );
+    for c in cases
+        .iter()
+        .filter(|c| NEVER_VALID.contains(&c.label.as_str()))
+    {
+        assert!(matches!(c.why, Why::Never), "{}: {:?}", c.label, c.why);
+    }
     if count >= 300 {
         for label in NEVER_VALID {
             assert!(
