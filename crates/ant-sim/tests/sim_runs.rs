@@ -9,6 +9,19 @@ use ant_sim::world::World;
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use proptest::prelude::*;
 
+mod pinned;
+
+/// This binary's committed reference (see `pinned`).
+fn pin(name: &str, measured: f64, tolerance: f64) {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/sim_runs.json");
+    pinned::pin(&file, name, measured, tolerance);
+}
+
+/// Tolerance of a pinned fraction, ink total or time: the runs are seeded and
+/// bit-reproducible in any build, so this only allows for the last digits of a float
+/// summed in another order.
+const EXACT: f64 = 1e-9;
+
 /// A bundled world with a 0.1 s step (the tests run unoptimised), `n` robots if given,
 /// and the controller `kind`.
 fn world(name: &str, n: Option<u32>, kind: ControllerKind) -> World {
@@ -65,6 +78,17 @@ fn the_no_trail_baseline_covers_less_in_the_same_time() {
         with - without > 0.02,
         "pebbles {with:.3}, baseline {without:.3}"
     );
+    // The two means themselves, from the committed reference of this run.
+    pin(
+        "no-trail baseline: pebbles covered by 451 s, seeds 1-5",
+        with,
+        EXACT,
+    );
+    pin(
+        "no-trail baseline: baseline covered by 451 s, seeds 1-5",
+        without,
+        EXACT,
+    );
 }
 
 /// `trail.enabled = false`: robots without trail hardware draw, sense and clean nothing,
@@ -87,7 +111,13 @@ fn robots_without_trail_hardware_leave_the_floor_alone() {
     let nothing: fn(&mut Simulation) = |_| {};
     let bare = run(&without(ControllerKind::Pebbles, false), nothing);
     assert_eq!(bare.trail().total_ink(), 0.0);
-    assert!(bare.coverage().covered_fraction() > 0.3);
+    // Without trail hardware Pebbles senses no trail: it covers what the reference run
+    // (seed 3, 200 s) covered.
+    pin(
+        "bare pebbles: covered at 200 s, seed 3",
+        bare.coverage().covered_fraction(),
+        EXACT,
+    );
     // A saturated floor is neither cleaned nor sensed.
     let filled = run(&without(ControllerKind::Pebbles, true), |s| {
         s.apply(Command::FillTrails { darkness: 1.0 }).unwrap();
@@ -97,7 +127,9 @@ fn robots_without_trail_hardware_leave_the_floor_alone() {
         .robot_ids()
         .filter_map(|id| filled.last_tick(id))
         .collect();
-    assert!(!ticks.is_empty());
+    // One last tick per robot: the arena's one robot ticked.
+    assert_eq!(ticks.len(), filled.robot_ids().count());
+    assert_eq!(ticks.len(), 1);
     for (readings, _) in ticks {
         assert_eq!((readings.left_trail, readings.right_trail), (0, 0));
     }
@@ -195,7 +227,11 @@ fn ten_robots_share_the_factory_floor() {
     for ((_, p), s) in sim.poses().zip(&start) {
         assert!((p.x - s.x).hypot(p.y - s.y) > 0.3, "{p:?} from {s:?}");
     }
-    assert!(sim.coverage().covered_fraction() > 0.1);
+    pin(
+        "factory, 10 robots: covered at 300 s, seed 1",
+        sim.coverage().covered_fraction(),
+        EXACT,
+    );
     assert!(
         !sim.events()
             .iter()
@@ -230,7 +266,9 @@ fn private_trails_are_each_robots_own() {
     assert!(!std::ptr::eq(ta, tb));
     assert!(std::ptr::eq(private.trail(), ta));
     let (ia, ib) = (ta.total_ink(), tb.total_ink());
-    assert!(ia > 0.0 && ib > 0.0, "{ia} {ib}");
+    pin("private trails: robot 0's ink at 120 s, seed 7", ia, EXACT);
+    pin("private trails: robot 1's ink at 120 s, seed 7", ib, EXACT);
+    pin("shared trail: ink at 120 s, seed 7", together, EXACT);
     // Each raster holds one robot's trail: about half of what two robots draw together.
     let each = (ia + ib) / 2.0;
     assert!(
@@ -274,7 +312,22 @@ fn the_drop_model_covers_the_arena_and_senses_its_drops() {
         sim.time(),
         sim.coverage().covered_fraction()
     );
-    assert!(sim.trail().total_ink() > 0.0);
+    pin(
+        "drops, seed 2: first cover time",
+        sim.coverage().cover_times()[0],
+        EXACT,
+    );
+    pin(
+        "drops, seed 2: ink at the first cover",
+        sim.trail().total_ink(),
+        EXACT,
+    );
+    pin("drops, seed 2: ticks to the first cover", ticks as f64, 0.0);
+    pin(
+        "drops, seed 2: ticks sensing markings ahead",
+        sensing as f64,
+        0.0,
+    );
     assert!(
         sensing > 10 && sensing < ticks,
         "{sensing} of {ticks} ticks"

@@ -8,6 +8,15 @@ use ant_sim::trail::{
 };
 use proptest::prelude::*;
 
+mod pinned;
+
+/// This binary's committed reference (see `pinned`); the values are bit-reproducible, so
+/// the tolerance is a float's last digits.
+fn pin(name: &str, measured: f64) {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/trail.json");
+    pinned::pin(&file, name, measured, 1e-9);
+}
+
 const DT: f32 = 1.0 / 60.0;
 
 fn arena(p: &TrailParams) -> TrailRaster {
@@ -71,7 +80,23 @@ fn kidnap_erase_and_cleaning_through_the_api() {
     let mut pose = RobotPose::new(0.5, 0.5, 0.0);
     drive(&mut rig, &mut raster, &mut pose, 0.3, 4.0, &mut t);
     let ink = raster.total_ink();
-    assert!(ink > 0.0);
+    // A closed-form ceiling: 4 s at 0.25 m/s is a 1 m line, and a pen of width w, drawn
+    // on cells of side c, can blacken at most that line's 1 m × (w + 2c) plus a square
+    // cap at each end (total_ink is in m² of full black). What the run laid is the
+    // committed reference's.
+    let pen = p.pen().unwrap();
+    let w = f64::from(pen.width_m) + 2.0 * f64::from(p.cell_size_m);
+    assert!(ink <= 1.0 * w + 2.0 * w * w, "{ink} m² under a {w} m band");
+    // And about what one pass lays: width × deposit × the pen's pressure law
+    // 1 / (1 + v / pressure_half_speed_mps) (2/3 at 0.25 m/s), the unevenness averaging
+    // out over 1 m; within 3 % for the raster's edges and the curve.
+    let pass = f64::from(pen.width_m) * f64::from(pen.deposit)
+        / (1.0 + 0.25 / f64::from(pen.pressure_half_speed_mps));
+    assert!(
+        (ink - pass).abs() < 0.03 * pass,
+        "{ink} m² vs {pass} m² for one pass"
+    );
+    pin("kidnap, erase, cleaning: ink after 4 s", ink);
     // Kidnapped 1.5 m: no line across the arena.
     pose.y += 1.5;
     rig.reset_path();
@@ -87,10 +112,32 @@ fn kidnap_erase_and_cleaning_through_the_api() {
     raster.erase_rect(&sheet);
     assert_eq!(raster.intensity(0.75, 0.5), 0.0);
     assert!(raster.total_ink() < ink);
+    pin(
+        "kidnap, erase, cleaning: ink after the erase",
+        raster.total_ink(),
+    );
     // Recording views.
     let view = raster.downsampled(10);
     assert_eq!((view.cols, view.rows), (40, 50));
-    assert!(view.data.iter().any(|&d| d > 0));
+    // The view holds the darkest fine cell of each block on 0-255: a block with a fine
+    // cell of at least 1/255 shows, a block with no ink does not. Checked against the
+    // raster's own cells, then the count pinned.
+    let mut darkest = vec![0.0f32; view.cols * view.rows];
+    for r in 0..raster.rows() {
+        for c in 0..raster.cols() {
+            let b = (r / 10) * view.cols + c / 10;
+            darkest[b] = darkest[b].max(raster.cell(r, c));
+        }
+    }
+    for (b, (&d, &v)) in darkest.iter().zip(&view.data).enumerate() {
+        assert!(d < 1.0 / 255.0 || v > 0, "block {b}: {d} shown as {v}");
+        assert!(d > 0.0 || v == 0, "block {b}: no ink shown as {v}");
+    }
+    let inked = view.data.iter().filter(|&&d| d > 0).count();
+    pin(
+        "kidnap, erase, cleaning: inked 10 x 10 blocks",
+        inked as f64,
+    );
     assert!(raster.saturated_fraction() <= raster.fraction_at_least(0.25));
 }
 
