@@ -168,19 +168,47 @@ proptest! {
         let steps = 450;
         let mut first = Simulation::new(&scenario).unwrap();
         let mut next = 0;
+        let mut accepted: Vec<(u64, Command)> = Vec::new();
+        let mut attached = false;
         while first.steps() < steps {
             if attach == Some(first.steps()) {
                 // Refused only if robot 0 was removed.
-                let _ = first.attach_controller(RobotId(0), Box::new(Wary(0)));
+                attached = first.attach_controller(RobotId(0), Box::new(Wary(0))).is_ok();
             }
             while next < plan.len() && plan[next].0 == first.steps() {
                 // Refused commands leave no event and change nothing.
-                let _ = first.apply(plan[next].1.clone());
+                if first.apply(plan[next].1.clone()).is_ok() {
+                    accepted.push((first.steps(), plan[next].1.clone()));
+                }
                 next += 1;
             }
             first.step();
         }
         let recorded = recorded_commands(first.events());
+        // The replay below relies on the events holding every command the run took: each
+        // accepted one at its step, in order (as the same kind of command), and besides
+        // them only what attaching a controller to robot 0 records: the switch to an
+        // external controller and its answers, held drives.
+        let mut pending = accepted.iter().peekable();
+        let mut answers = 0usize;
+        for (step, c) in &recorded {
+            if pending.peek().is_some_and(|(s, a)| s == step && std::mem::discriminant(a) == std::mem::discriminant(c)) {
+                pending.next();
+            } else {
+                let controller = matches!(
+                    c,
+                    Command::Drive { robot: 0, at_tick: true, .. }
+                        | Command::SetController { robot: Some(0), controller: ControllerKind::External, .. }
+                );
+                prop_assert!(
+                    attached && controller,
+                    "step {}: {:?} recorded, not taken; taken {:?}", step, c, accepted
+                );
+                answers += 1;
+            }
+        }
+        prop_assert!(pending.next().is_none(), "taken {:?}, recorded {:?}", accepted, recorded);
+        prop_assert_eq!(recorded.len(), accepted.len() + answers);
         let again = Simulation::replay(&scenario, &recorded, steps, &mut ()).unwrap();
         prop_assert_eq!(digest(&first), digest(&again));
         prop_assert_eq!(first.events(), again.events());
