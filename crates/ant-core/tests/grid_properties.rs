@@ -237,61 +237,137 @@ proptest! {
         prop_assert_eq!(total, sim.robot_steps() + robots as u64 + landings);
         prop_assert_eq!(sim.live_robots(), (0..robots).filter(|&r| sim.is_alive(r).unwrap()).count());
     }
+}
 
-    #[test]
-    fn malformed_maps_are_errors_not_panics(text in "[.#x \\n\\r]{0,40}") {
+/// Runs `test` on `cases` values of `strategy` from a fixed seed, counting the values it
+/// calls accepted: a test of "accepted or a clean error" must see both, or it could pass
+/// with every value rejected.
+fn accepted_and_rejected<S: Strategy>(
+    strategy: S,
+    cases: u32,
+    test: impl Fn(S::Value) -> Result<bool, TestCaseError>,
+) -> (usize, usize) {
+    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
+    use std::cell::Cell;
+    let (ok, err) = (Cell::new(0), Cell::new(0));
+    let mut runner = TestRunner::new_with_rng(
+        ProptestConfig::with_cases(cases),
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    );
+    runner
+        .run(&strategy, |v| {
+            let c = if test(v)? { &ok } else { &err };
+            c.set(c.get() + 1);
+            Ok(())
+        })
+        .unwrap();
+    (ok.get(), err.get())
+}
+
+#[test]
+fn malformed_maps_are_errors_not_panics() {
+    // Half of the strings from any of the characters, half rectangular maps of '.' and
+    // '#' rows, so both outcomes are exercised.
+    let text = prop_oneof![
+        "[.#x \\n\\r]{0,40}",
+        prop::collection::vec("[.#]{5}", 1..5).prop_map(|rows| rows.join("\n")),
+    ];
+    let (ok, err) = accepted_and_rejected(text, 256, |text: String| {
         match Grid::from_ascii(&text, Connectivity::Four) {
             // Accepted: no character but '.', '#' and line ends, one free cell per '.'.
             Ok(g) => {
                 prop_assert!(!text.contains(['x', ' ']), "{:?}", text);
                 prop_assert_eq!(g.free_cells(), text.matches('.').count());
+                Ok(true)
             }
-            Err(e) => prop_assert!(!e.to_string().is_empty()),
+            Err(e) => {
+                prop_assert!(!e.to_string().is_empty());
+                Ok(false)
+            }
         }
-    }
+    });
+    // From the fixed seed: 142 accepted, 114 rejected.
+    assert!(ok >= 50 && err >= 50, "{ok} accepted, {err} rejected");
+}
 
-    #[test]
-    fn arbitrary_configs_are_errors_not_panics(
-        grid in grid_strategy(),
-        rule in rule_strategy(),
-        k in 0u32..3,
-        robots in 0usize..70,
-        (x, y) in (0usize..10, 0usize..10),
-        fault in (0u8..5, 0usize..6, 0usize..10, 0usize..10, 0usize..10),
-    ) {
-        let rule = match rule {
-            Rule::ModifiedNodeCounting { .. } => Rule::ModifiedNodeCounting { k },
-            r => r,
-        };
-        let (kind, robot, a, b, c) = fault;
-        let fault = match kind {
-            0 => GridFault::Kidnap { robot, to: Some((a, b)), at_step: c as u64 },
-            1 => GridFault::FailRobot { robot, at_step: 3 },
-            2 => GridFault::DestroyMarkings { area: MarkingArea::RandomCells { count: a }, at_step: 1 },
-            3 => GridFault::DestroyMarkings { area: MarkingArea::Rect { x: a, y: b, width: c, height: robot }, at_step: 1 },
-            _ => GridFault::DestroyMarkings { area: MarkingArea::RandomRect { width: a, height: b }, at_step: 1 },
-        };
-        let config = GridConfig {
-            grid,
-            rule,
-            robots,
-            markings: Markings::Private,
-            start: Start::Cell { x, y },
-            faults: vec![fault],
-        };
-        match GridSim::new(&config, 1) {
-            // Accepted: it runs, and every robot stays on a coverable cell.
-            Ok(mut sim) => {
-                sim.run(2, 20);
-                let _ = sim.apply(&fault);
-                sim.step();
-                for &p in sim.positions() {
-                    prop_assert!(sim.coverage().coverable()[p]);
+#[test]
+fn arbitrary_configs_are_errors_not_panics() {
+    // Teams and starts anywhere in range, or small ones on the first cells, which a
+    // map more often takes.
+    let strategy = (
+        grid_strategy(),
+        rule_strategy(),
+        0u32..3,
+        prop_oneof![0usize..70, 1usize..3],
+        prop_oneof![(0usize..10, 0usize..10), (0usize..2, 0usize..2)],
+        prop_oneof![
+            (0u8..5, 0usize..6, 0usize..10, 0usize..10, 0usize..10),
+            (0u8..5, 0usize..1, 1usize..3, 1usize..3, 1usize..3),
+        ],
+    );
+    let (ok, err) =
+        accepted_and_rejected(strategy, 256, |(grid, rule, k, robots, (x, y), fault)| {
+            let rule = match rule {
+                Rule::ModifiedNodeCounting { .. } => Rule::ModifiedNodeCounting { k },
+                r => r,
+            };
+            let (kind, robot, a, b, c) = fault;
+            let fault = match kind {
+                0 => GridFault::Kidnap {
+                    robot,
+                    to: Some((a, b)),
+                    at_step: c as u64,
+                },
+                1 => GridFault::FailRobot { robot, at_step: 3 },
+                2 => GridFault::DestroyMarkings {
+                    area: MarkingArea::RandomCells { count: a },
+                    at_step: 1,
+                },
+                3 => GridFault::DestroyMarkings {
+                    area: MarkingArea::Rect {
+                        x: a,
+                        y: b,
+                        width: c,
+                        height: robot,
+                    },
+                    at_step: 1,
+                },
+                _ => GridFault::DestroyMarkings {
+                    area: MarkingArea::RandomRect {
+                        width: a,
+                        height: b,
+                    },
+                    at_step: 1,
+                },
+            };
+            let config = GridConfig {
+                grid,
+                rule,
+                robots,
+                markings: Markings::Private,
+                start: Start::Cell { x, y },
+                faults: vec![fault],
+            };
+            match GridSim::new(&config, 1) {
+                // Accepted: it runs, and every robot stays on a coverable cell.
+                Ok(mut sim) => {
+                    sim.run(2, 20);
+                    let _ = sim.apply(&fault);
+                    sim.step();
+                    for &p in sim.positions() {
+                        prop_assert!(sim.coverage().coverable()[p]);
+                    }
+                    Ok(true)
+                }
+                Err(e) => {
+                    prop_assert!(!e.to_string().is_empty());
+                    Ok(false)
                 }
             }
-            Err(e) => prop_assert!(!e.to_string().is_empty()),
-        }
-    }
+        });
+    // From the fixed seed: 29 accepted, 227 rejected (most draws put a fault or the
+    // start out of the map, or k at 0).
+    assert!(ok >= 20 && err >= 20, "{ok} accepted, {err} rejected");
 }
 
 /// A single robot's node counting: each cell's count is the number of times the robot
