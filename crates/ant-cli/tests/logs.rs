@@ -150,6 +150,29 @@ fn signal(child: &std::process::Child, name: &str) {
     assert!(status.success());
 }
 
+/// Waits (at most two minutes) until the temporary file of a log being written in `d`
+/// holds more than `bytes`, and returns it; fails if `child` ends first.
+fn wait_for_bytes(d: &Path, bytes: u64, child: &mut std::process::Child) -> PathBuf {
+    let start = Instant::now();
+    loop {
+        if let Some(p) = partial(d)
+            && std::fs::metadata(&p).is_ok_and(|m| m.len() > bytes)
+        {
+            return p;
+        }
+        assert!(
+            child.try_wait().expect("antcov is waitable").is_none(),
+            "antcov ended before writing {bytes} bytes of its log"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no {bytes} bytes of log written in {}",
+            d.display()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 /// A long arena run logged into `path`, started in the background.
 fn long_logged_run(path: &Path, stderr: Stdio) -> std::process::Child {
     Command::new(env!("CARGO_BIN_EXE_antcov"))
@@ -172,8 +195,10 @@ fn a_signal_finishes_the_log_and_a_kill_leaves_a_readable_prefix() {
     let d = dir("signals");
     for (sig, name) in [("-INT", "int.mcap"), ("-TERM", "term.mcap")] {
         let path = d.join(name);
-        let child = long_logged_run(&path, Stdio::piped());
-        std::thread::sleep(Duration::from_millis(1500));
+        let mut child = long_logged_run(&path, Stdio::piped());
+        // Signalled once the run is logging (its first chunk is on disk), however long
+        // the machine takes to get there.
+        wait_for_bytes(&d, 32 << 10, &mut child);
         signal(&child, sig);
         let out = child.wait_with_output().expect("antcov ends");
         assert_eq!(out.status.code(), Some(130), "{sig}");
@@ -187,19 +212,7 @@ fn a_signal_finishes_the_log_and_a_kill_leaves_a_readable_prefix() {
     // SIGKILL: nothing under the final name; the chunks written so far read back.
     let path = d.join("killed.mcap");
     let mut child = long_logged_run(&path, Stdio::null());
-    let start = Instant::now();
-    let tmp = loop {
-        if let Some(p) = partial(&d)
-            && std::fs::metadata(&p).is_ok_and(|m| m.len() > (32 << 10))
-        {
-            break p;
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no chunk written"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let tmp = wait_for_bytes(&d, 32 << 10, &mut child);
     child.kill().expect("kill -9");
     child.wait().expect("reaped");
     wait_for(&path, Duration::from_millis(200));
@@ -397,7 +410,7 @@ fn a_signal_finishes_a_grid_log_and_stops_the_command() {
     let d = dir("grid-signal");
     let path = d.join("grid.mcap");
     // 10 000 coverages of the 15 x 15 grid: minutes of logging, far more than the test waits.
-    let child = Command::new(env!("CARGO_BIN_EXE_antcov"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_antcov"))
         .args([
             "grid",
             "--coverages",
@@ -411,12 +424,8 @@ fn a_signal_finishes_a_grid_log_and_stops_the_command() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("antcov starts");
-    let start = Instant::now();
-    while partial(&d).is_none() {
-        assert!(start.elapsed() < Duration::from_secs(60), "no log started");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    std::thread::sleep(Duration::from_millis(500));
+    // Signalled once rounds are being logged (a first chunk is on disk).
+    wait_for_bytes(&d, 32 << 10, &mut child);
     signal(&child, "-INT");
     let out = child.wait_with_output().expect("antcov ends");
     assert_eq!(out.status.code(), Some(130));
@@ -430,4 +439,82 @@ fn a_signal_finishes_a_grid_log_and_stops_the_command() {
     let verified = ok(&antcov(&["replay", s(&path), "--verify"]));
     assert!(verified.contains("replay identical"), "{verified}");
     assert!(partial(&d).is_none(), "a temporary file is left");
+}
+
+/// `/coverage/fraction` messages of `log` rewritten with the mcap crate: the one logged at
+/// `at_ns` gets `fraction` set to `value`, every other record is copied as it was (the
+/// run and end metadata, each message's channel, sequence and times). Returns how many
+/// messages were edited.
+fn edit_fraction(log: &[u8], at_ns: u64, value: f64, out: &Path) -> usize {
+    let mut writer = mcap::Writer::new(std::io::Cursor::new(Vec::new())).expect("a writer");
+    let metadata: Vec<mcap::records::Metadata> = mcap::read::ChunkFlattener::new(log)
+        .expect("the log's records")
+        .filter_map(|r| match r.expect("a record") {
+            mcap::records::Record::Metadata(m) => Some(m),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        metadata.iter().any(|m| m.name.contains("run")),
+        "no run metadata: {:?}",
+        metadata.iter().map(|m| &m.name).collect::<Vec<_>>()
+    );
+    let mut edited = 0;
+    for message in mcap::MessageStream::new(log).expect("the log's messages") {
+        let mut message = message.expect("a message");
+        if message.channel.topic == "/coverage/fraction" && message.log_time == at_ns {
+            let mut v: serde_json::Value =
+                serde_json::from_slice(&message.data).expect("a JSON fraction message");
+            assert!(v["fraction"].is_number(), "{v}");
+            v["fraction"] = serde_json::json!(value);
+            message.data = serde_json::to_vec(&v).expect("JSON").into();
+            edited += 1;
+        }
+        writer.write(&message).expect("a message written");
+    }
+    for m in &metadata {
+        writer.write_metadata(m).expect("metadata written");
+    }
+    writer.finish().expect("the log finished");
+    std::fs::write(out, writer.into_inner().into_inner()).expect("the edited log");
+    edited
+}
+
+/// A logged run whose state at one step was edited, and the file rewritten as a valid
+/// MCAP, is refused by `replay --verify`, naming that step; the unedited rewrite of the
+/// same records is refused only for its bytes (so the step named is the edit's, not the
+/// rewrite's).
+#[test]
+fn a_log_with_an_edited_step_fails_verify_naming_the_step() {
+    let d = dir("edited");
+    let path = log_run(&d, "run.mcap");
+    let original = std::fs::read(&path).expect("the log");
+    let info: serde_json::Value =
+        serde_json::from_str(&ok(&antcov(&["info", s(&path), "--json"]))).expect("JSON");
+    // 1800 steps in 60 s: the world's 1/30 s step, so 10 s is step 300.
+    assert_eq!(info["steps"], 1800);
+    let at_ns = 10_000_000_000;
+
+    // The rewrite alone keeps every message: verify finds them all the same and only
+    // the file's bytes (chunking, compression) other than antcov's own.
+    let copy = d.join("copy.mcap");
+    assert_eq!(edit_fraction(&original, u64::MAX, 0.0, &copy), 0);
+    let out = antcov(&["replay", s(&copy), "--verify"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("replay gives the same messages but other file bytes"),
+        "{err}"
+    );
+
+    let edited = d.join("edited.mcap");
+    assert_eq!(edit_fraction(&original, at_ns, 0.999, &edited), 1);
+    let out = antcov(&["replay", s(&edited), "--verify"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("edited.mcap") && err.contains("replay differs at step 300 (10.000 s)"),
+        "{err}"
+    );
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("identical"));
 }
