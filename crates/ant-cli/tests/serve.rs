@@ -549,8 +549,23 @@ fn connections_beyond_the_cap_get_a_json_503_and_the_api_recovers() {
     let held: Vec<TcpStream> = (0..MAX_CONNECTIONS)
         .map(|_| TcpStream::connect(&addr).unwrap())
         .collect();
-    // Let the server take them all before the ones over the cap come.
-    std::thread::sleep(Duration::from_millis(300));
+    // The server takes the held ones first (the listen queue is first in, first out);
+    // a refusal of the next one shows it holds them all, however long it took to get
+    // there, and a connection it took before that is one more held.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let mut extra = Vec::new();
+    loop {
+        let mut c = TcpStream::connect(&addr).unwrap();
+        c.set_read_timeout(Some(Duration::from_millis(500)))
+            .unwrap();
+        let mut answer = String::new();
+        let _ = c.read_to_string(&mut answer);
+        if answer.starts_with("HTTP/1.1 503") {
+            break;
+        }
+        assert!(Instant::now() < deadline, "never refused: {answer:?}");
+        extra.push(c);
+    }
     for _ in 0..8 {
         let mut c = TcpStream::connect(&addr).unwrap();
         c.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
@@ -562,6 +577,7 @@ fn connections_beyond_the_cap_get_a_json_503_and_the_api_recovers() {
         assert!(v["error"].as_str().unwrap().contains("connections"), "{v}");
     }
     drop(held);
+    drop(extra);
     // The slots come back as soon as the clients go.
     let deadline = Instant::now() + Duration::from_secs(5);
     loop {
