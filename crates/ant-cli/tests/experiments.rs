@@ -7,6 +7,25 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
+#[path = "../../ant-sim/tests/pinned/mod.rs"]
+mod pinned;
+
+/// Pins the measured value of `quantity`'s row in the quick run `v` (seed 1 unless the
+/// test says) to the committed reference `tests/data/quick_reference.json`, made by
+/// `ANTCOV_PIN_UPDATE=1 cargo test --release -p ant-cli --test experiments`. The
+/// physics trials are seeded and bit-reproducible and the reports keep full precision,
+/// so the tolerance, 1e-6 of the unit, only allows for a float's last digits.
+fn pin_row(v: &Value, quantity: &str) {
+    let name = format!("{} --quick: {quantity}", v["experiment"].as_str().unwrap());
+    pin_value(&name, f(&row(v, quantity)["value"]));
+}
+
+/// Pins `value` under `name` in the quick runs' reference (see [`pin_row`]).
+fn pin_value(name: &str, value: f64) {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/quick_reference.json");
+    pinned::pin(&file, name, value, 1e-6);
+}
+
 fn antcov(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_antcov"))
         .args(args)
@@ -185,15 +204,14 @@ fn team_shared_markings_beat_private_ones() {
     // all complete (three trials cannot decide the direction; the full run does).
     let floor = row(&v, "floor: speed-up private / shared");
     assert_eq!(floor["n"], 3, "{floor}");
-    assert!(f(&floor["value"]) > 0.0, "{floor}");
-    let mostly = row(&v, "floor: time to 95 % covered, shared");
-    assert!(f(&mostly["value"]) > 0.0, "{mostly}");
+    pin_row(&v, "floor: speed-up private / shared");
+    pin_row(&v, "floor: time to 95 % covered, shared");
     let stalled = row(&v, "floor: trials not completing coverage 1");
     assert_eq!(f(&stalled["value"]), 0.0, "{stalled}");
     // The same pair again with cleaning off.
     let bare = row(&v, "floor without cleaning: speed-up private / shared");
     assert_eq!(bare["n"], 3, "{bare}");
-    assert!(f(&bare["value"]) > 0.0, "{bare}");
+    pin_row(&v, "floor without cleaning: speed-up private / shared");
     let stalled = row(
         &v,
         "floor without cleaning: trials not completing coverage 1",
@@ -487,7 +505,8 @@ fn faint_pen_and_kidnapped_runs_still_cover() {
     assert!(check(&faint, "still covers"), "{}", faint["checks"]);
     let kidnap = quick("kidnap", &dir, &[]);
     assert!(check(&kidnap, "copes"), "{}", kidnap["checks"]);
-    assert!(f(&row(&kidnap, "first cover time, kidnapped")["value"]) > 0.0);
+    pin_row(&kidnap, "first cover time, kidnapped");
+    pin_row(&faint, "first cover time, faint pen");
 }
 
 #[test]
@@ -520,6 +539,7 @@ fn saturation_grows_and_cleaning_stays_flat() {
     // Without cleaning the later coverages take longer than the first (the headline row).
     let growth = row(&sat, "settled level / first cover time");
     assert!(f(&growth["value"]) > 1.0, "{growth}");
+    pin_row(&sat, "settled level / first cover time");
     assert_eq!(
         sat["rows"][0]["quantity"].as_str().unwrap(),
         growth_quantity(&sat)
@@ -538,6 +558,7 @@ fn saturation_grows_and_cleaning_stays_flat() {
         "{}",
         sat["rows"]
     );
+    pin_row(&sat, "terrain that reads as trail at the end");
     calibrate_fits_k_to_the_physics_peak(&dir);
     let clean = quick("cleaning", &dir, &[]);
     // Less of the terrain reading as trail with cleaning is a row, not a check: cleaning
@@ -662,8 +683,20 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
             .all(|w| w[1].0 > w[0].0 && w[1].1 >= w[0].1),
         "{fit}"
     );
+    // Whether the quick run gives a fit, and its k, are the committed reference's.
+    pin_value(
+        "calibrate --trials 24 on saturation --quick: fitted",
+        f64::from(u8::from(fit["k"].is_number())),
+    );
+    for (i, p) in curve.iter().enumerate() {
+        pin_value(&format!("calibrate --trials 24: curve point {i}, k"), p.0);
+        pin_value(
+            &format!("calibrate --trials 24: curve point {i}, peak"),
+            p.1,
+        );
+    }
     if let Some(k) = fit["k"].as_f64() {
-        assert!(k > 0.0);
+        pin_value("calibrate --trials 24 on saturation --quick: k", k);
         assert!(fit["reason"].is_null(), "{fit}");
         if let (Some(lo), Some(hi)) = (fit["k_ci95"][0].as_f64(), fit["k_ci95"][1].as_f64()) {
             assert!(lo <= k && k <= hi, "{fit}");
@@ -850,7 +883,8 @@ fn rooms_of_other_shapes_are_covered() {
         assert_eq!(done["n"], 2, "{done}");
         // Every quick trial covers its room within the cap, and no robot gets stuck.
         let t = row(&v, &format!("{world}: cover time, coverage 1"));
-        assert!(f(&t["value"]) > 0.0 && f(&t["ci95"][1]) < 60_000.0, "{t}");
+        assert!(f(&t["ci95"][1]) < 60_000.0, "{t}");
+        pin_row(&v, &format!("{world}: cover time, coverage 1"));
         for claim in ["every trial completes", "no robot gets stuck"] {
             assert_eq!(
                 verdict(&v, &format!("{world}: {claim}")),
@@ -873,7 +907,8 @@ fn cleaning_copes_with_kidnaps_and_erased_trails() {
     );
     let done = row(&v, "trials whose erased areas were re-covered");
     assert_eq!(done["n"], 4, "{done}");
-    assert!(f(&row(&v, "first cover time, with cleaning")["value"]) > 0.0);
+    pin_row(&v, "first cover time, with cleaning");
+    pin_row(&v, "trials whose erased areas were re-covered");
 }
 
 #[test]
