@@ -481,6 +481,7 @@ fn regular_coverage_completes_and_its_curve_only_rises() {
         "{first} vs all done at {done} s"
     );
     assert_eq!(f(&row(&v, "trials completing coverage 1")["value"]), 100.0);
+    pin_row(&v, "cover time, coverage 1");
 }
 
 #[test]
@@ -553,6 +554,15 @@ fn saturation_grows_and_cleaning_stays_flat() {
         f(&done["value"]) < 100.0 || slower["value"].as_f64().is_some_and(|r| r > 1.0),
         "{done} {slower}"
     );
+    // Which of the two it is, and by how much, is the committed reference's.
+    pin_row(&sat, "saturated from the start: trials completing");
+    pin_value(
+        "saturation --quick: saturated from the start: cover time / first, measured",
+        f64::from(u8::from(slower["value"].is_number())),
+    );
+    if slower["value"].is_number() {
+        pin_row(&sat, "saturated from the start: cover time / first");
+    }
     assert!(
         f(&row(&sat, "terrain that reads as trail at the end")["value"]) > 50.0,
         "{}",
