@@ -166,8 +166,9 @@ fn check_in_free_space(sim: &Simulation) -> Result<(), TestCaseError> {
         // The body is a rounded rectangle: its core, shrunk by the corner radius, grown by
         // a disk of that radius. The contact solver lets a body sink into a wall while its
         // velocity is set into it every step, most at the tip of a door's wall segment:
-        // the worst of 80 seeded runs (120 s each, 1-5 robots, the four worlds below) was
-        // 1.9 cm, against 15 cm the body would need to cross a wall.
+        // the worst of 80 seeded runs (120 s each, 1-5 robots, the four worlds below,
+        // measured at commit d801693) was 1.9 cm, against 15 cm the body would need to
+        // cross a wall.
         let slack = 0.025;
         let radius = r.corner_radius;
         let core = OrientedRect::new(p, 0.5 * r.length - radius, 0.5 * r.width - radius);
