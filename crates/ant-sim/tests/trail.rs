@@ -59,6 +59,9 @@ fn one_robot_senses_anothers_trail_and_not_its_own() {
     // Robot a drives north along x = 1.0; robot b then drives east across its line.
     let mut pa = RobotPose::new(1.0, 0.3, std::f32::consts::FRAC_PI_2);
     let own = drive(&mut a, &mut raster, &mut pa, 0.0, 6.0, &mut t);
+    // 6 s of 1/60 s steps is 359 steps in f32 (6 / DT falls just short of 360), a read
+    // every 12th: 29 reads, all blank.
+    assert_eq!(own.len(), 29);
     assert!(own.iter().all(|&r| r == (0, 0)), "{own:?}");
     let mut pb = RobotPose::new(0.4, 1.0, 0.0);
     let crossing = drive(&mut b, &mut raster, &mut pb, 0.0, 2.4, &mut t);
@@ -155,6 +158,8 @@ fn faint_pen_trails_are_missed_once_and_found_twice() {
     probe.pen_mut().unwrap().lift();
     let mut pb = RobotPose::new(0.4, 1.0, 0.0);
     let once = drive(&mut probe, &mut raster, &mut pb, 0.0, 2.4, &mut t);
+    // 2.4 s: 144 steps (2.4 / DT rounds the other way in f32), 12 reads, none a trail.
+    assert_eq!(once.len(), 12);
     assert!(once.iter().all(|&r| r == (0, 0)), "{once:?}");
     // A second faint pass over the same line adds up above the threshold.
     let mut pa = RobotPose::new(1.0, 0.3, std::f32::consts::FRAC_PI_2);
