@@ -8,6 +8,15 @@ use ant_sim::trail::{
 };
 use proptest::prelude::*;
 
+mod pinned;
+
+/// This binary's committed reference (see `pinned`); the values are bit-reproducible, so
+/// the tolerance is a float's last digits.
+fn pin(name: &str, measured: f64) {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/trail.json");
+    pinned::pin(&file, name, measured, 1e-9);
+}
+
 const DT: f32 = 1.0 / 60.0;
 
 fn arena(p: &TrailParams) -> TrailRaster {
@@ -50,6 +59,9 @@ fn one_robot_senses_anothers_trail_and_not_its_own() {
     // Robot a drives north along x = 1.0; robot b then drives east across its line.
     let mut pa = RobotPose::new(1.0, 0.3, std::f32::consts::FRAC_PI_2);
     let own = drive(&mut a, &mut raster, &mut pa, 0.0, 6.0, &mut t);
+    // 6 s of 1/60 s steps is 359 steps in f32 (6 / DT falls just short of 360), a read
+    // every 12th: 29 reads, all blank.
+    assert_eq!(own.len(), 29);
     assert!(own.iter().all(|&r| r == (0, 0)), "{own:?}");
     let mut pb = RobotPose::new(0.4, 1.0, 0.0);
     let crossing = drive(&mut b, &mut raster, &mut pb, 0.0, 2.4, &mut t);
@@ -71,7 +83,23 @@ fn kidnap_erase_and_cleaning_through_the_api() {
     let mut pose = RobotPose::new(0.5, 0.5, 0.0);
     drive(&mut rig, &mut raster, &mut pose, 0.3, 4.0, &mut t);
     let ink = raster.total_ink();
-    assert!(ink > 0.0);
+    // A closed-form ceiling: 4 s at 0.25 m/s is a 1 m line, and a pen of width w, drawn
+    // on cells of side c, can blacken at most that line's 1 m × (w + 2c) plus a square
+    // cap at each end (total_ink is in m² of full black). What the run laid is the
+    // committed reference's.
+    let pen = p.pen().unwrap();
+    let w = f64::from(pen.width_m) + 2.0 * f64::from(p.cell_size_m);
+    assert!(ink <= 1.0 * w + 2.0 * w * w, "{ink} m² under a {w} m band");
+    // And about what one pass lays: width × deposit × the pen's pressure law
+    // 1 / (1 + v / pressure_half_speed_mps) (2/3 at 0.25 m/s), the unevenness averaging
+    // out over 1 m; within 3 % for the raster's edges and the curve.
+    let pass = f64::from(pen.width_m) * f64::from(pen.deposit)
+        / (1.0 + 0.25 / f64::from(pen.pressure_half_speed_mps));
+    assert!(
+        (ink - pass).abs() < 0.03 * pass,
+        "{ink} m² vs {pass} m² for one pass"
+    );
+    pin("kidnap, erase, cleaning: ink after 4 s", ink);
     // Kidnapped 1.5 m: no line across the arena.
     pose.y += 1.5;
     rig.reset_path();
@@ -87,10 +115,32 @@ fn kidnap_erase_and_cleaning_through_the_api() {
     raster.erase_rect(&sheet);
     assert_eq!(raster.intensity(0.75, 0.5), 0.0);
     assert!(raster.total_ink() < ink);
+    pin(
+        "kidnap, erase, cleaning: ink after the erase",
+        raster.total_ink(),
+    );
     // Recording views.
     let view = raster.downsampled(10);
     assert_eq!((view.cols, view.rows), (40, 50));
-    assert!(view.data.iter().any(|&d| d > 0));
+    // The view holds the darkest fine cell of each block on 0-255: a block with a fine
+    // cell of at least 1/255 shows, a block with no ink does not. Checked against the
+    // raster's own cells, then the count pinned.
+    let mut darkest = vec![0.0f32; view.cols * view.rows];
+    for r in 0..raster.rows() {
+        for c in 0..raster.cols() {
+            let b = (r / 10) * view.cols + c / 10;
+            darkest[b] = darkest[b].max(raster.cell(r, c));
+        }
+    }
+    for (b, (&d, &v)) in darkest.iter().zip(&view.data).enumerate() {
+        assert!(d < 1.0 / 255.0 || v > 0, "block {b}: {d} shown as {v}");
+        assert!(d > 0.0 || v == 0, "block {b}: no ink shown as {v}");
+    }
+    let inked = view.data.iter().filter(|&&d| d > 0).count();
+    pin(
+        "kidnap, erase, cleaning: inked 10 x 10 blocks",
+        inked as f64,
+    );
     assert!(raster.saturated_fraction() <= raster.fraction_at_least(0.25));
 }
 
@@ -108,6 +158,8 @@ fn faint_pen_trails_are_missed_once_and_found_twice() {
     probe.pen_mut().unwrap().lift();
     let mut pb = RobotPose::new(0.4, 1.0, 0.0);
     let once = drive(&mut probe, &mut raster, &mut pb, 0.0, 2.4, &mut t);
+    // 2.4 s: 144 steps (2.4 / DT rounds the other way in f32), 12 reads, none a trail.
+    assert_eq!(once.len(), 12);
     assert!(once.iter().all(|&r| r == (0, 0)), "{once:?}");
     // A second faint pass over the same line adds up above the threshold.
     let mut pa = RobotPose::new(1.0, 0.3, std::f32::consts::FRAC_PI_2);
