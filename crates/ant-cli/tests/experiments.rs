@@ -578,13 +578,41 @@ fn saturation_grows_and_cleaning_stays_flat() {
     );
 }
 
+/// The quick factory's stuck checks pass; its rows in TeamBots' clock are checks of their
+/// own outcome, which `--check` (exit 0 here) neither fails nor counts as passed.
 #[test]
 fn factory_team_runs_without_getting_stuck() {
     let dir = scratch("factory");
-    let v = quick("factory", &dir, &[]);
+    let v = quick("factory", &dir, &["--check"]);
     assert!(check(&v, "no trial with a robot stuck"), "{}", v["checks"]);
     assert!(check(&v, "no robot stays stuck"), "{}", v["checks"]);
     assert_eq!(f(&row(&v, "robots that got stuck")["value"]), 0.0);
+    for claim in [
+        "coverages in 1 h: the journal's 35 in 85 h",
+        "mean cover time: the journal's 146.9 min",
+        "mean cover time over the team's ideal sweep time",
+    ] {
+        assert_eq!(verdict(&v, claim), "not-comparable", "{}", v["checks"]);
+        assert_eq!(
+            check_of(&v, claim)["verdict"]["scale"]["kind"],
+            "teambots-clock"
+        );
+    }
+    let md = dir.join("RESULTS.md");
+    let out = antcov(&[
+        "experiment",
+        "--out",
+        dir.to_str().unwrap(),
+        "--markdown",
+        md.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(text.contains("| 2 pass, 3 not comparable |"), "{text}");
+    assert!(
+        text.contains("- **not comparable: TeamBots' clock**: coverages in 1 h"),
+        "{text}"
+    );
 }
 
 /// The quantity of the row whose label starts with "settled level".

@@ -6,7 +6,8 @@
 //! are summarised and written as usual (marked incomplete, with what is missing), and the
 //! command exits with 130. A second Ctrl-C exits at once. With `--check` a failed claim,
 //! or one that a complete run could not decide (too few trials, not measured, not
-//! applicable), makes it exit with 3 once everything is written.
+//! applicable), makes it exit with 3 once everything is written; a check marked "not
+//! comparable" (the paper's number in TeamBots' clock) does not.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -243,7 +244,8 @@ fn write_outputs(
 
 /// The claims of `report` that make `--check` fail, as `NAME: claim (why)`: every failed
 /// check, and every check not decided for any reason but an interruption (an interrupted
-/// run exits 130 on its own).
+/// run exits 130 on its own). A check not comparable (the paper's number in TeamBots'
+/// clock) decides nothing, so it neither fails `--check` nor counts as passed.
 fn unsettled(name: &str, report: &experiments::Report) -> Vec<String> {
     use experiments::report::{Reason, Verdict};
     report
@@ -251,6 +253,7 @@ fn unsettled(name: &str, report: &experiments::Report) -> Vec<String> {
         .iter()
         .filter_map(|c| match &c.verdict {
             Verdict::Pass
+            | Verdict::NotComparable { .. }
             | Verdict::NotDecided {
                 reason: Reason::Interrupted,
             } => None,

@@ -190,12 +190,13 @@ pub fn fmt_estimate(e: Option<&Estimate>) -> String {
     }
 }
 
-/// `pass`, `FAIL` or `not decided: REASON`.
+/// `pass`, `FAIL`, `not decided: REASON` or `not comparable: SCALE`.
 fn mark(c: &Check) -> String {
     match &c.verdict {
         Verdict::Pass => "pass".to_string(),
         Verdict::Fail => "FAIL".to_string(),
         Verdict::NotDecided { reason } => format!("not decided: {}", reason.describe()),
+        Verdict::NotComparable { scale } => format!("not comparable: {}", scale.describe()),
     }
 }
 
@@ -352,7 +353,8 @@ fn labels(main: &Report, other: &Report) -> (String, String) {
     }
 }
 
-/// `P pass[, F FAIL][, U not decided][, I interrupted]`: each check counted once.
+/// `P pass[, F FAIL][, U not decided][, I interrupted][, C not comparable]`: each check
+/// counted once.
 fn check_counts(r: &Report) -> String {
     let t = r.tally();
     let mut s = format!("{} pass", t.pass);
@@ -360,6 +362,7 @@ fn check_counts(r: &Report) -> String {
         (t.fail, "FAIL"),
         (t.not_decided, "not decided"),
         (t.interrupted, "not decided (interrupted)"),
+        (t.not_comparable, "not comparable"),
     ] {
         if k > 0 {
             let _ = write!(s, ", {k} {what}");
@@ -494,7 +497,10 @@ pub fn markdown(
          FAIL is a claim of the paper that our model does not reproduce; it is reported, \
          not tuned away. A check is \"not decided\" when the run cannot settle it, with \
          the reason (too few trials for its interval to fall inside or outside the \
-         claim's margin, trials that did not finish, not measured, not applicable).\n\n\
+         claim's margin, trials that did not finish, not measured, not applicable). A \
+         check \"not comparable: TeamBots' clock\" shows the paper's number in the simulated \
+         seconds of TeamBots beside ours and decides nothing: the paper says that clock \
+         \"does not correspond to actual time\".\n\n\
          | experiment | paper | measured | checks | wall time |\n|---|---|---|---|---|\n",
     );
     // Each compared pair's labels, worked out once for the summary and the sections.

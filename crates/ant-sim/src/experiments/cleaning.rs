@@ -9,7 +9,7 @@
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, RunOptions};
 use super::report::{
-    Check, Estimate, Figure, Parameter, Report, Row, equivalence, fmt_ci, fmt_num,
+    Check, Estimate, Figure, NOT_COMPARABLE, Parameter, Report, Row, equivalence, fmt_ci, fmt_num,
 };
 use super::saturation::STALL_TIME;
 use super::terrain::{self, percent};
@@ -247,7 +247,7 @@ fn rows(
         },
         Row {
             quantity: "first cover time".into(),
-            paper: "not comparable (TeamBots' own clock)".into(),
+            paper: NOT_COMPARABLE.into(),
             paper_value: None,
             measured: bootstrap::mean(&part.column(1), "s"),
         },

@@ -16,7 +16,7 @@ use super::bootstrap::{self, CensoredMedian};
 use super::erase::{self, recovery};
 use super::kidnap::{self, SMALL_SLOWDOWN, skipped_kidnaps, unless_skipped};
 use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::report::{Check, Figure, FigureStyle, Parameter, Report, Row};
+use super::report::{Check, Figure, FigureStyle, NOT_COMPARABLE, Parameter, Report, Row};
 use super::{Context, ExperimentError, spec, terrain};
 
 /// Trials per part: a first coverage of the 10 x 10 m terrain takes seconds of CPU.
@@ -227,14 +227,14 @@ fn rows(ctx: &Context, parts: &Parts, m: &Measured) -> Vec<Row> {
         },
         Row {
             quantity: "first cover time, with cleaning".into(),
-            paper: "not comparable (TeamBots' own clock)".into(),
+            paper: NOT_COMPARABLE.into(),
             paper_value: None,
             measured: arena::Comparison::first_cover(regular, ctx.seed)
                 .and_then(|e| e.estimate("s")),
         },
         Row {
             quantity: "first cover time, with cleaning, kidnapped twice".into(),
-            paper: "not comparable (TeamBots' own clock)".into(),
+            paper: NOT_COMPARABLE.into(),
             paper_value: None,
             measured: arena::Comparison::first_cover(kidnapped, ctx.seed)
                 .and_then(|e| e.estimate("s")),

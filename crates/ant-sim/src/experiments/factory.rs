@@ -5,8 +5,10 @@
 
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup, PhysicsTrial, TAIL_PLACE, TAIL_START};
-use super::report::Estimate;
-use super::report::{Check, Figure, Parameter, Point, Reference, Report, Row, Series, fmt_ci};
+use super::report::{
+    Check, Estimate, Figure, NOT_COMPARABLE, Parameter, Point, Reason, Reference, Report, Row,
+    Scale, Series, fmt_ci, fmt_num,
+};
 use super::{Context, ExperimentError, spec};
 
 /// The bundled factory floor (ten robots, cleaning on).
@@ -20,13 +22,6 @@ pub const PAPER_COVERAGES: f64 = 35.0;
 
 /// The journal's mean cover time, minutes.
 pub const PAPER_MEAN_MINUTES: f64 = 146.9;
-
-/// What the rows in TeamBots' clock say instead of a verdict. The journal's coverages in
-/// 85 h and its minutes are TeamBots' time, and "the cover times of Pebbles cannot be
-/// compared to the cover times in simulation since the simulation uses its own clock,
-/// which does not correspond to actual time" (paper VII): they are shown beside ours and
-/// checked against nothing.
-pub const NOT_COMPARABLE: &str = "not comparable: TeamBots' clock";
 
 /// How long the coverage still in progress at the end may have run, in units of the
 /// trial's longest completed cover time, and still count as on its way rather than
@@ -93,6 +88,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     if !ctx.quick {
         r.checks.extend(clock_free_checks(&part));
     }
+    r.checks.extend(clock_bound_checks(&m, &ideal, hours));
     r.series = vec![minutes(&part)];
     r.notes = notes(&part, ctx.quick);
     r.notes.push(ideal.note());
@@ -151,7 +147,7 @@ impl IdealSweep {
                 .into(),
             paper: format!(
                 "{} (journal's 146.9 min over the same ideal time; {NOT_COMPARABLE})",
-                super::report::fmt_num(self.paper_ratio())
+                fmt_num(self.paper_ratio())
             ),
             paper_value: None,
             measured: self.ratios(m),
@@ -480,35 +476,116 @@ fn clock_free_checks(part: &PhysicsPart) -> Vec<Check> {
     ]
 }
 
-/// Whether the mean relative slope's 95 % CI reaches 0 or below; a single slope has no
-/// interval, so fewer than two trials leave the check undecided.
+/// Significance level of the one-sided test that the cover time grows over the run:
+/// 0.025, fixed before the check was first run. The test is Student's t on the trials'
+/// mean relative slope (H0: slope ≤ 0), whose critical value at this level is the t
+/// quantile of the two-sided 95 % intervals elsewhere in the reports, so the test rejects
+/// exactly when the slope's 95 % CI lies wholly above 0.
+pub const GROWTH_ALPHA: f64 = 0.025;
+
+/// The one-sided t test of "the mean of `slopes` is above 0": the t statistic, the
+/// critical value at [`GROWTH_ALPHA`] and the degrees of freedom; `None` for fewer than
+/// two slopes (no spread to test against).
+fn growth_test(slopes: &[f64]) -> Option<(f64, f64, usize)> {
+    let n = slopes.len();
+    if n < 2 {
+        return None;
+    }
+    let s = ant_core::stats::Summary::of(slopes);
+    let sem = s.sem();
+    // Slopes all equal have no spread: the sign of their mean decides alone.
+    let t = if sem > 0.0 {
+        s.mean / sem
+    } else if s.mean > 0.0 {
+        f64::INFINITY
+    } else if s.mean < 0.0 {
+        f64::NEG_INFINITY
+    } else {
+        0.0
+    };
+    Some((t, ant_core::stats::t_975(n - 1), n - 1))
+}
+
+/// Whether the cover time is not significantly growing: a one-sided t test of the mean
+/// relative slope at [`GROWTH_ALPHA`]; a single slope has no spread, so fewer than two
+/// trials leave the check undecided.
 fn not_growing(slopes: &[f64]) -> Check {
-    let claim = "the cover time does not grow over the run: its slope per coverage not \
-                 significantly above 0 (95 % CI of the mean relative slope reaching 0)";
-    if slopes.len() < 2 {
+    let claim = format!(
+        "the cover time does not grow over the run: its slope per coverage not \
+         significantly above 0 (one-sided t test of the mean relative slope, alpha = \
+         {GROWTH_ALPHA})"
+    );
+    let Some((t, critical, df)) = growth_test(slopes) else {
         return Check::not_decided(
-            claim,
-            super::report::Reason::TooFewTrials {
+            &claim,
+            Reason::TooFewTrials {
                 n: slopes.len(),
                 needed: Some(2),
             },
             format!(
-                "{} trial(s) with {SLOPE_COVERAGES} or more coverages: a slope's interval needs two",
+                "{} trial(s) with {SLOPE_COVERAGES} or more coverages: the test needs two",
                 slopes.len()
             ),
         );
-    }
+    };
     Check::on(
-        claim,
+        &claim,
         bootstrap::signed_mean(slopes, "per coverage"),
-        |e| e.ci95[0] <= 0.0,
+        |_| t <= critical,
         |e| {
             format!(
-                "{} % of the cover time per coverage",
-                fmt_ci(&super::terrain::percent(e))
+                "{} % of the cover time per coverage; t = {} against {} (t quantile, {df} \
+                 degrees of freedom)",
+                fmt_ci(&super::terrain::percent(e)),
+                if t.is_finite() {
+                    fmt_num(t)
+                } else {
+                    format!("{t}")
+                },
+                fmt_num(critical)
             )
         },
     )
+}
+
+/// The rows in TeamBots' clock as checks of their own: the journal's coverages in 85 h,
+/// its mean cover time and that time over the ideal sweep, each beside ours and marked
+/// [`NOT_COMPARABLE`], so they show in the checks without counting as passed or failed.
+fn clock_bound_checks(m: &Measured, ideal: &IdealSweep, hours: f64) -> Vec<Check> {
+    let ours = |e: Option<Estimate>, unit: &str| {
+        e.map_or("not measured".to_string(), |e| {
+            format!("{} {unit}", fmt_ci(&e))
+        })
+    };
+    let clock =
+        |claim: String, detail: String| Check::not_comparable(&claim, Scale::TeamBotsClock, detail);
+    vec![
+        clock(
+            format!("coverages in {hours} h: the journal's {PAPER_COVERAGES} in 85 h"),
+            format!(
+                "ours {} in {hours} h of the physics' clock; the journal's in TeamBots' clock",
+                ours(bootstrap::mean(&m.counts, "coverages"), "coverages")
+            ),
+        ),
+        clock(
+            format!("mean cover time: the journal's {PAPER_MEAN_MINUTES} min"),
+            format!(
+                "ours {} of the physics' clock; the journal's in TeamBots' clock",
+                ours(bootstrap::mean(&m.means, "min"), "min")
+            ),
+        ),
+        clock(
+            format!(
+                "mean cover time over the team's ideal sweep time ({:.1} min): the journal's {}",
+                ideal.minutes(),
+                fmt_num(ideal.paper_ratio())
+            ),
+            format!(
+                "ours {}; the journal's is its minutes in TeamBots' clock over our ideal time",
+                ours(ideal.ratios(m), "x")
+            ),
+        ),
+    ]
 }
 
 /// What stuck means, how far the minutes compare, where the last of the floor lay, and
@@ -524,11 +601,13 @@ fn notes(part: &PhysicsPart, quick: bool) -> Vec<String> {
         format!(
             "The journal's 35 coverages and 146.9 min are TeamBots' clock, which \"does not \
              correspond to actual time\" (paper VII), and the floor plan is ours: those rows \
-             say \"{NOT_COMPARABLE}\" and decide nothing. What is checked needs no clock: no \
-             robot stuck, every coverage completed (the last one at most \
-             {UNFINISHED_TOLERANCE}x the longest before it when the run ends), and the cover \
-             time's relative slope over the trials with {SLOPE_COVERAGES} or more coverages \
-             not significantly above 0."
+             and their checks say \"{NOT_COMPARABLE}\", an outcome of their own that \
+             neither passes nor fails. What is checked needs no clock, each with a tolerance \
+             fixed before the run: no robot stuck in the whole run, every coverage completed \
+             (the last one at most {UNFINISHED_TOLERANCE}x the longest before it when the run \
+             ends), and the cover time's relative slope over the trials with \
+             {SLOPE_COVERAGES} or more coverages not significantly above 0 (one-sided t test, \
+             alpha = {GROWTH_ALPHA})."
         ),
     ];
     if quick {
@@ -623,6 +702,88 @@ mod tests {
             growing.verdict,
             super::super::report::Verdict::Fail
         ));
+    }
+
+    #[test]
+    fn the_growth_test_is_one_sided_at_its_alpha() {
+        // Mean 0.125, sd 0.0957 over 4 trials: t = 2.611, below t(0.975, 3) = 3.182.
+        let (t, critical, df) = growth_test(&[0.0, 0.2, 0.1, 0.2]).unwrap();
+        assert_eq!(df, 3);
+        assert!((critical - 3.182).abs() < 1e-9, "{critical}");
+        assert!((t - 2.611).abs() < 1e-3, "{t}");
+        assert_eq!(not_growing(&[0.0, 0.2, 0.1, 0.2]).passed(), Some(true));
+        // A clear rise fails, a fall of the same size passes (one-sided: only growth fails).
+        let rise = [0.20, 0.25, 0.22, 0.24];
+        let fall = rise.map(|v| -v);
+        assert_eq!(not_growing(&rise).passed(), Some(false));
+        assert_eq!(not_growing(&fall).passed(), Some(true));
+        let (t, ..) = growth_test(&rise).unwrap();
+        assert!(t > 3.182, "{t}");
+        // Equal slopes have no spread: the sign alone decides.
+        assert_eq!(not_growing(&[0.1, 0.1, 0.1]).passed(), Some(false));
+        assert_eq!(not_growing(&[0.0, 0.0]).passed(), Some(true));
+        assert!(
+            not_growing(&rise).detail.contains("3 degrees of freedom"),
+            "{}",
+            not_growing(&rise).detail
+        );
+    }
+
+    #[test]
+    fn clock_bound_rows_are_checks_that_neither_pass_nor_fail() {
+        let timed = |cover: &[f64], end| {
+            let mut t = trial(cover, end);
+            t.tail_start = cover.iter().map(|c| 0.9 * c).collect();
+            t
+        };
+        let part = crate::experiments::terrain::tests::part(
+            "f",
+            vec![
+                timed(&[6000.0, 6600.0], 13_000.0),
+                timed(&[5400.0, 6000.0, 6600.0], 19_000.0),
+            ],
+        );
+        let m = Measured::of(&part);
+        let ideal = IdealSweep {
+            area: 500.0,
+            robots: 10,
+            width: 0.4,
+            speed: 0.25,
+        };
+        let c = clock_bound_checks(&m, &ideal, 85.0);
+        assert_eq!(c.len(), 3);
+        for check in &c {
+            assert_eq!(
+                check.verdict,
+                super::super::report::Verdict::NotComparable {
+                    scale: Scale::TeamBotsClock
+                }
+            );
+            assert_eq!(check.passed(), None);
+            assert_eq!(check.reason(), None);
+        }
+        // Ours beside the journal's: 2.5 coverages, 102.5 min, over the 8.33 min ideal time.
+        assert!(
+            c[0].claim.contains("the journal's 35 in 85 h"),
+            "{}",
+            c[0].claim
+        );
+        assert!(c[0].detail.starts_with("ours 2.50 ["), "{}", c[0].detail);
+        assert!(c[1].detail.starts_with("ours 102.5 ["), "{}", c[1].detail);
+        assert!(
+            c[2].claim.contains("(8.3 min): the journal's 17.63"),
+            "{}",
+            c[2].claim
+        );
+        let text = serde_json::to_string(&c[0]).unwrap();
+        assert!(
+            text.contains(
+                r#""verdict":{"outcome":"not-comparable","scale":{"kind":"teambots-clock"}}"#
+            ),
+            "{text}"
+        );
+        let back: Check = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, c[0]);
     }
 
     #[test]

@@ -10,7 +10,9 @@
 //! [`Report`]: a new one is a file here and a line in the list. No experiment reports a
 //! number it did not measure; a check it cannot decide is marked "not decided" with the
 //! reason (too few trials, trials that did not finish, not measured, not applicable,
-//! interrupted). The [`Context`] says how to run (trials, seed, threads,
+//! interrupted); a paper's number in TeamBots' clock, which "does not correspond to actual
+//! time" (paper VII), is shown beside ours in a check "not comparable", which decides
+//! nothing. The [`Context`] says how to run (trials, seed, threads,
 //! `--set` settings), whom to tell about progress ([`Observer`]) and when to stop (an
 //! interrupt flag: trials that have not started are skipped and the report says what is
 //! missing).
@@ -168,7 +170,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         name: "factory",
         source: "paper VIII, Fig. 11; journal",
         claim: "10 robots with cleaning on a 25 x 25 m factory floor for 85 h: covered 35 times, 146.9 min average, none stuck",
-        checks: "no trial with a robot stuck, none stuck for good; every coverage completes (the one in progress at the end has run at most 2x the longest); the cover time's slope over the run not significantly above 0; coverages in 85 h, mean cover time and its ratio over the ideal sweep time shown beside the journal's as not comparable (TeamBots' clock); time to 95 % and where the last 1 % lies",
+        checks: "no trial with a robot stuck, none stuck for good; every coverage completes (the one in progress at the end has run at most 2x the longest); the cover time's slope over the run not significantly above 0 (one-sided t test, alpha 0.025); coverages in 85 h, mean cover time and its ratio over the ideal sweep time shown beside the journal's as checks \"not comparable: TeamBots' clock\", which neither pass nor fail; time to 95 % and where the last 1 % lies",
         run: factory::run,
     },
 ];

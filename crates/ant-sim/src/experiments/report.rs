@@ -123,6 +123,7 @@ impl Report {
                     reason: Reason::Interrupted,
                 } => t.interrupted += 1,
                 Verdict::NotDecided { .. } => t.not_decided += 1,
+                Verdict::NotComparable { .. } => t.not_comparable += 1,
             }
         }
         t
@@ -181,6 +182,8 @@ pub struct Tally {
     pub not_decided: usize,
     /// Not decided because the run was interrupted.
     pub interrupted: usize,
+    /// Shown beside the paper's number on another scale, decided on neither.
+    pub not_comparable: usize,
 }
 
 /// Run settings.
@@ -271,6 +274,36 @@ pub enum Verdict {
         /// Why.
         reason: Reason,
     },
+    /// The paper's number and ours are on different scales (`scale`): the check shows
+    /// both and decides nothing, so it neither passes nor fails, and no more trials
+    /// would decide it.
+    NotComparable {
+        /// Whose scale the paper's number is on.
+        scale: Scale,
+    },
+}
+
+/// What the rows and checks in TeamBots' clock say in place of a verdict.
+pub const NOT_COMPARABLE: &str = "not comparable: TeamBots' clock";
+
+/// Why a paper's number and a measurement of ours do not compare ([`Verdict::NotComparable`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Scale {
+    /// The paper's number is in the simulated seconds of TeamBots, which "does not
+    /// correspond to actual time" (paper VII); ours are the physics' seconds, fixed by
+    /// the robot's speed in metres per second.
+    #[serde(rename = "teambots-clock")]
+    TeamBotsClock,
+}
+
+impl Scale {
+    /// A few words for a table: `TeamBots' clock`.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Scale::TeamBotsClock => "TeamBots' clock",
+        }
+    }
 }
 
 /// Why a [`Check`] was not decided.
@@ -371,6 +404,16 @@ impl Check {
         }
     }
 
+    /// A check that shows `detail` (the paper's number and ours) and decides nothing,
+    /// since the two are on different scales.
+    pub fn not_comparable(claim: &str, scale: Scale, detail: String) -> Self {
+        Self {
+            claim: claim.to_string(),
+            verdict: Verdict::NotComparable { scale },
+            detail,
+        }
+    }
+
     /// A check that an interrupted run could not decide.
     pub fn not_evaluated(claim: &str) -> Self {
         Self::not_decided(
@@ -380,12 +423,13 @@ impl Check {
         )
     }
 
-    /// `Some(true)` if it passed, `Some(false)` if it failed, `None` if not decided.
+    /// `Some(true)` if it passed, `Some(false)` if it failed, `None` if not decided or
+    /// not comparable.
     pub fn passed(&self) -> Option<bool> {
         match self.verdict {
             Verdict::Pass => Some(true),
             Verdict::Fail => Some(false),
-            Verdict::NotDecided { .. } => None,
+            Verdict::NotDecided { .. } | Verdict::NotComparable { .. } => None,
         }
     }
 
@@ -723,6 +767,40 @@ mod tests {
                 ..Tally::default()
             }
         );
+    }
+
+    #[test]
+    fn not_comparable_checks_are_counted_apart_and_survive_an_interruption() {
+        let settings = Settings {
+            seed: 1,
+            trials: 2,
+            quick: true,
+            set: Vec::new(),
+        };
+        let figure = Figure::bands("t", String::new(), "x", "y");
+        let mut r = Report::new(&super::super::EXPERIMENTS[0], "t".into(), settings, figure);
+        r.checks = vec![
+            Check::on("measured", Some(1), |_| true, |_| String::new()),
+            Check::not_comparable("clock", Scale::TeamBotsClock, "35 vs 14".into()),
+        ];
+        r.set_missing(vec!["part: 1 of 2 trials".into()]);
+        assert_eq!(
+            r.checks[1].verdict,
+            Verdict::NotComparable {
+                scale: Scale::TeamBotsClock
+            }
+        );
+        assert_eq!(
+            r.tally(),
+            Tally {
+                pass: 1,
+                not_comparable: 1,
+                ..Tally::default()
+            }
+        );
+        assert_eq!(r.checks[1].passed(), None);
+        assert_eq!(Scale::TeamBotsClock.describe(), "TeamBots' clock");
+        assert!(NOT_COMPARABLE.ends_with(Scale::TeamBotsClock.describe()));
     }
 
     #[test]

@@ -14,7 +14,8 @@ use super::bootstrap;
 use super::peak::Peak;
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
 use super::report::{
-    Check, Estimate, Figure, Findings, Parameter, Point, Reference, Report, Row, Series, fmt_ci,
+    Check, Estimate, Figure, Findings, NOT_COMPARABLE, Parameter, Point, Reference, Report, Row,
+    Series, fmt_ci,
 };
 use super::{Context, ExperimentError, spec, terrain};
 
@@ -321,7 +322,7 @@ fn growth_rows(m: &Measured, quick: bool) -> Vec<Row> {
     rows.extend([
         Row {
             quantity: "first cover time".into(),
-            paper: "not comparable (TeamBots' own clock)".into(),
+            paper: NOT_COMPARABLE.into(),
             paper_value: None,
             measured: m.first.clone(),
         },
