@@ -157,16 +157,7 @@ pub fn fit(
     on_k: &dyn Fn(u32, f64),
 ) -> Result<Calibration, CalibrationError> {
     let (findings, target) = target(report)?;
-    let mut curve = Vec::new();
-    let goal = target.ci95[1].max(target.value);
-    for k in K_GRID {
-        let peak = peak_index(&run_k(ctx, k, trials)?);
-        on_k(k, peak);
-        curve.push((k, peak));
-        if peak > goal {
-            break;
-        }
-    }
+    let curve = k_curve(ctx, trials, target.ci95[1].max(target.value), on_k)?;
     let inv = |y: f64| invert(&curve, y);
     let physics_peaked = findings.peaked;
     let peaked = physics_peaked == Some(true);
@@ -197,6 +188,27 @@ pub fn fit(
         trials,
         seed: ctx.seed,
     })
+}
+
+/// The measured g(k): `(k, peak index of the mean curve)` for the k of [`K_GRID`] in
+/// order, `trials` grid trials each, until a peak index passes `goal` (or the grid ends);
+/// `on_k` is told each point as it is measured.
+pub fn k_curve(
+    ctx: &Context,
+    trials: u64,
+    goal: f64,
+    on_k: &dyn Fn(u32, f64),
+) -> Result<Vec<(u32, f64)>, ExperimentError> {
+    let mut curve = Vec::new();
+    for k in K_GRID {
+        let peak = peak_index(&run_k(ctx, k, trials)?);
+        on_k(k, peak);
+        curve.push((k, peak));
+        if peak > goal {
+            break;
+        }
+    }
+    Ok(curve)
 }
 
 /// Why a saturation report whose trials did not peak cannot fix k.

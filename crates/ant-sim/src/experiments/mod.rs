@@ -60,6 +60,7 @@ pub mod physics_part;
 pub mod regular;
 pub mod report;
 pub mod saturation;
+pub mod saturation_sensitivity;
 pub mod shapes;
 pub mod team;
 pub mod team_floor;
@@ -137,6 +138,13 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "simulated Pebbles on 10 x 10 m: cover time grows to about 40x the first, peaks, settles at the random-walk level",
         checks: "settled level (later half of the coverages) over the first: above 1 and within 2x of 40x; the saturated-from-start level within 2x of 40x; the peak above that level; the later coverages within 1.5x of it; stalled coverages and where their patches lie",
         run: saturation::run,
+    },
+    Spec {
+        name: "saturation-sensitivity",
+        source: "paper VII, Fig. 9 (a sweep the paper does not have)",
+        claim: "the saturated terrain's cover time settles at about 40x the first; the paper gives no heading noise, which sets that level",
+        checks: "findings, not the paper's claims: the random-walk level over the first cover time (saturated from the start, Kaplan-Meier medians, censored trials counted) against robot.track_slip; the sweep brackets 40x and the level rises as the slip falls; the slip that gives 40x (log-linear interpolation), saturation's peak index and calibrate's k at each slip and at that one",
+        run: saturation_sensitivity::run,
     },
     Spec {
         name: "node-counting",

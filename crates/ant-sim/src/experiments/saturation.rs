@@ -261,11 +261,16 @@ impl Measured {
     }
 }
 
-/// Per trial with at least four coverages, the mean cover time of the later half of them.
+/// Fewest completed coverages a trial needs for its settled level (the mean of the later
+/// half of them): four, so that the later half is not the last coverage alone.
+pub const SETTLED_COVERAGES: usize = 4;
+
+/// Per trial with at least [`SETTLED_COVERAGES`], the mean cover time of the later half
+/// of them.
 fn later_half_means(curve: &[&[f64]]) -> Vec<f64> {
     curve
         .iter()
-        .filter(|t| t.len() >= 4)
+        .filter(|t| t.len() >= SETTLED_COVERAGES)
         .map(|t| later_half_mean(t))
         .collect()
 }
@@ -275,13 +280,13 @@ fn later_half_mean(t: &[f64]) -> f64 {
     half.iter().sum::<f64>() / half.len() as f64
 }
 
-/// Per trial with at least four coverages, the mean cover time of the later half of them
-/// over its first: the settled level in units of the first cover time, the paper's "40
-/// times larger".
-fn settled_over_first(curve: &[&[f64]]) -> Vec<f64> {
+/// Per trial with at least [`SETTLED_COVERAGES`], the mean cover time of the later half
+/// of them over its first: the settled level in units of the first cover time, the
+/// paper's "40 times larger".
+pub(crate) fn settled_over_first(curve: &[&[f64]]) -> Vec<f64> {
     curve
         .iter()
-        .filter(|t| t.len() >= 4)
+        .filter(|t| t.len() >= SETTLED_COVERAGES)
         .map(|t| later_half_mean(t) / t[0])
         .collect()
 }
@@ -766,14 +771,14 @@ impl Placement {
 }
 
 /// How each trial's cover time grew.
-struct Growth {
+pub(crate) struct Growth {
     /// Largest over first cover time, per trial with at least two coverages.
     max_over_first: Vec<f64>,
     /// Last completed over first cover time.
     last_over_first: Vec<f64>,
     /// The largest cover time over the first, counting the unfinished coverage's time so
     /// far (a lower bound of its cover time) as one, per trial with a first coverage.
-    bound_over_first: Vec<f64>,
+    pub(crate) bound_over_first: Vec<f64>,
     /// 1-based index of the largest cover time.
     peak_index: Vec<f64>,
     /// Trials whose largest cover time came before their last completed coverage, with
@@ -784,11 +789,11 @@ struct Growth {
 impl Growth {
     /// Whether every trial with two coverages peaked before its last one; `None` without
     /// such a trial.
-    fn peaked_before_end(&self) -> Option<bool> {
+    pub(crate) fn peaked_before_end(&self) -> Option<bool> {
         (!self.peak_index.is_empty()).then_some(self.peaked == self.peak_index.len())
     }
 
-    fn of(part: &PhysicsPart) -> Self {
+    pub(crate) fn of(part: &PhysicsPart) -> Self {
         let mut g = Growth {
             max_over_first: Vec::new(),
             last_over_first: Vec::new(),
