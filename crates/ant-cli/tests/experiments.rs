@@ -615,6 +615,70 @@ fn factory_team_runs_without_getting_stuck() {
     );
 }
 
+/// The quick `saturation-sensitivity`: a level row per swept slip, the levels rising as the
+/// slip falls, and the slip of 40x, when the sweep brackets it, between the two slips whose
+/// levels lie on either side of 40x.
+#[test]
+fn saturation_sensitivity_sweeps_the_track_slip() {
+    let dir = scratch("saturation-sensitivity");
+    let v = quick("saturation-sensitivity", &dir, &[]);
+    let slips = [0.01, 0.05, 0.3];
+    let level_rows: Vec<&Value> = v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| {
+            let q = r["quantity"].as_str().unwrap();
+            q.starts_with("track slip ") && q.contains(": random-walk level / first")
+        })
+        .collect();
+    assert_eq!(level_rows.len(), slips.len(), "{}", v["rows"]);
+    let levels: Vec<f64> = slips
+        .iter()
+        .map(|s| f(&row(&v, &format!("track slip {s}: random-walk level"))["value"]))
+        .collect();
+    assert!(
+        levels.windows(2).all(|w| w[0] >= w[1]) && levels[0] > levels[2],
+        "{levels:?}"
+    );
+    assert_eq!(
+        verdict(&v, "finding: the level rises as the slip falls"),
+        "pass",
+        "{}",
+        v["checks"]
+    );
+    // The CSV's level series is the table: a point per slip, with n and the censored.
+    let points = v["series"][0]["points"].as_array().unwrap();
+    assert_eq!(points.len(), slips.len(), "{}", v["series"]);
+    for (p, s) in points.iter().zip(slips) {
+        assert_eq!(f(&p["x"]), s);
+        assert_eq!(p["n"], 3);
+        assert!(p["not_completed"].as_u64().unwrap() <= 3, "{p}");
+    }
+    let at = row(&v, "track slip at which the level is 40x");
+    if let Some(s) = at["value"].as_f64() {
+        let i = levels
+            .windows(2)
+            .position(|w| w[0] >= 40.0 && 40.0 >= w[1])
+            .expect("a bracketing pair");
+        assert!(slips[i] <= s && s <= slips[i + 1], "{s} {levels:?}");
+    } else {
+        assert!(
+            levels.windows(2).all(|w| !(w[0] >= 40.0 && 40.0 >= w[1])),
+            "{levels:?}"
+        );
+    }
+    // Findings of the model, not the paper's claims: the report says so.
+    assert!(
+        v["notes"][0]
+            .as_str()
+            .unwrap()
+            .starts_with("These checks are findings about the model, not the paper's claims"),
+        "{}",
+        v["notes"]
+    );
+}
+
 /// The quantity of the row whose label starts with "settled level".
 fn growth_quantity(v: &Value) -> &str {
     v["rows"]
