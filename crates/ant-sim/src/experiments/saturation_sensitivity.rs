@@ -549,7 +549,7 @@ impl AtPaper {
     /// Whether one slip gives both 40× and k within [`K_TOLERANCE`] of 170.
     fn both(&self) -> Option<bool> {
         let k = self.k?;
-        Some(PAPER_K / K_TOLERANCE <= k && k <= PAPER_K * K_TOLERANCE)
+        Some((PAPER_K / K_TOLERANCE..=PAPER_K * K_TOLERANCE).contains(&k))
     }
 
     fn rows(&self, levels: &[Level]) -> Vec<Row> {
