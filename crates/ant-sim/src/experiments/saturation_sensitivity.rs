@@ -32,10 +32,12 @@ use super::{Context, ExperimentError, spec, terrain};
 use crate::world::Setting;
 
 /// Track slips swept on the 10 x 10 m terrain, in increasing order, around the default
-/// (0.03, [`crate::robot::DEFAULT_TRACK_SLIP`]). At 0.01 and at 0.02 a terrain saturated
-/// from the start was not covered in 600 000 s (two trials each, seed 1: over 24 and 30
-/// first cover times), at the default it takes about 4 (docs/RESULTS.md), so 40× lies
-/// between 0.02 and 0.03; 0.015 and 0.04 put a value beyond each end.
+/// (0.03, [`crate::robot::DEFAULT_TRACK_SLIP`]). Chosen from two trials each at 0.01 and
+/// 0.02 (seed 1: a terrain saturated from the start not covered in 600 000 s, over 24 and
+/// 30 first cover times) and the 4× at the default in docs/RESULTS.md; that figure
+/// predates the drops spread along the body, and with them this sweep (seed 1, two
+/// trials each) found no slip up to 0.04 whose saturated start was covered in 10⁶ s, so
+/// the range does not bracket 40× from below (its first check says so).
 pub const SLIPS: [f64; 5] = [0.015, 0.02, 0.025, 0.03, 0.04];
 
 /// Track slips of `--quick` on the small arena: far apart, so that two trials each show
