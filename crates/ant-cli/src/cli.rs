@@ -196,7 +196,8 @@ pub struct CalibrateArgs {
 /// `antcov experiment`.
 #[derive(Debug, Args)]
 pub struct ExperimentArgs {
-    /// The experiment to run (see --list), or `all` for every one.
+    /// The experiment to run (see --list), or `all` for every reproduction of the paper's
+    /// results (the sweeps beyond the paper, marked in --list, run only when named).
     #[arg(required_unless_present_any = ["list", "markdown", "replot"])]
     pub name: Option<String>,
     /// List the experiments: name, the paper's claim and its source, what is checked.

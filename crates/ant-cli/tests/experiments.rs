@@ -272,6 +272,14 @@ fn list_shows_every_experiment_and_what_it_checks() {
         assert!(text.contains(&format!("\n{name} ")), "{text}");
     }
     assert!(text.contains("checks: "), "{text}");
+    // The one sweep beyond the paper is listed, and marked as left out of `all`.
+    let sweep = text
+        .split("\nsaturation-sensitivity ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no saturation-sensitivity in {text}"));
+    let entry = sweep.split("\n").take(3).collect::<Vec<_>>().join("\n");
+    assert!(entry.contains("not run by `all`"), "{entry}");
+    assert_eq!(text.matches("not run by `all`").count(), 1, "{text}");
 }
 
 #[test]

@@ -267,11 +267,11 @@ fn unsettled(name: &str, report: &experiments::Report) -> Vec<String> {
         .collect()
 }
 
-/// The experiments `name` asks for: one, or every one for `all`.
+/// The experiments `name` asks for: one, or for `all` every one that `all` runs.
 fn selected(name: Option<&str>) -> anyhow::Result<Vec<&'static Spec>> {
     match name {
         None => Ok(Vec::new()),
-        Some("all") => Ok(EXPERIMENTS.iter().collect()),
+        Some("all") => Ok(EXPERIMENTS.iter().filter(|s| s.in_all).collect()),
         Some(name) => match experiments::find(name) {
             None => usage(format!(
                 "unknown experiment {name:?}: expected one of {}, or all",
@@ -288,6 +288,9 @@ fn print_list(out: &mut impl Write) -> std::io::Result<()> {
     for s in EXPERIMENTS {
         writeln!(out, "{:<w$}  {} ({})", s.name, s.claim, s.source)?;
         writeln!(out, "{:<w$}  checks: {}", "", s.checks)?;
+        if !s.in_all {
+            writeln!(out, "{:<w$}  not run by `all`: run it by its name", "")?;
+        }
     }
     Ok(())
 }

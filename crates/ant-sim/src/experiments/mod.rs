@@ -86,6 +86,9 @@ pub struct Spec {
     pub checks: &'static str,
     /// Runs it.
     pub run: Runner,
+    /// Whether `antcov experiment all` runs it: every reproduction of a result of the paper
+    /// does; a sweep the paper does not have (hours at its defaults) runs when named.
+    pub in_all: bool,
 }
 
 /// Every experiment, in the order of the paper's results.
@@ -96,6 +99,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "2 x 2.5 m arena covered in 320 s, then 329 s and 489 s for coverages 2 and 3",
         checks: "covered fraction vs time; coverage 3 slower than coverage 1; median cover times (unfinished trials counted, Kaplan-Meier) of coverages 1-3 and their ratio 1.53x, 95 % CI inside ±25 % of the paper's",
         run: regular::run,
+        in_all: true,
     },
     Spec {
         name: "shapes",
@@ -103,6 +107,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "Pebbles covers terrain of different shapes multiple times without getting stuck",
         checks: "L-shaped room, U-shaped room and office floor: every trial completes 3 coverages; no robot stuck",
         run: shapes::run,
+        in_all: true,
     },
     Spec {
         name: "no-trails",
@@ -110,6 +115,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "without trails (forward motion with obstacle avoidance) 50-60 % covered in 451 s, never complete",
         checks: "covered fraction at 451 s at the world's wall margin, 95 % CI inside 50-60 % (margins 0.2-0.4 m reported as a sensitivity); trails help; most trials do not complete within the time cap",
         run: no_trails::run,
+        in_all: true,
     },
     Spec {
         name: "faint-pen",
@@ -117,6 +123,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "with a nearly exhausted pen the cover time is 573 s instead of 320 s",
         checks: "faint, uneven trails: still completes, slower than regular; median 573 s and 1.79x, 95 % CI inside ±25 %",
         run: faint_pen::run,
+        in_all: true,
     },
     Spec {
         name: "kidnap",
@@ -124,6 +131,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "moved twice by a couple of metres: 385 s instead of 320 s, not significant",
         checks: "completes; median ratio to regular, 95 % CI below 1.5x; median 385 s and 1.20x, CI inside ±25 %; each fails if over a tenth of the kidnaps were skipped",
         run: kidnap::run,
+        in_all: true,
     },
     Spec {
         name: "erase",
@@ -131,6 +139,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "three 15 x 20 cm patches erased at 90 % coverage are re-covered 103 s later",
         checks: "every erased patch swept again; median time from erasure to then (unfinished counted), 95 % CI inside ±25 % of 103 s",
         run: erase::run,
+        in_all: true,
     },
     Spec {
         name: "saturation",
@@ -138,6 +147,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "simulated Pebbles on 10 x 10 m: cover time grows to about 40x the first, peaks, settles at the random-walk level",
         checks: "settled level (later half of the coverages) over the first: above 1 and within 2x of 40x; the saturated-from-start level within 2x of 40x; the peak above that level; the later coverages within 1.5x of it; stalled coverages and where their patches lie",
         run: saturation::run,
+        in_all: true,
     },
     Spec {
         name: "saturation-sensitivity",
@@ -145,6 +155,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "the saturated terrain's cover time settles at about 40x the first; the paper gives no heading noise, which sets that level",
         checks: "findings, not the paper's claims: the random-walk level over the first cover time (saturated from the start, Kaplan-Meier medians, censored trials counted) against robot.track_slip; the sweep brackets 40x and the level rises as the slip falls; the slip that gives 40x (log-linear interpolation), saturation's peak index and calibrate's k at each slip and at that one",
         run: saturation_sensitivity::run,
+        in_all: false,
     },
     Spec {
         name: "node-counting",
@@ -152,6 +163,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "modified node counting (k = 170) on a 15 x 15 grid: cover time rises, peaks, then settles at the random-walk level; node counting stays small",
         checks: "peak above the first coverage and above random walk; settled minus random-walk level, 95 % CI inside ±10 % of that level; node counting below random walk",
         run: node_counting::run,
+        in_all: true,
     },
     Spec {
         name: "cleaning",
@@ -159,6 +171,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "with robot-mounted cleaning areas the cover time on 10 x 10 m stays small and constant over many coverages",
         checks: "relative slope of cover time over coverages 2-, 95 % CI inside ±5 % per coverage; the slope with cleaning below the slope without over the same coverages (CI of the difference below 0); no trial with a robot stuck",
         run: cleaning::run,
+        in_all: true,
     },
     Spec {
         name: "cleaning-faults",
@@ -166,6 +179,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "with cleaning the simulated Pebbles still covers robustly when moved without realizing it and when trails are destroyed",
         checks: "10 x 10 m with cleaning: kidnapped twice, every trial completes and the median slowdown's 95 % CI is below 1.5x (each fails if over a tenth of the kidnaps were skipped); erased at 90 %, the areas are re-covered in every trial",
         run: cleaning_faults::run,
+        in_all: true,
     },
     Spec {
         name: "team",
@@ -173,6 +187,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "14 robots on a 25 x 25 grid cover 2.95x faster when they share markings than when each keeps its own",
         checks: "first cover time private / shared with a bootstrap CI, on the grid with 4- and 8-connectivity (each vs 2.95x within ±20 %) and for ten simulated Pebbles on the factory floor with and without cleaning; shared faster",
         run: team::run,
+        in_all: true,
     },
     Spec {
         name: "factory",
@@ -180,6 +195,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         claim: "10 robots with cleaning on a 25 x 25 m factory floor for 85 h: covered 35 times, 146.9 min average, none stuck",
         checks: "no trial with a robot stuck, none stuck for good; every coverage completes (the one in progress at the end has run at most 2x the longest); the cover time's slope over the run not significantly above 0 (one-sided t test, alpha 0.025); coverages in 85 h, mean cover time and its ratio over the ideal sweep time shown beside the journal's as checks \"not comparable: TeamBots' clock\", which neither pass nor fail; time to 95 % and where the last 1 % lies",
         run: factory::run,
+        in_all: true,
     },
 ];
 
@@ -211,6 +227,17 @@ pub fn names() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `all` reproduces the paper: it runs each experiment of a paper's result and leaves
+    /// out the sweeps that go beyond the paper, which say so in their source.
+    #[test]
+    fn all_runs_the_reproductions_and_leaves_out_the_sweeps() {
+        for s in EXPERIMENTS {
+            let sweep = s.source.contains("a sweep the paper does not have");
+            assert_eq!(s.in_all, !sweep, "{}", s.name);
+        }
+        assert_eq!(EXPERIMENTS.iter().filter(|s| !s.in_all).count(), 1);
+    }
 
     #[test]
     fn names_are_unique_and_listed_in_the_design_order() {
