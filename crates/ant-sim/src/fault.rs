@@ -514,6 +514,10 @@ impl ErasedPatches {
     /// Patch `p` was swept.
     #[inline]
     pub fn visit(&mut self, p: usize) {
+        // Without any erase every owner is 0: skip the load, a cache miss on a large floor.
+        if self.groups.is_empty() {
+            return;
+        }
         let g = self.owner[p];
         if g != 0 {
             self.owner[p] = 0;

@@ -156,6 +156,49 @@ fn primed_pipeline(params: &IntegrationParameters) -> PhysicsPipeline {
     pipeline
 }
 
+/// A ray in the body frame as rapier takes it: origin, and unit direction of `angle`
+/// radians off the heading.
+fn body_ray(origin: Point, angle: f64) -> (Vector, Vector) {
+    (
+        vector(origin),
+        Vector::new(angle.cos() as f32, angle.sin() as f32),
+    )
+}
+
+/// Rays fixed in a robot's body frame (its rangers), in the form [`Physics::cast_fan`]
+/// casts them: the body-frame origins and unit directions, and how far the farthest
+/// origin lies from the centre. A control tick casts the same six rays from every robot,
+/// so their cosines, sines and reach are worked out once, not per cast; they are the very
+/// values [`Physics::cast_rays`] works out, so the distances are the same to the bit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RayFan {
+    rays: Vec<(Vector, Vector)>,
+    reach: f32,
+}
+
+impl RayFan {
+    /// The fan of `(body-frame origin, body-frame direction in radians)` rays.
+    pub fn new(rays: &[(Point, f64)]) -> Self {
+        Self {
+            rays: rays.iter().map(|&(o, a)| body_ray(o, a)).collect(),
+            reach: rays
+                .iter()
+                .map(|(o, _)| o.x.hypot(o.y) as f32)
+                .fold(0.0f32, f32::max),
+        }
+    }
+
+    /// Number of rays.
+    pub fn len(&self) -> usize {
+        self.rays.len()
+    }
+
+    /// Whether the fan has no rays.
+    pub fn is_empty(&self) -> bool {
+        self.rays.is_empty()
+    }
+}
+
 impl Physics {
     /// A world of fixed `walls` stepped `dt` seconds at a time.
     pub fn new(walls: &[Segment], dt: f64) -> Self {
@@ -379,11 +422,23 @@ impl Physics {
     /// Each ray is tested against the walls of the grid cells its path crosses and the
     /// robots whose bounding circle reaches the path's box, with rapier's own test of
     /// each shape; the nearest hit short of `max_range` is what rapier's query pipeline
-    /// returns ([`Self::cast_rays_bvh`]), bit for bit.
+    /// returns ([`Self::cast_rays_bvh`]), bit for bit. A caller that casts the same rays
+    /// often builds a [`RayFan`] once and calls [`Self::cast_fan`].
     pub fn cast_rays(
         &self,
         id: BodyId,
         rays: &[(Point, f64)],
+        max_range: f64,
+        out: &mut [Option<f64>],
+    ) -> bool {
+        self.cast_fan(id, &RayFan::new(rays), max_range, out)
+    }
+
+    /// [`Self::cast_rays`] for the rays of `fan`.
+    pub fn cast_fan(
+        &self,
+        id: BodyId,
+        fan: &RayFan,
         max_range: f64,
         out: &mut [Option<f64>],
     ) -> bool {
@@ -394,19 +449,17 @@ impl Physics {
         let limit = max_range as f32;
         // Every ray stays within `reach` of the centre; robots farther off are not tested.
         let centre = pos.translation;
-        let reach = rays
-            .iter()
-            .map(|(o, _)| o.x.hypot(o.y) as f32)
-            .fold(0.0f32, f32::max)
-            + limit
-            + wall_grid::PAD;
+        let reach = fan.reach + limit + wall_grid::PAD;
         let robots_near = self.slots.iter().flatten().any(|o| {
             o.body != s.body
                 && (self.colliders[o.collider].position().translation - centre).length()
                     <= reach + o.radius
         });
-        for ((origin, angle), o) in rays.iter().zip(out.iter_mut()) {
-            let ray = self.ray(&pos, *origin, *angle);
+        for (&(origin, dir), o) in fan.rays.iter().zip(out.iter_mut()) {
+            let ray = Ray::new(
+                pos.transform_point(origin),
+                pos.rotation.transform_vector(dir),
+            );
             let end = ray.origin + ray.dir * limit;
             // `best` only ever shrinks; a shape's distance does not depend on the bound it
             // is given, only whether it is reported, so the minimum is the pipeline's.
@@ -454,11 +507,11 @@ impl Physics {
     /// The ray of a ranger at body-frame `origin` pointing `angle` radians off the heading
     /// of a body at `pos`, in the world frame.
     fn ray(&self, pos: &rapier2d::math::Pose, origin: Point, angle: f64) -> Ray {
-        let from = pos.transform_point(vector(origin));
-        let dir = pos
-            .rotation
-            .transform_vector(Vector::new(angle.cos() as f32, angle.sin() as f32));
-        Ray::new(from, dir)
+        let (origin, dir) = body_ray(origin, angle);
+        Ray::new(
+            pos.transform_point(origin),
+            pos.rotation.transform_vector(dir),
+        )
     }
 
     /// [`Self::cast_rays`] through rapier's query pipeline, which walks a BVH of every

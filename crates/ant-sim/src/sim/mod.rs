@@ -56,7 +56,7 @@
 
 use crate::fault::{self, FaultSchedule};
 use crate::geometry::{Point, Pose};
-use crate::physics::{BodyId, Physics};
+use crate::physics::{BodyId, Physics, RayFan};
 use crate::robot::{RobotParams, TrackSlip, Tracks};
 use crate::scenario::Scenario;
 use crate::stuck::{StuckChange, StuckDetector};
@@ -176,9 +176,8 @@ pub struct Simulation {
     /// The trial seed every stream derives from.
     seed: u64,
     models: Models,
-    /// The six IR rays in body frame (origin, direction in radians) from the controller's
-    /// layout, shared by every robot.
-    rays: [(Point, f64); 6],
+    /// The six IR rays in body frame from the controller's layout, shared by every robot.
+    rays: RayFan,
     physics: Physics,
     /// The trail rasters: one shared by every robot, or with private trails one per robot
     /// ever added, indexed by its id (a removed robot's trails stay).
@@ -271,7 +270,8 @@ impl Simulation {
         let first = new_raster(world, &models.trail)?;
         let coverage = world.patches().coverage()?;
         let layout = models.controller.layout.to_array();
-        let rays = layout.map(|s| (Point::new(s.x, s.y), s.direction_degrees.to_radians()));
+        let rays =
+            RayFan::new(&layout.map(|s| (Point::new(s.x, s.y), s.direction_degrees.to_radians())));
         let mut sim = Self {
             scenario: scenario.clone(),
             seed,
@@ -656,7 +656,7 @@ impl Simulation {
             }
             let mut dist = [None; 6];
             self.physics
-                .cast_rays(r.body, &self.rays, ir.max_range, &mut dist);
+                .cast_fan(r.body, &self.rays, ir.max_range, &mut dist);
             for d in &mut dist {
                 if let Some(x) = *d {
                     *d = if r.dropout > 0.0 && rng::unit(&mut r.noise_rng) < r.dropout {
