@@ -10,7 +10,7 @@
 //! seconds per CPU-second) instead of wall-clock time, on a machine shared with other jobs.
 
 use ant_sim::geometry::{Point, Pose, Segment};
-use ant_sim::physics::Physics;
+use ant_sim::physics::{Physics, RayFan};
 use ant_sim::robot::RobotParams;
 use ant_sim::scenario::Scenario;
 use ant_sim::sim::{Simulation, Until};
@@ -77,13 +77,15 @@ fn physics_step<M: Measurement>(c: &mut Criterion<M>) {
             let rays: Vec<(Point, f64)> = (0..6)
                 .map(|k| (Point::new(0.1, 0.0), f64::from(k) * 1.0))
                 .collect();
+            // Built once, as a run builds its rangers' fan.
+            let fan = RayFan::new(&rays);
             let mut out = [None; 6];
             b.iter(|| {
                 for &id in &ids {
                     if bvh {
                         p.cast_rays_bvh(id, &rays, 0.6, &mut out);
                     } else {
-                        p.cast_rays(id, &rays, 0.6, &mut out);
+                        p.cast_fan(id, &fan, 0.6, &mut out);
                     }
                     black_box(&out);
                 }

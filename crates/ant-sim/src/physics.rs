@@ -165,6 +165,13 @@ fn body_ray(origin: Point, angle: f64) -> (Vector, Vector) {
     )
 }
 
+/// How far the farthest origin of `rays` lies from the body's centre.
+fn origin_reach(rays: &[(Point, f64)]) -> f32 {
+    rays.iter()
+        .map(|(o, _)| o.x.hypot(o.y) as f32)
+        .fold(0.0f32, f32::max)
+}
+
 /// Rays fixed in a robot's body frame (its rangers), in the form [`Physics::cast_fan`]
 /// casts them: the body-frame origins and unit directions, and how far the farthest
 /// origin lies from the centre. A control tick casts the same six rays from every robot,
@@ -181,10 +188,7 @@ impl RayFan {
     pub fn new(rays: &[(Point, f64)]) -> Self {
         Self {
             rays: rays.iter().map(|&(o, a)| body_ray(o, a)).collect(),
-            reach: rays
-                .iter()
-                .map(|(o, _)| o.x.hypot(o.y) as f32)
-                .fold(0.0f32, f32::max),
+            reach: origin_reach(rays),
         }
     }
 
@@ -431,7 +435,8 @@ impl Physics {
         max_range: f64,
         out: &mut [Option<f64>],
     ) -> bool {
-        self.cast_fan(id, &RayFan::new(rays), max_range, out)
+        let rays_iter = rays.iter().map(|&(origin, angle)| body_ray(origin, angle));
+        self.cast_body_rays(id, rays_iter, origin_reach(rays), max_range, out)
     }
 
     /// [`Self::cast_rays`] for the rays of `fan`.
@@ -442,6 +447,19 @@ impl Physics {
         max_range: f64,
         out: &mut [Option<f64>],
     ) -> bool {
+        self.cast_body_rays(id, fan.rays.iter().copied(), fan.reach, max_range, out)
+    }
+
+    /// Casts `rays` (body-frame origin and unit direction, as rapier takes them), whose
+    /// origins lie within `reach` of the body's centre; see [`Self::cast_rays`].
+    fn cast_body_rays(
+        &self,
+        id: BodyId,
+        rays: impl Iterator<Item = (Vector, Vector)>,
+        reach: f32,
+        max_range: f64,
+        out: &mut [Option<f64>],
+    ) -> bool {
         let Some(s) = self.slot(id) else {
             return false;
         };
@@ -449,13 +467,13 @@ impl Physics {
         let limit = max_range as f32;
         // Every ray stays within `reach` of the centre; robots farther off are not tested.
         let centre = pos.translation;
-        let reach = fan.reach + limit + wall_grid::PAD;
+        let reach = reach + limit + wall_grid::PAD;
         let robots_near = self.slots.iter().flatten().any(|o| {
             o.body != s.body
                 && (self.colliders[o.collider].position().translation - centre).length()
                     <= reach + o.radius
         });
-        for (&(origin, dir), o) in fan.rays.iter().zip(out.iter_mut()) {
+        for ((origin, dir), o) in rays.zip(out.iter_mut()) {
             let ray = Ray::new(
                 pos.transform_point(origin),
                 pos.rotation.transform_vector(dir),
@@ -774,6 +792,13 @@ mod tests {
                 let mut want = [None];
                 assert!(w.cast_rays(probe, &ray, range, &mut sensed));
                 assert!(w.cast_rays_bvh(probe, &ray, range, &mut want));
+                // The fan a run builds once casts the very same rays.
+                let mut fanned = [None];
+                assert!(w.cast_fan(probe, &RayFan::new(&ray), range, &mut fanned));
+                assert_eq!(
+                    fanned.map(|d| d.map(f64::to_bits)),
+                    sensed.map(|d| d.map(f64::to_bits))
+                );
                 // Bit for bit, which is more than within 1 mm.
                 assert_eq!(
                     sensed.map(|d| d.map(f64::to_bits)),
