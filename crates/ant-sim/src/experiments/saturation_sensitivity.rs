@@ -294,12 +294,11 @@ impl Level {
         })
     }
 
-    fn rows(&self, b: &Budget) -> Vec<Row> {
-        let s = self.slip;
+    /// The level as a table's estimate, its method saying whether it is a lower bound and
+    /// whether its interval is open.
+    fn level_estimate(&self, b: &Budget) -> Option<Estimate> {
         let n_ref = self.reference.trials.len();
-        let n_clean = self.clean.trials.len();
-        let censored = self.reference.not_completed(1);
-        let level = self.point().map(|(v, bound)| {
+        self.point().map(|(v, bound)| {
             // An open upper end is shown as the largest finite resampled level (or the
             // bound), as the censored medians elsewhere; the method says so.
             let mut ci = self.interval().unwrap_or([v, v]);
@@ -337,7 +336,15 @@ impl Level {
                     }
                 ),
             }
-        });
+        })
+    }
+
+    fn rows(&self, b: &Budget) -> Vec<Row> {
+        let s = self.slip;
+        let n_ref = self.reference.trials.len();
+        let n_clean = self.clean.trials.len();
+        let censored = self.reference.not_completed(1);
+        let level = self.level_estimate(b);
         vec![
             Row {
                 quantity: format!(
