@@ -345,6 +345,11 @@ impl Level {
         let n_clean = self.clean.trials.len();
         let censored = self.reference.not_completed(1);
         let level = self.level_estimate(b);
+        let stuck = self.clean.trials_with_stuck() + self.reference.trials_with_stuck();
+        let onset_bound = match self.peaked {
+            Some(true) => "",
+            _ => ", a lower bound: not every trial peaked",
+        };
         vec![
             Row {
                 quantity: format!(
@@ -393,12 +398,7 @@ impl Level {
             Row {
                 quantity: format!(
                     "track slip {s}: saturation index (the clean terrain's mean curve peaks, or \
-                     reaches 90 % of its settled level){}",
-                    if self.peaked == Some(true) {
-                        ""
-                    } else {
-                        ", a lower bound: not every trial peaked"
-                    }
+                     reaches 90 % of its settled level){onset_bound}"
                 ),
                 paper: "the peak (modified node counting's comes there too)".into(),
                 paper_value: None,
@@ -414,10 +414,7 @@ impl Level {
                 quantity: format!("track slip {s}: trials with a stuck robot, both parts"),
                 paper: "none".into(),
                 paper_value: Some(0.0),
-                measured: bootstrap::proportion(
-                    self.clean.trials_with_stuck() + self.reference.trials_with_stuck(),
-                    n_clean + n_ref,
-                ),
+                measured: bootstrap::proportion(stuck, n_clean + n_ref),
             },
         ]
     }
