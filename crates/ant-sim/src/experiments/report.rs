@@ -653,8 +653,8 @@ mod tests {
         assert_eq!(fmt_num(f64::NAN), "-");
     }
 
-    #[test]
-    fn findings_are_written_only_when_there_are_some() {
+    /// A report of the first experiment with no rows, checks or findings yet.
+    fn empty_report() -> Report {
         let settings = Settings {
             seed: 1,
             trials: 2,
@@ -662,7 +662,12 @@ mod tests {
             set: Vec::new(),
         };
         let figure = Figure::bands("t", String::new(), "x", "y");
-        let mut r = Report::new(&super::super::EXPERIMENTS[0], "t".into(), settings, figure);
+        Report::new(&super::super::EXPERIMENTS[0], "t".into(), settings, figure)
+    }
+
+    #[test]
+    fn findings_are_written_only_when_there_are_some() {
+        let mut r = empty_report();
         let text = serde_json::to_string(&r).unwrap();
         assert!(!text.contains("findings"), "{text}");
         r.findings = Some(Findings::Saturation(SaturationFindings {
@@ -734,14 +739,7 @@ mod tests {
 
     #[test]
     fn a_missing_figure_is_put_down_to_an_interruption_only_in_an_incomplete_report() {
-        let settings = Settings {
-            seed: 1,
-            trials: 2,
-            quick: true,
-            set: Vec::new(),
-        };
-        let figure = Figure::bands("t", String::new(), "x", "y");
-        let mut r = Report::new(&super::super::EXPERIMENTS[0], "t".into(), settings, figure);
+        let mut r = empty_report();
         r.checks = vec![
             Check::on("measured", Some(1), |_| true, |_| String::new()),
             Check::on("absent", None::<i32>, |_| true, |_| String::new()),
@@ -771,14 +769,7 @@ mod tests {
 
     #[test]
     fn not_comparable_checks_are_counted_apart_and_survive_an_interruption() {
-        let settings = Settings {
-            seed: 1,
-            trials: 2,
-            quick: true,
-            set: Vec::new(),
-        };
-        let figure = Figure::bands("t", String::new(), "x", "y");
-        let mut r = Report::new(&super::super::EXPERIMENTS[0], "t".into(), settings, figure);
+        let mut r = empty_report();
         r.checks = vec![
             Check::on("measured", Some(1), |_| true, |_| String::new()),
             Check::not_comparable("clock", Scale::TeamBotsClock, "35 vs 14".into()),
