@@ -8,7 +8,7 @@ use std::sync::{Mutex, MutexGuard};
 use ant_log::writer::FileLog;
 
 use ant_sim::vector::{
-    ACT_DIM, ACTION_FIELDS, Autoreset, EpisodeSpec, OBS_DIM, OBSERVATION_FIELDS, OutOfRange,
+    ACT_DIM, ACTION_FIELDS, Autoreset, Env, EpisodeSpec, OBS_DIM, OBSERVATION_FIELDS, OutOfRange,
     Reward, Seeds, VectorEnv, VectorError,
 };
 use numpy::ndarray::{ArrayView2, ArrayView3};
@@ -105,6 +105,14 @@ impl PyVectorEnv {
                 "the vector env is busy in another call (or a previous call panicked)",
             )
         })
+    }
+
+    /// `f` of each env, in env order.
+    fn per_env<T>(&self, f: impl Fn(&Env) -> T) -> PyResult<Vec<T>> {
+        let env = self.env()?;
+        Ok((0..env.num_envs())
+            .filter_map(|i| env.env(i).map(&f))
+            .collect())
     }
 }
 
@@ -300,28 +308,19 @@ impl PyVectorEnv {
     /// Each env's master seed: episode `k` of env `i` is trial `k` of seed `seeds[i]`.
     #[getter]
     fn seeds(&self) -> PyResult<Vec<u64>> {
-        let env = self.env()?;
-        Ok((0..env.num_envs())
-            .filter_map(|i| env.env(i).map(|e| e.seed()))
-            .collect())
+        self.per_env(Env::seed)
     }
 
     /// Each env's episodes begun since its seed was set.
     #[getter]
     fn episodes(&self) -> PyResult<Vec<u64>> {
-        let env = self.env()?;
-        Ok((0..env.num_envs())
-            .filter_map(|i| env.env(i).map(|e| e.episodes()))
-            .collect())
+        self.per_env(Env::episodes)
     }
 
     /// Each env's simulated time in its episode, seconds (0 before a reset).
     #[getter]
     fn times(&self) -> PyResult<Vec<f64>> {
-        let env = self.env()?;
-        Ok((0..env.num_envs())
-            .map(|i| env.env(i).and_then(|e| e.sim()).map_or(0.0, |s| s.time()))
-            .collect())
+        self.per_env(|e| e.sim().map_or(0.0, |s| s.time()))
     }
 
     /// Every robot's pose in every env, float64 `(num_envs, robots, 3)`: x, y (metres),
