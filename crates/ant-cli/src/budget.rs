@@ -151,15 +151,15 @@ pub fn grid_run(
 ) -> Estimate {
     let mut e = Estimate::default();
     e.add(
-        format!("the grid of {cells:.0} cells"),
+        format!("the grid of {cells:.0} cells (--size)"),
         cells * GRID_SHARED_PER_CELL,
     )
     .add(
-        format!("markings: {marking_entries:.0} entries{markings} × {flight:.0} trial(s) at once"),
+        format!("markings: {marking_entries:.0} entries{markings} × {flight:.0} trial(s) at once (--threads)"),
         marking_entries * 4.0 * flight,
     )
     .add(
-        format!("coverage of {cells:.0} cells × {flight:.0} trial(s) at once"),
+        format!("coverage of {cells:.0} cells (--size) × {flight:.0} trial(s) at once (--threads)"),
         cells * GRID_TRIAL_PER_CELL * flight,
     )
     .add(
@@ -169,7 +169,10 @@ pub fn grid_run(
     if robots > 1.0 {
         // Each robot's visits per cell, kept with more than one robot.
         e.add(
-            format!("visits of {robots:.0} robots × {flight:.0} trial(s) at once"),
+            format!(
+                "visits of --robots {robots:.0} × {cells:.0} cells (--size) × {flight:.0} trial(s) \
+                 at once (--threads)"
+            ),
             cells * robots * 4.0 * flight,
         );
     }

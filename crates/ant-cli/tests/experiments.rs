@@ -53,7 +53,7 @@ fn quick(name: &str, dir: &Path, extra: &[&str]) -> Value {
     let out = antcov(&[&["experiment", name, "--quick", "--out", d], extra].concat());
     assert!(out.status.success(), "{name}: {}", stderr(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("measured: mean [95 % CI], n"), "{stdout}");
+    assert!(stdout.contains("measured [95 % CI], n"), "{stdout}");
     let text = std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap();
     let v: Value = serde_json::from_str(&text).expect("NAME.json parses");
     let csv = std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap();
@@ -192,14 +192,20 @@ fn team_shared_markings_beat_private_ones() {
         &v,
         "speed-up: first cover time private / shared, 8-connectivity",
     );
-    // The quick run of seed 1 (grid trials are bit-reproducible): 2.32x and 2.78x, both
-    // inside the journal's ±20 % band.
+    // The quick run of seed 1 (grid trials are bit-reproducible): 2.32x, whose CI reaches
+    // across the journal's ±20 % band's lower edge (2.36), so not decided, and 2.78x,
+    // whose CI lies inside the band.
     assert!((f(&ratio["value"]) - 2.32).abs() < 0.005, "{ratio}");
     assert!((f(&ratio8["value"]) - 2.78).abs() < 0.005, "{ratio8}");
-    for c in ["4-connectivity", "8-connectivity"] {
-        let claim = format!("the journal's 2.95x, {c}");
-        assert_eq!(verdict(&v, &claim), "pass", "{claim}");
-    }
+    assert!(
+        f(&ratio["ci95"][0]) < 2.36 && f(&ratio["ci95"][1]) > 2.36,
+        "{ratio}"
+    );
+    assert_eq!(
+        verdict(&v, "the journal's 2.95x, 4-connectivity"),
+        "not-decided: too-few-trials"
+    );
+    assert_eq!(verdict(&v, "the journal's 2.95x, 8-connectivity"), "pass");
     // The physics part: three robots in the quick arena, three trials per trail mode,
     // all complete (three trials cannot decide the direction; the full run does).
     let floor = row(&v, "floor: speed-up private / shared");
@@ -414,9 +420,25 @@ fn runs_record_their_time_and_markdown_compares_two_runs_side_by_side() {
     assert_eq!(text.matches(" on 1 thread |").count(), 2, "{text}");
     // The table has a column per run; both runs' checks and figures follow.
     assert!(
-        text.contains("| quantity | paper | trail.kind = drops: mean [95 % CI], n | trail.kind = pen: mean [95 % CI], n |"),
+        text.contains("| quantity | paper | trail.kind = drops: [95 % CI], n | trail.kind = pen: [95 % CI], n |"),
         "{text}"
     );
+    // Each measured cell names how it was estimated by a letter listed under the table,
+    // one letter per method.
+    let list = text
+        .split("\nEstimated by:\n\n")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no list of methods in {text}"));
+    let methods: Vec<&str> = list.lines().take_while(|l| l.starts_with("- (")).collect();
+    assert!(methods.len() >= 2, "{list}");
+    assert!(
+        methods[0].starts_with("- (a) ") && methods[1].starts_with("- (b) "),
+        "{list}"
+    );
+    let mut unique = methods.iter().map(|m| &m[6..]).collect::<Vec<_>>();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(unique.len(), methods.len(), "{list}");
     assert!(text.contains("Checks, trail.kind = pen:"), "{text}");
     assert!(
         text.contains("(drops/team.png)") && text.contains("(pen/team.png)"),
@@ -596,11 +618,17 @@ fn saturation_grows_and_cleaning_stays_flat() {
         "not-decided: too-few-trials"
     );
     // With binary drops spread over the sensor field, the quick arena barely grows without
-    // cleaning over six coverages (1.8 [-5.6, 9.2] % per coverage at seed 1), so the
-    // difference is not shown there: the check fails, naming the gap's CI, which holds 0.
-    // (On the full run's 10 x 10 m terrain it grows by 15 [3.8, 26] % per coverage.)
+    // cleaning over six coverages, so the difference is not shown there: the gap's CI
+    // holds 0 (9.04 [-4.24, 22.32] % per coverage at seed 1), and the check is not
+    // decided, naming that CI.
     let gap = check_of(&clean, "cleaning's constant is below the growth without it");
-    assert_eq!(outcome(gap), "fail", "{gap}");
+    assert_eq!(outcome(gap), "not-decided: too-few-trials", "{gap}");
+    assert!(
+        gap["detail"]
+            .as_str()
+            .is_some_and(|d| d.starts_with("9.04 [-4.24, 22.32]")),
+        "{gap}"
+    );
     let plain = row(
         &clean,
         "change per coverage / mean, coverages 1-6, without cleaning",
@@ -873,6 +901,27 @@ fn set_changes_the_worlds_of_an_experiment_and_is_recorded() {
             && e.contains("0..=0.5"),
         "{e}"
     );
+    // An experiment that loads no world refuses a setting (it would change nothing), and
+    // writes nothing.
+    let grid = scratch("set-grid");
+    let refused = antcov(&[
+        "experiment",
+        "node-counting",
+        "--quick",
+        "--out",
+        grid.to_str().unwrap(),
+        "--set",
+        "faults=nan",
+    ]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let e = stderr(&refused);
+    assert!(
+        e.contains(
+            "--set faults=NaN: experiment node-counting runs the grid model and loads no world"
+        ),
+        "{e}"
+    );
+    assert!(!grid.join("node-counting.json").exists());
 }
 
 /// `--check` exits 3 when a claim's check failed or a complete run could not decide it,

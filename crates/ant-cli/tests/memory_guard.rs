@@ -203,3 +203,30 @@ fn check_refuses_what_sim_refuses() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A grid run over the cap names the flags that make up its largest parts, so the user
+/// knows which to lower.
+#[test]
+fn a_grid_refusal_names_the_flags_of_its_parts() {
+    let out = antcov(
+        &[
+            "grid",
+            "--size",
+            "1000x1000",
+            "--robots",
+            "100000",
+            "--threads",
+            "2",
+        ],
+        "1G",
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains(
+            "visits of --robots 100000 × 1000000 cells (--size) × 2 trial(s) at once (--threads)"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("coverage of 1000000 cells (--size)"), "{err}");
+}

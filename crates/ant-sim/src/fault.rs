@@ -326,6 +326,10 @@ pub fn check_trigger(at: &TriggerSpec, path: &str) -> Result<(), FieldError> {
             }
             Ok(())
         }
+        (None, None) if at.coverage.is_some() => Err(FieldError::new(
+            format!("{ap}.coverage"),
+            format!("{ap}.coverage only applies with covered: add covered or remove it"),
+        )),
         (None, None) => Ok(()), // at time 0
     }
 }

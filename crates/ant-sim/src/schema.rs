@@ -217,9 +217,11 @@ impl Default for CoverageSpec {
     }
 }
 
-/// When a fault happens: exactly one of `time` and `covered`.
+/// When a fault happens: exactly one of `time` and `covered`. Written as a table only
+/// (`at = { time = 10.0 }`): serde would otherwise read an array as the fields in order,
+/// so that `at = []` meant time 0 and `at = [5.0]` time 5.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, remote = "Self")]
 pub struct TriggerSpec {
     /// At this simulated time, seconds (≥ 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -230,6 +232,31 @@ pub struct TriggerSpec {
     /// ... in this coverage (1-based; default 1, the first coverage).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coverage: Option<u32>,
+}
+
+impl<'de> Deserialize<'de> for TriggerSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Table;
+        impl<'de> serde::de::Visitor<'de> for Table {
+            type Value = TriggerSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table such as { time = 10.0 } or { covered = 0.5, coverage = 2 }")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<TriggerSpec, A::Error> {
+                TriggerSpec::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+            }
+        }
+        d.deserialize_map(Table)
+    }
+}
+
+impl Serialize for TriggerSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        TriggerSpec::serialize(self, s)
+    }
 }
 
 /// Where erased patches may be placed.

@@ -425,6 +425,24 @@ fn faults_naming_missing_robots_or_bad_triggers() {
         18,
         &["faults[0].at gives both time and covered", "exactly one"],
     );
+    // A trigger is a table: an array (read field by field, `[]` as time 0) is refused.
+    for at in ["[]", "[5.0]"] {
+        let text = format!("{ARENA}[[faults]]\nkind = \"fail\"\nrobot = 0\nat = {at}\n");
+        expect(
+            &text,
+            18,
+            &[
+                "invalid type: sequence",
+                "expected a table such as { time = 10.0 }",
+            ],
+        );
+    }
+    let text = format!("{ARENA}[[faults]]\nkind = \"fail\"\nrobot = 0\nat = {{ coverage = 2 }}\n");
+    expect(
+        &text,
+        18,
+        &["faults[0].at.coverage only applies with covered"],
+    );
     let text = format!("{ARENA}[[faults]]\nkind = \"erase\"\nat = {{ covered = 1.5 }}\n");
     expect(
         &text,

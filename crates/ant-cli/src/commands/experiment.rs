@@ -36,6 +36,10 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         replot(&args.out)?;
     }
     let specs = selected(args.name.as_deref())?;
+    if let [spec] = specs.as_slice() {
+        spec.check_settings(&args.set)
+            .or_else(|e| usage(format_args!("--set {e}")))?;
+    }
     let log_dirs = prepare(&args, &specs)?;
     if !specs.is_empty() {
         crate::signals::install(
@@ -76,6 +80,24 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         warn(format_args!("wrote {}", md.display()));
     }
     outcome.end(ctx.stopped(), args.check)
+}
+
+/// The settings `spec` runs with: all of them, or none (with a warning) for an experiment
+/// of `all` that loads no world and so would report settings that changed nothing.
+fn settings_of<'a>(
+    spec: &Spec,
+    settings: &'a [ant_sim::world::Setting],
+) -> &'a [ant_sim::world::Setting] {
+    match spec.check_settings(settings) {
+        Ok(()) => settings,
+        Err(e) => {
+            warn(format_args!(
+                "antcov: --set not applied to {}: {e}",
+                spec.name
+            ));
+            &[]
+        }
+    }
 }
 
 /// Checks the flags and prepares every output before anything runs: the trial budget, the
@@ -186,6 +208,7 @@ fn run_one(
             Some(l) => l,
             None => &(),
         },
+        settings: settings_of(spec, ctx.settings),
         ..*ctx
     };
     let started = Instant::now();

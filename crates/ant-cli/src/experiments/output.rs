@@ -227,7 +227,7 @@ pub fn print_table(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         .clamp(5, 40);
     writeln!(
         out,
-        "  {:<w$}  {:<pw$}  measured: mean [95 % CI], n",
+        "  {:<w$}  {:<pw$}  measured [95 % CI], n",
         "quantity", "paper"
     )?;
     for row in &r.rows {
@@ -411,34 +411,77 @@ fn table_row(md: &mut String, cells: &[&str]) {
 }
 
 /// The paper-vs-measured table of `main`, with a column for `other` when there is one:
-/// rows are matched by their quantity, and rows only `other` has come last.
+/// rows are matched by their quantity, and rows only `other` has come last. Each measured
+/// cell is marked with a letter for how it was estimated (a median, a mean, a share, ...),
+/// and the letters are listed under the table.
 fn write_rows(md: &mut String, main: &Report, other: Option<(&Report, &str, &str)>) {
-    let measured = |r: &Row| fmt_estimate(r.measured.as_ref());
-    let Some((other, a, b)) = other else {
-        md.push_str("| quantity | paper | measured: mean [95 % CI], n |\n|---|---|---|\n");
-        for row in &main.rows {
-            table_row(md, &[&row.quantity, &row.paper, &measured(row)]);
-        }
-        return;
+    let mut methods = Methods::default();
+    let mut measured = |r: &Row| match &r.measured {
+        Some(e) => format!("{} ({})", fmt_estimate(Some(e)), methods.key(&e.method)),
+        None => fmt_estimate(None),
     };
-    table_row(
-        md,
-        &[
-            "quantity",
-            "paper",
-            &format!("{a}: mean [95 % CI], n"),
-            &format!("{b}: mean [95 % CI], n"),
-        ],
-    );
-    md.push_str("|---|---|---|---|\n");
-    let theirs = |q: &str| other.rows.iter().find(|r| r.quantity == q);
-    for row in &main.rows {
-        let t = theirs(&row.quantity).map_or("-".to_string(), measured);
-        table_row(md, &[&row.quantity, &row.paper, &measured(row), &t]);
+    match other {
+        None => {
+            md.push_str("| quantity | paper | measured [95 % CI], n |\n|---|---|---|\n");
+            for row in &main.rows {
+                let m = measured(row);
+                table_row(md, &[&row.quantity, &row.paper, &m]);
+            }
+        }
+        Some((other, a, b)) => {
+            let (a, b) = (format!("{a}: [95 % CI], n"), format!("{b}: [95 % CI], n"));
+            table_row(md, &["quantity", "paper", &a, &b]);
+            md.push_str("|---|---|---|---|\n");
+            for row in &main.rows {
+                let m = measured(row);
+                let t = other
+                    .rows
+                    .iter()
+                    .find(|r| r.quantity == row.quantity)
+                    .map_or("-".to_string(), &mut measured);
+                table_row(md, &[&row.quantity, &row.paper, &m, &t]);
+            }
+            let ours = |q: &str| main.rows.iter().any(|m| m.quantity == q);
+            for row in other.rows.iter().filter(|r| !ours(&r.quantity)) {
+                let t = measured(row);
+                table_row(md, &[&row.quantity, &row.paper, "-", &t]);
+            }
+        }
     }
-    let ours = |q: &str| main.rows.iter().any(|m| m.quantity == q);
-    for row in other.rows.iter().filter(|r| !ours(&r.quantity)) {
-        table_row(md, &[&row.quantity, &row.paper, "-", &measured(row)]);
+    methods.write(md);
+}
+
+/// The estimation methods of one table, each under a letter in order of first use.
+#[derive(Default)]
+struct Methods(Vec<String>);
+
+impl Methods {
+    /// The letter of `method` (`a`, `b`, ..., `z`, then `a1`, `b1`, ...).
+    fn key(&mut self, method: &str) -> String {
+        let i = match self.0.iter().position(|m| m == method) {
+            Some(i) => i,
+            None => {
+                self.0.push(method.to_string());
+                self.0.len() - 1
+            }
+        };
+        let letter = char::from(b'a' + (i % 26) as u8);
+        match i / 26 {
+            0 => letter.to_string(),
+            k => format!("{letter}{k}"),
+        }
+    }
+
+    /// The list under the table: `- (a) Kaplan-Meier median ...`.
+    fn write(self, md: &mut String) {
+        if self.0.is_empty() {
+            return;
+        }
+        md.push_str("\nEstimated by:\n\n");
+        let mut keys = Methods::default();
+        for m in &self.0 {
+            let _ = writeln!(md, "- ({}) {}", keys.key(m), escape(m));
+        }
     }
 }
 
@@ -496,7 +539,7 @@ pub fn markdown(
          experiment with `antcov experiment NAME`, or all with `antcov experiment all`. A \
          FAIL is a claim of the paper that our model does not reproduce; it is reported, \
          not tuned away. A check is \"not decided\" when the run cannot settle it, with \
-         the reason (too few trials for its interval to fall inside or outside the \
+         the reason (too few trials for the test, or an interval that straddles the \
          claim's margin, trials that did not finish, not measured, not applicable). A \
          check \"not comparable: TeamBots' clock\" shows the paper's number in the simulated \
          seconds of TeamBots beside ours and decides nothing: the paper says that clock \

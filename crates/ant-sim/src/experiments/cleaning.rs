@@ -9,7 +9,8 @@
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, RunOptions};
 use super::report::{
-    Check, Estimate, Figure, NOT_COMPARABLE, Parameter, Report, Row, equivalence, fmt_ci, fmt_num,
+    Check, Estimate, Figure, NOT_COMPARABLE, Parameter, Report, Row, below, equivalence, fmt_ci,
+    fmt_num,
 };
 use super::saturation::STALL_TIME;
 use super::terrain::{self, percent};
@@ -330,11 +331,11 @@ fn checks(m: &Measured) -> Vec<Check> {
             |e| equivalence(e.ci95, -FLAT_SLOPE, FLAT_SLOPE, e.n),
             |e| format!("{} % per coverage", fmt_ci(&percent(e))),
         ),
-        Check::on(
+        Check::decided(
             "cleaning's constant is below the growth without it: over the same coverages \
              the slope with cleaning minus the slope without, 95 % CI below 0",
             m.slope_gap.as_ref(),
-            |e| e.ci95[1] < 0.0,
+            |e| below(e.ci95, 0.0, e.n),
             |e| format!("{} % per coverage", fmt_ci(&percent(e))),
         ),
     ]

@@ -44,4 +44,16 @@ pub enum InvalidRun {
     /// A command the experiment gives its simulation.
     #[error(transparent)]
     Command(crate::command::CommandError),
+    /// Settings given to an experiment that loads no world ([`super::Spec::loads_worlds`]).
+    #[error(
+        "{setting}: experiment {experiment} runs the grid model and loads no world, so a \
+         setting would change nothing in it (settings change the worlds of the physics \
+         experiments)"
+    )]
+    NoWorld {
+        /// The experiment's name.
+        experiment: &'static str,
+        /// The first setting given, as typed.
+        setting: String,
+    },
 }

@@ -89,6 +89,23 @@ pub struct Spec {
     /// Whether `antcov experiment all` runs it: every reproduction of a result of the paper
     /// does; a sweep the paper does not have (hours at its defaults) runs when named.
     pub in_all: bool,
+    /// Whether it loads worlds, which `--set` changes; an experiment of the grid model
+    /// alone loads none, so settings would change nothing in it.
+    pub loads_worlds: bool,
+}
+
+impl Spec {
+    /// Refuses `settings` for an experiment that loads no world, where they would be
+    /// reported as set yet change nothing.
+    pub fn check_settings(&self, settings: &[crate::world::Setting]) -> Result<(), InvalidRun> {
+        match settings.first() {
+            Some(first) if !self.loads_worlds => Err(InvalidRun::NoWorld {
+                experiment: self.name,
+                setting: first.to_string(),
+            }),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// Every experiment, in the order of the paper's results.
@@ -100,6 +117,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "covered fraction vs time; coverage 3 slower than coverage 1; median cover times (unfinished trials counted, Kaplan-Meier) of coverages 1-3 and their ratio 1.53x, 95 % CI inside ±25 % of the paper's",
         run: regular::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "shapes",
@@ -108,6 +126,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "L-shaped room, U-shaped room and office floor: every trial completes 3 coverages; no robot stuck",
         run: shapes::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "no-trails",
@@ -116,6 +135,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "covered fraction at 451 s at the world's wall margin, 95 % CI inside 50-60 % (margins 0.2-0.4 m reported as a sensitivity); trails help; most trials do not complete within the time cap",
         run: no_trails::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "faint-pen",
@@ -124,6 +144,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "faint, uneven trails: still completes, slower than regular; median 573 s and 1.79x, 95 % CI inside ±25 %",
         run: faint_pen::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "kidnap",
@@ -132,6 +153,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "completes; median ratio to regular, 95 % CI below 1.5x; median 385 s and 1.20x, CI inside ±25 %; each fails if over a tenth of the kidnaps were skipped",
         run: kidnap::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "erase",
@@ -140,6 +162,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "every erased patch swept again; median time from erasure to then (unfinished counted), 95 % CI inside ±25 % of 103 s",
         run: erase::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "saturation",
@@ -148,6 +171,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "settled level (later half of the coverages) over the first: above 1 and within 2x of 40x; the saturated-from-start level within 2x of 40x; the peak above that level; the later coverages within 1.5x of it; stalled coverages and where their patches lie",
         run: saturation::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "saturation-sensitivity",
@@ -156,6 +180,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "findings, not the paper's claims: the random-walk level over the first cover time (saturated from the start, Kaplan-Meier medians, censored trials counted) against robot.track_slip; the sweep brackets 40x and the level rises as the slip falls; the slip that gives 40x (log-linear interpolation), saturation's peak index and calibrate's k at each slip and at that one",
         run: saturation_sensitivity::run,
         in_all: false,
+        loads_worlds: true,
     },
     Spec {
         name: "node-counting",
@@ -164,6 +189,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "peak above the first coverage and above random walk; settled minus random-walk level, 95 % CI inside ±10 % of that level; node counting below random walk",
         run: node_counting::run,
         in_all: true,
+        loads_worlds: false,
     },
     Spec {
         name: "cleaning",
@@ -172,6 +198,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "relative slope of cover time over coverages 2-, 95 % CI inside ±5 % per coverage; the slope with cleaning below the slope without over the same coverages (CI of the difference below 0); no trial with a robot stuck",
         run: cleaning::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "cleaning-faults",
@@ -180,6 +207,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "10 x 10 m with cleaning: kidnapped twice, every trial completes and the median slowdown's 95 % CI is below 1.5x (each fails if over a tenth of the kidnaps were skipped); erased at 90 %, the areas are re-covered in every trial",
         run: cleaning_faults::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "team",
@@ -188,6 +216,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "first cover time private / shared with a bootstrap CI, on the grid with 4- and 8-connectivity (each vs 2.95x within ±20 %) and for ten simulated Pebbles on the factory floor with and without cleaning; shared faster",
         run: team::run,
         in_all: true,
+        loads_worlds: true,
     },
     Spec {
         name: "factory",
@@ -196,6 +225,7 @@ pub const EXPERIMENTS: &[Spec] = &[
         checks: "no trial with a robot stuck, none stuck for good; every coverage completes (the one in progress at the end has run at most 2x the longest); the cover time's slope over the run not significantly above 0 (one-sided t test, alpha 0.025); coverages in 85 h, mean cover time and its ratio over the ideal sweep time shown beside the journal's as checks \"not comparable: TeamBots' clock\", which neither pass nor fail; time to 95 % and where the last 1 % lies",
         run: factory::run,
         in_all: true,
+        loads_worlds: true,
     },
 ];
 
@@ -237,6 +267,27 @@ mod tests {
             assert_eq!(s.in_all, !sweep, "{}", s.name);
         }
         assert_eq!(EXPERIMENTS.iter().filter(|s| !s.in_all).count(), 1);
+    }
+
+    /// A setting is refused where no world would take it, and the refusal names it.
+    #[test]
+    fn settings_are_refused_only_by_an_experiment_without_worlds() {
+        let set: Vec<crate::world::Setting> = vec!["faults=nan".parse().expect("a setting")];
+        let grid = find("node-counting").expect("listed");
+        let e = grid
+            .check_settings(&set)
+            .expect_err("node-counting loads no world");
+        let e = e.to_string();
+        assert!(
+            e.starts_with("faults=")
+                && e.contains(": experiment node-counting runs the grid model"),
+            "{e}"
+        );
+        assert!(grid.check_settings(&[]).is_ok());
+        for s in EXPERIMENTS.iter().filter(|s| s.name != "node-counting") {
+            assert!(s.loads_worlds, "{}", s.name);
+            assert!(s.check_settings(&set).is_ok(), "{}", s.name);
+        }
     }
 
     #[test]

@@ -8,7 +8,9 @@ use crate::schema::ControllerKind;
 use super::arena::{self, Comparison, PAPER_REGULAR, SAMPLING, WORLD};
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup};
-use super::report::{Check, Estimate, Parameter, Reference, Report, Row, equivalence, fmt_ci};
+use super::report::{
+    Check, Estimate, Parameter, Reference, Report, Row, above, equivalence, fmt_ci,
+};
 use super::{Context, ExperimentError, spec};
 
 /// When the paper measured the baseline's coverage, seconds.
@@ -236,10 +238,10 @@ fn rows(cmp: &Comparison, m: &Measured) -> Vec<Row> {
 fn checks(m: &Measured) -> Vec<Check> {
     let n = m.n;
     vec![
-        Check::on(
+        Check::decided(
             "trails help: less covered at 451 s without them",
             m.gap.as_ref(),
-            |g| g.ci95[0] > 0.0,
+            |g| above(g.ci95, 0.0, g.n),
             |g| {
                 format!(
                     "with trails minus without = {} percentage points",

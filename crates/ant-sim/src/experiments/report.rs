@@ -342,7 +342,11 @@ impl Reason {
         match self {
             Reason::Interrupted => "interrupted".to_string(),
             Reason::NotMeasured => "not measured".to_string(),
-            Reason::TooFewTrials { n, needed: None } => format!("too few trials (n = {n})"),
+            // The interval reaches across the margin's edge: the estimate lies near it,
+            // and only more trials can narrow the interval enough to decide.
+            Reason::TooFewTrials { n, needed: None } => {
+                format!("its 95 % CI straddles the margin's edge at n = {n}")
+            }
             Reason::TooFewTrials { n, needed: Some(k) } => {
                 format!("too few trials (n = {n}, the test needs {k})")
             }
@@ -455,6 +459,26 @@ pub fn equivalence(ci: [f64; 2], lo: f64, hi: f64, n: usize) -> Verdict {
             reason: Reason::TooFewTrials { n, needed: None },
         }
     }
+}
+
+/// The verdict on "the value is above `threshold`" from its 95 % CI `ci` on `n` trials:
+/// pass when the CI lies above it, fail when the CI lies wholly at or below it, else not
+/// decided (the CI straddles it, and more trials may decide).
+pub fn above(ci: [f64; 2], threshold: f64, n: usize) -> Verdict {
+    if ci[0] > threshold {
+        Verdict::Pass
+    } else if ci[1] <= threshold {
+        Verdict::Fail
+    } else {
+        Verdict::NotDecided {
+            reason: Reason::TooFewTrials { n, needed: None },
+        }
+    }
+}
+
+/// The verdict on "the value is below `threshold`": [`above`] mirrored.
+pub fn below(ci: [f64; 2], threshold: f64, n: usize) -> Verdict {
+    above([-ci[1], -ci[0]], -threshold, n)
 }
 
 /// One plotted series.
@@ -735,6 +759,14 @@ mod tests {
             checks[3].reason().map(Reason::describe).as_deref(),
             Some("too few trials (n = 4, the test needs 6)")
         );
+        assert_eq!(
+            Reason::TooFewTrials {
+                n: 200,
+                needed: None
+            }
+            .describe(),
+            "its 95 % CI straddles the margin's edge at n = 200"
+        );
     }
 
     #[test]
@@ -792,6 +824,19 @@ mod tests {
         assert_eq!(r.checks[1].passed(), None);
         assert_eq!(Scale::TeamBotsClock.describe(), "TeamBots' clock");
         assert!(NOT_COMPARABLE.ends_with(Scale::TeamBotsClock.describe()));
+    }
+
+    #[test]
+    fn one_sided_verdicts_pass_beyond_fail_short_and_wait_across() {
+        let straddles = Verdict::NotDecided {
+            reason: Reason::TooFewTrials { n: 9, needed: None },
+        };
+        assert_eq!(above([1.1, 1.4], 1.0, 9), Verdict::Pass);
+        assert_eq!(above([0.6, 1.0], 1.0, 9), Verdict::Fail);
+        assert_eq!(above([0.9, 1.4], 1.0, 9), straddles);
+        assert_eq!(below([-0.3, -0.1], 0.0, 9), Verdict::Pass);
+        assert_eq!(below([0.0, 0.2], 0.0, 9), Verdict::Fail);
+        assert_eq!(below([-0.26, 0.15], 0.0, 9), straddles);
     }
 
     #[test]

@@ -14,8 +14,8 @@ use super::bootstrap;
 use super::peak::Peak;
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
 use super::report::{
-    Check, Estimate, Figure, Findings, NOT_COMPARABLE, Parameter, Point, Reference, Report, Row,
-    Series, fmt_ci,
+    Check, Estimate, Figure, Findings, NOT_COMPARABLE, Parameter, Point, Reason, Reference, Report,
+    Row, Series, Verdict, above, equivalence, fmt_ci, fmt_num,
 };
 use super::{Context, ExperimentError, spec, terrain};
 
@@ -25,8 +25,9 @@ pub use super::report::SaturationFindings;
 /// How far the saturated level may lie from the paper's [`PAPER_GROWTH`] and still match:
 /// a factor of 2 either way, fixed when the check was written and not to be widened after a
 /// run. The paper reads its "40 times" off one curve of one simulated robot, so only the order of magnitude is a
-/// claim; the check passes when the CI of the measured ratio overlaps
-/// `[PAPER_GROWTH / 2, PAPER_GROWTH · 2]`.
+/// claim; the check passes when the 95 % CI of the measured ratio lies inside
+/// `[PAPER_GROWTH / 2, PAPER_GROWTH · 2]`, fails when it lies wholly outside, and is not
+/// decided when it straddles an edge.
 pub const GROWTH_TOLERANCE: f64 = 2.0;
 
 /// The paper's settled cover time over the first (VII: "40 times larger").
@@ -198,6 +199,10 @@ struct Measured {
     onset: Option<Estimate>,
     /// The later half's mean cover time over the random-walk level.
     late_over_rw: Option<Estimate>,
+    /// The later half's mean cover time, seconds (per trial with enough coverages).
+    late: Option<Estimate>,
+    /// The random-walk level from below, when some reference trials did not finish.
+    rw_floor: Option<Floor>,
     /// The settled level over the first cover time: per trial with four coverages, the
     /// mean cover time of the later half of its coverages over its first.
     settled_over_first: Option<Estimate>,
@@ -254,6 +259,8 @@ impl Measured {
                 "x",
             ),
             settled_over_first: bootstrap::mean(&settled_over_first(&curve), "x"),
+            late: bootstrap::mean(&later_half_means(&curve), "s"),
+            rw_floor: (!all_completed).then(|| Floor::of(reference)).flatten(),
             stalled: bootstrap::proportion(part.stalled(), part.trials.len()),
             first,
             ref_cover,
@@ -479,63 +486,169 @@ fn per(p: &PhysicsPart, f: fn(&PhysicsTrial) -> f64, unit: &str) -> Option<Estim
 }
 
 /// Growth, the peak above the random-walk level, the later coverages at that level, and
-/// the settled level's magnitude against the paper's, measured two ways.
+/// the settled level's magnitude against the paper's, measured two ways. Where the
+/// terrain saturated from the start was not covered in every reference trial, the level
+/// is known only from below ([`Measured::rw_floor`]): a check it decides that way is
+/// decided, the others are not decided for the unfinished trials.
 fn checks(m: &Measured) -> Vec<Check> {
     let (lo, hi) = (
         PAPER_GROWTH / GROWTH_TOLERANCE,
         PAPER_GROWTH * GROWTH_TOLERANCE,
     );
-    let overlaps = move |e: &&Estimate| e.ci95[1] >= lo && e.ci95[0] <= hi;
+    let x = |e: &&Estimate| format!("{}x", fmt_ci(e));
     vec![
-        Check::on(
+        Check::decided(
             "the cover time grows as trails saturate: the settled level (later half of \
              the coverages) over the first, CI above 1",
             m.settled_over_first.as_ref(),
-            |e| e.ci95[0] > 1.0,
-            |e| format!("{}x", fmt_ci(e)),
+            |e| above(e.ci95, 1.0, e.n),
+            x,
         ),
-        Check::on(
-            "the peak stands above the random-walk level: the mean curve's peak over the \
-             cover time on a terrain saturated from the start, CI above 1",
-            m.peak.as_ref().and_then(|p| p.ratio.as_ref()),
-            |e| e.ci95[0] > 1.0,
-            |e| {
-                format!(
-                    "{}x at coverage {}",
-                    fmt_ci(e),
-                    m.peak.as_ref().map_or(String::new(), |p| fmt_ci(&p.index))
-                )
-            },
-        ),
-        Check::on(
-            &format!(
-                "the later coverages settle at the random-walk level: their mean cover time \
-                 over the saturated terrain's, CI within [{:.2}, {SETTLE_TOLERANCE}]x",
-                1.0 / SETTLE_TOLERANCE
+        match m
+            .peak
+            .as_ref()
+            .and_then(|p| p.ratio.as_ref().map(|r| (p, r)))
+        {
+            Some((p, r)) => Check::decided(
+                PEAK_CLAIM,
+                Some(r),
+                |e| above(e.ci95, 1.0, e.n),
+                |e| format!("{}x at coverage {}", fmt_ci(e), fmt_ci(&p.index)),
             ),
-            m.late_over_rw.as_ref(),
-            |e| e.ci95[0] >= 1.0 / SETTLE_TOLERANCE && e.ci95[1] <= SETTLE_TOLERANCE,
-            |e| format!("{}x", fmt_ci(e)),
-        ),
-        Check::on(
+            // Above a level known only from below: failed if even the peak's CI top is
+            // under that bound.
+            None => on_floor(
+                PEAK_CLAIM,
+                m.rw_floor,
+                m.peak.as_ref().map(|p| &p.height),
+                |top, floor| top / floor <= 1.0,
+            ),
+        },
+        match &m.late_over_rw {
+            Some(r) => Check::decided(
+                &settle_claim(),
+                Some(r),
+                |e| equivalence(e.ci95, 1.0 / SETTLE_TOLERANCE, SETTLE_TOLERANCE, e.n),
+                x,
+            ),
+            None => on_floor(
+                &settle_claim(),
+                m.rw_floor,
+                m.late.as_ref(),
+                |top, floor| top / floor < 1.0 / SETTLE_TOLERANCE,
+            ),
+        },
+        Check::decided(
             &format!(
                 "the settled level is the paper's: later half of the coverages over the \
-                 first, CI overlapping [{lo}, {hi}]x"
+                 first, 95 % CI inside [{lo}, {hi}]x"
             ),
             m.settled_over_first.as_ref(),
-            overlaps,
-            |e| format!("{}x", fmt_ci(e)),
+            |e| equivalence(e.ci95, lo, hi, e.n),
+            x,
         ),
-        Check::on(
-            &format!(
-                "the random-walk level is the paper's: cover time on a terrain saturated \
-                 from the start over the first cover time, CI overlapping [{lo}, {hi}]x"
+        match &m.ref_over_first {
+            Some(r) => Check::decided(
+                &rw_claim(lo, hi),
+                Some(r),
+                |e| equivalence(e.ci95, lo, hi, e.n),
+                x,
             ),
-            m.ref_over_first.as_ref(),
-            overlaps,
-            |e| format!("{}x", fmt_ci(e)),
-        ),
+            // A level at least `floor` over a first cover time at most the CI's top.
+            None => on_floor(
+                &rw_claim(lo, hi),
+                m.rw_floor,
+                m.first.as_ref(),
+                |top, floor| floor / top > hi,
+            ),
+        },
     ]
+}
+
+const PEAK_CLAIM: &str = "the peak stands above the random-walk level: the mean curve's peak \
+                          over the cover time on a terrain saturated from the start, CI above 1";
+
+fn settle_claim() -> String {
+    format!(
+        "the later coverages settle at the random-walk level: their mean cover time over the \
+         saturated terrain's, 95 % CI inside [{:.2}, {SETTLE_TOLERANCE}]x",
+        1.0 / SETTLE_TOLERANCE
+    )
+}
+
+fn rw_claim(lo: f64, hi: f64) -> String {
+    format!(
+        "the random-walk level is the paper's: cover time on a terrain saturated from the \
+         start over the first cover time, 95 % CI inside [{lo}, {hi}]x"
+    )
+}
+
+/// The random-walk level known from below: some reference trials did not finish a
+/// coverage, and each such trial's cover time is at least the time it ran.
+#[derive(Debug, Clone, Copy)]
+struct Floor {
+    /// The mean over the reference trials of their cover time, or of the time they ran
+    /// without one, seconds.
+    mean: f64,
+    /// Reference trials that did not finish a coverage.
+    unfinished: usize,
+    /// Reference trials.
+    trials: usize,
+}
+
+impl Floor {
+    fn of(reference: &PhysicsPart) -> Option<Self> {
+        let trials = reference.trials.len();
+        let times = reference
+            .trials
+            .iter()
+            .map(|t| t.cover_times.first().copied().unwrap_or(t.end_time));
+        (trials > 0).then(|| Floor {
+            mean: times.sum::<f64>() / trials as f64,
+            unfinished: reference
+                .trials
+                .iter()
+                .filter(|t| t.cover_times.is_empty())
+                .count(),
+            trials,
+        })
+    }
+}
+
+/// The check `claim` when the random-walk level is known only from below (`floor`):
+/// failed when `fails(top, floor.mean)` holds for the top of `e`'s CI (seconds), else not
+/// decided for the reference trials that did not finish; not measured without `e` or
+/// `floor`.
+fn on_floor(
+    claim: &str,
+    floor: Option<Floor>,
+    e: Option<&Estimate>,
+    fails: impl Fn(f64, f64) -> bool,
+) -> Check {
+    let (Some(e), Some(floor)) = (e, floor) else {
+        return Check::not_decided(claim, Reason::NotMeasured, "not measured".into());
+    };
+    let detail = format!(
+        "{} of {} trials on the terrain saturated from the start did not finish a coverage, \
+         so its cover time is at least {} s on average (the time they ran); set against: {} {}",
+        floor.unfinished,
+        floor.trials,
+        fmt_num(floor.mean),
+        fmt_ci(e),
+        e.unit
+    );
+    if fails(e.ci95[1], floor.mean) {
+        return Check {
+            claim: claim.to_string(),
+            verdict: Verdict::Fail,
+            detail,
+        };
+    }
+    let reason = Reason::Unfinished {
+        unfinished: floor.unfinished,
+        n: floor.trials,
+    };
+    Check::not_decided(claim, reason, detail)
 }
 
 /// The cover time per coverage on a log scale, with the paper's 40x and the reference.
@@ -850,4 +963,76 @@ pub fn drops_per_cell(report: &Report) -> Option<f64> {
     let cell = b.width() * b.height() / (side * side);
     let r = f64::from(drops.diameter_m) / 2.0;
     Some(cell / (std::f64::consts::PI * r * r))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seconds(ci: [f64; 2]) -> Estimate {
+        Estimate {
+            value: (ci[0] + ci[1]) / 2.0,
+            ci95: ci,
+            n: 6,
+            unit: "s".into(),
+            method: "test".into(),
+        }
+    }
+
+    /// A level known only from below fails the peak when even the peak's CI top is under
+    /// it, and otherwise waits for the unfinished trials.
+    #[test]
+    fn a_level_known_from_below_fails_what_it_can_and_waits_on_the_rest() {
+        let floor = Some(Floor {
+            mean: 6.0e5,
+            unfinished: 4,
+            trials: 4,
+        });
+        let peak_fails = |top: f64, floor: f64| top / floor <= 1.0;
+        let low = on_floor(
+            PEAK_CLAIM,
+            floor,
+            Some(&seconds([3.0e4, 5.0e4])),
+            peak_fails,
+        );
+        assert_eq!(low.verdict, Verdict::Fail, "{low:?}");
+        assert!(
+            low.detail.starts_with("4 of 4 trials on the terrain"),
+            "{}",
+            low.detail
+        );
+        let high = on_floor(
+            PEAK_CLAIM,
+            floor,
+            Some(&seconds([3.0e4, 7.0e5])),
+            peak_fails,
+        );
+        assert_eq!(
+            high.verdict,
+            Verdict::NotDecided {
+                reason: Reason::Unfinished {
+                    unfinished: 4,
+                    n: 4
+                }
+            }
+        );
+        let none = on_floor(PEAK_CLAIM, None, Some(&seconds([3.0e4, 5.0e4])), peak_fails);
+        assert_eq!(
+            none.verdict,
+            Verdict::NotDecided {
+                reason: Reason::NotMeasured
+            }
+        );
+        // The level over the first cover time: at least 6e5 / 2.5e4 = 24x, inside the
+        // paper's [20, 80]x band, so the bound decides nothing; over a first cover time
+        // of at most 5e3 s it is at least 120x, outside the band.
+        let rw_fails = |top: f64, floor: f64| floor / top > 80.0;
+        let wait = on_floor("rw", floor, Some(&seconds([2.0e4, 2.5e4])), rw_fails);
+        assert!(
+            matches!(wait.verdict, Verdict::NotDecided { .. }),
+            "{wait:?}"
+        );
+        let out = on_floor("rw", floor, Some(&seconds([4.0e3, 5.0e3])), rw_fails);
+        assert_eq!(out.verdict, Verdict::Fail);
+    }
 }

@@ -14,7 +14,8 @@ use ant_core::rules::{DEFAULT_K, Rule};
 use super::bootstrap;
 use super::grid_part::{self, GridPart};
 use super::report::{
-    Check, Estimate, Figure, FigureStyle, Parameter, Report, Row, fmt_ci, fmt_num,
+    Check, Estimate, Figure, FigureStyle, Parameter, Report, Row, above, equivalence, fmt_ci,
+    fmt_num,
 };
 use super::{Context, ExperimentError, spec};
 
@@ -28,7 +29,8 @@ pub const ROBOTS: usize = 14;
 pub const PAPER_SPEEDUP: f64 = 2.95;
 
 /// How far the measured speed-up may lie from the journal's and still match: ±20 %,
-/// i.e. [2.36, 3.54]x; the check passes when the ratio's 95 % CI overlaps that band. The
+/// i.e. [2.36, 3.54]x; the check passes when the ratio's 95 % CI lies inside that band,
+/// fails when it lies wholly outside and is not decided across an edge. The
 /// journal's rule, start cells and connectivity are not in our copy (see the notes), so
 /// only the effect's size compares, and ±20 % is a fifth of it either way. Fixed before the
 /// check was first run.
@@ -196,33 +198,33 @@ fn rows(
 /// factor, at `connectivity`.
 fn checks(m: &Measured, coverages: usize, connectivity: Connectivity) -> Vec<Check> {
     let c = format!("{}-connectivity", connectivity.directions());
-    let above_one = |r: &&Estimate| r.ci95[0] > 1.0;
+    let above_one = |r: &&Estimate| above(r.ci95, 1.0, r.n);
     let detail = |r: &&Estimate| format!("private / shared = {}", fmt_ci(r));
     let (lo, hi) = (
         PAPER_SPEEDUP * (1.0 - SPEEDUP_TOLERANCE),
         PAPER_SPEEDUP * (1.0 + SPEEDUP_TOLERANCE),
     );
     vec![
-        Check::on(
+        Check::decided(
             &format!("shared markings cover faster than private ones, {c}"),
             m.first_ratio.as_ref(),
             above_one,
             detail,
         ),
-        Check::on(
+        Check::decided(
             &format!("the advantage lasts over coverages 1-{coverages}, {c}"),
             m.window_ratio.as_ref(),
             above_one,
             detail,
         ),
-        Check::on(
+        Check::decided(
             &format!(
-                "the journal's {PAPER_SPEEDUP}x, {c}: private / shared CI overlapping [{}, {}]x",
+                "the journal's {PAPER_SPEEDUP}x, {c}: private / shared 95 % CI inside [{}, {}]x",
                 fmt_num(lo),
                 fmt_num(hi)
             ),
             m.first_ratio.as_ref(),
-            |r| r.ci95[1] >= lo && r.ci95[0] <= hi,
+            |r| equivalence(r.ci95, lo, hi, r.n),
             detail,
         ),
     ]

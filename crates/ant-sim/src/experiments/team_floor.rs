@@ -10,7 +10,7 @@ use crate::world::World;
 
 use super::bootstrap;
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
-use super::report::{Check, Estimate, Parameter, Row, fmt_ci};
+use super::report::{Check, Estimate, Parameter, Row, above, fmt_ci};
 use super::{Context, ExperimentError};
 
 /// The floor: the bundled factory with its ten robots (run with its cleaning and without).
@@ -207,13 +207,13 @@ impl Pair {
 
     /// "Shared trails cover faster": the whole first coverage.
     fn faster_check(&self) -> Check {
-        Check::on(
+        Check::decided(
             &format!(
                 "{}: shared trails cover faster than private ones",
                 self.name
             ),
             self.ratio.as_ref(),
-            |r: &&Estimate| Sharing::of(r) == Sharing::Faster,
+            |r: &&Estimate| above(r.ci95, 1.0, r.n),
             |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
         )
     }
@@ -286,10 +286,10 @@ fn checks(cleaning: &Pair, bare: &Pair) -> Vec<Check> {
     let pct = MOSTLY_COVERED * 100.0;
     vec![
         cleaning.faster_check(),
-        Check::on(
+        Check::decided(
             &format!("floor: shared trails reach {pct} % covered sooner than private ones"),
             cleaning.mostly_ratio.as_ref(),
-            |r: &&Estimate| Sharing::of(r) == Sharing::Faster,
+            |r: &&Estimate| above(r.ci95, 1.0, r.n),
             |r: &&Estimate| format!("private / shared = {}", fmt_ci(r)),
         ),
         bare.faster_check(),
