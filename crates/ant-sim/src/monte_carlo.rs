@@ -91,13 +91,35 @@ where
     T: Send,
     F: Fn(Trial) -> T + Sync,
 {
+    run_range(plan, 0..plan.trials, stop, on_done, trial)
+}
+
+/// [`run`] for the trials of `plan` whose index is in `range` only (clipped to the plan),
+/// in index order: a block of a run whose other trials run elsewhere. Trial `i` is
+/// `plan.trial(i)` here too, so a block's trials are those of the whole run.
+pub fn run_range<T, F>(
+    plan: &Plan,
+    range: std::ops::Range<u64>,
+    stop: Option<&AtomicBool>,
+    on_done: &(dyn Fn() + Sync),
+    trial: F,
+) -> Result<Vec<Option<T>>, MonteCarloError>
+where
+    T: Send,
+    F: Fn(Trial) -> T + Sync,
+{
     if plan.trials == 0 {
         return Err(MonteCarloError::NoTrials);
     }
+    let end = range.end.min(plan.trials);
+    let first = range.start.min(end);
+    if first == end {
+        return Ok(Vec::new());
+    }
     let pool = pool(plan)?;
+    let index = |i: u64| usize::try_from(i).unwrap_or(usize::MAX);
     Ok(pool.install(|| {
-        let trials = usize::try_from(plan.trials).unwrap_or(usize::MAX);
-        (0..trials)
+        (index(first)..index(end))
             .into_par_iter()
             // One trial per task: trials are long and uneven, so stealing must be fine-grained.
             .with_max_len(1)
@@ -292,6 +314,28 @@ mod tests {
         })
         .unwrap();
         assert!(matches!(failing, Err(i) if i <= 100));
+    }
+
+    #[test]
+    fn a_range_runs_the_same_trials_as_the_whole_run() {
+        let plan = |threads| Plan {
+            trials: 23,
+            seed: 4,
+            threads,
+        };
+        let whole = run_all(&plan(2), &|| {}, noisy_trial).unwrap();
+        let mut joined = Vec::new();
+        for first in (0..30).step_by(7) {
+            let block = run_range(&plan(1), first..first + 7, None, &|| {}, noisy_trial).unwrap();
+            joined.extend(block.into_iter().flatten());
+        }
+        assert_eq!(joined, whole);
+        // Past the plan's end nothing runs.
+        assert!(
+            run_range(&plan(1), 40..50, None, &|| {}, noisy_trial)
+                .unwrap()
+                .is_empty()
+        );
     }
 
     #[test]

@@ -9,6 +9,7 @@ use crate::scenario::Scenario;
 use crate::sim::{Recorder, Simulation, StopReason};
 use crate::world::{Setting, World, WorldError};
 
+use super::blocks::TrialSource;
 use super::report::{Parameter, Settings};
 
 /// Told how an experiment advances, from worker threads: a progress bar, a log, a
@@ -79,6 +80,9 @@ pub struct Context<'a> {
     pub settings: &'a [Setting],
     /// Which physics trials to record, and how.
     pub logs: &'a dyn TrialLogs,
+    /// Where the trials' outcomes come from: simulated here (the default), or a block of
+    /// them simulated and kept, or all taken from blocks run apart ([`super::blocks`]).
+    pub source: TrialSource<'a>,
 }
 
 impl<'a> Context<'a> {
@@ -94,6 +98,7 @@ impl<'a> Context<'a> {
             observer: &(),
             settings: &[],
             logs: &(),
+            source: TrialSource::Local,
         }
     }
 

@@ -27,6 +27,9 @@ pub enum ExperimentError {
     /// The Monte Carlo runner could not start (no trials, no worker threads).
     #[error(transparent)]
     MonteCarlo(#[from] MonteCarloError),
+    /// Blocks of trials run apart that cannot make this experiment's report.
+    #[error(transparent)]
+    Blocks(#[from] super::blocks::BlockError),
     /// An experiment whose name is missing from [`super::EXPERIMENTS`].
     #[error("experiment {0} is missing from the table")]
     Unlisted(String),

@@ -1,8 +1,9 @@
 //! One part of a grid experiment (one rule, or one marking mode): many seeded trials of a
 //! [`GridConfig`] on the Monte Carlo runner, stopping cleanly on Ctrl-C.
 
-use ant_core::grid_sim::{GridConfig, GridSim};
+use ant_core::grid_sim::{GridConfig, GridOutcome, GridSim};
 
+use super::blocks::{self, Outcome, PartBlock, TrialSource};
 use super::report::{Figure, Point, Report, Series};
 use super::{Context, ExperimentError, InvalidRun, Spec};
 use crate::monte_carlo::{self, CoverageSummary};
@@ -41,18 +42,56 @@ impl GridPart {
         // Report bad parameters before any thread starts.
         GridSim::new(config, plan.trial(0).seed)
             .map_err(|e| ExperimentError::Invalid(InvalidRun::Grid(e)))?;
+        let fingerprint =
+            blocks::fingerprint(&format!("grid {config:?} {coverages} {MAX_STEPS}"));
         ctx.observer.part_started(label, plan.trials);
-        let outcomes = monte_carlo::run(
-            &plan,
-            Some(ctx.stop),
-            &|| ctx.observer.trial_finished(),
-            |t| GridSim::new(config, t.seed).map(|mut sim| sim.run(coverages, MAX_STEPS)),
-        );
+        let outcomes: Vec<GridOutcome> = match ctx.source {
+            TrialSource::Assemble(assembly) => {
+                let out = assembly
+                    .take(label, fingerprint, plan.trials)?
+                    .into_iter()
+                    .zip(0..)
+                    .map(|(o, trial)| o.into_grid(label, trial))
+                    .collect::<Result<Vec<_>, _>>()?;
+                for _ in &out {
+                    ctx.observer.trial_finished();
+                }
+                out
+            }
+            source => {
+                let range = source.range(plan.trials);
+                let ran = monte_carlo::run_range(
+                    &plan,
+                    range.clone(),
+                    Some(ctx.stop),
+                    &|| ctx.observer.trial_finished(),
+                    |t| GridSim::new(config, t.seed).map(|mut sim| sim.run(coverages, MAX_STEPS)),
+                )?;
+                let mut out = Vec::new();
+                let mut indexed = Vec::new();
+                for (o, trial) in ran.into_iter().zip(range) {
+                    if let Some(o) = o.transpose()? {
+                        if let TrialSource::Block(_) = source {
+                            indexed.push((trial, Outcome::Grid(o.clone())));
+                        }
+                        out.push(o);
+                    }
+                }
+                if let TrialSource::Block(block) = source {
+                    block.record(PartBlock {
+                        label: label.to_string(),
+                        fingerprint,
+                        planned: plan.trials,
+                        outcomes: indexed,
+                    });
+                }
+                out
+            }
+        };
         ctx.observer.part_finished(label);
         let mut cover_times = Vec::new();
         let mut hit_cap = 0;
-        for o in outcomes?.into_iter().flatten() {
-            let o = o?;
+        for o in outcomes {
             hit_cap += usize::from(o.hit_step_cap);
             cover_times.push(o.cover_times);
         }

@@ -42,6 +42,7 @@
 //! experiments use), [`bootstrap`] (intervals), [`peak`] (where a cover-time curve peaks).
 
 pub mod arena;
+pub mod blocks;
 pub mod bootstrap;
 pub mod calibration;
 pub mod cleaning;

@@ -12,6 +12,9 @@ use crate::scenario::Scenario;
 use crate::sim::{Event, EventKind, FractionSampler, Recorder, Simulation, StopReason, Until};
 use crate::world::World;
 
+use serde::{Deserialize, Serialize};
+
+use super::blocks::{self, Outcome, PartBlock, TrialSource};
 use super::report::{Point, Series};
 use super::{Context, ExperimentError, InvalidRun, Observer};
 
@@ -62,7 +65,7 @@ pub struct Sampling {
 
 /// One robot's stuck episode: which robot, where and when it was reported stuck, and when
 /// it moved off again, so a reader can find the trap.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StuckEpisode {
     /// The robot's id.
     pub robot: u32,
@@ -76,7 +79,7 @@ pub struct StuckEpisode {
 
 /// The stuck episodes of a trial in the order they began, from its stuck and unstuck
 /// events.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct StuckLog(pub Vec<StuckEpisode>);
 
 impl StuckLog {
@@ -108,7 +111,7 @@ impl StuckLog {
 }
 
 /// What one trial measured.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PhysicsTrial {
     /// Duration of each completed coverage, seconds.
     pub cover_times: Vec<f64>,
@@ -268,21 +271,63 @@ impl PhysicsPart {
         let scenario = Scenario::new(setup.world.clone(), plan.seed, 0);
         // Bad parameters show before any thread starts.
         Simulation::new(&scenario).map_err(|e| ExperimentError::Invalid(InvalidRun::Physics(e)))?;
+        // What decides the trials' outcomes besides their seeds (`stop_when` is code, fixed
+        // by the experiment).
+        let fingerprint = blocks::fingerprint(&format!(
+            "physics {:?} {} {:?} {:?} {:?} {}",
+            setup.world.spec(),
+            setup.coverages,
+            setup.max_time,
+            setup.sample,
+            options,
+            setup.stop_when.is_some(),
+        ));
         ctx.observer
             .physics_part_started(label, plan.trials, setup.max_time);
-        let outcomes = monte_carlo::run(
-            &plan,
-            Some(ctx.stop),
-            &|| ctx.observer.trial_finished(),
-            |t| run_trial(ctx, label, &scenario, setup, options, t),
-        );
-        ctx.observer.part_finished(label);
-        let mut out = Vec::new();
-        for o in outcomes?.into_iter().flatten() {
-            if let Some(trial) = o? {
-                out.push(trial);
+        let out = match ctx.source {
+            TrialSource::Assemble(assembly) => {
+                let out = assembly
+                    .take(label, fingerprint, plan.trials)?
+                    .into_iter()
+                    .zip(0..)
+                    .map(|(o, trial)| o.into_physics(label, trial))
+                    .collect::<Result<Vec<_>, _>>()?;
+                for _ in &out {
+                    ctx.observer.trial_finished();
+                }
+                out
             }
-        }
+            source => {
+                let range = source.range(plan.trials);
+                let outcomes = monte_carlo::run_range(
+                    &plan,
+                    range.clone(),
+                    Some(ctx.stop),
+                    &|| ctx.observer.trial_finished(),
+                    |t| run_trial(ctx, label, &scenario, setup, options, t),
+                );
+                let mut out = Vec::new();
+                let mut indexed = Vec::new();
+                for (o, trial) in outcomes?.into_iter().zip(range) {
+                    if let Some(Some(t)) = o.transpose()? {
+                        if let TrialSource::Block(_) = source {
+                            indexed.push((trial, Outcome::Physics(t.clone())));
+                        }
+                        out.push(t);
+                    }
+                }
+                if let TrialSource::Block(block) = source {
+                    block.record(PartBlock {
+                        label: label.to_string(),
+                        fingerprint,
+                        planned: plan.trials,
+                        outcomes: indexed,
+                    });
+                }
+                out
+            }
+        };
+        ctx.observer.part_finished(label);
         Ok(Self {
             label: label.to_string(),
             planned: plan.trials,
