@@ -47,6 +47,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(world::bundled_worlds, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::experiment, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::experiments, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::experiment_block, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::assemble_experiment, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::calibrate, m)?)?;
     Ok(())
 }

@@ -61,3 +61,35 @@ def test_grid_trials_on_ray_equal_the_local_run(local_ray) -> None:
     assert remote.report["timing"]["robot_steps"] == local.report["timing"]["robot_steps"]
     with pytest.raises(ValueError, match="chunk"):
         distributed.grid(trials=3, chunk=0, **args)
+
+
+def test_an_experiment_on_ray_equals_the_local_report(local_ray) -> None:
+    from antcov import distributed
+
+    args = {"trials": 3, "seed": 5, "quick": True}
+    for name, chunk in [("kidnap", 2), ("node-counting", 1)]:
+        remote = distributed.experiment(name, chunk=chunk, **args)
+        local = antcov.experiment(name, **args)
+        assert antcov.without_timing(remote) == antcov.without_timing(local), name
+        assert remote["settings"] == local["settings"]
+    # Settings reach every task; the experiment's own trial count is found by a first task.
+    set_ = {"robot.track_slip": 0.15}
+    remote = distributed.experiment("faint-pen", quick=True, seed=2, set=set_, chunk=3)
+    local = antcov.experiment("faint-pen", quick=True, seed=2, set=set_)
+    assert antcov.without_timing(remote) == antcov.without_timing(local)
+
+
+def test_bad_distributed_experiment_arguments(local_ray) -> None:
+    from antcov import distributed
+
+    with pytest.raises(ValueError, match="chunk: 0: expected an int >= 1"):
+        distributed.experiment("kidnap", trials=2, chunk=0)
+    with pytest.raises(ValueError, match="trials: 0: expected an int >= 1"):
+        distributed.experiment("kidnap", trials=0)
+    with pytest.raises(ValueError, match="trials: True"):
+        distributed.experiment("kidnap", trials=True)
+    with pytest.raises(ValueError, match="unknown experiment 'nope': expected one of regular, "):
+        distributed.experiment("nope")
+    # Its k curve is planned from what the slips measured: refused, not a wrong report.
+    with pytest.raises(ValueError, match="saturation-sensitivity cannot be split into blocks"):
+        distributed.experiment("saturation-sensitivity", trials=1, quick=True, chunk=1)

@@ -32,6 +32,8 @@ __all__ = [
     "bundled_worlds",
     "experiment",
     "experiments",
+    "experiment_block",
+    "assemble_experiment",
     "calibrate",
 ]
 
@@ -68,6 +70,25 @@ def experiment(
     set: _Settings | None = ...,
 ) -> ExperimentReport: ...
 def experiments() -> list[dict[str, str]]: ...
+def experiment_block(
+    name: str,
+    first: int,
+    count: int,
+    trials: int | None = ...,
+    seed: int = ...,
+    quick: bool = ...,
+    threads: int = ...,
+    set: _Settings | None = ...,
+) -> tuple[bytes, int]: ...
+def assemble_experiment(
+    name: str,
+    blocks: list[bytes],
+    trials: int | None = ...,
+    seed: int = ...,
+    quick: bool = ...,
+    threads: int = ...,
+    set: _Settings | None = ...,
+) -> ExperimentReport: ...
 def calibrate(
     path: str | PathLike[str], trials: int = ..., seed: int = ..., threads: int = ...
 ) -> dict[str, Any]: ...

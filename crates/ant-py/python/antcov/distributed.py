@@ -1,10 +1,11 @@
-"""Trials and parameter sweeps as Ray tasks (extra ``antcov[ray]``).
+"""Trials, parameter sweeps and the paper's experiments as Ray tasks (extra ``antcov[ray]``).
 
 Each task runs a contiguous block of trials (``first_trial``, ``trials``) of the same
 master seed, so trial ``i`` draws from the same streams wherever it runs; the blocks'
 cover times are stacked in trial order and summarised once, which gives results
-identical to a local run of the same seeds. Call ``ray.init(...)`` first (or let Ray
-start a local cluster on first use).
+identical to a local run of the same seeds. :func:`experiment` does the same for every
+part of an experiment: the engine assembles the blocks' outcomes into the report.
+Call ``ray.init(...)`` first (or let Ray start a local cluster on first use).
 """
 
 from __future__ import annotations
@@ -12,9 +13,9 @@ from __future__ import annotations
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from . import _native
-from .results import GridResult, RunResult, SimResult
+from .results import ExperimentReport, GridResult, RunResult, SimResult
 
-__all__ = ["grid", "sim", "sweep"]
+__all__ = ["experiment", "grid", "sim", "sweep"]
 
 
 def _ray() -> Any:
@@ -25,12 +26,16 @@ def _ray() -> Any:
     return ray
 
 
-def _blocks(trials: int, chunk: int) -> list[tuple[int, int]]:
-    if not isinstance(trials, int) or trials < 1:
-        raise ValueError(f"trials: {trials!r}: expected an int >= 1")
-    if not isinstance(chunk, int) or chunk < 1:
-        raise ValueError(f"chunk: {chunk!r}: expected an int >= 1")
-    return [(first, min(chunk, trials - first)) for first in range(0, trials, chunk)]
+def _check_count(name: str, value: object) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{name}: {value!r}: expected an int >= 1")
+    return value
+
+
+def _blocks(trials: int, chunk: int, first: int = 0) -> list[tuple[int, int]]:
+    _check_count("trials", trials)
+    _check_count("chunk", chunk)
+    return [(i, min(chunk, trials - i)) for i in range(first, trials, chunk)]
 
 
 def _run_block(kind: str, kwargs: dict[str, Any], first: int, count: int) -> dict[str, Any]:
@@ -101,3 +106,53 @@ def sweep(
     for _, refs in jobs:
         out.append(_merge(cls, ray.get(refs), kind))
     return out
+
+
+# The most trials antcov.experiment takes per part (its native range).
+_MAX_EXPERIMENT_TRIALS = 2**32 - 1
+
+
+def _experiment_block(name: str, args: dict[str, Any], first: int, count: int) -> tuple[bytes, int]:
+    from . import _native as native
+
+    return native.experiment_block(name, first, count, threads=1, **args)
+
+
+def experiment(
+    name: str,
+    *,
+    trials: int | None = None,
+    seed: int = 1,
+    quick: bool = False,
+    set: Mapping[str, Any] | Sequence[str] | None = None,
+    chunk: int = 1,
+) -> ExperimentReport:
+    """:func:`antcov.experiment` with its trials as Ray tasks of ``chunk`` trial indices
+    each (every part's trials of those indices, one thread per task): the same report as
+    the local run with the same arguments (outside timing), which the engine assembles
+    from the tasks' outcomes. An experiment that plans a part from earlier parts' results
+    cannot be split and raises ValueError saying so. ``trials=None`` takes the
+    experiment's own number: a first task learns how many there are."""
+    names = [e["name"] for e in _native.experiments()]
+    if name not in names:
+        raise ValueError(f"name: unknown experiment {name!r}: expected one of {', '.join(names)}")
+    if trials is not None:
+        _check_count("trials", trials)
+        if trials > _MAX_EXPERIMENT_TRIALS:
+            raise ValueError(f"trials: {trials!r}: expected an int in 1..={_MAX_EXPERIMENT_TRIALS}")
+    _check_count("chunk", chunk)
+    args: dict[str, Any] = {"trials": trials, "seed": seed, "quick": quick, "set": set}
+    ray = _ray()
+    task = ray.remote(_experiment_block)
+
+    def submit(needed: int, first: int) -> list[Any]:
+        return [task.remote(name, args, i, count) for i, count in _blocks(needed, chunk, first)]
+
+    covered = trials if trials is not None else chunk
+    results: list[tuple[bytes, int]] = ray.get(submit(covered, 0))
+    # Parts may plan more trials than ``trials`` (or, unset, than the first block): the
+    # blocks then go on to the most any part plans.
+    needed = max(n for _, n in results)
+    if needed > covered:
+        results += ray.get(submit(needed, covered))
+    return _native.assemble_experiment(name, [b for b, _ in results], **args)

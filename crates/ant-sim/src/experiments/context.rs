@@ -9,8 +9,8 @@ use crate::scenario::Scenario;
 use crate::sim::{Recorder, Simulation, StopReason};
 use crate::world::{Setting, World, WorldError};
 
-use super::blocks::TrialSource;
 use super::report::{Parameter, Settings};
+use super::trial_source::TrialSource;
 
 /// Told how an experiment advances, from worker threads: a progress bar, a log, a
 /// server's status channel. Every method has an empty default, and `()` ignores all.

@@ -29,7 +29,7 @@ pub enum ExperimentError {
     MonteCarlo(#[from] MonteCarloError),
     /// Blocks of trials run apart that cannot make this experiment's report.
     #[error(transparent)]
-    Blocks(#[from] super::blocks::BlockError),
+    Blocks(#[from] super::trial_source::BlockError),
     /// An experiment whose name is missing from [`super::EXPERIMENTS`].
     #[error("experiment {0} is missing from the table")]
     Unlisted(String),

@@ -3,8 +3,8 @@
 
 use ant_core::grid_sim::{GridConfig, GridOutcome, GridSim};
 
-use super::blocks::{self, Outcome, PartBlock, TrialSource};
 use super::report::{Figure, Point, Report, Series};
+use super::trial_source::{self, PartBlock, TrialSource};
 use super::{Context, ExperimentError, InvalidRun, Spec};
 use crate::monte_carlo::{self, CoverageSummary};
 
@@ -43,16 +43,11 @@ impl GridPart {
         GridSim::new(config, plan.trial(0).seed)
             .map_err(|e| ExperimentError::Invalid(InvalidRun::Grid(e)))?;
         let fingerprint =
-            blocks::fingerprint(&format!("grid {config:?} {coverages} {MAX_STEPS}"));
+            trial_source::fingerprint(&format!("grid {config:?} {coverages} {MAX_STEPS}"));
         ctx.observer.part_started(label, plan.trials);
         let outcomes: Vec<GridOutcome> = match ctx.source {
             TrialSource::Assemble(assembly) => {
-                let out = assembly
-                    .take(label, fingerprint, plan.trials)?
-                    .into_iter()
-                    .zip(0..)
-                    .map(|(o, trial)| o.into_grid(label, trial))
-                    .collect::<Result<Vec<_>, _>>()?;
+                let out = assembly.take::<GridOutcome>(label, fingerprint, plan.trials)?;
                 for _ in &out {
                     ctx.observer.trial_finished();
                 }
@@ -72,7 +67,7 @@ impl GridPart {
                 for (o, trial) in ran.into_iter().zip(range) {
                     if let Some(o) = o.transpose()? {
                         if let TrialSource::Block(_) = source {
-                            indexed.push((trial, Outcome::Grid(o.clone())));
+                            indexed.push((trial, trial_source::encode(&o)?));
                         }
                         out.push(o);
                     }

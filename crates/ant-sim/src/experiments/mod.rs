@@ -66,6 +66,7 @@ pub mod shapes;
 pub mod team;
 pub mod team_floor;
 pub mod terrain;
+pub mod trial_source;
 
 pub use context::{Context, Observer, SIMULATED_PEBBLES, TrialLog, TrialLogs};
 pub use error::{ExperimentError, InvalidRun};

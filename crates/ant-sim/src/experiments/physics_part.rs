@@ -14,8 +14,8 @@ use crate::world::World;
 
 use serde::{Deserialize, Serialize};
 
-use super::blocks::{self, Outcome, PartBlock, TrialSource};
 use super::report::{Point, Series};
+use super::trial_source::{self, PartBlock, TrialSource};
 use super::{Context, ExperimentError, InvalidRun, Observer};
 
 /// Covered share at which a coverage's tail starts: [`PhysicsTrial::tail_start`] is the
@@ -273,7 +273,7 @@ impl PhysicsPart {
         Simulation::new(&scenario).map_err(|e| ExperimentError::Invalid(InvalidRun::Physics(e)))?;
         // What decides the trials' outcomes besides their seeds (`stop_when` is code, fixed
         // by the experiment).
-        let fingerprint = blocks::fingerprint(&format!(
+        let fingerprint = trial_source::fingerprint(&format!(
             "physics {:?} {} {:?} {:?} {:?} {}",
             setup.world.spec(),
             setup.coverages,
@@ -286,12 +286,7 @@ impl PhysicsPart {
             .physics_part_started(label, plan.trials, setup.max_time);
         let out = match ctx.source {
             TrialSource::Assemble(assembly) => {
-                let out = assembly
-                    .take(label, fingerprint, plan.trials)?
-                    .into_iter()
-                    .zip(0..)
-                    .map(|(o, trial)| o.into_physics(label, trial))
-                    .collect::<Result<Vec<_>, _>>()?;
+                let out = assembly.take::<PhysicsTrial>(label, fingerprint, plan.trials)?;
                 for _ in &out {
                     ctx.observer.trial_finished();
                 }
@@ -311,7 +306,7 @@ impl PhysicsPart {
                 for (o, trial) in outcomes?.into_iter().zip(range) {
                     if let Some(Some(t)) = o.transpose()? {
                         if let TrialSource::Block(_) = source {
-                            indexed.push((trial, Outcome::Physics(t.clone())));
+                            indexed.push((trial, trial_source::encode(&t)?));
                         }
                         out.push(t);
                     }
