@@ -3,7 +3,7 @@
 //! and in blocks of trials run apart whose outcomes the engine assembles into that
 //! report (`antcov.distributed.experiment`).
 
-use ant_sim::experiments::{self as exp, Context, EXPERIMENTS, blocks, calibration};
+use ant_sim::experiments::{self as exp, Context, EXPERIMENTS, blocks, calibration, trial_source};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
@@ -151,7 +151,7 @@ pub fn assemble_experiment<'py>(
     let args = RunArgs::new(trials, seed, quick, threads, set)?;
     let parsed = blocks
         .iter()
-        .map(|b| blocks::Block::from_bytes(b.as_bytes()))
+        .map(|b| trial_source::Block::from_bytes(b.as_bytes()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| value_error("blocks", e))?;
     let report = args.run(py, |ctx| blocks::assemble(spec, ctx, parsed))?;

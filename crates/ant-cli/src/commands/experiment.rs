@@ -54,7 +54,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         observer: &bars,
         settings: &args.set,
         logs: &(),
-        source: ant_sim::experiments::blocks::TrialSource::Local,
+        source: ant_sim::experiments::trial_source::TrialSource::Local,
     };
     let mut stdout = crate::error::stdout();
     let mut outcome = Outcome::default();

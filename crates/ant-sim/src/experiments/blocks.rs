@@ -2,20 +2,20 @@
 //! machines) and one report assembled from their outcomes, equal to the report of the
 //! whole run made here.
 //!
-//! A block runs the experiment with [`TrialSource::Block`](super::trial_source::TrialSource::Block): every part (each
+//! [`run_block`] runs the experiment with [`TrialSource::Block`]: every part (each
 //! [`PhysicsPart`](super::physics_part::PhysicsPart) and
 //! [`GridPart`](super::grid_part::GridPart)) runs only its trials of index
 //! `first .. first + count`, with the seeds of the whole run (`Plan::trial(index)`), and
 //! its outcomes are kept by part (in the order the experiment runs its parts) and trial
 //! index; the block's own report, made from partial data, is dropped. [`assemble`] runs
-//! the experiment again with [`TrialSource::Assemble`](super::trial_source::TrialSource::Assemble): no trial is simulated, each part
+//! the experiment again with [`TrialSource::Assemble`]: no trial is simulated, each part
 //! takes its outcomes from the blocks, and the report is made once from all of them.
 //!
 //! That gives the local report only when every part is set up the same way whatever
 //! trials the earlier parts had. A part planned from earlier parts' results (a sweep
 //! that picks its next value from what it measured) is set up differently in the blocks
 //! or in the assembly; each part's setup is fingerprinted, and a mismatch is
-//! [`BlockError::Planned`](super::trial_source::BlockError::Planned), never a wrong report.
+//! [`BlockError::Planned`], never a wrong report.
 
 use super::trial_source::{Assembly, Block, BlockError, BlockRun, RunKey, TrialSource};
 use super::{Context, ExperimentError, Report, Spec};
