@@ -17,7 +17,7 @@ The same engine as the ``antcov`` command line:
 - :func:`info` and :func:`replay` read and rebuild MCAP logs (``sim(..., log=PATH)``,
   ``Simulation(scenario, log=PATH)`` and ``ParallelEnv(..., log=PATH)`` write them), as
   ``antcov info`` and ``antcov replay`` do;
-- :mod:`antcov.distributed` runs trials and sweeps as Ray tasks (extra ``antcov[ray]``).
+- :mod:`antcov.distributed` runs trials, sweeps and experiments as Ray tasks (extra ``antcov[ray]``).
 
 Every error is an :class:`AntcovError`; bad arguments raise ValueError or TypeError
 naming the argument. Long calls release the GIL, and Ctrl-C stops them.
