@@ -42,6 +42,7 @@
 //! experiments use), [`bootstrap`] (intervals), [`peak`] (where a cover-time curve peaks).
 
 pub mod arena;
+pub mod blocks;
 pub mod bootstrap;
 pub mod calibration;
 pub mod cleaning;
@@ -65,6 +66,7 @@ pub mod shapes;
 pub mod team;
 pub mod team_floor;
 pub mod terrain;
+pub mod trial_source;
 
 pub use context::{Context, Observer, SIMULATED_PEBBLES, TrialLog, TrialLogs};
 pub use error::{ExperimentError, InvalidRun};
