@@ -36,7 +36,10 @@ struct RunArgs {
 }
 
 impl RunArgs {
+    /// The arguments for experiment `spec`; settings are refused by one that loads no
+    /// world, where they would change nothing.
     fn new(
+        spec: &exp::Spec,
         trials: Option<i128>,
         seed: i128,
         quick: bool,
@@ -50,7 +53,12 @@ impl RunArgs {
             seed: in_range("seed", seed, 0, i128::from(u64::MAX))?,
             threads: in_range("threads", threads, 0, 4096)? as usize,
             quick,
-            settings: settings(set)?,
+            settings: {
+                let settings = settings(set)?;
+                spec.check_settings(&settings)
+                    .map_err(|e| value_error("set", e))?;
+                settings
+            },
         })
     }
 
@@ -99,7 +107,7 @@ pub fn experiment<'py>(
     set: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let spec = find(name)?;
-    let args = RunArgs::new(trials, seed, quick, threads, set)?;
+    let args = RunArgs::new(spec, trials, seed, quick, threads, set)?;
     let report = args.run(py, |ctx| (spec.run)(ctx))?;
     to_py(py, &report)
 }
@@ -125,7 +133,7 @@ pub fn experiment_block<'py>(
     let spec = find(name)?;
     let first = in_range("first", first, 0, i128::from(u64::MAX))?;
     let count = in_range("count", count, 1, i128::from(u64::MAX))?;
-    let args = RunArgs::new(trials, seed, quick, threads, set)?;
+    let args = RunArgs::new(spec, trials, seed, quick, threads, set)?;
     let block = args.run(py, |ctx| blocks::run_block(spec, ctx, first, count))?;
     let bytes = block.to_bytes().map_err(|e| value_error("blocks", e))?;
     Ok((PyBytes::new(py, &bytes), block.trials_needed()))
@@ -148,7 +156,7 @@ pub fn assemble_experiment<'py>(
     set: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let spec = find(name)?;
-    let args = RunArgs::new(trials, seed, quick, threads, set)?;
+    let args = RunArgs::new(spec, trials, seed, quick, threads, set)?;
     let parsed = blocks
         .iter()
         .map(|b| trial_source::Block::from_bytes(b.as_bytes()))

@@ -36,6 +36,9 @@ def test_bad_experiment_arguments() -> None:
         antcov.experiment("regular", trials=0)
     with pytest.raises(antcov.WorldError):
         antcov.experiment("regular", quick=True, trials=1, set={"robot.track_slipp": 1})
+    # node-counting runs the grid model and loads no world: a setting would change nothing.
+    with pytest.raises(ValueError, match="set: robot.track_slip=0.1: experiment node-counting runs the grid model"):
+        antcov.experiment("node-counting", quick=True, set={"robot.track_slip": 0.1})
 
 
 def test_calibrate_equals_the_cli_fit(cli, tmp_path) -> None:
