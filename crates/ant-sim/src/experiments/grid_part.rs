@@ -4,7 +4,7 @@
 use ant_core::grid_sim::{GridConfig, GridOutcome, GridSim};
 
 use super::report::{Figure, Point, Report, Series};
-use super::trial_source::{self, PartBlock, TrialSource};
+use super::trial_source::{self, TrialSource};
 use super::{Context, ExperimentError, InvalidRun, Spec};
 use crate::monte_carlo::{self, CoverageSummary};
 
@@ -62,25 +62,13 @@ impl GridPart {
                     &|| ctx.observer.trial_finished(),
                     |t| GridSim::new(config, t.seed).map(|mut sim| sim.run(coverages, MAX_STEPS)),
                 )?;
-                let mut out = Vec::new();
-                let mut indexed = Vec::new();
+                let mut done = Vec::new();
                 for (o, trial) in ran.into_iter().zip(range) {
                     if let Some(o) = o.transpose()? {
-                        if let TrialSource::Block(_) = source {
-                            indexed.push((trial, trial_source::encode(&o)?));
-                        }
-                        out.push(o);
+                        done.push((trial, o));
                     }
                 }
-                if let TrialSource::Block(block) = source {
-                    block.record(PartBlock {
-                        label: label.to_string(),
-                        fingerprint,
-                        planned: plan.trials,
-                        outcomes: indexed,
-                    });
-                }
-                out
+                source.keep(label, fingerprint, plan.trials, done)?
             }
         };
         ctx.observer.part_finished(label);

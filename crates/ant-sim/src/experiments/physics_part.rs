@@ -15,7 +15,7 @@ use crate::world::World;
 use serde::{Deserialize, Serialize};
 
 use super::report::{Point, Series};
-use super::trial_source::{self, PartBlock, TrialSource};
+use super::trial_source::{self, TrialSource};
 use super::{Context, ExperimentError, InvalidRun, Observer};
 
 /// Covered share at which a coverage's tail starts: [`PhysicsTrial::tail_start`] is the
@@ -301,25 +301,13 @@ impl PhysicsPart {
                     &|| ctx.observer.trial_finished(),
                     |t| run_trial(ctx, label, &scenario, setup, options, t),
                 );
-                let mut out = Vec::new();
-                let mut indexed = Vec::new();
+                let mut done = Vec::new();
                 for (o, trial) in outcomes?.into_iter().zip(range) {
                     if let Some(Some(t)) = o.transpose()? {
-                        if let TrialSource::Block(_) = source {
-                            indexed.push((trial, trial_source::encode(&t)?));
-                        }
-                        out.push(t);
+                        done.push((trial, t));
                     }
                 }
-                if let TrialSource::Block(block) = source {
-                    block.record(PartBlock {
-                        label: label.to_string(),
-                        fingerprint,
-                        planned: plan.trials,
-                        outcomes: indexed,
-                    });
-                }
-                out
+                source.keep(label, fingerprint, plan.trials, done)?
             }
         };
         ctx.observer.part_finished(label);

@@ -35,6 +35,31 @@ impl TrialSource<'_> {
             Self::Assemble(_) => 0..0,
         }
     }
+
+    /// The outcomes of the trials of part `label` that ran here, `(trial index, outcome)`
+    /// in index order, without their indices; under [`Self::Block`] they are also
+    /// recorded, encoded, as the block's part.
+    pub fn keep<T: Serialize>(
+        &self,
+        label: &str,
+        fingerprint: u64,
+        planned: u64,
+        ran: Vec<(u64, T)>,
+    ) -> Result<Vec<T>, BlockError> {
+        if let Self::Block(block) = self {
+            let outcomes = ran
+                .iter()
+                .map(|(trial, o)| Ok((*trial, encode(o)?)))
+                .collect::<Result<_, BlockError>>()?;
+            block.record(PartBlock {
+                label: label.to_string(),
+                fingerprint,
+                planned,
+                outcomes,
+            });
+        }
+        Ok(ran.into_iter().map(|(_, o)| o).collect())
+    }
 }
 
 /// What a block measured of one part.
