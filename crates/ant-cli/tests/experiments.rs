@@ -617,16 +617,15 @@ fn saturation_grows_and_cleaning_stays_flat() {
         verdict(&clean, "the cover time stays constant"),
         "not-decided: too-few-trials"
     );
-    // With binary drops spread over the sensor field, the quick arena barely grows without
-    // cleaning over six coverages, so the difference is not shown there: the gap's CI
-    // holds 0 (9.04 [-4.24, 22.32] % per coverage at seed 1), and the check is not
-    // decided, naming that CI.
+    // Without cleaning the quick arena's cover time grows over six coverages (the floor
+    // saturates), and with cleaning it does not: the gap's CI lies below 0 (-9.45 [-17.39,
+    // -1.52] % per coverage at seed 1), so the check passes, naming that CI.
     let gap = check_of(&clean, "cleaning's constant is below the growth without it");
-    assert_eq!(outcome(gap), "not-decided: too-few-trials", "{gap}");
+    assert_eq!(outcome(gap), "pass", "{gap}");
     assert!(
         gap["detail"]
             .as_str()
-            .is_some_and(|d| d.starts_with("9.04 [-4.24, 22.32]")),
+            .is_some_and(|d| d.starts_with("-9.45 [-17.39, -1.52]")),
         "{gap}"
     );
     let plain = row(
@@ -634,7 +633,7 @@ fn saturation_grows_and_cleaning_stays_flat() {
         "change per coverage / mean, coverages 1-6, without cleaning",
     );
     let [lo, hi] = [0, 1].map(|i| f(&plain["ci95"][i]));
-    assert!(lo < 0.0 && hi > 0.0 && hi < 20.0, "{plain}");
+    assert!(lo > 0.0 && hi < 20.0, "{plain}");
     // The stuck check covers both parts, with cleaning and without.
     assert!(
         check_of(&clean, "no trial with a robot stuck")["detail"]

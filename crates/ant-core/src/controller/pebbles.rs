@@ -308,7 +308,7 @@ mod tests {
         let r = Readings {
             right_trail: 4, // ignored: the field decides
             field: Some(FieldReading {
-                markings: [2.0, 2.0, 2.0, 0.0],
+                markings: [5.0, 5.0, 5.0, 0.0],
                 tie: 0,
             }),
             ..Default::default()
@@ -317,7 +317,7 @@ mod tests {
         assert!((c.heading + PI / 2.0).abs() < 1e-12, "{}", c.heading);
         let r = Readings {
             field: Some(FieldReading {
-                markings: [0.0, 2.0, 1.0, 2.0],
+                markings: [0.0, 5.0, 2.0, 5.0],
                 tie: 0,
             }),
             ..Default::default()

@@ -47,11 +47,23 @@ impl Partition {
     }
 }
 
-/// Default of `equal_within`: half a marking. A partition holding one more fresh drop
-/// than another has fewer markings by a whole marking, so a single drop always counts,
-/// while the fraction of a drop that the raster's cell boundaries add or take away at the
-/// field's edges (well under half of one) does not make two sides differ.
-pub const DEFAULT_EQUAL_WITHIN: f64 = 0.5;
+/// Default of `equal_within`: 2 markings, about one standard deviation of a partition's
+/// count on floor marked at random to half its saturation, so that partitions differing
+/// by chance count as equal and only trail makes them differ. A default partition (a
+/// quarter of ant-sim's 0.30 × 0.16 m field, 0.012 m²) holds about 17 drop areas (3 cm
+/// drops, 7.07 cm² each); each marked or not with probability ½, the count's standard
+/// deviation is √(17 / 4) ≈ 2.06 (ant-sim's sensor-field tests recompute it from its
+/// defaults).
+///
+/// With half a marking, where a single drop decides, a robot on a nearly saturated floor
+/// turned at every chance difference: it turned on the spot by the wall strips that
+/// saturate last and stayed there for over a minute. Measured on the 2 × 2.5 m arena with
+/// drops (seed 1, 40 trials of 8 000 s; trials with a stuck robot, first cover time's mean):
+/// 0.5: 5 of 40, 414 s; 1: 1, 368 s; 1.5: 1, 350 s; 2: 0, 350 s; 2.5: 0, 364 s; 3: 0,
+/// 422 s; 4: 0, 480 s. The value is the noise figure above, not the scan's best, but the
+/// scan was seen before it was chosen: that no robot gets stuck at it is in part a
+/// calibration.
+pub const DEFAULT_EQUAL_WITHIN: f64 = 2.0;
 
 /// What the sensor field read at one control tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -143,13 +155,16 @@ pub fn steer(reading: &FieldReading, equal_within: f64) -> Steer {
 mod tests {
     use super::*;
 
+    /// The rule's cases below are spelt out for half a marking of "about equal".
+    const HALF: f64 = 0.5;
+
     fn at(front: f64, rear: f64, left: f64, right: f64, tie: u32) -> Steer {
         steer(
             &FieldReading {
                 markings: [front, rear, left, right],
                 tie,
             },
-            DEFAULT_EQUAL_WITHIN,
+            HALF,
         )
     }
 
@@ -228,12 +243,31 @@ mod tests {
             tie: 0,
         };
         assert_eq!(steer(&r, 0.0), Steer::FrontLeft);
-        assert_eq!(steer(&r, DEFAULT_EQUAL_WITHIN), Steer::Forward);
+        assert_eq!(steer(&r, HALF), Steer::Forward);
         assert_eq!(at(f64::NAN, 5.0, 1.0, 3.0, 0), Steer::Left);
         assert_eq!(
             at(f64::NAN, f64::NAN, f64::NAN, f64::NAN, 0),
             Steer::Forward
         );
+    }
+
+    #[test]
+    fn by_default_two_markings_are_about_equal_and_three_are_not() {
+        let with = |m: [f64; 4]| {
+            steer(
+                &FieldReading {
+                    markings: m,
+                    tie: 0,
+                },
+                DEFAULT_EQUAL_WITHIN,
+            )
+        };
+        // A nearly saturated floor: chance differences of up to two drops drive on.
+        assert_eq!(with([17.0, 15.5, 16.0, 17.0]), Steer::Forward);
+        assert_eq!(with([16.9, 15.0, 17.0, 15.0]), Steer::Forward);
+        // A side three drops under the front and the other side turns the robot.
+        assert_eq!(with([17.0, 17.0, 14.0, 17.0]), Steer::Left);
+        assert_eq!(with([3.0, 9.0, 6.5, 9.0]), Steer::FrontLeft);
     }
 
     #[test]

@@ -420,11 +420,22 @@ mod tests {
         let mut r = raster();
         r.fill(1.0);
         let m = f.read(&r, RobotPose::new(1.5, 1.5, 0.0));
-        // Four triangles of equal area: 0.012 m² / 4 of full density, over 3.5 cm² a drop.
+        // Four triangles of equal area: 0.012 m² each of full density, over 7.07 cm² a drop.
         let each = 0.30 * 0.16 / 4.0 / DropParams::default().drop_mass();
         for x in m {
             assert!((x - each).abs() < 0.03 * each, "{m:?} vs {each}");
         }
+    }
+
+    #[test]
+    fn about_equal_is_a_partitions_chance_spread_at_half_saturation() {
+        // The controller's default "about equal" is the standard deviation of a default
+        // partition's count when each of its drop areas is marked with probability 1/2.
+        let [l, w] = DEFAULT_FIELD_SIZE_M;
+        let areas = f64::from(l) * f64::from(w) / 4.0 / DropParams::default().drop_mass();
+        let sd = (areas * 0.5 * 0.5).sqrt();
+        let default = ant_core::controller::trail_field::DEFAULT_EQUAL_WITHIN;
+        assert!((default - sd).abs() < 0.1, "{default} vs {sd}");
     }
 
     #[test]
