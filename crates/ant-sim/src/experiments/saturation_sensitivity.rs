@@ -31,14 +31,15 @@ use super::saturation::{self, Growth, PAPER_GROWTH, SETTLED_COVERAGES};
 use super::{Context, ExperimentError, spec, terrain};
 use crate::world::Setting;
 
-/// Track slips swept on the 10 x 10 m terrain, in increasing order, around the default
-/// (0.03, [`crate::robot::DEFAULT_TRACK_SLIP`]). Chosen from two trials each at 0.01 and
-/// 0.02 (seed 1: a terrain saturated from the start not covered in 600 000 s, over 24 and
-/// 30 first cover times) and the 4× at the default in docs/RESULTS.md; that figure
-/// predates the drops spread along the body, and with them this sweep (seed 1, two
-/// trials each) found no slip up to 0.04 whose saturated start was covered in 10⁶ s, so
-/// the range does not bracket 40× from below (its first check says so).
-pub const SLIPS: [f64; 5] = [0.015, 0.02, 0.025, 0.03, 0.04];
+/// Track slips swept on the 10 x 10 m terrain, in increasing order, from the default
+/// (0.03, [`crate::robot::DEFAULT_TRACK_SLIP`]) up. Below it nothing brackets 40×: at
+/// 0.015-0.04 (seed 1, two trials each) a terrain saturated from the start was not
+/// covered in 10⁶ s, a level above 41× at every slip, because on a uniform floor trail
+/// avoidance points straight ahead and only the slip turns the robot. More slip makes its
+/// heading random sooner, so the range runs up to 0.2, where a robot driving straight
+/// at 0.2 m/s drifts by a standard deviation of 58° in 100 s, against 9° at the default
+/// (worlds/README.md).
+pub const SLIPS: [f64; 5] = [0.03, 0.05, 0.08, 0.12, 0.2];
 
 /// Track slips of `--quick` on the small arena: far apart, so that two trials each show
 /// the direction.
