@@ -28,6 +28,10 @@
 //! back, and it swung on the spot between ±120° for minutes (arena, seed 1, stuck from
 //! 3233 s).
 //!
+//! The measurements quoted here and in the defaults' docs were made with the steering
+//! rule's "about equal" at half a marking (`controller.trail.equal_within = 0.5`); its
+//! default is 2 ([`ant_core::controller::trail_field::DEFAULT_EQUAL_WITHIN`]).
+//!
 //! **Timing.** Drops fall every `1 / frequency_hz` seconds of simulated time, counted from
 //! the first step, whether or not the robot moves (the journal's frequencies are markers
 //! per second), at the pose of the physics step in which each falls: at 60 Hz physics and
