@@ -115,7 +115,12 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.checks.push(terrain::no_stuck_check(&[&part, &reference]));
     r.series = vec![part.cover_time_series()];
     r.series.extend(unfinished_series(&part));
-    r.notes = notes(&part, &reference, &m.place, budget.stall_time);
+    let sensing = if world.spec().trail.proximeters().is_some() {
+        Sensing::Proximeters
+    } else {
+        Sensing::Field
+    };
+    r.notes = notes(&part, &reference, &m.place, budget.stall_time, sensing);
     let square = terrain::stuck_square(ctx);
     r.notes.extend(terrain::stuck_summary(&part, square));
     r.notes.extend(terrain::stuck_summary(&reference, square));
@@ -758,11 +763,37 @@ const SETTLED_ROW: &str = "settled level / first cover time: mean cover time of 
 const PEAK_ROW: &str = "coverage index where the mean curve saturates (its peak if \
                               prominent, else where it reaches 90 % of its settled level)";
 
+/// How the robot senses trails, for the notes' account of why it drives straight on a
+/// saturated terrain.
+#[derive(Debug, Clone, Copy)]
+enum Sensing {
+    /// The pen model's two proximeter arrays.
+    Proximeters,
+    /// The drop model's sensor field.
+    Field,
+}
+
+impl Sensing {
+    fn straight_ahead(self) -> &'static str {
+        match self {
+            Sensing::Proximeters => {
+                "Where nearly every proximeter senses trail, trail avoidance points straight \
+                 ahead (the turns of the left and right proximeters cancel)"
+            }
+            Sensing::Field => {
+                "Where the sensor field's four partitions read about the same markings, trail \
+                 avoidance points straight ahead (the rule's ties go forward)"
+            }
+        }
+    }
+}
+
 fn notes(
     part: &PhysicsPart,
     reference: &PhysicsPart,
     place: &Placement,
     stall_time: f64,
+    sensing: Sensing,
 ) -> Vec<String> {
     let mut notes = vec![
         "The paper's seconds are TeamBots' own clock (\"does not correspond to actual time\"), \
@@ -788,7 +819,7 @@ fn notes(
         };
         let first = part.column(1);
         notes.push(format!(
-            "Why coverages stall: {} of {} trials from a clean terrain and {} of {} saturated from the start stalled, each after {stall_time} s without a single new patch while the robot kept moving ({}). That is not a stuck robot, not an unreachable patch (patches no body pose reaches are excluded from coverage, and those left in the trials from a clean terrain had been covered in earlier coverages) and not a short cap (a coverage of this terrain takes ~{:.0} s). In {} of the stalled trials the patches left lie around the middle (mean distance from the centre under half that of all patches, {:.2} m). In the stalled trials from a clean terrain the patches left read as trail less often than the terrain as a whole ({:.0} % vs {:.0} %): a local minimum of trail density, the paper's explanation of its peak, except that our robot never gets into it. Where nearly every proximeter senses trail, trail avoidance points straight ahead (the turns of the left and right proximeters cancel), and the controller's only source of varied headings is gone: the robot runs straight until obstacle avoidance turns it near a wall, in wall-to-wall loops that miss the middle. The terrain saturated from the start, with no trail structure at all, shows the same (its patches left lie {:.2} m from the centre on average). That is the motion of the no-trail baseline (see no-trails), not the random walk the paper's simulated Pebbles degraded to: the paper's peak ends, these loops do not.",
+            "Why coverages stall: {} of {} trials from a clean terrain and {} of {} saturated from the start stalled, each after {stall_time} s without a single new patch while the robot kept moving ({}). That is not a stuck robot, not an unreachable patch (patches no body pose reaches are excluded from coverage, and those left in the trials from a clean terrain had been covered in earlier coverages) and not a short cap (a coverage of this terrain takes ~{:.0} s). In {} of the stalled trials the patches left lie around the middle (mean distance from the centre under half that of all patches, {:.2} m). In the stalled trials from a clean terrain the patches left read as trail less often than the terrain as a whole ({:.0} % vs {:.0} %): a local minimum of trail density, the paper's explanation of its peak, except that our robot never gets into it. {}, and the controller's only source of varied headings is gone: the robot runs straight until obstacle avoidance turns it near a wall, in wall-to-wall loops that miss the middle. The terrain saturated from the start, with no trail structure at all, shows the same (its patches left lie {:.2} m from the centre on average). That is the motion of the no-trail baseline (see no-trails), not the random walk the paper's simulated Pebbles degraded to: the paper's peak ends, these loops do not.",
             part.stalled(),
             part.trials.len(),
             reference.stalled(),
@@ -803,6 +834,7 @@ fn notes(
             place.all,
             100.0 * avg(part, &|t| t.uncovered_trail_share),
             100.0 * avg(part, &|t| t.trail_share),
+            sensing.straight_ahead(),
             {
                 let d = place.hole_distances(reference);
                 d.iter().sum::<f64>() / d.len().max(1) as f64
