@@ -244,6 +244,7 @@ impl Measured {
             .into_iter()
             .filter(|t| !t.is_empty())
             .collect();
+        let late = later_half_means(&curve);
         Self {
             growth: Growth::of(part),
             completed: part
@@ -258,13 +259,13 @@ impl Measured {
             peak: Peak::of(&curve, rw_level, seed, "s"),
             onset: super::peak::saturation_estimate(&curve, seed),
             late_over_rw: bootstrap::ratio_of_means(
-                &later_half_means(&curve),
+                &late,
                 rw_level,
                 &mut bootstrap::rng(seed, 2),
                 "x",
             ),
             settled_over_first: bootstrap::mean(&settled_over_first(&curve), "x"),
-            late: bootstrap::mean(&later_half_means(&curve), "s"),
+            late: bootstrap::mean(&late, "s"),
             rw_floor: (!all_completed).then(|| Floor::of(reference)).flatten(),
             stalled: bootstrap::proportion(part.stalled(), part.trials.len()),
             first,
