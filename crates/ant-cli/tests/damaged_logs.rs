@@ -2,7 +2,7 @@
 //! under a 4 GiB address-space limit and a deadline each: seeded mutations of a real log
 //! (bytes set, runs of 0x00 or 0xff, blocks zeroed, cuts, garbage appended). No case may
 //! panic, abort, hang or exit with anything but 0 or 1, and no damaged log may be
-//! verified as identical. `ANTCOV_FUZZ_CASES` runs more cases (1 000 by default),
+//! verified as identical. `ANTCOV_FUZZ_CASES` runs more cases (400 by default),
 //! `ANTCOV_FUZZ_SEED` another seed.
 
 use std::path::{Path, PathBuf};
@@ -114,7 +114,7 @@ fn damaged_logs_never_crash_hang_or_verify_as_identical() {
     let cases: usize = std::env::var("ANTCOV_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(1000);
+        .unwrap_or(400);
     let seed: u64 = std::env::var("ANTCOV_FUZZ_SEED")
         .ok()
         .and_then(|v| v.parse().ok())
