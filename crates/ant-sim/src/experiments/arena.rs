@@ -7,7 +7,8 @@ use crate::world::{World, WorldSpec};
 use super::bootstrap::{self, CensoredMedian, MEDIAN_MIN_TRIALS};
 use super::physics_part::{PhysicsPart, PhysicsSetup, Sampling};
 use super::report::{
-    Check, Corner, Figure, Reason, Reference, Report, Row, Verdict, equivalence, fmt_ci, fmt_num,
+    Check, Corner, Figure, Reason, Reference, Report, Row, Verdict, above, equivalence, fmt_ci,
+    fmt_num,
 };
 use super::{Context, ExperimentError, Spec};
 
@@ -119,23 +120,16 @@ pub fn above_check(
                 needed: Some(MEDIAN_MIN_TRIALS),
             },
         }
-    } else if m.ci95[0] > threshold {
-        Verdict::Pass
-    } else if m.ci95[1] <= threshold {
-        Verdict::Fail
-    } else if !m.ci95[1].is_finite() {
-        Verdict::NotDecided {
-            reason: Reason::Unfinished {
-                unfinished: m.unfinished,
-                n: m.n,
-            },
-        }
     } else {
-        Verdict::NotDecided {
-            reason: Reason::TooFewTrials {
-                n: m.n,
-                needed: None,
+        match above(m.ci95, threshold, m.n) {
+            // A CI without a top: too many trials unfinished for it to end.
+            Verdict::NotDecided { .. } if !m.ci95[1].is_finite() => Verdict::NotDecided {
+                reason: Reason::Unfinished {
+                    unfinished: m.unfinished,
+                    n: m.n,
+                },
             },
+            v => v,
         }
     };
     Check {

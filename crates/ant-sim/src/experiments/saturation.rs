@@ -10,6 +10,8 @@
 //! a simulated-time budget, and a trial whose coverage in progress has not gained a patch
 //! for [`STALL_TIME`] stops early: that coverage has stalled, and where its remaining
 //! patches lie says why. `--quick` runs the same on the small arena.
+use crate::trail::TrailKind;
+
 use super::bootstrap;
 use super::peak::Peak;
 use super::physics_part::{PhysicsPart, PhysicsTrial, RunOptions};
@@ -115,12 +117,8 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.checks.push(terrain::no_stuck_check(&[&part, &reference]));
     r.series = vec![part.cover_time_series()];
     r.series.extend(unfinished_series(&part));
-    let sensing = if world.spec().trail.proximeters().is_some() {
-        Sensing::Proximeters
-    } else {
-        Sensing::Field
-    };
-    r.notes = notes(&part, &reference, &m.place, budget.stall_time, sensing);
+    let kind = world.spec().trail.kind();
+    r.notes = notes(&part, &reference, &m.place, budget.stall_time, kind);
     let square = terrain::stuck_square(ctx);
     r.notes.extend(terrain::stuck_summary(&part, square));
     r.notes.extend(terrain::stuck_summary(&reference, square));
@@ -764,27 +762,17 @@ const SETTLED_ROW: &str = "settled level / first cover time: mean cover time of 
 const PEAK_ROW: &str = "coverage index where the mean curve saturates (its peak if \
                               prominent, else where it reaches 90 % of its settled level)";
 
-/// How the robot senses trails, for the notes' account of why it drives straight on a
-/// saturated terrain.
-#[derive(Debug, Clone, Copy)]
-enum Sensing {
-    /// The pen model's two proximeter arrays.
-    Proximeters,
-    /// The drop model's sensor field.
-    Field,
-}
-
-impl Sensing {
-    fn straight_ahead(self) -> &'static str {
-        match self {
-            Sensing::Proximeters => {
-                "Where nearly every proximeter senses trail, trail avoidance points straight \
-                 ahead (the turns of the left and right proximeters cancel)"
-            }
-            Sensing::Field => {
-                "Where the sensor field's four partitions read about the same markings, trail \
-                 avoidance points straight ahead (the rule's ties go forward)"
-            }
+/// Why trail avoidance points straight ahead on a saturated terrain, in the terms of the
+/// trail model `kind`.
+fn straight_ahead(kind: TrailKind) -> &'static str {
+    match kind {
+        TrailKind::Pen => {
+            "Where nearly every proximeter senses trail, trail avoidance points straight ahead \
+             (the turns of the left and right proximeters cancel)"
+        }
+        TrailKind::Drops => {
+            "Where the sensor field's four partitions read about the same markings, trail \
+             avoidance points straight ahead (the rule's ties go forward)"
         }
     }
 }
@@ -794,7 +782,7 @@ fn notes(
     reference: &PhysicsPart,
     place: &Placement,
     stall_time: f64,
-    sensing: Sensing,
+    kind: TrailKind,
 ) -> Vec<String> {
     let mut notes = vec![
         "The paper's seconds are TeamBots' own clock (\"does not correspond to actual time\"), \
@@ -835,7 +823,7 @@ fn notes(
             place.all,
             100.0 * avg(part, &|t| t.uncovered_trail_share),
             100.0 * avg(part, &|t| t.trail_share),
-            sensing.straight_ahead(),
+            straight_ahead(kind),
             {
                 let d = place.hole_distances(reference);
                 d.iter().sum::<f64>() / d.len().max(1) as f64
