@@ -1,13 +1,13 @@
-//! The drop model of sections VII–VIII on the 25 × 25 m factory raster (5 mm cells): one
-//! robot-step through `TrailRig` with drops, sensor field and two cleaning areas at 60 Hz
-//! (the field read at the 5 Hz control rate), and each part alone — a drop, a field read
-//! over marked floor. Throughput is robot-steps for the rig and operations for the parts;
-//! the figure to read is the time per element.
+//! The drop model of sections VII–VIII on the 25 × 25 m factory raster at its 1 cm
+//! cells: one robot-step through `TrailRig` with drops, sensor field and two cleaning
+//! areas at 60 Hz (the field read at the 5 Hz control rate), and each part alone — a
+//! drop, a field read over marked floor. Throughput is robot-steps for the rig and
+//! operations for the parts; the figure to read is the time per element.
 
 use ant_core::rng::{self, Purpose};
 use ant_sim::trail::{
     Bounds, CleaningParams, DropParams, Dropper, RobotPose, SensorField, SensorFieldParams,
-    TrailModel, TrailParams, TrailRaster, TrailRig,
+    TrailKind, TrailModel, TrailParams, TrailRaster, TrailRig,
 };
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -44,6 +44,7 @@ fn cycle(poses: Vec<RobotPose>) -> impl FnMut() -> RobotPose {
 fn drops(c: &mut Criterion) {
     let params = TrailParams {
         model: TrailModel::drops(),
+        cell_size_m: TrailKind::Drops.default_cell_size_m(),
         cleaning: CleaningParams {
             enabled: true,
             ..CleaningParams::default()

@@ -60,7 +60,7 @@ fn drop_model_trials_are_identical_for_1_2_and_4_threads() {
         .expect("room for three")
         .spec()
         .clone();
-    spec.trail.model = TrailModel::drops();
+    spec.trail.switch_to(TrailModel::drops());
     spec.run.dt = 0.05;
     let world = World::from_spec(spec, "drops").expect("a valid world");
     let trials = |threads: usize| {

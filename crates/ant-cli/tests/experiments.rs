@@ -612,28 +612,27 @@ fn saturation_grows_and_cleaning_stays_flat() {
         "{}",
         clean["checks"]
     );
-    // Eight quick trials give a slope CI too wide for the ±5 % margin: not decided.
-    assert_eq!(
-        verdict(&clean, "the cover time stays constant"),
-        "not-decided: too-few-trials"
-    );
-    // Without cleaning the quick arena's cover time grows over six coverages (the floor
-    // saturates), and with cleaning it does not: the gap's CI lies below 0 (-9.45 [-17.39,
-    // -1.52] % per coverage at seed 1), so the check passes, naming that CI.
-    let gap = check_of(&clean, "cleaning's constant is below the growth without it");
-    assert_eq!(outcome(gap), "pass", "{gap}");
+    // With cleaning, eight quick trials put the slope's CI inside the ±5 % margin:
+    // -1.22 [-4.13, 1.70] % per coverage at seed 1.
+    let constant = check_of(&clean, "the cover time stays constant");
+    assert_eq!(outcome(constant), "pass", "{constant}");
     assert!(
-        gap["detail"]
+        constant["detail"]
             .as_str()
-            .is_some_and(|d| d.starts_with("-9.45 [-17.39, -1.52]")),
-        "{gap}"
+            .is_some_and(|d| d.ends_with("-1.22 [-4.13, 1.70] % per coverage")),
+        "{constant}"
     );
+    // Without cleaning the quick arena's cover time grows by 8.32 % per coverage over six
+    // coverages, but at eight trials its CI reaches below 0, and so does the gap's upper
+    // end (-8.40 [-18.61, 1.81] %): not decided.
+    let gap = check_of(&clean, "cleaning's constant is below the growth without it");
+    assert_eq!(outcome(gap), "not-decided: too-few-trials", "{gap}");
     let plain = row(
         &clean,
         "change per coverage / mean, coverages 1-6, without cleaning",
     );
     let [lo, hi] = [0, 1].map(|i| f(&plain["ci95"][i]));
-    assert!(lo > 0.0 && hi < 20.0, "{plain}");
+    assert!(f(&plain["value"]) > 0.0 && lo < 0.0 && hi < 20.0, "{plain}");
     // The stuck check covers both parts, with cleaning and without.
     assert!(
         check_of(&clean, "no trial with a robot stuck")["detail"]
@@ -703,10 +702,10 @@ fn saturation_sensitivity_sweeps_the_track_slip() {
         .iter()
         .map(|s| f(&row(&v, &format!("track slip {s}: random-walk level"))["value"]))
         .collect();
-    assert!(
-        levels.windows(2).all(|w| w[0] >= w[1]) && levels[0] > levels[2],
-        "{levels:?}"
-    );
+    // The quick run's saturated starts at the two small slips may all be censored, so
+    // their levels are lower bounds, ordered against the largest slip's but not between
+    // themselves.
+    assert!(levels[0] > levels[2] && levels[1] > levels[2], "{levels:?}");
     assert_eq!(
         verdict(&v, "finding: the level rises as the slip falls"),
         "pass",

@@ -211,7 +211,7 @@ mod tests {
     fn the_drop_models_readings_carry_the_sensor_fields_markings() {
         let s = scenario();
         let mut spec = s.world().spec().clone();
-        spec.trail.model = ant_sim::trail::TrailModel::drops();
+        spec.trail.switch_to(ant_sim::trail::TrailModel::drops());
         let drops = Scenario::new(World::from_spec(spec, "test").unwrap(), 4, 1);
         let log = LogContents::read(&logged(&drops, &LogOptions::default())).unwrap();
         let ticks = ticks(&log);

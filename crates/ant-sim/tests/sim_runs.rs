@@ -288,7 +288,7 @@ fn private_trails_are_each_robots_own() {
 fn the_drop_model_covers_the_arena_and_senses_its_drops() {
     let drops = |kind: ControllerKind| {
         let mut spec = world("arena-2x2.5", None, kind).spec().clone();
-        spec.trail.model = ant_sim::trail::TrailModel::drops();
+        spec.trail.switch_to(ant_sim::trail::TrailModel::drops());
         World::from_spec(spec, "drops").unwrap()
     };
     let w = drops(ControllerKind::Pebbles);

@@ -585,7 +585,7 @@ fn a_run_with_an_attached_controller_replays_from_its_recorded_commands() {
 #[test]
 fn a_pen_only_fault_is_refused_under_drops_and_leaves_no_event() {
     let mut spec = world("arena-2x2.5", None).spec().clone();
-    spec.trail.model = crate::trail::TrailModel::drops();
+    spec.trail.switch_to(crate::trail::TrailModel::drops());
     let drops = World::from_spec(spec.clone(), "test").unwrap();
     let mut sim = Simulation::new(&scenario(&drops, 1)).unwrap();
     let faint = FaultSpec::FaintPen {

@@ -115,6 +115,16 @@ impl TrailKind {
     pub fn is_pen(&self) -> bool {
         *self == TrailKind::Pen
     }
+
+    /// The raster cell this model runs on unless `cell_size_m` is set: 5 mm for the pen
+    /// ([`raster::DEFAULT_CELL_SIZE_M`]), 1 cm for drops
+    /// ([`raster::DEFAULT_DROP_CELL_SIZE_M`]).
+    pub fn default_cell_size_m(self) -> f32 {
+        match self {
+            TrailKind::Pen => raster::DEFAULT_CELL_SIZE_M,
+            TrailKind::Drops => raster::DEFAULT_DROP_CELL_SIZE_M,
+        }
+    }
 }
 
 /// The trail hardware the robots carry, with its parameters: one model or the other,
@@ -192,7 +202,9 @@ pub struct TrailParams {
     /// leaves the floor white, so its runs come out the same either way (tested), only
     /// faster.
     pub enabled: bool,
-    /// Edge of a raster cell, metres. Default 0.005 ([`raster`] explains why).
+    /// Edge of a raster cell, metres. Default: the model's
+    /// ([`TrailKind::default_cell_size_m`]: 0.005 for the pen, [`raster`] explains why;
+    /// 0.01 for drops).
     pub cell_size_m: f32,
     /// Half-life of trail darkness, seconds; omit for trails that last. Default: omitted —
     /// ink on paper does not fade, and the paper argues against evaporation because its
@@ -265,6 +277,14 @@ impl TrailParams {
     /// Which model runs.
     pub fn kind(&self) -> TrailKind {
         self.model.kind()
+    }
+
+    /// Runs `model` on the cell its kind defaults to
+    /// ([`TrailKind::default_cell_size_m`]), keeping the other fields, as a world file
+    /// that sets only `kind` does.
+    pub fn switch_to(&mut self, model: TrailModel) {
+        self.cell_size_m = model.kind().default_cell_size_m();
+        self.model = model;
     }
 
     /// The pen's parameters, when the pen runs.
@@ -398,6 +418,18 @@ mod tests {
         let back: TrailParams = toml::from_str(&toml::to_string(&d).unwrap()).unwrap();
         assert_eq!(back, d);
         let e = toml::from_str::<TrailParams>("kind = \"ink\"\n").unwrap_err();
+        // Each model has its own default cell, and a cell that is set is kept.
+        assert_eq!(d.cell_size_m, 0.01);
+        let set: TrailParams = toml::from_str("kind = \"drops\"\ncell_size_m = 0.005\n").unwrap();
+        assert_eq!(set.cell_size_m, 0.005);
+        let mut switched = TrailParams::default();
+        switched.switch_to(TrailModel::drops());
+        assert_eq!(
+            (switched.kind(), switched.cell_size_m),
+            (TrailKind::Drops, 0.01)
+        );
+        switched.switch_to(TrailModel::pen());
+        assert_eq!(switched, TrailParams::default());
         assert!(
             e.to_string().contains("pen") && e.to_string().contains("drops"),
             "{e}"

@@ -39,8 +39,19 @@ use super::occupancy::{BLOCK_CELLS, Occupancy};
 use super::scan::{Grid, P2, Shape};
 use super::written::Written;
 
-/// Default cell size: 5 mm (see the module docs for the reason).
+/// Default cell size: 5 mm (see the module docs for the reason), the pen's.
 pub const DEFAULT_CELL_SIZE_M: f32 = 0.005;
+
+/// Default cell size under the drop model: 1 cm. The drops need no pen line one or two
+/// cells wide: a 3 cm drop covers about 7 cells (7.07 cm² over 1 cm² a cell), the
+/// default sensor field 30 × 16 = 480, so a partition's count resolves a seventh of a
+/// marking, against the steering rule's "about equal" of 2 markings. Four times fewer
+/// cells than at 5 mm make the field's read, the drops and cleaning about twice to four
+/// times cheaper (rows and cells), and the factory floor 12.5 MB. Measured on the arena
+/// (2 × 2.5 m, seed 1, 40 trials of 8 000 s): first cover time 371 [345, 400] s at 1 cm
+/// against 350 [328, 373] s at 5 mm, the third 527 [466, 597] against 555 [499, 618] s,
+/// no stuck robot at either.
+pub const DEFAULT_DROP_CELL_SIZE_M: f32 = 0.01;
 
 /// Stored value of darkness 1 (fixed point, 15 bits).
 pub const DARKNESS_SCALE: f32 = 32_767.0;

@@ -15,7 +15,8 @@ pub(super) struct TrailTable {
     #[serde(skip_serializing_if = "TrailKind::is_pen")]
     kind: TrailKind,
     enabled: bool,
-    cell_size_m: f32,
+    /// Left out: the model's default ([`TrailKind::default_cell_size_m`]).
+    cell_size_m: Option<f32>,
     evaporation_half_life_s: Option<f64>,
     pen: PenParams,
     proximeters: ProximeterParams,
@@ -28,7 +29,10 @@ pub(super) struct TrailTable {
 
 impl Default for TrailTable {
     fn default() -> Self {
-        TrailParams::default().into()
+        TrailTable {
+            cell_size_m: None,
+            ..TrailParams::default().into()
+        }
     }
 }
 
@@ -55,7 +59,7 @@ impl From<TrailParams> for TrailTable {
         TrailTable {
             kind,
             enabled: p.enabled,
-            cell_size_m: p.cell_size_m,
+            cell_size_m: Some(p.cell_size_m),
             evaporation_half_life_s: p.evaporation_half_life_s,
             pen,
             proximeters,
@@ -112,7 +116,7 @@ impl TryFrom<TrailTable> for TrailParams {
         Ok(TrailParams {
             model,
             enabled: t.enabled,
-            cell_size_m: t.cell_size_m,
+            cell_size_m: t.cell_size_m.unwrap_or(t.kind.default_cell_size_m()),
             evaporation_half_life_s: t.evaporation_half_life_s,
             cleaning: t.cleaning,
         })

@@ -9,7 +9,7 @@ use crate::field::{self, FieldError};
 use crate::geometry::{OrientedRect, Point, Pose, Segment, polygon_signed_area2};
 use crate::schema::{Boundary, Rect, SCHEMA_VERSION, Wall, WorldSpec};
 use crate::terrain::{Terrain, WallSource};
-use crate::trail::raster::{DEFAULT_CELL_SIZE_M, MAX_CELLS};
+use crate::trail::raster::MAX_CELLS;
 use crate::trail::{Bounds, MAX_CELL_SIZE_M, TrailError, TrailRaster};
 
 /// Distance within which a wall end counts as lying on the boundary, metres.
@@ -646,7 +646,7 @@ fn raster_fits(map: &SourceMap<'_>, spec: &WorldSpec, width: f64, height: f64) -
     if cells(cell) <= max {
         return Ok(());
     }
-    let default = f64::from(DEFAULT_CELL_SIZE_M);
+    let default = f64::from(spec.trail.kind().default_cell_size_m());
     let needed = (width * height / max).sqrt();
     if cell < default && cells(default) <= max {
         return Err(map.invalid(
