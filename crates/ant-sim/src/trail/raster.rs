@@ -332,6 +332,12 @@ impl TrailRaster {
         )
     }
 
+    /// The stored values, row-major (row `r`, column `c` at `r · cols + c`).
+    #[inline]
+    pub(crate) fn cells(&self) -> &[u16] {
+        &self.cells
+    }
+
     pub(crate) fn grid(&self) -> &Grid {
         &self.grid
     }
@@ -411,26 +417,6 @@ impl TrailRaster {
                 self.write_span(r, c0, c1, |_, v| f(v));
             }
         }
-    }
-
-    /// Calls `f(row, first column, cells)` for every row span of `shape` (the cells whose
-    /// centres lie in it) that may hold ink, with the stored values of the span; spans
-    /// over white blocks are skipped without reading them.
-    #[inline]
-    pub(crate) fn for_each_inked_span(
-        &self,
-        shape: &Shape,
-        mut f: impl FnMut(usize, usize, &[u16]),
-    ) {
-        if !self.may_hold_ink(shape) {
-            return;
-        }
-        let cols = self.grid.cols;
-        shape.for_each_span(&self.grid, |r, c0, c1| {
-            if self.occupancy.any_in_span(r, c0, c1) {
-                f(r, c0, &self.cells[r * cols + c0..=r * cols + c1]);
-            }
-        });
     }
 
     /// Whether any cell near `shape` may hold ink: `false` means every cell whose centre

@@ -145,33 +145,58 @@ impl SensorField {
         let c = frame.to_world(self.center);
         let [a, b] = self.half;
         let shape = Shape::rect(c, frame.u, frame.v, a, b);
+        let mut sums = [0u64; 4];
+        if !raster.may_hold_ink(&shape) {
+            return sums;
+        }
         let g = *raster.grid();
         let classes = Classes::new(c, frame, self.half, g.x0, g.cell);
-        let mut sums = [0u64; 4];
-        raster.for_each_inked_span(&shape, |r, c0, cells| {
-            let y = g.row_centre(r);
-            let row = classes.row(y);
-            let c1 = c0 + cells.len() - 1;
+        let cells = raster.cells();
+        // Every row is read: a span of white cells adds 0, and on floor with drops the
+        // occupancy test per row costs more than the few cells it would skip.
+        shape.for_each_span(&g, |r, c0, c1| {
+            let row = classes.row(g.row_centre(r));
             let start = [row.negative(0, c0), row.negative(1, c0)];
             let k = [
                 row.first_change(0, c0, c1, start[0]),
                 row.first_change(1, c0, c1, start[1]),
             ];
             let (s1, s2) = (k[0].min(k[1]), k[0].max(k[1]));
+            let span = &cells[r * g.cols + c0..=r * g.cols + c1];
             for (lo, hi) in [(c0, s1), (s1, s2), (s2, c1 + 1)] {
                 if lo < hi {
                     // Each sign has flipped from its start once its first change is passed.
                     let part =
                         RowClasses::class_of(start[0] ^ (k[0] <= lo), start[1] ^ (k[1] <= lo));
-                    let slice = &cells[lo - c0..hi - c0];
-                    // A row of a field under 10 m holds under 2^16 cells: u32 cannot overflow.
-                    let sum: u32 = slice.iter().map(|&v| u32::from(v)).sum();
-                    sums[part.index()] += u64::from(sum);
+                    sums[part.index()] += u64::from(sum_cells(&span[lo - c0..hi - c0]));
                 }
             }
         });
         sums
     }
+}
+
+/// The sum of a row slice's stored values. A field's slices are short (a few to a few
+/// dozen cells), where a plain iterator sum runs its scalar tail for most of them; eight
+/// lanes, then four, then single cells keep most of the work in vector adds. A row of a
+/// field under 10 m holds under 2^16 cells, so `u32` cannot overflow.
+#[inline(always)]
+fn sum_cells(slice: &[u16]) -> u32 {
+    let mut eights = slice.chunks_exact(8);
+    let mut lanes = [0u32; 8];
+    for chunk in &mut eights {
+        for (lane, &v) in lanes.iter_mut().zip(chunk) {
+            *lane += u32::from(v);
+        }
+    }
+    let mut fours = eights.remainder().chunks_exact(4);
+    for chunk in &mut fours {
+        for (lane, &v) in lanes.iter_mut().zip(chunk) {
+            *lane += u32::from(v);
+        }
+    }
+    let tail: u32 = fours.remainder().iter().map(|&v| u32::from(v)).sum();
+    lanes.iter().sum::<u32>() + tail
 }
 
 /// Which partition a cell centre lies in, as linear functions along a row.
@@ -183,7 +208,10 @@ struct Classes {
     sv: [f32; 2],
     /// World `x` of column 0's centre.
     x_first: f32,
-    cell: f32,
+    /// The diagonal functions' change from one column to the next, and its inverse
+    /// ([`RowClasses`]), the same on every row.
+    slope: [f32; 2],
+    inv_slope: [f32; 2],
 }
 
 /// [`Classes`] along one row: the two diagonal functions `g(c) = base + slope · c` of
@@ -192,17 +220,27 @@ struct Classes {
 struct RowClasses {
     base: [f32; 2],
     slope: [f32; 2],
+    /// `1 / slope`, or a huge value for a slope of 0 (a diagonal along the row, which
+    /// [`Self::first_change`] never needs to cross).
+    inv_slope: [f32; 2],
 }
 
 impl Classes {
     fn new(centre: [f32; 2], frame: Frame, half: [f32; 2], x0: f32, cell: f32) -> Self {
         let [a, b] = half;
+        let (su, sv) = (
+            [frame.u[0] / a, frame.u[1] / a],
+            [frame.v[0] / b, frame.v[1] / b],
+        );
+        let (ds, dt) = (cell * su[0], cell * sv[0]);
+        let slope = [ds - dt, ds + dt];
         Classes {
             centre,
-            su: [frame.u[0] / a, frame.u[1] / a],
-            sv: [frame.v[0] / b, frame.v[1] / b],
+            su,
+            sv,
             x_first: x0 + 0.5 * cell,
-            cell,
+            slope,
+            inv_slope: slope.map(|k| if k == 0.0 { f32::MAX } else { 1.0 / k }),
         }
     }
 
@@ -214,10 +252,10 @@ impl Classes {
         let dy = y - self.centre[1];
         let s0 = dx * self.su[0] + dy * self.su[1];
         let t0 = dx * self.sv[0] + dy * self.sv[1];
-        let (ds, dt) = (self.cell * self.su[0], self.cell * self.sv[0]);
         RowClasses {
             base: [s0 - t0, s0 + t0],
-            slope: [ds - dt, ds + dt],
+            slope: self.slope,
+            inv_slope: self.inv_slope,
         }
     }
 }
@@ -259,15 +297,13 @@ impl RowClasses {
             // step through every column.
             return c1 + 1;
         }
-        let (base, slope) = (self.base[which], self.slope[which]);
         let (lo, hi) = (c0 + 1, c1 + 1);
-        let guess = if slope == 0.0 {
-            hi
-        } else {
-            let x = -base / slope;
-            // Saturating casts: NaN and negatives give 0, huge values clip.
-            (x.max(0.0) as usize).clamp(lo, hi)
-        };
+        // The guess only shortens the walk below, which settles the same column from any
+        // start; the saturating cast turns NaN into 0 and clips huge values.
+        let x = -self.base[which] * self.inv_slope[which];
+        // A raster has fewer than 2^28 columns: `i32` holds every column, and converting
+        // to it is one instruction where `usize` takes several.
+        let guess = (x as i32).clamp(lo as i32, hi as i32) as usize;
         let mut k = guess;
         while k > lo && self.negative(which, k - 1) != start {
             k -= 1;
