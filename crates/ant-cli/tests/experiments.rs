@@ -1064,6 +1064,13 @@ fn cleaning_copes_with_kidnaps_and_erased_trails() {
     );
     let done = row(&v, "trials whose erased areas were re-covered");
     assert_eq!(done["n"], 4, "{done}");
+    // An erased trial runs until its areas are swept again: stopped at the first coverage
+    // instead, two of the four quick trials ended before they were.
+    assert!(
+        check(&v, "erased with cleaning: the areas are re-covered in every trial"),
+        "{}",
+        v["checks"]
+    );
     pin_row(&v, "first cover time, with cleaning");
     pin_row(&v, "trials whose erased areas were re-covered");
 }

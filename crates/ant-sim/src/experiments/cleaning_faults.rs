@@ -80,8 +80,9 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     Ok(r)
 }
 
-/// The three parts, each on the terrain with cleaning: undisturbed, kidnapped twice, and
-/// erased at 90 % (a trial of which stops once the erased areas are swept again).
+/// The three parts, each on the terrain with cleaning: undisturbed and kidnapped twice
+/// (each trial until its first coverage), and erased at 90 % (a trial of which stops once
+/// the erased areas are swept again).
 struct Parts {
     regular: PhysicsPart,
     kidnapped: PhysicsPart,
@@ -96,9 +97,9 @@ impl Parts {
             change(&mut w);
             Ok(World::from_spec(w, "with cleaning and faults")?)
         };
-        let setup = |world, stop_when| PhysicsSetup {
+        let setup = |world, coverages, stop_when| PhysicsSetup {
             world,
-            coverages: 1,
+            coverages,
             max_time,
             sample: None,
             stop_when,
@@ -106,20 +107,24 @@ impl Parts {
         let regular = PhysicsPart::run(
             ctx,
             "with cleaning",
-            &setup(base.world.clone(), None),
+            &setup(base.world.clone(), 1, None),
             trials,
         )?;
         let kidnapped = PhysicsPart::run(
             ctx,
             "with cleaning, kidnapped twice",
-            &setup(with(kidnap::add_kidnaps)?, None),
+            &setup(with(kidnap::add_kidnaps)?, 1, None),
             trials,
         )?;
         let erased = PhysicsPart::run(
             ctx,
             "with cleaning, erased at 90 %",
+            // As in `erase`, an erased trial runs until its areas are swept again (or
+            // the cap), not only until the first coverage completes: the erased patches
+            // were covered before the erase, so that coverage can end without them.
             &setup(
                 with(add_erase)?,
+                usize::MAX,
                 Some(|events: &[crate::sim::Event]| recovery(events).is_some()),
             ),
             trials,
