@@ -1067,7 +1067,10 @@ fn cleaning_copes_with_kidnaps_and_erased_trails() {
     // An erased trial runs until its areas are swept again: stopped at the first coverage
     // instead, two of the four quick trials ended before they were.
     assert!(
-        check(&v, "erased with cleaning: the areas are re-covered in every trial"),
+        check(
+            &v,
+            "erased with cleaning: the areas are re-covered in every trial"
+        ),
         "{}",
         v["checks"]
     );

@@ -28,11 +28,11 @@ pub(super) struct TrailTable {
 }
 
 impl Default for TrailTable {
+    /// The defaults of [`TrailParams`], with the cell left to the model.
     fn default() -> Self {
-        TrailTable {
-            cell_size_m: None,
-            ..TrailParams::default().into()
-        }
+        let mut table = TrailTable::from(TrailParams::default());
+        table.cell_size_m = None;
+        table
     }
 }
 
