@@ -15,8 +15,10 @@
 //! **Cost.** The field is scanned as row spans of the raster (the crate's convex-shape scan);
 //! along a row the two diagonals are crossed at most once each, found in closed form and
 //! settled by the same arithmetic a per-cell test would use, so each span splits into at
-//! most three slices summed in tight loops, and spans over blank blocks are not read at
-//! all.
+//! most three slices summed in tight loops. A field whose box holds no ink at all (the
+//! occupancy map says so) reads no cells. On the drop model's 1 cm raster the default field
+//! covers 480 cells in about 30 rows, and the read costs about 13 500 instructions over
+//! marked floor (`trail_drops` bench), most of them per row rather than per cell.
 
 use super::error::{TrailError, check_inside_body, check_range, wide};
 use super::pose::{Frame, RobotPose};
@@ -301,9 +303,11 @@ impl RowClasses {
         // The guess only shortens the walk below, which settles the same column from any
         // start; the saturating cast turns NaN into 0 and clips huge values.
         let x = -self.base[which] * self.inv_slope[which];
-        // A raster has fewer than 2^28 columns: `i32` holds every column, and converting
-        // to it is one instruction where `usize` takes several.
-        let guess = (x as i32).clamp(lo as i32, hi as i32) as usize;
+        // The first column past the crossing `x`, floor(x) + 1, is where the sign has
+        // changed unless rounding says otherwise. A raster has fewer than 2^28 columns:
+        // `i32` holds every column, and converting to it is one instruction where `usize`
+        // takes several.
+        let guess = (x as i32).saturating_add(1).clamp(lo as i32, hi as i32) as usize;
         let mut k = guess;
         while k > lo && self.negative(which, k - 1) != start {
             k -= 1;
