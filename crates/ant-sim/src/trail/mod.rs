@@ -338,10 +338,11 @@ impl TrailParams {
 
 impl Default for TrailParams {
     fn default() -> Self {
+        let model = TrailModel::default();
         TrailParams {
-            model: TrailModel::default(),
+            cell_size_m: model.kind().default_cell_size_m(),
+            model,
             enabled: true,
-            cell_size_m: raster::DEFAULT_CELL_SIZE_M,
             evaporation_half_life_s: None,
             cleaning: CleaningParams::default(),
         }
@@ -418,6 +419,10 @@ mod tests {
         let back: TrailParams = toml::from_str(&toml::to_string(&d).unwrap()).unwrap();
         assert_eq!(back, d);
         let e = toml::from_str::<TrailParams>("kind = \"ink\"\n").unwrap_err();
+        assert!(
+            e.to_string().contains("pen") && e.to_string().contains("drops"),
+            "{e}"
+        );
         // Each model has its own default cell, and a cell that is set is kept.
         assert_eq!(d.cell_size_m, 0.01);
         let set: TrailParams = toml::from_str("kind = \"drops\"\ncell_size_m = 0.005\n").unwrap();
@@ -430,10 +435,6 @@ mod tests {
         );
         switched.switch_to(TrailModel::pen());
         assert_eq!(switched, TrailParams::default());
-        assert!(
-            e.to_string().contains("pen") && e.to_string().contains("drops"),
-            "{e}"
-        );
     }
 
     #[test]
