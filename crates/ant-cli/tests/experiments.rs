@@ -1064,8 +1064,8 @@ fn cleaning_copes_with_kidnaps_and_erased_trails() {
     );
     let done = row(&v, "trials whose erased areas were re-covered");
     assert_eq!(done["n"], 4, "{done}");
-    // An erased trial runs until its areas are swept again: stopped at the first coverage
-    // instead, two of the four quick trials ended before they were.
+    // An erased trial runs until its areas are swept again, which its first coverage may
+    // complete without (two of the four quick trials do).
     assert!(
         check(
             &v,

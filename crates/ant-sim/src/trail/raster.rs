@@ -48,10 +48,9 @@ pub const DEFAULT_CELL_SIZE_M: f32 = 0.005;
 /// marking, against the steering rule's "about equal" of 2 markings. With four times
 /// fewer cells than at 5 mm, and half the rows, the field's read, the drops and cleaning
 /// touch less of the raster: the factory with drops runs about 1.5 times as fast, and its
-/// floor takes 12.5 MB. Measured on the arena
-/// (2 × 2.5 m, seed 1, 40 trials of 8 000 s): first cover time 371 [345, 400] s at 1 cm
-/// against 350 [328, 373] s at 5 mm, the third 527 [466, 597] against 555 [499, 618] s,
-/// no stuck robot at either.
+/// floor takes 12.5 MB. Measured on the arena (2 × 2.5 m, seed 1, 40 trials of 8 000 s):
+/// first cover time 371 [345, 400] s at 1 cm against 350 [328, 373] s at 5 mm, the third
+/// 527 [466, 597] against 555 [499, 618] s, no stuck robot at either.
 pub const DEFAULT_DROP_CELL_SIZE_M: f32 = 0.01;
 
 /// Stored value of darkness 1 (fixed point, 15 bits).
