@@ -73,7 +73,7 @@ fn drops(c: &mut Criterion) {
 
     let mut next = cycle(path());
     let (drops, sensor_field) = (DropParams::default(), SensorFieldParams::default());
-    let field = SensorField::new(&sensor_field, drops.drop_mass(), params.cell_size_m);
+    let field = SensorField::new(&sensor_field, drops.drop_mass());
     group.bench_function("field_read", |b| {
         b.iter(|| {
             for _ in 0..STEPS {

@@ -612,19 +612,23 @@ fn saturation_grows_and_cleaning_stays_flat() {
         "{}",
         clean["checks"]
     );
-    // With cleaning, eight quick trials put the slope's CI inside the ±5 % margin:
-    // -1.22 [-4.13, 1.70] % per coverage at seed 1.
+    // With cleaning, eight quick trials leave the slope's CI wider than the ±5 % margin:
+    // -2.75 [-10.80, 5.30] % per coverage at seed 1, not decided.
     let constant = check_of(&clean, "the cover time stays constant");
-    assert_eq!(outcome(constant), "pass", "{constant}");
+    assert_eq!(
+        outcome(constant),
+        "not-decided: too-few-trials",
+        "{constant}"
+    );
     assert!(
         constant["detail"]
             .as_str()
-            .is_some_and(|d| d.ends_with("-1.22 [-4.13, 1.70] % per coverage")),
+            .is_some_and(|d| d.ends_with("-2.75 [-10.80, 5.30] % per coverage")),
         "{constant}"
     );
-    // Without cleaning the quick arena's cover time grows by 8.32 % per coverage over six
+    // Without cleaning the quick arena's cover time grows by 7.70 % per coverage over six
     // coverages, but at eight trials its CI reaches below 0, and so does the gap's upper
-    // end (-8.40 [-18.61, 1.81] %): not decided.
+    // end (-11.08 [-26.71, 4.55] %): not decided.
     let gap = check_of(&clean, "cleaning's constant is below the growth without it");
     assert_eq!(outcome(gap), "not-decided: too-few-trials", "{gap}");
     let plain = row(
@@ -632,7 +636,7 @@ fn saturation_grows_and_cleaning_stays_flat() {
         "change per coverage / mean, coverages 1-6, without cleaning",
     );
     let [lo, hi] = [0, 1].map(|i| f(&plain["ci95"][i]));
-    assert!(f(&plain["value"]) > 0.0 && lo < 0.0 && hi < 20.0, "{plain}");
+    assert!(f(&plain["value"]) > 0.0 && lo < 0.0 && hi < 30.0, "{plain}");
     // The stuck check covers both parts, with cleaning and without.
     assert!(
         check_of(&clean, "no trial with a robot stuck")["detail"]
@@ -706,9 +710,17 @@ fn saturation_sensitivity_sweeps_the_track_slip() {
     // their levels are lower bounds, ordered against the largest slip's but not between
     // themselves.
     assert!(levels[0] > levels[2] && levels[1] > levels[2], "{levels:?}");
+    // At seed 1 one of the largest slip's three saturated starts is not covered in the
+    // quick run either, so that level's interval has no upper end and the three trials
+    // cannot order the two: not decided.
+    let censored = f(&row(
+        &v,
+        "track slip 0.3: trials from the saturated start censored",
+    )["value"]);
+    assert!((censored - 100.0 / 3.0).abs() < 1e-9, "{censored}");
     assert_eq!(
         verdict(&v, "finding: the level rises as the slip falls"),
-        "pass",
+        "not-decided: too-few-trials",
         "{}",
         v["checks"]
     );
@@ -807,7 +819,13 @@ fn calibrate_fits_k_to_the_physics_peak(dir: &Path) {
         .iter()
         .map(|p| (f(&p[0]), f(&p[1])))
         .collect();
-    assert!(curve.len() >= 2, "{fit}");
+    // The k curve runs up the grid until a peak index passes the physics' target (the
+    // upper end of its interval): every point before the last is at or below it, and
+    // the last is past it unless the grid ran out (15 values of k).
+    let goal = f(&fit["target"]["ci95"][1]).max(f(&fit["target"]["value"]));
+    let (last, before) = curve.split_last().expect("a k curve of at least one point");
+    assert!(before.iter().all(|p| p.1 <= goal), "{goal}: {fit}");
+    assert!(last.1 > goal || curve.len() == 15, "{goal}: {fit}");
     // The quick saturation run is the drop model's on the 2 x 2.5 m arena: 5 m² / 225
     // cells over a 3 cm drop's 7.07 cm² is about 31 drops per cell.
     assert_eq!(fit["trail_model"], "drops", "{fit}");

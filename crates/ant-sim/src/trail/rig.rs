@@ -87,7 +87,7 @@ impl TrailRig {
                 sensor_field,
             } => Hardware::Drops {
                 dropper: Dropper::new(drops, ink_rng),
-                field: SensorField::new(sensor_field, drops.drop_mass(), params.cell_size_m),
+                field: SensorField::new(sensor_field, drops.drop_mass()),
             },
         };
         if params.cleaning.enabled {

@@ -6,24 +6,33 @@
 //! towards the partition with the fewest
 //! ([`ant_core::controller::trail_field`]).
 //!
-//! **Partitions.** The field is a rectangle in the robot frame; its two diagonals cut it
-//! into four triangles of equal area: the front one (ahead of the centre), the rear one,
-//! and the left and right ones. A cell belongs to the field when its centre does, and to
-//! the partition its centre lies in (a centre on a front half-diagonal goes to the front,
-//! on a rear one to that side).
+//! **Pixels.** The field is a rectangle in the robot frame, divided into square-ish
+//! pixels ([`SensorFieldParams::pixel_m`], 1 cm by default) as a camera under the body
+//! sees the floor: each pixel reads the raster cell that holds its centre. The pixels are
+//! fixed to the robot, so as the robot turns they sample other cells, as a real sensor's
+//! would.
 //!
-//! **Cost.** The field is scanned as row spans of the raster (the crate's convex-shape scan);
-//! along a row the two diagonals are crossed at most once each, found in closed form and
-//! settled by the same arithmetic a per-cell test would use, so each span splits into at
-//! most three slices summed in tight loops. A field whose box holds no ink at all (the
-//! occupancy map says so) reads no cells. On the drop model's 1 cm raster the default field
-//! covers 480 cells in about 30 rows, and the read costs about 13 500 instructions over
-//! marked floor (`trail_drops` bench), most of them per row rather than per cell.
+//! **Partitions.** The field's two diagonals cut it into four triangles of equal area:
+//! the front one (ahead of the centre), the rear one, and the left and right ones. A
+//! pixel belongs to the partition its centre lies in (a centre on a front half-diagonal
+//! goes to the front, on a rear one to that side), worked out once when the field is
+//! built. A partition's markings are the mean of its pixels times its area, so every
+//! partition of a uniformly marked floor reads the same.
+//!
+//! **Cost.** A read steps along each row of pixels in the raster's cell coordinates and
+//! sums three runs (rear, side, front) of cell lookups: a few instructions a pixel and no
+//! geometry per row. A field whose box holds no ink at all (the occupancy map says so)
+//! reads no cells. The default field's 480 pixels cost about 8 600 instructions a read
+//! (`trail_drops` bench, `field_read`), about 12 a pixel; counting whole cells by their
+//! centres, with the diagonals' crossings worked out exactly on each raster row, cost
+//! about 13 500. The pixels' sampling error is unbiased and a little larger than whole
+//! cells' (a partition off the area integral by 4.5 % rms against 3 % on a floor half
+//! covered by drops; see the tests).
 
 use super::error::{TrailError, check_inside_body, check_range, wide};
 use super::pose::{Frame, RobotPose};
 use super::raster::{DARKNESS_SCALE, TrailRaster};
-use super::scan::Shape;
+use super::scan::{Grid, Shape};
 use ant_core::controller::trail_field::Partition;
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +48,11 @@ pub const DEFAULT_FIELD_SIZE_M: [f32; 2] = [0.30, 0.16];
 /// "the floor area below the robot" and its front and rear reach equally far.
 pub const DEFAULT_FIELD_CENTER_M: [f32; 2] = [0.0, 0.0];
 
+/// Default pixel size, metres: 1 cm, the drop raster's cell
+/// ([`DEFAULT_DROP_CELL_SIZE_M`](super::raster::DEFAULT_DROP_CELL_SIZE_M)), so the field
+/// samples the floor about once per cell: 30 × 16 pixels for the default field.
+pub const DEFAULT_FIELD_PIXEL_M: f32 = 0.01;
+
 /// The sensor field's parameters: a world file's `[trail.sensor_field]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -48,6 +62,9 @@ pub struct SensorFieldParams {
     pub size_m: [f32; 2],
     /// Centre in the robot frame `[x, y]`, metres ([`DEFAULT_FIELD_CENTER_M`]).
     pub center_m: [f32; 2],
+    /// Side of a pixel, metres ([`DEFAULT_FIELD_PIXEL_M`]): each side of the field is
+    /// divided into the nearest whole number of pixels (at least two).
+    pub pixel_m: f32,
 }
 
 impl Default for SensorFieldParams {
@@ -55,6 +72,7 @@ impl Default for SensorFieldParams {
         SensorFieldParams {
             size_m: DEFAULT_FIELD_SIZE_M,
             center_m: DEFAULT_FIELD_CENTER_M,
+            pixel_m: DEFAULT_FIELD_PIXEL_M,
         }
     }
 }
@@ -85,7 +103,13 @@ impl SensorFieldParams {
                 "metres",
             )?;
         }
-        Ok(())
+        check_range(
+            "sensor_field.pixel_m",
+            wide(self.pixel_m),
+            1e-3,
+            0.1,
+            "metres",
+        )
     }
 
     /// Checks that the field lies under a body `length_m` × `width_m`.
@@ -106,24 +130,75 @@ impl SensorFieldParams {
     }
 }
 
-/// One robot's sensor field.
+/// One robot's sensor field: its pixels, fixed in the robot frame, as rows along the
+/// robot's forward axis.
 #[derive(Debug, Clone)]
 pub struct SensorField {
     center: [f32; 2],
     half: [f32; 2],
-    /// Markings per unit of stored density sum: cell area / (scale · drop mass).
-    per_stored: f64,
+    /// Distance from one pixel centre to the next along the field's length and width:
+    /// the sizes divided into whole pixels.
+    pitch: [f32; 2],
+    /// Pixels in each row (along the length).
+    across: usize,
+    rows: Vec<PixelRow>,
+    /// Markings per stored unit read at one pixel, by partition: a quarter of the field's
+    /// area shared among the partition's pixels, over the stored scale and the drop mass.
+    per_stored: [f64; 4],
+}
+
+/// One row of pixels at lateral offset `t` from the field centre. Along a row the
+/// partitions come in the order rear, side, front (both diagonal functions grow with the
+/// forward coordinate), so the row is three runs of pixel indices.
+#[derive(Debug, Clone, Copy)]
+struct PixelRow {
+    t: f32,
+    side: Partition,
+    /// The first pixel of the side run and of the front run.
+    breaks: [usize; 2],
 }
 
 impl SensorField {
     /// A field as `params` say, counting markings in units of `drop_mass` (darkness ×
-    /// m², > 0) on a raster of cells `cell_size_m` wide.
-    pub fn new(params: &SensorFieldParams, drop_mass: f64, cell_size_m: f32) -> Self {
-        let cell = f64::from(cell_size_m);
+    /// m², > 0).
+    pub fn new(params: &SensorFieldParams, drop_mass: f64) -> Self {
+        let half = params.size_m.map(|s| s / 2.0);
+        let counts = pixel_counts(params);
+        let pitch = [0, 1].map(|i| params.size_m[i] / counts[i] as f32);
+        let mut rows = Vec::with_capacity(counts[1]);
+        let mut in_part = [0usize; 4];
+        for j in 0..counts[1] {
+            let t = -half[1] + (j as f32 + 0.5) * pitch[1];
+            let side = if t > 0.0 {
+                Partition::Left
+            } else {
+                Partition::Right
+            };
+            let class = |i: usize| {
+                let s = -half[0] + (i as f32 + 0.5) * pitch[0];
+                partition_of(f64::from(s / half[0]), f64::from(t / half[1]))
+            };
+            let first = |p: Partition| (0..counts[0]).find(|&i| class(i) == p);
+            let front = first(Partition::Front).unwrap_or(counts[0]);
+            let side_start = first(side).unwrap_or(front).min(front);
+            for i in 0..counts[0] {
+                in_part[class(i).index()] += 1;
+            }
+            rows.push(PixelRow {
+                t,
+                side,
+                breaks: [side_start, front],
+            });
+        }
+        let quarter = f64::from(params.size_m[0]) * f64::from(params.size_m[1]) / 4.0;
+        let per_unit = quarter / (f64::from(DARKNESS_SCALE) * drop_mass.max(1e-12));
         SensorField {
             center: params.center_m,
-            half: params.size_m.map(|s| s / 2.0),
-            per_stored: cell * cell / (f64::from(DARKNESS_SCALE) * drop_mass.max(1e-12)),
+            half,
+            pitch,
+            across: counts[0],
+            rows,
+            per_stored: in_part.map(|n| if n == 0 { 0.0 } else { per_unit / n as f64 }),
         }
     }
 
@@ -138,185 +213,131 @@ impl SensorField {
 
     pub(crate) fn read_framed(&self, raster: &TrailRaster, frame: Frame) -> [f64; 4] {
         let sums = self.stored_sums(raster, frame);
-        let k = self.per_stored * f64::from(raster.gain());
-        sums.map(|s| s as f64 * k)
+        let gain = f64::from(raster.gain());
+        let mut out = [0.0; 4];
+        for (i, s) in sums.iter().enumerate() {
+            out[i] = *s as f64 * self.per_stored[i] * gain;
+        }
+        out
     }
 
-    /// Sums of stored values per partition.
+    /// Sums of the stored values under the pixels, per partition.
     fn stored_sums(&self, raster: &TrailRaster, frame: Frame) -> [u64; 4] {
+        self.sums(raster, frame, false)
+    }
+
+    /// [`Self::stored_sums`], testing every pixel against the raster's edges when
+    /// `always_check` is set or the field's box reaches past them.
+    fn sums(&self, raster: &TrailRaster, frame: Frame, always_check: bool) -> [u64; 4] {
         let c = frame.to_world(self.center);
         let [a, b] = self.half;
         let shape = Shape::rect(c, frame.u, frame.v, a, b);
         let mut sums = [0u64; 4];
-        if !raster.may_hold_ink(&shape) {
+        let g = *raster.grid();
+        let [x_lo, y_lo, x_hi, y_hi] = shape.bounding_box();
+        // A pixel reads the cell holding its centre, whose own centre is within half a
+        // cell of it: a box one cell wider than the field holds all of those centres.
+        let w = g.cell;
+        if !raster.may_hold_ink_in_box(x_lo - w, y_lo - w, x_hi + w, y_hi + w) {
             return sums;
         }
-        let g = *raster.grid();
-        let classes = Classes::new(c, frame, self.half, g.x0, g.cell);
+        // Pixel positions in cell units, where cell (r, c) is [c, c + 1) × [r, r + 1).
+        let to_cells = |p: [f32; 2]| [(p[0] - g.x0) * g.inv_cell, (p[1] - g.y0) * g.inv_cell];
+        let unit = |d: [f32; 2], k: f32| [d[0] * k * g.inv_cell, d[1] * k * g.inv_cell];
+        let step = unit(frame.u, self.pitch[0]).map(fixed);
+        let lateral = unit(frame.v, 1.0);
+        let first_s = -a + 0.5 * self.pitch[0];
+        let origin = to_cells(frame.to_world([self.center[0] + first_s, self.center[1]]));
+        // The field's box inside the raster: every pixel reads a cell of it, unchecked.
+        let [bx0, by0] = to_cells([x_lo, y_lo]);
+        let [bx1, by1] = to_cells([x_hi, y_hi]);
+        let inside =
+            !always_check && bx0 >= 0.0 && by0 >= 0.0 && bx1 < g.cols as f32 && by1 < g.rows as f32;
         let cells = raster.cells();
-        // Every row is read: a span of white cells adds 0, and on floor with drops the
-        // occupancy test per row costs more than the few cells it would skip.
-        shape.for_each_span(&g, |r, c0, c1| {
-            let row = classes.row(g.row_centre(r));
-            let start = [row.negative(0, c0), row.negative(1, c0)];
-            let k = [
-                row.first_change(0, c0, c1, start[0]),
-                row.first_change(1, c0, c1, start[1]),
+        for row in &self.rows {
+            let start = [
+                fixed(origin[0] + row.t * lateral[0]),
+                fixed(origin[1] + row.t * lateral[1]),
             ];
-            let (s1, s2) = (k[0].min(k[1]), k[0].max(k[1]));
-            let span = &cells[r * g.cols + c0..=r * g.cols + c1];
-            for (lo, hi) in [(c0, s1), (s1, s2), (s2, c1 + 1)] {
-                if lo < hi {
-                    // Each sign has flipped from its start once its first change is passed.
-                    let part =
-                        RowClasses::class_of(start[0] ^ (k[0] <= lo), start[1] ^ (k[1] <= lo));
-                    sums[part.index()] += u64::from(sum_cells(&span[lo - c0..hi - c0]));
-                }
+            let [s1, s2] = row.breaks;
+            let runs = [
+                (0, s1, Partition::Rear),
+                (s1, s2, row.side),
+                (s2, self.across, Partition::Front),
+            ];
+            for (lo, hi, part) in runs {
+                let sum = if inside {
+                    sum_run::<false>(cells, &g, start, step, lo, hi)
+                } else {
+                    sum_run::<true>(cells, &g, start, step, lo, hi)
+                };
+                sums[part.index()] += u64::from(sum);
             }
-        });
+        }
         sums
     }
 }
 
-/// The sum of a row slice's stored values. A field's slices are short (a few to a few
-/// dozen cells), where a plain iterator sum runs its scalar tail for most of them; eight
-/// lanes, then four, then single cells keep most of the work in vector adds. A row of a
-/// field under 10 m holds under 2^16 cells, so `u32` cannot overflow.
+/// How many pixels the field has along its length and width: the sizes over the pixel
+/// size, rounded, at least two each.
+fn pixel_counts(params: &SensorFieldParams) -> [usize; 2] {
+    params
+        .size_m
+        .map(|s| ((s / params.pixel_m).round() as usize).max(2))
+}
+
+/// The partition of a point whose forward and left coordinates, scaled to the field's
+/// half sizes, are `s` and `t`: with `g0 = s − t` and `g1 = s + t`, front where both are
+/// ≥ 0, rear where both are negative, left where only `g1` is ≥ 0, right where only `g0`
+/// is (a point on a front half-diagonal goes to the front, on a rear one to that side).
+fn partition_of(s: f64, t: f64) -> Partition {
+    match (s - t < 0.0, s + t < 0.0) {
+        (false, false) => Partition::Front,
+        (true, true) => Partition::Rear,
+        (true, false) => Partition::Left,
+        (false, true) => Partition::Right,
+    }
+}
+
+/// Fractional bits of the fixed-point cell coordinates a read steps through: an integer
+/// add and a shift per pixel and axis, where a float-to-integer conversion with Rust's
+/// saturating semantics costs several instructions. 2^-32 of a cell is far below any
+/// rounding that matters, and `i64` holds any raster's coordinates (under 2^28 cells).
+const FRAC_BITS: u32 = 32;
+
+/// A coordinate in cell units as fixed point.
+#[inline]
+fn fixed(x: f32) -> i64 {
+    (f64::from(x) * f64::from(1u32 << 31) * 2.0) as i64
+}
+
+/// The sum of the stored values under pixels `lo..hi` of a row that starts at `start`
+/// and steps by `step` (fixed-point cell units). `CHECKED` skips pixels outside the
+/// raster; without it the caller has made sure there are none. A row of a field under
+/// 10 m has at most 10^4 pixels of values under 2^16, so `u32` cannot overflow.
 #[inline(always)]
-fn sum_cells(slice: &[u16]) -> u32 {
-    let mut eights = slice.chunks_exact(8);
-    let mut lanes = [0u32; 8];
-    for chunk in &mut eights {
-        for (lane, &v) in lanes.iter_mut().zip(chunk) {
-            *lane += u32::from(v);
+fn sum_run<const CHECKED: bool>(
+    cells: &[u16],
+    g: &Grid,
+    start: [i64; 2],
+    step: [i64; 2],
+    lo: usize,
+    hi: usize,
+) -> u32 {
+    let mut sum = 0u32;
+    let k = lo as i64;
+    let (mut x, mut y) = (start[0] + k * step[0], start[1] + k * step[1]);
+    for _ in lo..hi {
+        // The shift is the floor; a negative coordinate becomes a huge index.
+        let (c, r) = ((x >> FRAC_BITS) as usize, (y >> FRAC_BITS) as usize);
+        x += step[0];
+        y += step[1];
+        if CHECKED && (c >= g.cols || r >= g.rows) {
+            continue;
         }
+        sum += u32::from(cells[r * g.cols + c]);
     }
-    let mut fours = eights.remainder().chunks_exact(4);
-    for chunk in &mut fours {
-        for (lane, &v) in lanes.iter_mut().zip(chunk) {
-            *lane += u32::from(v);
-        }
-    }
-    let tail: u32 = fours.remainder().iter().map(|&v| u32::from(v)).sum();
-    lanes.iter().sum::<u32>() + tail
-}
-
-/// Which partition a cell centre lies in, as linear functions along a row.
-#[derive(Debug, Clone, Copy)]
-struct Classes {
-    centre: [f32; 2],
-    /// `u / a` and `v / b`: the robot axes scaled to the field's half sizes.
-    su: [f32; 2],
-    sv: [f32; 2],
-    /// World `x` of column 0's centre.
-    x_first: f32,
-    /// The diagonal functions' change from one column to the next, and its inverse
-    /// ([`RowClasses`]), the same on every row.
-    slope: [f32; 2],
-    inv_slope: [f32; 2],
-}
-
-/// [`Classes`] along one row: the two diagonal functions `g(c) = base + slope · c` of
-/// the column index `c`.
-#[derive(Debug, Clone, Copy)]
-struct RowClasses {
-    base: [f32; 2],
-    slope: [f32; 2],
-    /// `1 / slope`, or a huge value for a slope of 0 (a diagonal along the row, which
-    /// [`Self::first_change`] never needs to cross).
-    inv_slope: [f32; 2],
-}
-
-impl Classes {
-    fn new(centre: [f32; 2], frame: Frame, half: [f32; 2], x0: f32, cell: f32) -> Self {
-        let [a, b] = half;
-        let (su, sv) = (
-            [frame.u[0] / a, frame.u[1] / a],
-            [frame.v[0] / b, frame.v[1] / b],
-        );
-        let (ds, dt) = (cell * su[0], cell * sv[0]);
-        let slope = [ds - dt, ds + dt];
-        Classes {
-            centre,
-            su,
-            sv,
-            x_first: x0 + 0.5 * cell,
-            slope,
-            inv_slope: slope.map(|k| if k == 0.0 { f32::MAX } else { 1.0 / k }),
-        }
-    }
-
-    /// With `s`, `t` the cell centre's forward and left coordinates scaled to the half
-    /// sizes, `g0 = s − t` and `g1 = s + t`: front where both are ≥ 0, rear where both are
-    /// negative, left where only `g0` is, right where only `g1` is.
-    fn row(&self, y: f32) -> RowClasses {
-        let dx = self.x_first - self.centre[0];
-        let dy = y - self.centre[1];
-        let s0 = dx * self.su[0] + dy * self.su[1];
-        let t0 = dx * self.sv[0] + dy * self.sv[1];
-        RowClasses {
-            base: [s0 - t0, s0 + t0],
-            slope: self.slope,
-            inv_slope: self.inv_slope,
-        }
-    }
-}
-
-impl RowClasses {
-    #[inline(always)]
-    fn negative(&self, which: usize, c: usize) -> bool {
-        // A raster has fewer than 2^28 columns, so `u32` holds `c` exactly, and its
-        // conversion gives the same `f32` as the `usize` one in one instruction.
-        self.base[which] + self.slope[which] * (c as u32 as f32) < 0.0
-    }
-
-    /// The partition of column `c`'s centre.
-    #[cfg(test)]
-    fn class(&self, c: usize) -> Partition {
-        Self::class_of(self.negative(0, c), self.negative(1, c))
-    }
-
-    /// The partition of a cell centre whose diagonal functions have these signs.
-    #[inline]
-    fn class_of(negative0: bool, negative1: bool) -> Partition {
-        match (negative0, negative1) {
-            (false, false) => Partition::Front,
-            (true, true) => Partition::Rear,
-            (true, false) => Partition::Left,
-            (false, true) => Partition::Right,
-        }
-    }
-
-    /// The first column in `c0..=c1` where diagonal `which`'s sign differs from `start`,
-    /// its sign at `c0`, or `c1 + 1`. The sign is monotone along the row (a linear function
-    /// evaluated with monotone rounding), so when the ends agree nothing between them
-    /// differs, and otherwise the crossing worked out in closed form is off by rounding
-    /// only, and a step or two of the exact test settles it.
-    #[inline]
-    fn first_change(&self, which: usize, c0: usize, c1: usize, start: bool) -> usize {
-        if self.negative(which, c1) == start {
-            // Also the case of a crossing left of the span, where the walk below would
-            // step through every column.
-            return c1 + 1;
-        }
-        let (lo, hi) = (c0 + 1, c1 + 1);
-        // The guess only shortens the walk below, which settles the same column from any
-        // start; the saturating cast turns NaN into 0 and clips huge values.
-        let x = -self.base[which] * self.inv_slope[which];
-        // The first column past the crossing `x`, floor(x) + 1, is where the sign has
-        // changed unless rounding says otherwise. A raster has fewer than 2^28 columns:
-        // `i32` holds every column, and converting to it is one instruction where `usize`
-        // takes several.
-        let guess = (x as i32).saturating_add(1).clamp(lo as i32, hi as i32) as usize;
-        let mut k = guess;
-        while k > lo && self.negative(which, k - 1) != start {
-            k -= 1;
-        }
-        while k < hi && self.negative(which, k) == start {
-            k += 1;
-        }
-        k
-    }
+    sum
 }
 
 #[cfg(test)]
@@ -325,7 +346,12 @@ mod tests {
     use crate::trail::dropper::{DropParams, drop_disc};
     use crate::trail::raster::Bounds;
 
-    const CELL: f32 = 0.005;
+    const CELL: f32 = crate::trail::raster::DEFAULT_DROP_CELL_SIZE_M;
+
+    /// The pen's raster cell, for the tests that count hand-placed drops: a default drop
+    /// covers 28 of its cells give or take a few, against 4 to 9 of the drop raster's, so
+    /// each drop reads as one marking to within a few percent.
+    const FINE: f32 = crate::trail::raster::DEFAULT_CELL_SIZE_M;
 
     fn raster() -> TrailRaster {
         TrailRaster::new(Bounds::new([0.0, 0.0], [3.0, 3.0]), CELL).unwrap()
@@ -335,7 +361,19 @@ mod tests {
         SensorField::new(
             &SensorFieldParams::default(),
             DropParams::default().drop_mass(),
-            CELL,
+        )
+    }
+
+    /// A fine raster, and the default field with pixels of its cell size.
+    fn fine() -> (TrailRaster, SensorField) {
+        let r = TrailRaster::new(Bounds::new([0.0, 0.0], [3.0, 3.0]), FINE).unwrap();
+        let params = SensorFieldParams {
+            pixel_m: FINE,
+            ..SensorFieldParams::default()
+        };
+        (
+            r,
+            SensorField::new(&params, DropParams::default().drop_mass()),
         )
     }
 
@@ -348,22 +386,53 @@ mod tests {
 
     const DEFAULT_DIAMETER: f32 = crate::trail::dropper::DEFAULT_DIAMETER_M;
 
-    /// The per-cell reference: every cell centre tested on its own.
-    fn reference(f: &SensorField, r: &TrailRaster, pose: RobotPose) -> [u64; 4] {
+    /// The markings over the field's area as the raster holds them: each cell's density
+    /// times the share of its area in each partition, the shares from 8 × 8 points in
+    /// the cell.
+    fn area_reference(f: &SensorField, r: &TrailRaster, pose: RobotPose) -> [f64; 4] {
         let frame = pose.frame();
         let c = frame.to_world(f.center);
         let g = *r.grid();
-        let classes = Classes::new(c, frame, f.half, g.x0, g.cell);
-        let shape = Shape::rect(c, frame.u, frame.v, f.half[0], f.half[1]);
-        let mut sums = [0u64; 4];
-        shape.for_each_span(&g, |row, c0, c1| {
-            let rc = classes.row(g.row_centre(row));
-            for col in c0..=c1 {
-                let v = (r.cell(row, col) * DARKNESS_SCALE).round() as u64;
-                sums[rc.class(col).index()] += v;
+        let per_point = f64::from(CELL * CELL) / 64.0 / DropParams::default().drop_mass();
+        let reach = f.half[0].hypot(f.half[1]);
+        let cols = g.col_range(c[0] - reach, c[0] + reach).unwrap();
+        let rows = g.row_range(c[1] - reach, c[1] + reach).unwrap();
+        let mut sums = [0.0; 4];
+        for row in rows.0..=rows.1 {
+            for col in cols.0..=cols.1 {
+                let v = f64::from(r.cell(row, col)) * per_point;
+                for k in 0..64 {
+                    let d = [
+                        g.col_centre(col) + ((k % 8) as f32 - 3.5) / 8.0 * CELL - c[0],
+                        g.row_centre(row) + ((k / 8) as f32 - 3.5) / 8.0 * CELL - c[1],
+                    ];
+                    let s = (d[0] * frame.u[0] + d[1] * frame.u[1]) / f.half[0];
+                    let t = (d[0] * frame.v[0] + d[1] * frame.v[1]) / f.half[1];
+                    if s.abs() <= 1.0 && t.abs() <= 1.0 {
+                        sums[partition_of(f64::from(s), f64::from(t)).index()] += v;
+                    }
+                }
             }
-        });
+        }
         sums
+    }
+
+    /// A floor of drops 4 cm apart (jittered) on a square 0.52 m wide around `base`,
+    /// covering about half of it, so every partition of a field there holds drop edges,
+    /// turned any way.
+    fn dotted_floor(base: RobotPose) -> TrailRaster {
+        let mut r = raster();
+        for i in 0..14 {
+            for j in 0..14 {
+                let jitter = 0.007 * ((i * 7 + j * 3) % 5) as f32;
+                drop(
+                    &mut r,
+                    base,
+                    [-0.26 + 0.04 * i as f32 + jitter, -0.26 + 0.04 * j as f32],
+                );
+            }
+        }
+        r
     }
 
     fn rounded(m: [f64; 4]) -> [i64; 4] {
@@ -372,10 +441,9 @@ mod tests {
 
     #[test]
     fn hand_placed_drops_count_in_their_partitions() {
-        let f = field();
         for heading in [0.0f32, 0.4, 1.2, 2.0, 3.0, -0.7, -2.5] {
             let pose = RobotPose::new(1.5, 1.5, heading);
-            let mut r = raster();
+            let (mut r, f) = fine();
             assert_eq!(f.read(&r, pose), [0.0; 4]);
             // Front: 2 drops, rear: 1, left: 3, right: none (robot frame, well inside).
             for p in [[0.10, 0.0], [0.06, -0.01], [-0.09, 0.0]] {
@@ -395,8 +463,7 @@ mod tests {
 
     #[test]
     fn a_turned_body_sees_the_same_drops_in_other_partitions() {
-        let f = field();
-        let mut r = raster();
+        let (mut r, f) = fine();
         let pose = RobotPose::new(1.5, 1.5, 0.0);
         drop(&mut r, pose, [0.10, 0.0]); // ahead of the body at heading 0
         let turned = |h: f32| rounded(f.read(&r, RobotPose::new(1.5, 1.5, h)));
@@ -405,7 +472,7 @@ mod tests {
         // Turned left by 90°, the drop (east of the centre) is on the robot's right — but
         // 0.10 m to the side is outside the 0.16 m wide field.
         assert_eq!(turned(std::f32::consts::FRAC_PI_2), [0, 0, 0, 0]);
-        let mut r2 = raster();
+        let (mut r2, _) = fine();
         drop(&mut r2, pose, [0.045, 0.0]);
         let at = |h: f32| rounded(f.read(&r2, RobotPose::new(1.5, 1.5, h)));
         assert_eq!(at(std::f32::consts::FRAC_PI_2), [0, 0, 0, 1]);
@@ -414,8 +481,7 @@ mod tests {
 
     #[test]
     fn drops_outside_the_field_are_not_sensed() {
-        let f = field();
-        let mut r = raster();
+        let (mut r, f) = fine();
         let pose = RobotPose::new(1.5, 1.5, 0.7);
         for p in [
             [0.2, 0.0],
@@ -431,27 +497,58 @@ mod tests {
     }
 
     #[test]
-    fn the_span_scan_equals_the_per_cell_reference() {
+    fn the_pixels_read_what_the_cells_under_the_field_hold() {
+        // The pixels sample the floor about once per cell. On a floor half covered by
+        // drops, a partition's reading (about 5 markings) differs from the area integral
+        // of the raster under it by sampling alone: unbiased, a few percent typically
+        // (whole cells counted by their centres, the read before pixels, differ by about
+        // 3 % of the integral here; the pixels by about 4.5 %).
         let f = field();
-        let mut r = raster();
-        // A floor of many overlapping drops, so every partition boundary has ink on it.
-        let base = RobotPose::new(1.5, 1.5, 0.0);
-        for i in 0..19 {
-            for j in 0..11 {
-                let jitter = 0.003 * ((i * 7 + j * 3) % 5) as f32;
-                drop(
-                    &mut r,
-                    base,
-                    [-0.18 + 0.02 * i as f32 + jitter, -0.10 + 0.02 * j as f32],
-                );
+        let r = dotted_floor(RobotPose::new(1.5, 1.5, 0.0));
+        let mut errors = Vec::new();
+        for k in 0..64 {
+            let pose = RobotPose::new(1.5 + 0.001 * k as f32, 1.5, k as f32 * 0.098);
+            let (got, want) = (f.read(&r, pose), area_reference(&f, &r, pose));
+            for (g, w) in got.iter().zip(want) {
+                assert!(w > 2.0, "pose {k}: {want:?}");
+                errors.push((g - w) / w);
             }
         }
-        for k in 0..64 {
-            let pose = RobotPose::new(1.5 + 0.003 * k as f32, 1.5, k as f32 * 0.098);
-            let sums = f.stored_sums(&r, pose.frame());
-            assert_eq!(sums, reference(&f, &r, pose), "pose {k}");
-            assert!(sums.iter().all(|&s| s > 0));
+        let n = errors.len() as f64;
+        let bias = errors.iter().sum::<f64>() / n;
+        let rms = (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
+        let worst = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        assert!(
+            bias.abs() < 0.015 && rms < 0.06 && worst < 0.2,
+            "bias {bias}, rms {rms}, worst {worst}"
+        );
+    }
+
+    #[test]
+    fn pixels_past_the_raster_edge_read_nothing() {
+        let f = field();
+        let mut r = raster();
+        r.fill(1.0);
+        // Inside the raster, checking every pixel changes nothing.
+        let pose = RobotPose::new(1.5, 1.2, 0.4);
+        let frame = pose.frame();
+        assert_eq!(f.sums(&r, frame, true), f.stored_sums(&r, frame));
+        // Centred 5 cm from the raster's left edge, heading south: the robot's right is
+        // west. Of the 16 pixel rows across the field (1 cm apart, from 7.5 cm right to
+        // 7.5 cm left), the 3 more than 5 cm to the right lie at x < 0 and read nothing;
+        // they hold right, rear and front pixels, and the left rows are all inside.
+        let edge = RobotPose::new(0.05, 1.5, -std::f32::consts::FRAC_PI_2);
+        let centre = RobotPose::new(1.5, 1.5, 0.0);
+        let (full, m) = (f.read(&r, centre), f.read(&r, edge));
+        let left = Partition::Left.index();
+        assert!((m[left] - full[left]).abs() < 1e-9, "{m:?} of {full:?}");
+        for p in [Partition::Right, Partition::Rear, Partition::Front] {
+            let share = m[p.index()] / full[p.index()];
+            assert!(share > 0.0 && share < 1.0, "{p:?}: {m:?} of {full:?}");
         }
+        let total = |sums: [u64; 4]| sums.iter().sum::<u64>();
+        let inside = total(f.sums(&r, edge.frame(), false));
+        assert_eq!(inside * 16, total(f.stored_sums(&r, centre.frame())) * 13);
     }
 
     #[test]
@@ -484,7 +581,7 @@ mod tests {
             size_m: [0.005, 0.16],
             ..SensorFieldParams::default()
         };
-        let e = p.validate(CELL).unwrap_err();
+        let e = p.validate(FINE).unwrap_err();
         assert_eq!(
             e.to_string(),
             "sensor_field.size_m[0] = 0.005 is out of range: expected [0.01, 10] (metres, at least two cells)"
