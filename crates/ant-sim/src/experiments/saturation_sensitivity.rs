@@ -35,9 +35,9 @@ use crate::world::Setting;
 /// [`crate::robot::DEFAULT_TRACK_SLIP`]) and steps between 0.12 and 0.2, where the level
 /// falls through 40×. On a uniform floor trail avoidance points straight ahead and only
 /// the slip turns the robot. Measured with drops (seed 1, two trials per slip and part):
-/// at 0.03 no terrain saturated from the start was covered in 10⁶ s (a level above 75×),
-/// at 0.12 one of two (50×), at 0.2 both (3.0×); a sweep on the 5 mm raster covered none
-/// at 0.05 and 0.08 either. At 0.2 a robot driving straight at 0.2 m/s drifts by a
+/// at 0.03, 0.12 and 0.14 no terrain saturated from the start was covered in 10⁶ s (levels
+/// above 53-67×), at 0.16 both were (18×), at 0.2 both (5.1×), so 40× lies near 0.15; a
+/// sweep on the 5 mm raster covered none at 0.05 and 0.08 either. At 0.2 a robot driving straight at 0.2 m/s drifts by a
 /// standard deviation of 58° in 100 s, against 9° at the default (worlds/README.md).
 pub const SLIPS: [f64; 6] = [0.03, 0.12, 0.14, 0.16, 0.18, 0.2];
 

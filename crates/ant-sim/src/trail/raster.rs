@@ -43,14 +43,14 @@ use super::written::Written;
 pub const DEFAULT_CELL_SIZE_M: f32 = 0.005;
 
 /// Default cell size under the drop model: 1 cm. The drops need no pen line one or two
-/// cells wide: a 3 cm drop covers about 7 cells (7.07 cm² over 1 cm² a cell), the
-/// default sensor field 30 × 16 = 480, so a partition's count resolves a seventh of a
-/// marking, against the steering rule's "about equal" of 2 markings. With four times
-/// fewer cells than at 5 mm, and half the rows, the field's read, the drops and cleaning
-/// touch less of the raster: the factory with drops runs about 1.5 times as fast, and its
-/// floor takes 12.5 MB. Measured on the arena (2 × 2.5 m, seed 1, 40 trials of 8 000 s):
-/// first cover time 371 [345, 400] s at 1 cm against 350 [328, 373] s at 5 mm, the third
-/// 527 [466, 597] against 555 [499, 618] s, no stuck robot at either.
+/// cells wide: a 3 cm drop covers about 7 cells (7.07 cm² over 1 cm² a cell), and the
+/// default sensor field's 480 pixels read one cell each, so a partition's count resolves
+/// a seventh of a marking, against the steering rule's "about equal" of 2 markings. With
+/// four times fewer cells than at 5 mm, and half the rows, the drops and cleaning touch
+/// less of the raster, and the floor of the factory takes 12.5 MB. Measured on the arena
+/// (2 × 2.5 m, seed 1, 40 trials of 8 000 s): first cover time 382 [357, 410] s, the
+/// third 520 [464, 581] s, no stuck robot; at 5 mm, with a sensor field that counted
+/// whole cells, 350 [328, 373] and 555 [499, 618] s.
 pub const DEFAULT_DROP_CELL_SIZE_M: f32 = 0.01;
 
 /// Stored value of darkness 1 (fixed point, 15 bits).

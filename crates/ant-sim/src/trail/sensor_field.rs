@@ -501,8 +501,8 @@ mod tests {
         // The pixels sample the floor about once per cell. On a floor half covered by
         // drops, a partition's reading (about 5 markings) differs from the area integral
         // of the raster under it by sampling alone: unbiased, a few percent typically
-        // (whole cells counted by their centres, the read before pixels, differ by about
-        // 3 % of the integral here; the pixels by about 4.5 %).
+        // (whole cells counted by their centres differ by about 3 % of the integral
+        // here; the pixels by about 4.5 %).
         let f = field();
         let r = dotted_floor(RobotPose::new(1.5, 1.5, 0.0));
         let mut errors = Vec::new();
