@@ -308,7 +308,7 @@ const FRAC_BITS: u32 = 32;
 /// A coordinate in cell units as fixed point.
 #[inline]
 fn fixed(x: f32) -> i64 {
-    (f64::from(x) * f64::from(1u32 << 31) * 2.0) as i64
+    (f64::from(x) * (1u64 << FRAC_BITS) as f64) as i64
 }
 
 /// The sum of the stored values under pixels `lo..hi` of a row that starts at `start`
@@ -553,14 +553,19 @@ mod tests {
 
     #[test]
     fn equal_partitions_on_uniform_floor() {
+        // Four triangles of equal area: 0.012 m² each of full density, over 7.07 cm² a drop.
+        // Each partition reads its pixels' mean times its area, so a uniform floor reads
+        // the same in all four, turned any way (to the `f32` sizes' rounding against the
+        // area worked out here): this also checks that each row's runs hold the pixels
+        // counted in their partitions.
         let f = field();
         let mut r = raster();
         r.fill(1.0);
-        let m = f.read(&r, RobotPose::new(1.5, 1.5, 0.0));
-        // Four triangles of equal area: 0.012 m² each of full density, over 7.07 cm² a drop.
         let each = 0.30 * 0.16 / 4.0 / DropParams::default().drop_mass();
-        for x in m {
-            assert!((x - each).abs() < 0.03 * each, "{m:?} vs {each}");
+        for k in 0..16 {
+            let m = f.read(&r, RobotPose::new(1.5, 1.5, k as f32 * 0.41));
+            assert!(m.iter().all(|&x| x == m[0]), "{k}: {m:?}");
+            assert!((m[0] - each).abs() < 1e-6 * each, "{k}: {m:?} vs {each}");
         }
     }
 
