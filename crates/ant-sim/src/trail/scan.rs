@@ -233,6 +233,16 @@ impl Shape {
         Shape::swept_rect(c, u, v, a, b, [0.0, 0.0])
     }
 
+    /// The box `[x_lo, y_lo, x_hi, y_hi]` (world) of the rectangle with centre `c`, axes
+    /// `u`, `v` and half sizes `a`, `b`: [`Self::rect`]'s bounding box without building
+    /// its slabs, for a caller that needs only the box.
+    #[inline]
+    pub fn rect_bounding_box(c: P2, u: P2, v: P2, a: f32, b: f32) -> [f32; 4] {
+        let ex = a * u[0].abs() + b * v[0].abs();
+        let ey = a * u[1].abs() + b * v[1].abs();
+        [c[0] - ex, c[1] - ey, c[0] + ex, c[1] + ey]
+    }
+
     /// A box `[x_lo, y_lo, x_hi, y_hi]` (world) holding the whole shape.
     #[inline]
     pub fn bounding_box(&self) -> [f32; 4] {
@@ -341,6 +351,19 @@ mod tests {
         assert_eq!(cells.len(), 8);
         assert!(cells.contains(&(4, 3)) && cells.contains(&(5, 6)));
         assert_eq!(cells, brute([5.0, 5.0], u, v, 2.0, 1.0, [0.0, 0.0], &g));
+    }
+
+    #[test]
+    fn a_rectangles_box_is_its_shapes_box() {
+        for th in [0.0f32, 0.3, 1.1, std::f32::consts::FRAC_PI_2, 2.5, -0.8] {
+            let (u, v) = ([th.cos(), th.sin()], [-th.sin(), th.cos()]);
+            let c = [12.3, 4.5];
+            let quick = Shape::rect_bounding_box(c, u, v, 0.15, 0.08);
+            let full = Shape::rect(c, u, v, 0.15, 0.08).bounding_box();
+            for (q, f) in quick.iter().zip(full) {
+                assert!((q - f).abs() < 1e-5, "{th}: {quick:?} vs {full:?}");
+            }
+        }
     }
 
     #[test]

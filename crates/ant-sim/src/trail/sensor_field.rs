@@ -174,21 +174,22 @@ impl SensorField {
             } else {
                 Partition::Right
             };
-            let class = |i: usize| {
-                let s = -half[0] + (i as f32 + 0.5) * pitch[0];
-                partition_of(f64::from(s / half[0]), f64::from(t / half[1]))
-            };
-            let first = |p: Partition| (0..counts[0]).find(|&i| class(i) == p);
-            let front = first(Partition::Front).unwrap_or(counts[0]);
-            let side_start = first(side).unwrap_or(front).min(front);
+            let mut in_row = [0usize; 4];
             for i in 0..counts[0] {
-                in_part[class(i).index()] += 1;
+                let s = -half[0] + (i as f32 + 0.5) * pitch[0];
+                let p = partition_of(f64::from(s / half[0]), f64::from(t / half[1]));
+                in_row[p.index()] += 1;
             }
+            // The row's runs, in the order rear, side, front, are as long as its counts.
+            let rear = in_row[Partition::Rear.index()];
             rows.push(PixelRow {
                 t,
                 side,
-                breaks: [side_start, front],
+                breaks: [rear, rear + in_row[side.index()]],
             });
+            for (n, k) in in_part.iter_mut().zip(in_row) {
+                *n += k;
+            }
         }
         let quarter = f64::from(params.size_m[0]) * f64::from(params.size_m[1]) / 4.0;
         let per_unit = quarter / (f64::from(DARKNESS_SCALE) * drop_mass.max(1e-12));
@@ -231,10 +232,9 @@ impl SensorField {
     fn sums(&self, raster: &TrailRaster, frame: Frame, always_check: bool) -> [u64; 4] {
         let c = frame.to_world(self.center);
         let [a, b] = self.half;
-        let shape = Shape::rect(c, frame.u, frame.v, a, b);
         let mut sums = [0u64; 4];
         let g = *raster.grid();
-        let [x_lo, y_lo, x_hi, y_hi] = shape.bounding_box();
+        let [x_lo, y_lo, x_hi, y_hi] = Shape::rect_bounding_box(c, frame.u, frame.v, a, b);
         // A pixel reads the cell holding its centre, whose own centre is within half a
         // cell of it: a box one cell wider than the field holds all of those centres.
         let w = g.cell;
@@ -552,12 +552,39 @@ mod tests {
     }
 
     #[test]
+    fn each_pixel_lies_in_the_partition_of_its_run() {
+        for params in [
+            SensorFieldParams::default(),
+            SensorFieldParams {
+                size_m: [0.21, 0.13],
+                pixel_m: 0.01,
+                ..SensorFieldParams::default()
+            },
+        ] {
+            let f = SensorField::new(&params, DropParams::default().drop_mass());
+            for row in &f.rows {
+                for i in 0..f.across {
+                    let s = -f.half[0] + (i as f32 + 0.5) * f.pitch[0];
+                    let want = partition_of(f64::from(s / f.half[0]), f64::from(row.t / f.half[1]));
+                    let got = if i < row.breaks[0] {
+                        Partition::Rear
+                    } else if i < row.breaks[1] {
+                        row.side
+                    } else {
+                        Partition::Front
+                    };
+                    assert_eq!(got, want, "{params:?}: row {}, pixel {i}", row.t);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn equal_partitions_on_uniform_floor() {
         // Four triangles of equal area: 0.012 m² each of full density, over 7.07 cm² a drop.
         // Each partition reads its pixels' mean times its area, so a uniform floor reads
         // the same in all four, turned any way (to the `f32` sizes' rounding against the
-        // area worked out here): this also checks that each row's runs hold the pixels
-        // counted in their partitions.
+        // area worked out here).
         let f = field();
         let mut r = raster();
         r.fill(1.0);
