@@ -18,7 +18,7 @@
 //! a count of each class on stderr:
 //!
 //! ```sh
-//! ANTCOV_BAD_INPUTS=1000 cargo test -p ant-cli --test bad_inputs -- --nocapture
+//! ANTCOV_BAD_INPUTS=1000 cargo test -p ant-cli --test integration bad_inputs:: -- --nocapture
 //! ```
 //!
 //! (`ANTCOV_BAD_INPUTS_SEED` picks another seed; `ANTCOV_BAD_INPUTS_SHOW=1` also lists the

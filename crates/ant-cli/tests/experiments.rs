@@ -12,9 +12,9 @@ mod pinned;
 
 /// Pins the measured value of `quantity`'s row in the quick run `v` (seed 1 unless the
 /// test says) to the committed reference `tests/data/quick_reference.json`, made by
-/// `ANTCOV_PIN_UPDATE=1 cargo test --release -p ant-cli --test experiments`. The
-/// physics trials are seeded and bit-reproducible and the reports keep full precision,
-/// so the tolerance, 1e-6 of the unit, only allows for a float's last digits.
+/// `ANTCOV_PIN_UPDATE=1 cargo test --release -p ant-cli --test integration experiments::`.
+/// The physics trials are seeded and bit-reproducible and the reports keep full
+/// precision, so the tolerance, 1e-6 of the unit, only allows for a float's last digits.
 fn pin_row(v: &Value, quantity: &str) {
     let name = format!("{} --quick: {quantity}", v["experiment"].as_str().unwrap());
     pin_value(&name, f(&row(v, quantity)["value"]));

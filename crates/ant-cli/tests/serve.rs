@@ -12,8 +12,7 @@ use foxglove::Decode as _;
 use foxglove::messages::FrameTransforms;
 use serde_json::{Value, json};
 
-mod support;
-use support::*;
+use crate::support::*;
 
 fn pose(status: &Value, robot: u64) -> (f64, f64) {
     let r = status["robots"]

@@ -13,8 +13,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
-mod support;
-use support::*;
+use crate::support::*;
 
 /// Commands applied so far, as the events count them.
 fn commands_applied(server: &Server, token: Option<&str>) -> usize {

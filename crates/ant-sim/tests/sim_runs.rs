@@ -9,9 +9,9 @@ use ant_sim::world::World;
 use ant_sim::world::schema::{ControllerKind, TrailSharing};
 use proptest::prelude::*;
 
-mod pinned;
+use crate::pinned;
 
-/// This binary's committed reference (see `pinned`).
+/// This module's committed reference (see `pinned`).
 fn pin(name: &str, measured: f64, tolerance: f64) {
     let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/sim_runs.json");
     pinned::pin(&file, name, measured, tolerance);

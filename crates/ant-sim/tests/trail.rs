@@ -8,9 +8,9 @@ use ant_sim::trail::{
 };
 use proptest::prelude::*;
 
-mod pinned;
+use crate::pinned;
 
-/// This binary's committed reference (see `pinned`); the values are bit-reproducible, so
+/// This module's committed reference (see `pinned`); the values are bit-reproducible, so
 /// the tolerance is a float's last digits.
 fn pin(name: &str, measured: f64) {
     let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/trail.json");

@@ -1,5 +1,5 @@
 //! What the server tests share: `antcov serve` as a child process on ephemeral loopback
-//! ports, HTTP calls against it, and scratch directories. Each test file uses some of it.
+//! ports, HTTP calls against it, and scratch directories. Each server module uses some of it.
 #![allow(dead_code)]
 
 use std::io::{BufRead, BufReader};

@@ -5,10 +5,10 @@
 //! moves a value on purpose, regenerate the file and review its diff before committing:
 //!
 //! ```sh
-//! ANTCOV_PIN_UPDATE=1 cargo test --release -p ant-sim --test sim_runs
+//! ANTCOV_PIN_UPDATE=1 cargo test --release -p ant-sim --test integration sim_runs::
 //! ```
 //!
-//! (Then every pinned value of that test binary is written instead of compared.) The
+//! (Then every pinned value of the tests that run is written instead of compared.) The
 //! CLI's tests include this file too, with their own reference.
 #![allow(dead_code)]
 
