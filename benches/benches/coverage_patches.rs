@@ -10,7 +10,7 @@
 use ant_sim::geometry::Pose;
 use ant_sim::patches::PatchGrid;
 use ant_sim::world::World;
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 
 /// Robot-steps per iteration.
@@ -108,4 +108,3 @@ fn rule(c: &mut Criterion) {
 }
 
 criterion_group!(benches, sweep, rule);
-criterion_main!(benches);

@@ -143,4 +143,4 @@ fn all<M: Measurement>(c: &mut Criterion<M>) {
     team(c);
 }
 
-antcov_benches::main_with_cpu_time_option!(all);
+antcov_benches::group_with_cpu_time_option!(benches, all);

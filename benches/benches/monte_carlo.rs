@@ -5,7 +5,7 @@ use ant_core::grid::{Connectivity, Grid};
 use ant_core::grid_sim::{GridConfig, GridSim};
 use ant_core::rules::Rule;
 use ant_sim::monte_carlo::{Plan, run_all};
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 
 const TRIALS: u64 = 64;
@@ -38,4 +38,3 @@ fn trials_on_threads(c: &mut Criterion) {
 }
 
 criterion_group!(benches, trials_on_threads);
-criterion_main!(benches);

@@ -166,4 +166,4 @@ fn all<M: Measurement>(c: &mut Criterion<M>) {
     full_sim(c);
 }
 
-antcov_benches::main_with_cpu_time_option!(all);
+antcov_benches::group_with_cpu_time_option!(benches, all);

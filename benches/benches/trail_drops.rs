@@ -9,7 +9,7 @@ use ant_sim::trail::{
     Bounds, CleaningParams, DropParams, Dropper, RobotPose, SensorField, SensorFieldParams,
     TrailKind, TrailModel, TrailParams, TrailRaster, TrailRig,
 };
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 
 const STEPS: usize = 1_000;
@@ -95,4 +95,3 @@ fn drops(c: &mut Criterion) {
 }
 
 criterion_group!(benches, drops);
-criterion_main!(benches);

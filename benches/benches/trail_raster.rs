@@ -10,7 +10,7 @@ use ant_sim::trail::{
     Bounds, Cleaner, CleaningParams, Pen, PenParams, ProximeterBank, ProximeterParams, RobotPose,
     TrailParams, TrailRaster, TrailRig,
 };
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 
 const STEPS: usize = 1_000;
@@ -154,4 +154,3 @@ fn trail_step(c: &mut Criterion) {
 }
 
 criterion_group!(benches, trail_step);
-criterion_main!(benches);

@@ -88,23 +88,22 @@ impl ValueFormatter for CpuNanos {
     }
 }
 
-/// `fn main` of a bench whose benchmarks are all in the generic `fn $all<M:
-/// Measurement>(c: &mut Criterion<M>)`: wall-clock time, or the thread's CPU time when
-/// `ANTCOV_BENCH_CPU_TIME` is set.
+/// A criterion group `pub fn $name()` whose benchmarks are all in the generic `fn
+/// $all<M: Measurement>(c: &mut Criterion<M>)`: wall-clock time, or the thread's CPU time
+/// when `ANTCOV_BENCH_CPU_TIME` is set.
 #[macro_export]
-macro_rules! main_with_cpu_time_option {
-    ($all:ident) => {
-        fn main() {
+macro_rules! group_with_cpu_time_option {
+    ($name:ident, $all:ident) => {
+        /// Runs this module's benchmarks.
+        pub fn $name() {
             if std::env::var_os("ANTCOV_BENCH_CPU_TIME").is_some() {
                 let mut c = criterion::Criterion::default()
                     .with_measurement($crate::ThreadCpuTime)
                     .configure_from_args();
                 $all(&mut c);
-                c.final_summary();
             } else {
                 let mut c = criterion::Criterion::default().configure_from_args();
                 $all(&mut c);
-                c.final_summary();
             }
         }
     };
