@@ -1,4 +1,4 @@
-//! The shape of the source tree: no long functions, no module circles.
+//! The shape of the source tree: no long functions, no module circles, no test file left out.
 //!
 //! Every crate under `crates/` and `benches/` is read as the compiler sees it: from its root
 //! (`src/lib.rs` or `src/main.rs`) through its `mod` declarations, parsed with `syn`. Code under
@@ -29,6 +29,11 @@
 //!
 //! The allow-lists below name what may stay over a limit or in a circle for now; an entry
 //! that no longer matches anything fails the test, so they only shrink.
+//!
+//! **Test binaries.** Each crate's integration tests and the benches are one binary whose
+//! root (`tests/main.rs`, `benches/main.rs`) declares the files as modules, so a file without
+//! its `mod` line would compile into nothing and its tests would silently not run: every `.rs`
+//! file under those directories must be reached from its root (a `#[path]` counts).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -126,10 +131,26 @@ impl Crate {
             };
             walker.visit_file(&ast);
             let declared = std::mem::take(&mut walker.declared);
-            for (name, module, dir, test) in declared {
-                let flat = dir.join(format!("{name}.rs"));
-                let nested = dir.join(&name).join("mod.rs");
-                let found = [flat, nested]
+            for (name, module, dir, test, at) in declared {
+                let (candidates, child_dir) = match at {
+                    Some(at) => {
+                        let found = normalized(&file.parent().unwrap_or(Path::new("")).join(at));
+                        let child_dir = if found.ends_with("mod.rs") {
+                            found.parent().unwrap_or(Path::new("")).to_path_buf()
+                        } else {
+                            found.with_extension("")
+                        };
+                        (vec![found], child_dir)
+                    }
+                    None => (
+                        vec![
+                            dir.join(format!("{name}.rs")),
+                            dir.join(&name).join("mod.rs"),
+                        ],
+                        dir.join(&name),
+                    ),
+                };
+                let found = candidates
                     .into_iter()
                     .find(|p| read(p).is_some())
                     .ok_or_else(|| format!("{}: `mod {name};` has no file", file.display()))?;
@@ -137,7 +158,7 @@ impl Crate {
                     krate.test_files.insert(found);
                 } else {
                     let child = krate.add_module(module, &name);
-                    pending.push((found, child, dir.join(&name)));
+                    pending.push((found, child, child_dir));
                 }
             }
         }
@@ -333,8 +354,46 @@ struct Walker<'a> {
     stack: Vec<(usize, PathBuf)>,
     /// The `impl` blocks being read, innermost last: the type's name.
     impl_of: Vec<String>,
-    /// `mod x;` declarations: (name, parent module, directory, under `#[cfg(test)]`).
-    declared: Vec<(String, usize, PathBuf, bool)>,
+    /// `mod x;` declarations: (name, parent module, directory, under `#[cfg(test)]`, the
+    /// file a `#[path]` names relative to the declaring file's directory).
+    declared: Vec<Declared>,
+}
+
+/// A `mod x;` declaration; see [`Walker::declared`].
+type Declared = (String, usize, PathBuf, bool, Option<PathBuf>);
+
+/// The file a `#[path = "..."]` attribute names, if there is one.
+fn path_attribute(attrs: &[syn::Attribute]) -> Option<PathBuf> {
+    attrs
+        .iter()
+        .find(|a| a.path().is_ident("path"))
+        .and_then(|a| {
+            let syn::Meta::NameValue(nv) = &a.meta else {
+                return None;
+            };
+            match &nv.value {
+                syn::Expr::Lit(syn::ExprLit {
+                    lit: syn::Lit::Str(s),
+                    ..
+                }) => Some(PathBuf::from(s.value())),
+                _ => None,
+            }
+        })
+}
+
+/// `path` with its `.` and `..` components folded away (no file system lookups).
+fn normalized(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir if out.file_name().is_some() => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
 }
 
 impl Walker<'_> {
@@ -471,9 +530,13 @@ impl<'ast> Visit<'ast> for Walker<'_> {
         let (parent, dir) = self.stack.last().cloned().unwrap_or((0, PathBuf::new()));
         let name = item.ident.to_string();
         match &item.content {
-            None => self
-                .declared
-                .push((name, parent, dir, is_test(&item.attrs))),
+            None => self.declared.push((
+                name,
+                parent,
+                dir,
+                is_test(&item.attrs),
+                path_attribute(&item.attrs),
+            )),
             Some((_, items)) => {
                 let module = self.krate.add_module(parent, &name);
                 self.stack.push((module, dir.join(&name)));
@@ -653,6 +716,53 @@ fn repository() -> (Vec<Crate>, Vec<String>) {
     (crates, unreached)
 }
 
+/// The `.rs` files under `dir` (relative to the repository `repo`), recursively.
+fn rust_files(repo: &Path, dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(repo.join(&d)).expect("a readable directory") {
+            let path = d.join(entry.expect("a directory entry").file_name());
+            if repo.join(&path).is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn every_test_and_bench_file_is_part_of_its_binary() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let read = |p: &Path| std::fs::read_to_string(repo.join(p)).ok();
+    let mut roots: Vec<PathBuf> = std::fs::read_dir(repo.join("crates"))
+        .expect("crates/ is readable")
+        .map(|e| {
+            let name = e.expect("a directory entry").file_name();
+            PathBuf::from("crates").join(name).join("tests/main.rs")
+        })
+        .filter(|p| repo.join(p).is_file())
+        .collect();
+    roots.extend(["tests/tests/main.rs", "benches/benches/main.rs"].map(PathBuf::from));
+    roots.sort();
+    assert!(roots.len() >= 5, "the roots were found: {roots:?}");
+    let mut reached = BTreeSet::new();
+    for root in &roots {
+        let krate = Crate::load("tests", root, &read).unwrap_or_else(|e| panic!("{e}"));
+        reached.extend(krate.files);
+    }
+    let left_out: Vec<String> = roots
+        .iter()
+        .flat_map(|root| rust_files(&repo, root.parent().expect("a directory")))
+        .filter(|f| !reached.contains(f))
+        .map(|f| format!("{}: no `mod` of its binary's root reaches it", f.display()))
+        .collect();
+    assert!(left_out.is_empty(), "{}", left_out.join("\n"));
+}
+
 #[test]
 fn the_tree_has_no_long_functions_and_no_module_circles() {
     let (crates, mut out) = repository();
@@ -687,6 +797,34 @@ mod tests {
         (0..lines)
             .map(|i| format!("    let _x{i} = {i};\n"))
             .collect()
+    }
+
+    #[test]
+    fn a_path_attribute_names_the_file_from_the_declaring_files_directory() {
+        let k = load(
+            "ant-cli",
+            &[
+                (
+                    "src/lib.rs",
+                    "mod a;\n#[path = \"../shared/x.rs\"]\nmod x;\n",
+                ),
+                ("src/a.rs", "#[path = \"a/b.rs\"]\nmod b;\n"),
+                ("src/a/b.rs", ""),
+                ("shared/x.rs", "mod y;\n"),
+                ("shared/x/y.rs", ""),
+            ],
+        );
+        let files: Vec<&str> = k.files.iter().filter_map(|p| p.to_str()).collect();
+        assert_eq!(
+            files,
+            [
+                "shared/x/y.rs",
+                "shared/x.rs",
+                "src/a/b.rs",
+                "src/a.rs",
+                "src/lib.rs"
+            ]
+        );
     }
 
     #[test]
