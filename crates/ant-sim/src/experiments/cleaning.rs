@@ -26,8 +26,9 @@ pub const QUICK_COVERAGES: usize = 6;
 /// enough for coverages to stall (see `saturation`).
 pub const PLAIN_COVERAGES: usize = 3;
 
-/// Trials per part: each takes about a minute of CPU for 12 coverages of 10 x 10 m.
-pub const TRIALS: u64 = 8;
+/// Trials per part: 20, so that the slopes rest on n ≥ 20; each takes under a minute of
+/// CPU for 12 coverages of 10 x 10 m.
+pub const TRIALS: u64 = 20;
 
 /// Trials per part in `--quick`: on the arena 8 take about 3 s in a release build, and
 /// with 4 the slope with cleaning minus the slope without had a 95 % CI of ±29 % per

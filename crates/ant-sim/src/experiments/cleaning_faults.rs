@@ -19,8 +19,9 @@ use super::physics_part::{PhysicsPart, PhysicsSetup};
 use super::report::{Check, Figure, FigureStyle, NOT_COMPARABLE, Parameter, Report, Row};
 use super::{Context, ExperimentError, spec, terrain};
 
-/// Trials per part: a first coverage of the 10 x 10 m terrain takes seconds of CPU.
-pub const TRIALS: u64 = 10;
+/// Trials per part: 20, so that every row rests on n ≥ 20; a first coverage of the 10 x
+/// 10 m terrain takes seconds of CPU.
+pub const TRIALS: u64 = 20;
 
 /// Simulated time cap per trial, seconds: many times a first coverage of the terrain
 /// with cleaning, which does not saturate.

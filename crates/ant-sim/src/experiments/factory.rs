@@ -4,6 +4,7 @@
 //! floor was covered 35 times, 146.9 minutes per coverage on average.
 
 use super::bootstrap;
+use super::common_slope::CommonSlope;
 use super::physics_part::{PhysicsPart, PhysicsSetup, PhysicsTrial, TAIL_PLACE, TAIL_START};
 use super::report::{
     Check, Estimate, Figure, NOT_COMPARABLE, Parameter, Point, Reason, Reference, Report, Row,
@@ -83,7 +84,7 @@ pub fn run(ctx: &Context) -> Result<Report, ExperimentError> {
     r.parameters.push(ctx.trail_parameter());
     r.rows = rows(&part, &m, hours);
     r.rows.extend(clock_free_rows(&part));
-    r.rows.insert(2, ideal.row(&m));
+    r.rows.insert(1, ideal.row(&m));
     r.checks = checks(&part, &m);
     if !ctx.quick {
         r.checks.extend(clock_free_checks(&part));
@@ -134,10 +135,10 @@ impl IdealSweep {
         PAPER_MEAN_MINUTES / self.minutes()
     }
 
-    /// Mean cover time over the ideal sweep time, per trial.
+    /// Cover time over the ideal sweep time, per coverage.
     fn ratios(&self, m: &Measured) -> Option<Estimate> {
-        let r: Vec<f64> = m.means.iter().map(|t| t / self.minutes()).collect();
-        bootstrap::mean(&r, "x")
+        let r: Vec<f64> = m.cover_minutes.iter().map(|t| t / self.minutes()).collect();
+        m.per_coverage(bootstrap::mean(&r, "x"))
     }
 
     fn row(&self, m: &Measured) -> Row {
@@ -171,12 +172,14 @@ impl IdealSweep {
     }
 }
 
-/// What the trials measured, one value per trial.
+/// What the trials measured, one value per trial unless said.
 struct Measured {
     /// Coverages completed.
     counts: Vec<f64>,
-    /// Mean cover time, minutes (trials with a coverage).
-    means: Vec<f64>,
+    /// Every completed coverage's cover time, minutes, over all trials.
+    cover_minutes: Vec<f64>,
+    /// Trials with a completed coverage.
+    trials_covering: usize,
     /// Robots ever reported stuck.
     stuck: Vec<f64>,
     /// Robots still stuck at the end, and the longest stuck episode, seconds.
@@ -196,12 +199,16 @@ impl Measured {
             .iter()
             .map(|t| t.cover_times.len() as f64)
             .collect();
-        let means: Vec<f64> = part
+        let cover_minutes: Vec<f64> = part
+            .trials
+            .iter()
+            .flat_map(|t| t.cover_times.iter().map(|c| c / 60.0))
+            .collect();
+        let trials_covering = part
             .trials
             .iter()
             .filter(|t| !t.cover_times.is_empty())
-            .map(|t| t.cover_times.iter().sum::<f64>() / t.cover_times.len() as f64 / 60.0)
-            .collect();
+            .count();
         let stuck: Vec<f64> = part
             .trials
             .iter()
@@ -212,13 +219,32 @@ impl Measured {
         let (to_95, tail_share) = tails(part);
         Self {
             counts,
-            means,
+            cover_minutes,
+            trials_covering,
             stuck,
             episodes,
             stuck_long,
             to_95,
             tail_share,
         }
+    }
+}
+
+impl Measured {
+    /// `e`, a mean over [`Self::cover_minutes`] or values per coverage like them, said to
+    /// rest on the coverages of the trials rather than on trials.
+    fn per_coverage(&self, e: Option<Estimate>) -> Option<Estimate> {
+        e.map(|e| Estimate {
+            method: e.method.replace(
+                "mean over trials",
+                &format!(
+                    "mean over the {} coverages of {} trials",
+                    self.cover_minutes.len(),
+                    self.trials_covering
+                ),
+            ),
+            ..e
+        })
     }
 }
 
@@ -293,16 +319,16 @@ fn rows(part: &PhysicsPart, m: &Measured, hours: f64) -> Vec<Row> {
     let n = part.trials.len();
     vec![
         Row {
+            quantity: "mean cover time".into(),
+            paper: format!("{PAPER_MEAN_MINUTES} min (journal; {NOT_COMPARABLE})"),
+            paper_value: None,
+            measured: m.per_coverage(bootstrap::mean(&m.cover_minutes, "min")),
+        },
+        Row {
             quantity: format!("coverages completed in {hours} h"),
             paper: format!("{PAPER_COVERAGES} in 85 h (journal; {NOT_COMPARABLE})"),
             paper_value: None,
             measured: bootstrap::mean(&m.counts, "coverages"),
-        },
-        Row {
-            quantity: "mean cover time".into(),
-            paper: format!("{PAPER_MEAN_MINUTES} min (journal; {NOT_COMPARABLE})"),
-            paper_value: None,
-            measured: bootstrap::mean(&m.means, "min"),
         },
         Row {
             quantity: "first cover time".into(),
@@ -385,30 +411,16 @@ fn unfinished_over_longest(t: &PhysicsTrial) -> Option<f64> {
     (longest > 0.0).then(|| (t.end_time - done).max(0.0) / longest)
 }
 
-/// Per trial with [`SLOPE_COVERAGES`] coverages, the least-squares slope of its cover
-/// times on the coverage index over their mean: the change per coverage as a share of
-/// the cover time, free of any clock.
-fn trial_slopes(part: &PhysicsPart) -> Vec<f64> {
-    part.trials
+/// The trials' common slope of their cover times over the coverages (the trials with
+/// [`SLOPE_COVERAGES`] or more): the change per coverage as a share of the cover time,
+/// free of any clock; `None` without a degree of freedom left.
+fn slope(part: &PhysicsPart) -> Option<CommonSlope> {
+    let series: Vec<&[f64]> = part
+        .trials
         .iter()
-        .filter(|t| t.cover_times.len() >= SLOPE_COVERAGES)
-        .map(|t| relative_slope(&t.cover_times))
-        .collect()
-}
-
-/// Least-squares slope of `y` on its index over the mean of `y` (`y` has two or more
-/// positive values).
-fn relative_slope(y: &[f64]) -> f64 {
-    let n = y.len() as f64;
-    let mx = (n - 1.0) / 2.0;
-    let my = y.iter().sum::<f64>() / n;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, v) in y.iter().enumerate() {
-        let dx = i as f64 - mx;
-        sxy += dx * (v - my);
-        sxx += dx * dx;
-    }
-    sxy / sxx / my
+        .map(|t| t.cover_times.as_slice())
+        .collect();
+    CommonSlope::fit(&series, SLOPE_COVERAGES)
 }
 
 /// The clock-free rows: how far along the unfinished coverage was, and the cover time's
@@ -434,8 +446,7 @@ fn clock_free_rows(part: &PhysicsPart) -> Vec<Row> {
                 .into(),
             paper: "constant with cleaning (Fig. 10's terrain)".into(),
             paper_value: Some(0.0),
-            measured: bootstrap::signed_mean(&trial_slopes(part), "per coverage")
-                .map(|e| super::terrain::percent(&e)),
+            measured: slope(part).map(|f| super::terrain::percent(&f.estimate("per coverage"))),
         },
     ]
 }
@@ -472,77 +483,58 @@ fn clock_free_checks(part: &PhysicsPart) -> Vec<Check> {
                 )
             },
         ),
-        not_growing(&trial_slopes(part)),
+        not_growing(slope(part).as_ref()),
     ]
 }
 
 /// Significance level of the one-sided test that the cover time grows over the run:
 /// 0.025, fixed before the check was first run. The test is Student's t on the trials'
-/// mean relative slope (H0: slope ≤ 0), whose critical value at this level is the t
-/// quantile of the two-sided 95 % intervals elsewhere in the reports, so the test rejects
-/// exactly when the slope's 95 % CI lies wholly above 0.
+/// common slope (H0: slope ≤ 0), whose critical value at this level is the t quantile of
+/// the slope's two-sided 95 % interval, so the test rejects exactly when that interval
+/// lies wholly above 0.
 pub const GROWTH_ALPHA: f64 = 0.025;
 
-/// The one-sided t test of "the mean of `slopes` is above 0": the t statistic, the
-/// critical value at [`GROWTH_ALPHA`] and the degrees of freedom; `None` for fewer than
-/// two slopes (no spread to test against).
-fn growth_test(slopes: &[f64]) -> Option<(f64, f64, usize)> {
-    let n = slopes.len();
-    if n < 2 {
-        return None;
-    }
-    let s = ant_core::stats::Summary::of(slopes);
-    let sem = s.sem();
-    // Slopes all equal have no spread: the sign of their mean decides alone.
-    let t = if sem > 0.0 {
-        s.mean / sem
-    } else if s.mean > 0.0 {
-        f64::INFINITY
-    } else if s.mean < 0.0 {
-        f64::NEG_INFINITY
-    } else {
-        0.0
-    };
-    Some((t, ant_core::stats::t_975(n - 1), n - 1))
-}
-
-/// Whether the cover time is not significantly growing: a one-sided t test of the mean
-/// relative slope at [`GROWTH_ALPHA`]; a single slope has no spread, so fewer than two
-/// trials leave the check undecided.
-fn not_growing(slopes: &[f64]) -> Check {
+/// Whether the cover time is not significantly growing: a one-sided t test of the
+/// trials' common slope at [`GROWTH_ALPHA`]; without a fit (too few coverages for a
+/// degree of freedom) the check is not decided.
+fn not_growing(fit: Option<&CommonSlope>) -> Check {
     let claim = format!(
         "the cover time does not grow over the run: its slope per coverage not \
-         significantly above 0 (one-sided t test of the mean relative slope, alpha = \
+         significantly above 0 (one-sided t test of the trials' common slope, alpha = \
          {GROWTH_ALPHA})"
     );
-    let Some((t, critical, df)) = growth_test(slopes) else {
+    let Some(fit) = fit else {
         return Check::not_decided(
             &claim,
             Reason::TooFewTrials {
-                n: slopes.len(),
-                needed: Some(2),
+                n: 0,
+                needed: Some(1),
             },
-            format!(
-                "{} trial(s) with {SLOPE_COVERAGES} or more coverages: the test needs two",
-                slopes.len()
-            ),
+            format!("no trial with {SLOPE_COVERAGES} or more coverages"),
         );
     };
+    let (t, critical) = (fit.t(), ant_core::stats::t_975(fit.df()));
+    let lag1 = fit.lag1.map_or(String::new(), |r| {
+        format!("; lag-1 autocorrelation of the deviations {}", fmt_num(r))
+    });
     Check::on(
         &claim,
-        bootstrap::signed_mean(slopes, "per coverage"),
+        Some(fit.estimate("per coverage")),
         |_| t <= critical,
         |e| {
             format!(
-                "{} % of the cover time per coverage; t = {} against {} (t quantile, {df} \
-                 degrees of freedom)",
+                "{} % of the cover time per coverage over {} coverages in {} trials; t = {} \
+                 against {} (t quantile, {} degrees of freedom){lag1}",
                 fmt_ci(&super::terrain::percent(e)),
+                fit.coverages,
+                fit.trials,
                 if t.is_finite() {
                     fmt_num(t)
                 } else {
                     format!("{t}")
                 },
-                fmt_num(critical)
+                fmt_num(critical),
+                fit.df()
             )
         },
     )
@@ -571,7 +563,10 @@ fn clock_bound_checks(m: &Measured, ideal: &IdealSweep, hours: f64) -> Vec<Check
             format!("mean cover time: the journal's {PAPER_MEAN_MINUTES} min"),
             format!(
                 "ours {} of the physics' clock; the journal's in TeamBots' clock",
-                ours(bootstrap::mean(&m.means, "min"), "min")
+                ours(
+                    m.per_coverage(bootstrap::mean(&m.cover_minutes, "min")),
+                    "min"
+                )
             ),
         ),
         clock(
@@ -605,9 +600,11 @@ fn notes(part: &PhysicsPart, quick: bool) -> Vec<String> {
              neither passes nor fails. What is checked needs no clock, each with a tolerance \
              fixed before the run: no robot stuck in the whole run, every coverage completed \
              (the last one at most {UNFINISHED_TOLERANCE}x the longest before it when the run \
-             ends), and the cover time's relative slope over the trials with \
-             {SLOPE_COVERAGES} or more coverages not significantly above 0 (one-sided t test, \
-             alpha = {GROWTH_ALPHA})."
+             ends), and the cover time's slope over the coverages not significantly above 0 \
+             (one-sided t test, alpha = {GROWTH_ALPHA}). The slope is common to the trials \
+             with {SLOPE_COVERAGES} or more coverages (each trial's cover times over their \
+             mean, an intercept per trial), so it and the mean cover time rest on every \
+             coverage, n counting coverages; the stuck and count rows rest on trials."
         ),
     ];
     if quick {
@@ -688,44 +685,61 @@ mod tests {
         t
     }
 
+    fn fit(series: &[&[f64]]) -> Option<CommonSlope> {
+        CommonSlope::fit(series, SLOPE_COVERAGES)
+    }
+
     #[test]
-    fn one_slope_leaves_the_growth_check_undecided() {
-        let one = not_growing(&[0.25]);
+    fn no_trial_long_enough_leaves_the_growth_check_undecided() {
+        let none = not_growing(fit(&[&[100.0, 120.0]]).as_ref());
         assert!(matches!(
-            one.verdict,
+            none.verdict,
             super::super::report::Verdict::NotDecided { .. }
         ));
-        let flat = not_growing(&[0.1, -0.1, 0.05, -0.05]);
-        assert!(matches!(flat.verdict, super::super::report::Verdict::Pass));
-        let growing = not_growing(&[0.20, 0.25, 0.22, 0.24]);
-        assert!(matches!(
-            growing.verdict,
-            super::super::report::Verdict::Fail
-        ));
+        let flat =
+            not_growing(fit(&[&[100.0, 110.0, 90.0, 100.0], &[95.0, 105.0, 100.0]]).as_ref());
+        assert_eq!(flat.passed(), Some(true), "{}", flat.detail);
     }
 
     #[test]
     fn the_growth_test_is_one_sided_at_its_alpha() {
-        // Mean 0.125, sd 0.0957 over 4 trials: t = 2.611, below t(0.975, 3) = 3.182.
-        let (t, critical, df) = growth_test(&[0.0, 0.2, 0.1, 0.2]).unwrap();
-        assert_eq!(df, 3);
-        assert!((critical - 3.182).abs() < 1e-9, "{critical}");
-        assert!((t - 2.611).abs() < 1e-3, "{t}");
-        assert_eq!(not_growing(&[0.0, 0.2, 0.1, 0.2]).passed(), Some(true));
-        // A clear rise fails, a fall of the same size passes (one-sided: only growth fails).
-        let rise = [0.20, 0.25, 0.22, 0.24];
-        let fall = rise.map(|v| -v);
-        assert_eq!(not_growing(&rise).passed(), Some(false));
-        assert_eq!(not_growing(&fall).passed(), Some(true));
-        let (t, ..) = growth_test(&rise).unwrap();
-        assert!(t > 3.182, "{t}");
-        // Equal slopes have no spread: the sign alone decides.
-        assert_eq!(not_growing(&[0.1, 0.1, 0.1]).passed(), Some(false));
-        assert_eq!(not_growing(&[0.0, 0.0]).passed(), Some(true));
+        // Common slope 1/22 of the mean per coverage, t = √3 = 1.73 at 3 degrees of
+        // freedom: below t(0.975, 3) = 3.182, so not significantly growing.
+        let gentle = fit(&[&[10.0, 11.0, 12.0], &[12.0, 12.0, 12.0]]);
+        let c = not_growing(gentle.as_ref());
+        assert_eq!(c.passed(), Some(true));
         assert!(
-            not_growing(&rise).detail.contains("3 degrees of freedom"),
+            c.detail
+                .contains("t = 1.73 against 3.18 (t quantile, 3 degrees of freedom)"),
             "{}",
-            not_growing(&rise).detail
+            c.detail
+        );
+        assert!(
+            c.detail.contains("over 6 coverages in 2 trials"),
+            "{}",
+            c.detail
+        );
+        // A clear rise fails, a fall of the same size passes (one-sided: only growth fails).
+        let rise: [&[f64]; 3] = [
+            &[100.0, 120.0, 140.0, 165.0],
+            &[90.0, 115.0, 130.0, 150.0],
+            &[110.0, 125.0, 150.0, 170.0],
+        ];
+        let fall: Vec<Vec<f64>> = rise
+            .iter()
+            .map(|y| y.iter().rev().copied().collect())
+            .collect();
+        let fall: Vec<&[f64]> = fall.iter().map(Vec::as_slice).collect();
+        assert_eq!(not_growing(fit(&rise).as_ref()).passed(), Some(false));
+        assert_eq!(not_growing(fit(&fall).as_ref()).passed(), Some(true));
+        // Exact lines have no spread: the sign alone decides.
+        assert_eq!(
+            not_growing(fit(&[&[10.0, 11.0, 12.0]]).as_ref()).passed(),
+            Some(false)
+        );
+        assert_eq!(
+            not_growing(fit(&[&[5.0, 5.0, 5.0]]).as_ref()).passed(),
+            Some(true)
         );
     }
 
@@ -769,7 +783,8 @@ mod tests {
             c[0].claim
         );
         assert!(c[0].detail.starts_with("ours 2.50 ["), "{}", c[0].detail);
-        assert!(c[1].detail.starts_with("ours 102.5 ["), "{}", c[1].detail);
+        // The mean cover time is over the five coverages: 6120 s.
+        assert!(c[1].detail.starts_with("ours 102.0 ["), "{}", c[1].detail);
         assert!(
             c[2].claim.contains("(8.3 min): the journal's 17.63"),
             "{}",
@@ -784,13 +799,6 @@ mod tests {
         );
         let back: Check = serde_json::from_str(&text).unwrap();
         assert_eq!(back, c[0]);
-    }
-
-    #[test]
-    fn relative_slopes_of_lines() {
-        assert_eq!(relative_slope(&[5.0, 5.0, 5.0]), 0.0);
-        // 10, 11, 12: slope 1, mean 11.
-        assert!((relative_slope(&[10.0, 11.0, 12.0]) - 1.0 / 11.0).abs() < 1e-12);
     }
 
     #[test]

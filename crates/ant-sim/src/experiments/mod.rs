@@ -39,7 +39,8 @@
 //!
 //! Shared parts: [`physics_part`] (seeded physics trials of one world), [`grid_part`]
 //! (seeded grid trials of one rule), [`arena`] and [`terrain`] (the worlds several
-//! experiments use), [`bootstrap`] (intervals), [`peak`] (where a cover-time curve peaks).
+//! experiments use), [`bootstrap`] (intervals), [`peak`] (where a cover-time curve peaks),
+//! [`common_slope`] (a cover time's trend over the coverages of several trials).
 
 pub mod arena;
 pub mod blocks;
@@ -47,6 +48,7 @@ pub mod bootstrap;
 pub mod calibration;
 pub mod cleaning;
 pub mod cleaning_faults;
+pub mod common_slope;
 mod context;
 pub mod erase;
 mod error;

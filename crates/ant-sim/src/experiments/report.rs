@@ -242,7 +242,8 @@ pub struct Estimate {
     pub value: f64,
     /// 95 % confidence interval, `[low, high]`.
     pub ci95: [f64; 2],
-    /// Number of independent trials it rests on.
+    /// Number of independent trials it rests on, or of coverages where its method says
+    /// so (a mean or trend over every coverage of the trials).
     pub n: usize,
     /// Unit (`rounds`, `x`, `coverage index`, …).
     pub unit: String,

@@ -44,12 +44,13 @@ pub const PAPER_GROWTH: f64 = 40.0;
 /// within the band.
 pub const SETTLE_TOLERANCE: f64 = 1.5;
 
-/// Trials of the run from a clean terrain: each takes one to two minutes of CPU with drops
-/// (with the reference trials, about eight minutes on two cores).
-pub const TRIALS: u64 = 6;
+/// Trials of the run from a clean terrain: 20, so that every row rests on n ≥ 20; each
+/// takes under a minute of CPU with drops.
+pub const TRIALS: u64 = 20;
 
-/// Trials of the reference run on a terrain saturated from the start.
-pub const REFERENCE_TRIALS: u64 = 4;
+/// Trials of the reference run on a terrain saturated from the start: 20, as many as from
+/// a clean terrain, since the settled level is measured against it.
+pub const REFERENCE_TRIALS: u64 = 20;
 
 /// Simulated time cap per trial, seconds: about 50 first cover times (~15 000 s), past
 /// the paper's 40x level; trials that stall stop long before.

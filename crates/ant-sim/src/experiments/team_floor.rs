@@ -22,11 +22,11 @@ pub const QUICK_WORLD: &str = "arena-3x4.5";
 /// Robots in the `--quick` team.
 pub const QUICK_ROBOTS: u32 = 3;
 
-/// Trials per trail mode and cleaning setting: 16 put the private / shared ratio's 95 %
-/// CI at about ±20 % of it, enough to tell a ratio of 0.7 or 1.3 from 1. A ten-robot first
-/// coverage of the floor with drops takes ten to thirty seconds of CPU, so the 4 × 16
-/// trials take about ten minutes on two cores.
-pub const TRIALS: u64 = 16;
+/// Trials per trail mode and cleaning setting: 20, so that every row rests on n ≥ 20 (16
+/// put the private / shared ratio's 95 % CI at about ±20 % of it, enough to tell a ratio
+/// of 0.7 or 1.3 from 1). A ten-robot first coverage of the floor with drops takes a few
+/// seconds to half a minute of CPU.
+pub const TRIALS: u64 = 20;
 
 /// Trials per trail mode in `--quick`.
 pub const QUICK_TRIALS: u64 = 3;
