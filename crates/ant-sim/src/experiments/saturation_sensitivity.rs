@@ -46,11 +46,11 @@ pub const SLIPS: [f64; 6] = [0.03, 0.12, 0.14, 0.16, 0.18, 0.2];
 /// the direction.
 pub const QUICK_SLIPS: [f64; 3] = [0.01, 0.05, 0.3];
 
-/// Trials per slip and part: a trial from the saturated start at the small slips runs to
-/// its cap of 10⁶ simulated seconds (two to four minutes of CPU), so two per slip, one
-/// per core, keep the whole sweep near a quarter of an hour on two cores; `--trials` sets
-/// more (an even number uses both cores).
-pub const TRIALS: u64 = 2;
+/// Trials per slip and part: 20, so that every slip's level rests on n ≥ 20. A trial
+/// from the saturated start at the small slips runs to its cap of 10⁶ simulated seconds,
+/// which makes this the longest experiment (about an hour on two cores), and it is not
+/// part of `antcov experiment all`; `--trials 2` shows the direction in a tenth of that.
+pub const TRIALS: u64 = 20;
 
 /// Trials per slip and part in `--quick`.
 pub const QUICK_TRIALS: u64 = 3;
