@@ -141,7 +141,12 @@ mod tests {
         assert_eq!((f.coverages, f.trials), (3, 1));
         // Two trials of two: four points, two intercepts and a slope leave one degree of
         // freedom; one trial of two leaves none.
-        assert_eq!(CommonSlope::fit(&[&[10.0, 11.0], &[5.0, 6.0]], 2).unwrap().df(), 1);
+        assert_eq!(
+            CommonSlope::fit(&[&[10.0, 11.0], &[5.0, 6.0]], 2)
+                .unwrap()
+                .df(),
+            1
+        );
         assert!(CommonSlope::fit(&[&[10.0, 11.0]], 2).is_none());
         assert!(CommonSlope::fit(&[], 3).is_none());
     }

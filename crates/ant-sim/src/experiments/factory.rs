@@ -186,9 +186,9 @@ struct Measured {
     episodes: Vec<(usize, f64)>,
     /// Trials with a robot stuck for over [`STUCK_LONG`].
     stuck_long: usize,
-    /// Mean time to [`TAIL_START`] of the floor, minutes.
+    /// Time to [`TAIL_START`] of the floor per coverage, minutes.
     to_95: Vec<f64>,
-    /// Share of the cover time spent after [`TAIL_START`], %.
+    /// Share of each cover time spent after [`TAIL_START`], %.
     tail_share: Vec<f64>,
 }
 
@@ -248,16 +248,15 @@ impl Measured {
     }
 }
 
-/// Per trial with a coverage: the mean time to 95 % of the floor, minutes, and the share
-/// of the cover time after it, %.
+/// Per completed coverage of every trial: the time to [`TAIL_START`] of the floor,
+/// minutes, and the share of its cover time after it, %.
 fn tails(part: &PhysicsPart) -> (Vec<f64>, Vec<f64>) {
     let (mut to_95, mut tail_share) = (Vec::new(), Vec::new());
-    for t in part.trials.iter().filter(|t| !t.cover_times.is_empty()) {
-        let k = t.cover_times.len();
-        let reach: f64 = t.tail_start[..k].iter().sum::<f64>() / k as f64;
-        let cover: f64 = t.cover_times.iter().sum::<f64>() / k as f64;
-        to_95.push(reach / 60.0);
-        tail_share.push(100.0 * (1.0 - reach / cover));
+    for t in &part.trials {
+        for (reach, cover) in t.tail_start.iter().zip(&t.cover_times) {
+            to_95.push(reach / 60.0);
+            tail_share.push(100.0 * (1.0 - reach / cover));
+        }
     }
     (to_95, tail_share)
 }
@@ -343,7 +342,7 @@ fn rows(part: &PhysicsPart, m: &Measured, hours: f64) -> Vec<Row> {
             ),
             paper: "not given".into(),
             paper_value: None,
-            measured: bootstrap::mean(&m.to_95, "min"),
+            measured: m.per_coverage(bootstrap::mean(&m.to_95, "min")),
         },
         Row {
             quantity: format!(
@@ -352,7 +351,7 @@ fn rows(part: &PhysicsPart, m: &Measured, hours: f64) -> Vec<Row> {
             ),
             paper: "not given".into(),
             paper_value: None,
-            measured: bootstrap::mean(&m.tail_share, "%"),
+            measured: m.per_coverage(bootstrap::mean(&m.tail_share, "%")),
         },
         Row {
             quantity: "robots that got stuck, per trial".into(),
