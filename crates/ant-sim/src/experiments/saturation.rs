@@ -212,6 +212,14 @@ struct Measured {
     settled_over_first: Option<Estimate>,
     /// Trials from a clean terrain whose coverage stalled, %.
     stalled: Option<Estimate>,
+    /// Trials from a clean terrain cut short: fewer than [`SETTLED_COVERAGES`] coverages
+    /// completed (their coverage in progress stalled or ran out of time), so they have no
+    /// settled level and are left out of it, of the peak's curve beyond their last
+    /// coverage and of the later half's mean. Their unfinished cover times are long, so
+    /// leaving them out can only lower those levels.
+    cut_short: usize,
+    /// Trials from a clean terrain.
+    trials: usize,
 }
 
 impl Measured {
@@ -267,6 +275,12 @@ impl Measured {
             late: bootstrap::mean(&late, "s"),
             rw_floor: (!all_completed).then(|| Floor::of(reference)).flatten(),
             stalled: bootstrap::proportion(part.stalled(), part.trials.len()),
+            cut_short: part
+                .trials
+                .iter()
+                .filter(|t| t.cover_times.len() < SETTLED_COVERAGES)
+                .count(),
+            trials: part.trials.len(),
             first,
             ref_cover,
         }
@@ -496,6 +510,29 @@ fn per(p: &PhysicsPart, f: fn(&PhysicsTrial) -> f64, unit: &str) -> Option<Estim
 /// is known only from below ([`Measured::rw_floor`]): a check it decides that way is
 /// decided, the others are not decided for the unfinished trials.
 fn checks(m: &Measured) -> Vec<Check> {
+    let mut c = level_checks(m);
+    // Which verdicts stand whatever the cut-short trials' longer cover times would add:
+    // a level shown above 1 (growth, the peak over the random walk), and one shown above
+    // a band's top (settling at the random walk, the paper's 40x).
+    let low_end_above = |e: Option<&Estimate>, top: f64| e.is_some_and(|e| e.ci95[0] > top);
+    let stands = [
+        c[0].verdict == Verdict::Pass,
+        c[1].verdict == Verdict::Pass,
+        c[2].verdict == Verdict::Fail && low_end_above(m.late_over_rw.as_ref(), SETTLE_TOLERANCE),
+        c[3].verdict == Verdict::Fail
+            && low_end_above(
+                m.settled_over_first.as_ref(),
+                PAPER_GROWTH * GROWTH_TOLERANCE,
+            ),
+    ];
+    for (check, stands) in c.iter_mut().zip(stands) {
+        unless_cut_short(m, check, stands);
+    }
+    c
+}
+
+/// The checks on the levels, as the trials with a settled level show them.
+fn level_checks(m: &Measured) -> Vec<Check> {
     let (lo, hi) = (
         PAPER_GROWTH / GROWTH_TOLERANCE,
         PAPER_GROWTH * GROWTH_TOLERANCE,
@@ -568,6 +605,29 @@ fn checks(m: &Measured) -> Vec<Check> {
             ),
         },
     ]
+}
+
+/// `check` of a level the cut-short trials were left out of: its verdict stays when it
+/// `stands` whatever their longer cover times would add (or when none was cut short),
+/// else it is not decided for them, and its detail says how many there were.
+fn unless_cut_short(m: &Measured, check: &mut Check, stands: bool) {
+    if m.cut_short == 0 || matches!(check.verdict, Verdict::NotDecided { .. }) {
+        return;
+    }
+    check.detail.push_str(&format!(
+        "; {} of {} trials from a clean terrain were cut short (fewer than \
+         {SETTLED_COVERAGES} coverages: stalled or out of time) and left out, which can only \
+         have lowered it",
+        m.cut_short, m.trials
+    ));
+    if !stands {
+        check.verdict = Verdict::NotDecided {
+            reason: Reason::Unfinished {
+                unfinished: m.cut_short,
+                n: m.trials,
+            },
+        };
+    }
 }
 
 const PEAK_CLAIM: &str = "the peak stands above the random-walk level: the mean curve's peak \
@@ -840,7 +900,8 @@ fn notes(
 /// neither of which the paper gives.
 fn level_note(m: &Measured, slip: f64, miss: f32) -> Option<String> {
     let settled = m.settled_over_first.as_ref()?;
-    if settled.ci95[1] >= PAPER_GROWTH / GROWTH_TOLERANCE {
+    // With trials cut short the level is a lower bound, and not shown to fall short.
+    if settled.ci95[1] >= PAPER_GROWTH / GROWTH_TOLERANCE || m.cut_short > 0 {
         return None;
     }
     Some(format!(
@@ -1056,5 +1117,61 @@ mod tests {
         );
         let out = on_floor("rw", floor, Some(&seconds([4.0e3, 5.0e3])), rw_fails);
         assert_eq!(out.verdict, Verdict::Fail);
+    }
+
+    fn checks_of(clean: &[&[f64]], reference: &[&[f64]]) -> Vec<Check> {
+        let part = |trials: &[&[f64]]| {
+            let trials = trials
+                .iter()
+                .map(|c| {
+                    let mut t = terrain::tests::trial(&[], &[], c.iter().sum::<f64>() + 50.0);
+                    t.cover_times = c.to_vec();
+                    t
+                })
+                .collect();
+            terrain::tests::part("p", trials)
+        };
+        let place = Placement {
+            centre: [5.0, 5.0],
+            all: 3.6,
+        };
+        checks(&Measured::of(&part(clean), &part(reference), place, 1))
+    }
+
+    /// Trials cut short (fewer than four coverages) have no settled level: a level shown
+    /// too low without them is not decided, one shown high enough stands.
+    #[test]
+    fn trials_cut_short_leave_undecided_what_they_could_raise() {
+        let long: &[f64] = &[100.0, 200.0, 250.0, 260.0, 255.0, 258.0];
+        let long2: &[f64] = &[110.0, 190.0, 240.0, 270.0, 250.0, 262.0];
+        let short: &[f64] = &[100.0, 150.0];
+        let reference: [&[f64]; 3] = [&[260.0], &[250.0], &[270.0]];
+        let paper = |c: &[Check]| c[3].verdict.clone();
+        // Every trial settled: growth passes and the paper's 40x fails (about 2.5x).
+        let all = checks_of(&[long, long2, long, long2], &reference);
+        assert_eq!(all[0].verdict, Verdict::Pass, "{:?}", all[0]);
+        assert_eq!(paper(&all), Verdict::Fail, "{:?}", all[3]);
+        // Two of six cut short: growth still passes, the fail is not decided for them.
+        let cut = checks_of(&[long, long2, long, long2, short, short], &reference);
+        assert_eq!(cut[0].verdict, Verdict::Pass, "{:?}", cut[0]);
+        assert!(
+            cut[0]
+                .detail
+                .contains("2 of 6 trials from a clean terrain were cut short")
+        );
+        assert_eq!(
+            paper(&cut),
+            Verdict::NotDecided {
+                reason: Reason::Unfinished {
+                    unfinished: 2,
+                    n: 6
+                }
+            }
+        );
+        // A level above the band's top fails whatever the cut-short trials would add.
+        let steep: &[f64] = &[1.0, 100.0, 110.0, 105.0, 100.0, 108.0];
+        let steep2: &[f64] = &[1.1, 95.0, 100.0, 110.0, 104.0, 101.0];
+        let high = checks_of(&[steep, steep2, steep, steep2, short], &reference);
+        assert_eq!(paper(&high), Verdict::Fail, "{:?}", high[3]);
     }
 }
