@@ -34,12 +34,12 @@ use crate::world::Setting;
 /// Track slips swept on the 10 x 10 m terrain, in increasing order: the default (0.03,
 /// [`crate::robot::DEFAULT_TRACK_SLIP`]) and steps between 0.12 and 0.2, where the level
 /// falls through 40×. On a uniform floor trail avoidance points straight ahead and only
-/// the slip turns the robot. Measured with drops (seed 1, two trials per slip and part):
-/// at 0.03, 0.12 and 0.14 no terrain saturated from the start was covered in 10⁶ s (levels
-/// above 53-67×), at 0.16 both were (18×), at 0.2 both (5.1×), so 40× lies near 0.15; a
-/// sweep on the 5 mm raster covered none at 0.05 and 0.08 either. At 0.2 a robot driving
-/// straight at 0.2 m/s drifts by a standard deviation of 58° in 100 s, against 9° at the
-/// default (worlds/README.md).
+/// the slip turns the robot. Measured with drops (seed 1, 20 trials per slip and part): at
+/// 0.03 and 0.12 no terrain saturated from the start was covered in 10⁶ s (levels above
+/// 63-65×), at 0.14 17 of 20 were (33×), at 0.16 all (13×), at 0.2 all (4.0×), so 40× lies
+/// near 0.134; a sweep on the 5 mm raster covered none at 0.05 and 0.08 either. At 0.2 a
+/// robot driving straight at 0.2 m/s drifts by a standard deviation of 58° in 100 s,
+/// against 9° at the default (worlds/README.md).
 pub const SLIPS: [f64; 6] = [0.03, 0.12, 0.14, 0.16, 0.18, 0.2];
 
 /// Track slips of `--quick` on the small arena: far apart, so that two trials each show
