@@ -806,20 +806,20 @@ mod tests {
             &[
                 (
                     "src/lib.rs",
-                    "mod a;\n#[path = \"../shared/x.rs\"]\nmod x;\n",
+                    "mod a;\n#[path = \"../common/x.rs\"]\nmod x;\n",
                 ),
                 ("src/a.rs", "#[path = \"a/b.rs\"]\nmod b;\n"),
                 ("src/a/b.rs", ""),
-                ("shared/x.rs", "mod y;\n"),
-                ("shared/x/y.rs", ""),
+                ("common/x.rs", "mod y;\n"),
+                ("common/x/y.rs", ""),
             ],
         );
         let files: Vec<&str> = k.files.iter().filter_map(|p| p.to_str()).collect();
         assert_eq!(
             files,
             [
-                "shared/x/y.rs",
-                "shared/x.rs",
+                "common/x/y.rs",
+                "common/x.rs",
                 "src/a/b.rs",
                 "src/a.rs",
                 "src/lib.rs"
