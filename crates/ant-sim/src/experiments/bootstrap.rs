@@ -278,21 +278,27 @@ pub fn proportion(k: usize, n: usize) -> Option<Estimate> {
 /// is `%`, a share from 0 to 100 % (the interval is taken on the logit scale). Neither
 /// interval can leave the figure's range.
 pub fn mean(values: &[f64], unit: &str) -> Option<Estimate> {
+    mean_over(values, unit, "trials")
+}
+
+/// [`mean`] of `values` that are not one per trial, `over` saying what they are (for
+/// example "the 38 coverages of 4 trials"), as the estimate's method says.
+pub fn mean_over(values: &[f64], unit: &str, over: &str) -> Option<Estimate> {
     let range = if unit == "%" {
         Range::Percent
     } else {
         Range::Positive
     };
-    mean_within(values, unit, range)
+    mean_within(values, unit, range, over)
 }
 
 /// Mean of `values`, a figure that may be negative (a slope, a difference), with its
 /// Student-t 95 % CI.
 pub fn signed_mean(values: &[f64], unit: &str) -> Option<Estimate> {
-    mean_within(values, unit, Range::Real)
+    mean_within(values, unit, Range::Real, "trials")
 }
 
-fn mean_within(values: &[f64], unit: &str, range: Range) -> Option<Estimate> {
+fn mean_within(values: &[f64], unit: &str, range: Range, over: &str) -> Option<Estimate> {
     if values.is_empty() {
         return None;
     }
@@ -307,7 +313,7 @@ fn mean_within(values: &[f64], unit: &str, range: Range) -> Option<Estimate> {
         ci95: s.ci95,
         n: s.n,
         unit: unit.to_string(),
-        method: format!("mean over trials, Student t{scale}"),
+        method: format!("mean over {over}, Student t{scale}"),
     })
 }
 

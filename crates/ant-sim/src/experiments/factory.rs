@@ -138,7 +138,7 @@ impl IdealSweep {
     /// Cover time over the ideal sweep time, per coverage.
     fn ratios(&self, m: &Measured) -> Option<Estimate> {
         let r: Vec<f64> = m.cover_minutes.iter().map(|t| t / self.minutes()).collect();
-        m.per_coverage(bootstrap::mean(&r, "x"))
+        m.per_coverage(&r, "x")
     }
 
     fn row(&self, m: &Measured) -> Row {
@@ -178,8 +178,6 @@ struct Measured {
     counts: Vec<f64>,
     /// Every completed coverage's cover time, minutes, over all trials.
     cover_minutes: Vec<f64>,
-    /// Trials with a completed coverage.
-    trials_covering: usize,
     /// Robots ever reported stuck.
     stuck: Vec<f64>,
     /// Robots still stuck at the end, and the longest stuck episode, seconds.
@@ -204,11 +202,6 @@ impl Measured {
             .iter()
             .flat_map(|t| t.cover_times.iter().map(|c| c / 60.0))
             .collect();
-        let trials_covering = part
-            .trials
-            .iter()
-            .filter(|t| !t.cover_times.is_empty())
-            .count();
         let stuck: Vec<f64> = part
             .trials
             .iter()
@@ -220,7 +213,6 @@ impl Measured {
         Self {
             counts,
             cover_minutes,
-            trials_covering,
             stuck,
             episodes,
             stuck_long,
@@ -228,23 +220,16 @@ impl Measured {
             tail_share,
         }
     }
-}
 
-impl Measured {
-    /// `e`, a mean over [`Self::cover_minutes`] or values per coverage like them, said to
-    /// rest on the coverages of the trials rather than on trials.
-    fn per_coverage(&self, e: Option<Estimate>) -> Option<Estimate> {
-        e.map(|e| Estimate {
-            method: e.method.replace(
-                "mean over trials",
-                &format!(
-                    "mean over the {} coverages of {} trials",
-                    self.cover_minutes.len(),
-                    self.trials_covering
-                ),
-            ),
-            ..e
-        })
+    /// The mean of `values`, one per completed coverage of every trial like
+    /// [`Self::cover_minutes`], its method saying it rests on those coverages.
+    fn per_coverage(&self, values: &[f64], unit: &str) -> Option<Estimate> {
+        let trials = self.counts.iter().filter(|&&c| c > 0.0).count();
+        let over = format!(
+            "the {} coverages of {trials} trials",
+            self.cover_minutes.len()
+        );
+        bootstrap::mean_over(values, unit, &over)
     }
 }
 
@@ -321,7 +306,7 @@ fn rows(part: &PhysicsPart, m: &Measured, hours: f64) -> Vec<Row> {
             quantity: "mean cover time".into(),
             paper: format!("{PAPER_MEAN_MINUTES} min (journal; {NOT_COMPARABLE})"),
             paper_value: None,
-            measured: m.per_coverage(bootstrap::mean(&m.cover_minutes, "min")),
+            measured: m.per_coverage(&m.cover_minutes, "min"),
         },
         Row {
             quantity: format!("coverages completed in {hours} h"),
@@ -342,7 +327,7 @@ fn rows(part: &PhysicsPart, m: &Measured, hours: f64) -> Vec<Row> {
             ),
             paper: "not given".into(),
             paper_value: None,
-            measured: m.per_coverage(bootstrap::mean(&m.to_95, "min")),
+            measured: m.per_coverage(&m.to_95, "min"),
         },
         Row {
             quantity: format!(
@@ -351,7 +336,7 @@ fn rows(part: &PhysicsPart, m: &Measured, hours: f64) -> Vec<Row> {
             ),
             paper: "not given".into(),
             paper_value: None,
-            measured: m.per_coverage(bootstrap::mean(&m.tail_share, "%")),
+            measured: m.per_coverage(&m.tail_share, "%"),
         },
         Row {
             quantity: "robots that got stuck, per trial".into(),
@@ -562,10 +547,7 @@ fn clock_bound_checks(m: &Measured, ideal: &IdealSweep, hours: f64) -> Vec<Check
             format!("mean cover time: the journal's {PAPER_MEAN_MINUTES} min"),
             format!(
                 "ours {} of the physics' clock; the journal's in TeamBots' clock",
-                ours(
-                    m.per_coverage(bootstrap::mean(&m.cover_minutes, "min")),
-                    "min"
-                )
+                ours(m.per_coverage(&m.cover_minutes, "min"), "min")
             ),
         ),
         clock(

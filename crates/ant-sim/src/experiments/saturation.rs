@@ -218,8 +218,6 @@ struct Measured {
     /// coverage and of the later half's mean. Their unfinished cover times are long, so
     /// leaving them out can only lower those levels.
     cut_short: usize,
-    /// Trials from a clean terrain.
-    trials: usize,
 }
 
 impl Measured {
@@ -275,12 +273,7 @@ impl Measured {
             late: bootstrap::mean(&late, "s"),
             rw_floor: (!all_completed).then(|| Floor::of(reference)).flatten(),
             stalled: bootstrap::proportion(part.stalled(), part.trials.len()),
-            cut_short: part
-                .trials
-                .iter()
-                .filter(|t| t.cover_times.len() < SETTLED_COVERAGES)
-                .count(),
-            trials: part.trials.len(),
+            cut_short: cut_short(part),
             first,
             ref_cover,
         }
@@ -290,6 +283,15 @@ impl Measured {
 /// Fewest completed coverages a trial needs for its settled level (the mean of the later
 /// half of them): four, so that the later half is not the last coverage alone.
 pub const SETTLED_COVERAGES: usize = 4;
+
+/// Trials of `part` with fewer than [`SETTLED_COVERAGES`] completed coverages, which
+/// have no settled level.
+pub(crate) fn cut_short(part: &PhysicsPart) -> usize {
+    part.trials
+        .iter()
+        .filter(|t| t.cover_times.len() < SETTLED_COVERAGES)
+        .count()
+}
 
 /// Per trial with at least [`SETTLED_COVERAGES`], the mean cover time of the later half
 /// of them.
@@ -508,86 +510,64 @@ fn per(p: &PhysicsPart, f: fn(&PhysicsTrial) -> f64, unit: &str) -> Option<Estim
 /// the settled level's magnitude against the paper's, measured two ways. Where the
 /// terrain saturated from the start was not covered in every reference trial, the level
 /// is known only from below ([`Measured::rw_floor`]): a check it decides that way is
-/// decided, the others are not decided for the unfinished trials.
+/// decided, the others are not decided for the unfinished trials; likewise for the
+/// trials cut short ([`Measured::cut_short`]) wherever they could overturn a verdict.
 fn checks(m: &Measured) -> Vec<Check> {
-    let mut c = level_checks(m);
-    // Which verdicts stand whatever the cut-short trials' longer cover times would add:
-    // a level shown above 1 (growth, the peak over the random walk), and one shown above
-    // a band's top (settling at the random walk, the paper's 40x).
-    let low_end_above = |e: Option<&Estimate>, top: f64| e.is_some_and(|e| e.ci95[0] > top);
-    let stands = [
-        c[0].verdict == Verdict::Pass,
-        c[1].verdict == Verdict::Pass,
-        c[2].verdict == Verdict::Fail && low_end_above(m.late_over_rw.as_ref(), SETTLE_TOLERANCE),
-        c[3].verdict == Verdict::Fail
-            && low_end_above(
-                m.settled_over_first.as_ref(),
-                PAPER_GROWTH * GROWTH_TOLERANCE,
-            ),
-    ];
-    for (check, stands) in c.iter_mut().zip(stands) {
-        unless_cut_short(m, check, stands);
-    }
-    c
-}
-
-/// The checks on the levels, as the trials with a settled level show them.
-fn level_checks(m: &Measured) -> Vec<Check> {
     let (lo, hi) = (
         PAPER_GROWTH / GROWTH_TOLERANCE,
         PAPER_GROWTH * GROWTH_TOLERANCE,
     );
     let x = |e: &&Estimate| format!("{}x", fmt_ci(e));
+    // What stands whatever the cut-short trials' longer cover times would add: a level
+    // shown above 1, and one shown above a band's top.
+    let passed = |v: &Verdict| *v == Verdict::Pass;
+    let above_top = |e: Option<&Estimate>, top: f64| {
+        let low = e.map(|e| e.ci95[0]);
+        move |v: &Verdict| *v == Verdict::Fail && low.is_some_and(|l| l > top)
+    };
     vec![
-        Check::decided(
-            "the cover time grows as trails saturate: the settled level (later half of \
-             the coverages) over the first, CI above 1",
-            m.settled_over_first.as_ref(),
-            |e| above(e.ci95, 1.0, e.n),
-            x,
-        ),
-        match m
-            .peak
-            .as_ref()
-            .and_then(|p| p.ratio.as_ref().map(|r| (p, r)))
-        {
-            Some((p, r)) => Check::decided(
-                PEAK_CLAIM,
-                Some(r),
+        unless_cut_short(
+            m,
+            Check::decided(
+                "the cover time grows as trails saturate: the settled level (later half of \
+                 the coverages) over the first, CI above 1",
+                m.settled_over_first.as_ref(),
                 |e| above(e.ci95, 1.0, e.n),
-                |e| format!("{}x at coverage {}", fmt_ci(e), fmt_ci(&p.index)),
-            ),
-            // Above a level known only from below: failed if even the peak's CI top is
-            // under that bound.
-            None => on_floor(
-                PEAK_CLAIM,
-                m.rw_floor,
-                m.peak.as_ref().map(|p| &p.height),
-                |top, floor| top / floor <= 1.0,
-            ),
-        },
-        match &m.late_over_rw {
-            Some(r) => Check::decided(
-                &settle_claim(),
-                Some(r),
-                |e| equivalence(e.ci95, 1.0 / SETTLE_TOLERANCE, SETTLE_TOLERANCE, e.n),
                 x,
             ),
-            None => on_floor(
-                &settle_claim(),
-                m.rw_floor,
-                m.late.as_ref(),
-                |top, floor| top / floor < 1.0 / SETTLE_TOLERANCE,
+            passed,
+        ),
+        unless_cut_short(m, peak_check(m), passed),
+        unless_cut_short(
+            m,
+            match &m.late_over_rw {
+                Some(r) => Check::decided(
+                    &settle_claim(),
+                    Some(r),
+                    |e| equivalence(e.ci95, 1.0 / SETTLE_TOLERANCE, SETTLE_TOLERANCE, e.n),
+                    x,
+                ),
+                None => on_floor(
+                    &settle_claim(),
+                    m.rw_floor,
+                    m.late.as_ref(),
+                    |top, floor| top / floor < 1.0 / SETTLE_TOLERANCE,
+                ),
+            },
+            above_top(m.late_over_rw.as_ref(), SETTLE_TOLERANCE),
+        ),
+        unless_cut_short(
+            m,
+            Check::decided(
+                &format!(
+                    "the settled level is the paper's: later half of the coverages over the \
+                     first, 95 % CI inside [{lo}, {hi}]x"
+                ),
+                m.settled_over_first.as_ref(),
+                |e| equivalence(e.ci95, lo, hi, e.n),
+                x,
             ),
-        },
-        Check::decided(
-            &format!(
-                "the settled level is the paper's: later half of the coverages over the \
-                 first, 95 % CI inside [{lo}, {hi}]x"
-            ),
-            m.settled_over_first.as_ref(),
-            |e| equivalence(e.ci95, lo, hi, e.n),
-            x,
+            above_top(m.settled_over_first.as_ref(), hi),
         ),
         match &m.ref_over_first {
             Some(r) => Check::decided(
@@ -607,27 +587,56 @@ fn level_checks(m: &Measured) -> Vec<Check> {
     ]
 }
 
+/// The peak over the random-walk level; known only from below, failed if even the
+/// peak's CI top is under that bound.
+fn peak_check(m: &Measured) -> Check {
+    match m
+        .peak
+        .as_ref()
+        .and_then(|p| p.ratio.as_ref().map(|r| (p, r)))
+    {
+        Some((p, r)) => Check::decided(
+            PEAK_CLAIM,
+            Some(r),
+            |e| above(e.ci95, 1.0, e.n),
+            |e| format!("{}x at coverage {}", fmt_ci(e), fmt_ci(&p.index)),
+        ),
+        None => on_floor(
+            PEAK_CLAIM,
+            m.rw_floor,
+            m.peak.as_ref().map(|p| &p.height),
+            |top, floor| top / floor <= 1.0,
+        ),
+    }
+}
+
 /// `check` of a level the cut-short trials were left out of: its verdict stays when it
 /// `stands` whatever their longer cover times would add (or when none was cut short),
 /// else it is not decided for them, and its detail says how many there were.
-fn unless_cut_short(m: &Measured, check: &mut Check, stands: bool) {
+fn unless_cut_short(
+    m: &Measured,
+    mut check: Check,
+    stands: impl FnOnce(&Verdict) -> bool,
+) -> Check {
+    let trials = m.completed.len();
     if m.cut_short == 0 || matches!(check.verdict, Verdict::NotDecided { .. }) {
-        return;
+        return check;
     }
     check.detail.push_str(&format!(
-        "; {} of {} trials from a clean terrain were cut short (fewer than \
+        "; {} of {trials} trials from a clean terrain were cut short (fewer than \
          {SETTLED_COVERAGES} coverages: stalled or out of time) and left out, which can only \
          have lowered it",
-        m.cut_short, m.trials
+        m.cut_short
     ));
-    if !stands {
+    if !stands(&check.verdict) {
         check.verdict = Verdict::NotDecided {
             reason: Reason::Unfinished {
                 unfinished: m.cut_short,
-                n: m.trials,
+                n: trials,
             },
         };
     }
+    check
 }
 
 const PEAK_CLAIM: &str = "the peak stands above the random-walk level: the mean curve's peak \

@@ -250,11 +250,7 @@ impl Level {
             .filter(|t| !t.is_empty())
             .collect();
         let settled = bootstrap::mean(&saturation::settled_over_first(&curve), "x");
-        let unsettled = clean
-            .trials
-            .iter()
-            .filter(|t| t.cover_times.len() < SETTLED_COVERAGES)
-            .count();
+        let unsettled = saturation::cut_short(&clean);
         Self {
             slip,
             level,
